@@ -1,0 +1,89 @@
+"""Dance mode (the thesis's Free mode, section 5.3.3): the music becomes the motion directly.
+
+Each timed event becomes one cue at its time marker. Its displacement ``Pos`` moves every joint the
+robot file marks for dance (``dance: true``) away from home in the joint's allowed direction
+(thesis Table 5.3): ``negative`` joints subtract, ``positive`` joints add, ``both`` joints alternate
+(the first event adds). Targets are clamped to the joint limits; the event's ``Acc`` becomes the cue's
+acceleration.
+
+Example: the first event of the thesis's Fig. 5.3 snippet at 120 bpm (Pos 1357.58, Acc 44.375) on
+the AL5A gives base 2660, shoulder 1202.42, elbow 1202.42, head 2660 ASC16 counts at t = 1.9948 s.
+"""
+
+from __future__ import annotations
+
+import os
+
+from .._io import sha256_file
+from ..analysis import Analysis
+from ..errors import InputError
+from ..robots import Robot
+from .performance import Cue, Performance
+from .presets import get_preset
+
+_SIGN = {"positive": 1, "negative": -1}
+
+
+def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Performance:
+    """Generate a dance from an analysed song.
+
+    Parameters
+    ----------
+    analysis : Analysis
+        From :func:`melomotion.analysis.analyze` (MIDI, MusE or audio alike).
+    robot : Robot
+    preset : {"thesis"}
+
+    Returns
+    -------
+    Performance
+        One cue per beat that has notes, every target inside the joint limits.
+    """
+    p = get_preset(preset)
+    joints = robot.dance_joints
+    if not joints:
+        raise InputError(None, f"robot {robot.name!r} marks no joint for dance (set dance: true)")
+    scale = p.maxrange_deg / analysis.maxrange
+    cues = []
+    for i, ev in enumerate(analysis.events):
+        both = p.first_sign if i % 2 == 0 else -p.first_sign
+        pos = ev.pos * scale
+        targets = {
+            j.name: j.clamp(j.home + _SIGN.get(j.directions, both) * pos) for j in joints
+        }
+        n = ev.note
+        cues.append(
+            Cue(
+                t=ev.t,
+                targets=targets,
+                acceleration=ev.acc,
+                cause={
+                    "kind": "note", "beat": ev.beat, "tick": n.start_tick, "pitch": n.pitch,
+                    "velocity": n.velocity, "duration_ticks": n.duration_ticks,
+                    "pos": ev.pos, "rule": "thesis free mode: one event per beat",
+                },
+            )
+        )
+    return Performance(
+        robot=robot,
+        mode="dance",
+        preset=p.name,
+        cues=tuple(cues),
+        source=source_info(analysis),
+        parameters={**p.to_dict(), "basenote": analysis.basenote, "maxrange": analysis.maxrange,
+                    "max_acc": analysis.max_acc},
+    )
+
+
+def source_info(analysis: Analysis) -> dict:
+    """The ``source`` block of a performance: which song, which track, how long, which tempo."""
+    path = analysis.source
+    sha = sha256_file(path) if path and os.path.isfile(path) else None
+    return {
+        "path": path,
+        "sha256": sha,
+        "track": analysis.track.index,
+        "track_name": analysis.track.name,
+        "duration_s": analysis.duration_s,
+        "tempo_bpm": analysis.score.tempo_overridden,
+    }

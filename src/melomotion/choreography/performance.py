@@ -1,0 +1,198 @@
+"""The Performance: timed cues per joint, the artefact every later stage reads.
+
+File format (JSON, ``"format": "melomotion-performance"``, ``"version": 1``)::
+
+    {"format": "melomotion-performance", "version": 1,
+     "robot": "al5a", "mode": "dance", "preset": "thesis",
+     "source": {"path": "song.mid", "sha256": "...", "track": 0, "duration_s": 12.3,
+                "tempo_bpm": null},
+     "joints": ["base", "shoulder", "elbow", "head"],
+     "cues": [{"t": 1.9948, "targets": {"base": 43.89, ...}, "acceleration": 44.375,
+               "speed": null, "duration": null,
+               "cause": {"kind": "note", "tick": 1532, "pitch": 92, "velocity": 110}}],
+     "parameters": {...},
+     "robot_model": {...the whole robot description...}}
+
+``t`` is seconds from the start of the music, targets are degrees (only the joints a cue moves),
+``acceleration`` is in ASC16 units (drivers convert), ``cause`` explains the cue. The file embeds
+the robot description (``robot_model``) so that export, plot and play never depend on finding the
+same robot file again and can check every target against the limits it was made for.
+
+Constructing a :class:`Performance` enforces the safety rules: cues sorted by time, finite numbers,
+known joints, every target inside its joint's limits. A file that breaks them does not load.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .._io import atomic_write_text
+from ..errors import PerformanceError, RobotError
+from ..robots import Robot, robot_from_dict
+
+FORMAT = "melomotion-performance"
+VERSION = 1
+
+
+@dataclass(frozen=True, slots=True)
+class Cue:
+    """One timed command: move these joints to these angles (degrees) at time ``t`` (seconds)."""
+
+    t: float
+    targets: dict[str, float]
+    acceleration: float | None = None
+    speed: float | None = None
+    duration: float | None = None
+    cause: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "t": self.t,
+            "targets": dict(self.targets),
+            "acceleration": self.acceleration,
+            "speed": self.speed,
+            "duration": self.duration,
+            "cause": dict(self.cause),
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Performance:
+    """A robot's performance of a song: its cues, and where they came from."""
+
+    robot: Robot
+    mode: str
+    preset: str
+    cues: tuple[Cue, ...]
+    source: dict[str, Any] = field(default_factory=dict)
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_cues(self.robot, self.cues)
+
+    @property
+    def joints(self) -> list[str]:
+        return self.robot.joint_names
+
+    @property
+    def duration_s(self) -> float:
+        end = self.cues[-1].t if self.cues else 0.0
+        return max(end, float(self.source.get("duration_s") or 0.0))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "robot": self.robot.name,
+            "mode": self.mode,
+            "preset": self.preset,
+            "source": dict(self.source),
+            "joints": self.joints,
+            "cues": [c.to_dict() for c in self.cues],
+            "parameters": dict(self.parameters),
+            "robot_model": self.robot.model_dump(mode="json"),
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the performance file atomically (no partial file on failure)."""
+        return atomic_write_text(path, self.to_json())
+
+
+def check_cues(robot: Robot, cues: tuple[Cue, ...], source: str | None = None) -> None:
+    """The safety rules every performance obeys; :class:`PerformanceError` on the first breach."""
+    limits = {j.name: (j.min, j.max) for j in robot.joints}
+    last = -math.inf
+    for i, cue in enumerate(cues):
+        if not isinstance(cue.t, int | float) or not math.isfinite(cue.t) or cue.t < 0:
+            raise PerformanceError(source, f"cue {i}: time {cue.t!r} must be a finite number >= 0")
+        if cue.t < last:
+            raise PerformanceError(source, f"cue {i}: time {cue.t:g} s comes before the previous cue ({last:g} s)")
+        last = cue.t
+        for name, value in cue.targets.items():
+            lim = limits.get(name)
+            if lim is None:
+                raise PerformanceError(source, f"cue {i}: robot {robot.name!r} has no joint {name!r}")
+            if not isinstance(value, int | float) or not math.isfinite(value):
+                raise PerformanceError(source, f"cue {i}: target {name}={value!r} is not a finite number")
+            if not lim[0] - 1e-9 <= value <= lim[1] + 1e-9:
+                raise PerformanceError(
+                    source,
+                    f"cue {i} at {cue.t:g} s: {name} target {value:g} degrees is outside its limits "
+                    f"{lim[0]:g}..{lim[1]:g}",
+                )
+        for key in ("acceleration", "speed", "duration"):
+            v = getattr(cue, key)
+            if v is not None and (not isinstance(v, int | float) or not math.isfinite(v) or v < 0):
+                raise PerformanceError(source, f"cue {i}: {key} {v!r} must be a number >= 0 or null")
+
+
+def performance_from_dict(data: Any, source: str | None = None) -> Performance:
+    """Validate a parsed performance file; raise :class:`PerformanceError` naming the problem."""
+    if not isinstance(data, dict):
+        raise PerformanceError(source, "not a melomotion performance (expected a JSON object)")
+    if data.get("format") != FORMAT:
+        raise PerformanceError(source, f"not a melomotion performance (format is {data.get('format')!r})")
+    if data.get("version") != VERSION:
+        raise PerformanceError(
+            source, f"performance version {data.get('version')!r} is not supported (expected {VERSION})"
+        )
+    for key, kind in (("robot", str), ("mode", str), ("preset", str), ("cues", list),
+                      ("joints", list), ("robot_model", dict)):
+        if not isinstance(data.get(key), kind):
+            raise PerformanceError(source, f"field {key!r} is missing or not a {kind.__name__}")
+    try:
+        robot = robot_from_dict(data["robot_model"])
+    except RobotError as exc:
+        raise PerformanceError(source, f"robot_model: {exc.problem}") from None
+    if robot.name != data["robot"]:
+        raise PerformanceError(source, f"robot {data['robot']!r} does not match robot_model {robot.name!r}")
+    if data["joints"] != robot.joint_names:
+        raise PerformanceError(source, "field 'joints' does not match the robot's joints")
+    cues = []
+    for i, c in enumerate(data["cues"]):
+        if not isinstance(c, dict) or not isinstance(c.get("targets"), dict) or "t" not in c:
+            raise PerformanceError(source, f"cue {i} needs 't' and a 'targets' object")
+        unknown = set(c) - {"t", "targets", "acceleration", "speed", "duration", "cause"}
+        if unknown:
+            raise PerformanceError(source, f"cue {i} has unknown fields {sorted(unknown)}")
+        cause = c.get("cause") or {}
+        if not isinstance(cause, dict):
+            raise PerformanceError(source, f"cue {i}: 'cause' must be an object")
+        cues.append(Cue(c["t"], dict(c["targets"]), c.get("acceleration"), c.get("speed"),
+                        c.get("duration"), dict(cause)))
+    cues_t = tuple(cues)
+    check_cues(robot, cues_t, source)
+    source_info = data.get("source") or {}
+    params = data.get("parameters") or {}
+    if not isinstance(source_info, dict) or not isinstance(params, dict):
+        raise PerformanceError(source, "'source' and 'parameters' must be objects")
+    try:
+        return Performance(robot, data["mode"], data["preset"], cues_t, source_info, params)
+    except PerformanceError as exc:
+        raise PerformanceError(source, exc.problem) from None
+
+
+def load_performance(path: str | os.PathLike) -> Performance:
+    """Read and validate a performance file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise PerformanceError(p, "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PerformanceError(p, f"cannot read: {exc}") from None
+    if not text.strip():
+        raise PerformanceError(p, "file is empty")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PerformanceError(p, f"not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    return performance_from_dict(data, str(p))

@@ -1,0 +1,328 @@
+"""The ``melomotion`` command: thin wiring from arguments to the pipeline's stages.
+
+Exit codes: 0 success, 2 bad input or usage (one line on stderr, no traceback, no partial output),
+1 an unexpected fault (one line; set ``MELOMOTION_DEBUG=1`` for the traceback). Stage modules and
+heavy libraries are imported inside the commands that need them, so the command starts fast.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+app = typer.Typer(
+    name="melomotion",
+    help="Make robots perform to music: read a song, analyse it, choreograph a robot, "
+    "export and plot the performance.",
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+SongArg = Annotated[Path, typer.Argument(help="Song file: MIDI (.mid) or MusE project (.med).")]
+PerfArg = Annotated[Path, typer.Argument(help="Performance file written by 'melomotion dance'.")]
+TrackOpt = Annotated[
+    int | None,
+    typer.Option("--track", help="Melody track, 0-based over the tracks that have notes "
+                 "(default: automatic, never a drum track)."),
+]
+TempoOpt = Annotated[
+    float | None, typer.Option("--tempo", help="Play at this tempo (bpm) instead of the file's.")
+]
+
+
+def _score(song: Path, tempo: float | None):
+    from .errors import InputError
+    from .music import read_song
+
+    score = read_song(song)
+    if tempo is not None:
+        if not tempo > 0 or tempo > 2000:
+            raise InputError(None, f"--tempo must be between 0 and 2000 bpm, got {tempo:g}")
+        score = score.with_tempo(tempo)
+    return score
+
+
+def _analysis(song: Path, tempo: float | None, track: int | None):
+    from .analysis import analyze
+
+    return analyze(_score(song, tempo), track=track)
+
+
+def _console(stderr: bool = False):
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False, soft_wrap=False)
+
+
+@app.command()
+def demo(
+    out_dir: Annotated[Path, typer.Option("--out-dir", "-d", help="Where to write the files.")] = Path(
+        "melomotion-demo"
+    ),
+    robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")] = "al5a",
+) -> None:
+    """Dance the bundled Mozart K. 545 opening on a robot; write a performance and a plot.
+
+    Example: melomotion demo --out-dir /tmp/demo
+    """
+    from importlib import resources
+
+    from .choreography import dance
+    from .errors import OutputError
+    from .render import plot_performance
+    from .robots import load_robot
+
+    song = Path(str(resources.files("melomotion").joinpath("data", "songs", "mozart_k545.mid")))
+    bot = load_robot(robot)
+    perf = dance(_analysis(song, None, None), bot)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(out_dir, f"cannot create directory: {exc.strerror or exc}") from None
+    perf_path = perf.save(out_dir / "performance.json")
+    plot_path = plot_performance(perf, out_dir / "performance.png")
+    out = _console()
+    out.print(f"song         {song.name} ({perf.source['duration_s']:.1f} s, "
+              f"track {perf.source['track']} '{perf.source['track_name']}')")
+    out.print(f"robot        {bot.name}, {len(perf.cues)} cues")
+    out.print(f"performance  {perf_path}")
+    out.print(f"plot         {plot_path}")
+
+
+@app.command()
+def analyze(
+    song: SongArg,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
+    track: TrackOpt = None,
+    tempo: TempoOpt = None,
+    rows: Annotated[int, typer.Option("--rows", help="Table rows to show per section (0: all).")] = 12,
+) -> None:
+    """Show a song's tempo, beats, time markers, timed events, phrases and rests.
+
+    Example: melomotion analyze song.mid --json > analysis.json
+    """
+    a = _analysis(song, tempo, track)
+    if json_out:
+        import json
+
+        sys.stdout.write(json.dumps(a.to_dict(), indent=1) + "\n")
+        return
+    _print_analysis(a, rows)
+
+
+def _print_analysis(a, rows: int) -> None:
+    from rich.table import Table
+
+    out = _console()
+    tm = a.tempo_map
+    n_event_beats = sum(1 for b in a.beats if b.notes)
+    summary = Table.grid(padding=(0, 2))
+    summary.add_row("song", str(a.source))
+    summary.add_row("melody track", f"{a.track.index} '{a.track.name}' ({len(a.track.notes)} notes, "
+                    f"{len(a.score.tracks)} tracks with notes)")
+    tempo = f"{tm.bpm_at(0):.2f} bpm" + (" (set by --tempo)" if a.score.tempo_overridden else "")
+    if len(tm.changes) > 1:
+        tempo += f", {len(tm.changes) - 1} changes"
+    summary.add_row("tempo", tempo)
+    summary.add_row("ticks per beat", str(a.ticks_per_beat))
+    summary.add_row("duration", f"{a.duration_s:.2f} s")
+    summary.add_row("beats", f"{len(a.beats)} ({n_event_beats} with notes)")
+    summary.add_row("key", a.key.name if a.key else "-")
+    out.print(summary)
+
+    def limit(seq):
+        seq = list(seq)
+        return (seq if rows <= 0 else seq[:rows]), max(0, len(seq) - rows) if rows > 0 else 0
+
+    ev, more = limit(a.events)
+    t = Table(title="Time markers and timed events", title_justify="left")
+    for col in ("beat", "t (s)", "tick", "pitch", "vel", "len", "max pitch", "Pos", "Acc"):
+        t.add_column(col, justify="right")
+    for e in ev:
+        t.add_row(str(e.beat), f"{e.t:.4f}", str(e.tick), str(e.pitch), str(e.velocity),
+                  str(e.note.duration_ticks), str(e.max_pitch), f"{e.pos:.2f}", f"{e.acc:.3f}")
+    out.print(t)
+    if more:
+        out.print(f"  ... {more} more events (--rows 0 shows all)")
+
+    seg, more = limit(a.segments)
+    t = Table(title="Melodic surfaces and rests", title_justify="left")
+    for col in ("kind", "start (s)", "end (s)", "beats", "contour (pitch)", "energy"):
+        t.add_column(col, justify="right")
+    for s in seg:
+        if hasattr(s, "contour"):
+            t.add_row("surface", f"{s.start_s:.3f}", f"{s.end_s:.3f}", str(s.n_beats),
+                      " ".join(str(c.amplitude) for c in s.contour[:8])
+                      + (" ..." if len(s.contour) > 8 else ""),
+                      " ".join(f"{c.energy:.0f}" for c in s.contour[:4])
+                      + (" ..." if len(s.contour) > 4 else ""))
+        else:
+            t.add_row("rest", f"{s.start_s:.3f}", f"{s.end_s:.3f}", str(s.n_beats), "", f"{s.energy:.0f}")
+    out.print(t)
+    if more:
+        out.print(f"  ... {more} more segments")
+
+    ph, more = limit(a.boundaries.phrases)
+    t = Table(title="Phrases (LBDM boundaries)", title_justify="left")
+    for col in ("phrase", "start (s)", "end (s)", "notes", "boundary strength"):
+        t.add_column(col, justify="right")
+    for i, p in enumerate(ph):
+        strength = a.boundaries.strengths[p.last_note] if p.last_note < len(a.boundaries.strengths) else None
+        t.add_row(str(i), f"{p.start_s:.3f}", f"{p.end_s:.3f}", str(p.last_note - p.first_note + 1),
+                  "-" if strength is None else f"{strength:.2f}")
+    out.print(t)
+    if more:
+        out.print(f"  ... {more} more phrases")
+
+
+@app.command()
+def robots(
+    name: Annotated[str | None, typer.Argument(help="Show one robot (name or YAML file).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """List the built-in robots with their joints and limits.
+
+    Example: melomotion robots khr1
+    """
+    from rich.table import Table
+
+    from .robots import builtin_robots, load_robot
+
+    bots = [load_robot(name)] if name else [load_robot(n) for n in builtin_robots()]
+    if json_out:
+        import json
+
+        sys.stdout.write(json.dumps([b.model_dump(mode="json") for b in bots], indent=1) + "\n")
+        return
+    out = _console()
+    for bot in bots:
+        t = Table(title=f"{bot.name}: {bot.description}", title_justify="left")
+        for col in ("joint", "group", "home", "min", "max", "directions", "max deg/s", "dance",
+                    "controllers"):
+            t.add_column(col, justify="right" if col in ("home", "min", "max", "max deg/s") else "left")
+        for j in bot.joints:
+            ctrls = " ".join(f"{c}:{cal.channel}" + (f"@{cal.board}" if cal.board else "")
+                             for c, cal in j.controllers.items())
+            t.add_row(j.name, j.group, f"{j.home:g}", f"{j.min:.2f}", f"{j.max:.2f}", j.directions,
+                      f"{j.max_speed_dps:g}", "yes" if j.dance else "", ctrls)
+        out.print(t)
+
+
+@app.command(name="dance")
+def dance_cmd(
+    song: SongArg,
+    robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="Performance file to write.")],
+    preset: Annotated[str, typer.Option("--preset", help="Mapping preset.")] = "thesis",
+    tempo: TempoOpt = None,
+    track: TrackOpt = None,
+) -> None:
+    """Generate a dance from a song (the thesis's Free mode) and write a performance file.
+
+    Example: melomotion dance song.mid --robot al5a --tempo 120 -o perf.json
+    """
+    from ._io import check_writable
+    from .choreography import dance, get_preset
+    from .robots import load_robot
+
+    check_writable(output)
+    get_preset(preset)
+    bot = load_robot(robot)
+    perf = dance(_analysis(song, tempo, track), bot, preset=preset)
+    perf.save(output)
+    _console(stderr=True).print(f"wrote {output}: {len(perf.cues)} cues for {bot.name}, "
+                                f"{perf.duration_s:.1f} s")
+
+
+@app.command()
+def export(
+    performance: PerfArg,
+    fmt: Annotated[str, typer.Option("--format", "-f", help="csv or json.")] = "csv",
+    units: Annotated[str, typer.Option("--units", "-u", help="degrees, or a controller the robot "
+                                       "calibrates (asc16, ssc32, rcb1).")] = "degrees",
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="File to write "
+                                                "(default: standard output).")] = None,
+) -> None:
+    """Export a performance as a table: one row per cue, t then one column per joint.
+
+    Example: melomotion export perf.json --format csv --units asc16 -o perf.csv
+    """
+    from ._io import check_writable
+    from .choreography import load_performance
+    from .errors import InputError
+    from .render import write_export
+
+    if fmt not in ("csv", "json"):
+        raise InputError(None, f"--format must be csv or json, got {fmt!r}")
+    if output is not None:
+        check_writable(output)
+    text = write_export(load_performance(performance), output, fmt=fmt, units=units)
+    if output is None:
+        sys.stdout.write(text)
+
+
+@app.command()
+def plot(
+    performance: PerfArg,
+    output: Annotated[Path, typer.Option("--output", "-o", help="Image to write (.png, .svg, .pdf).")],
+    seconds: Annotated[float | None, typer.Option("--seconds", help="Plot only the first N seconds.")] = None,
+) -> None:
+    """Plot joint angles against time with the note onsets marked (thesis Fig. 5.18).
+
+    Example: melomotion plot perf.json -o perf.png
+    """
+    from ._io import check_writable
+    from .choreography import load_performance
+    from .render import plot_performance
+
+    check_writable(output)
+    plot_performance(load_performance(performance), output, t_max=seconds)
+    _console(stderr=True).print(f"wrote {output}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return (and, as a script, exit with) the exit code."""
+    import click
+
+    from .errors import MelomotionError
+
+    args = sys.argv[1:] if argv is None else argv
+    code = 0
+    try:
+        rv = app(args=args, prog_name="melomotion", standalone_mode=False)
+        code = rv if isinstance(rv, int) else 0
+    except click.exceptions.Exit as exc:
+        code = exc.exit_code
+    except click.exceptions.Abort:
+        sys.stderr.write("melomotion: aborted\n")
+        code = 130
+    except click.ClickException as exc:  # usage errors: bad option, missing argument
+        ctx = getattr(exc, "ctx", None)
+        where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+        sys.stderr.write(f"melomotion: error: {exc.format_message()}{where}\n")
+        code = 2
+    except MelomotionError as exc:
+        sys.stderr.write(f"melomotion: error: {exc}\n")
+        code = 2
+    except KeyboardInterrupt:
+        sys.stderr.write("melomotion: interrupted\n")
+        code = 130
+    except Exception as exc:  # a fault of ours: one line, traceback on request
+        if os.environ.get("MELOMOTION_DEBUG"):
+            raise
+        sys.stderr.write(f"melomotion: internal error: {type(exc).__name__}: {exc} "
+                         "(set MELOMOTION_DEBUG=1 for the traceback)\n")
+        code = 1
+    if argv is None:
+        sys.exit(code)
+    return code
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+"""Exceptions raised by melomotion.
+
+Every error a user can cause derives from :class:`MelomotionError`; the command line turns it into
+a one-line message and exit code 2. Messages name the file (when there is one) and what is wrong,
+with the allowed range and the bad value where that applies.
+"""
+
+from __future__ import annotations
+
+import os
+
+
+class MelomotionError(Exception):
+    """Root of every error melomotion raises on purpose."""
+
+
+class InputError(MelomotionError, ValueError):
+    """A file or value given to melomotion cannot be used.
+
+    Parameters
+    ----------
+    path : str or os.PathLike or None
+        The file at fault, if any.
+    problem : str
+        What is wrong with it, in a few words.
+    """
+
+    def __init__(self, path: str | os.PathLike | None, problem: str):
+        self.path = None if path is None else os.fspath(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}" if self.path else problem)
+
+
+class RobotError(InputError):
+    """A robot description is invalid or unknown."""
+
+
+class PerformanceError(InputError):
+    """A performance file or object breaks its schema or the robot's limits."""
+
+
+class OutputError(MelomotionError, OSError):
+    """An output file cannot be written."""
+
+    def __init__(self, path: str | os.PathLike, problem: str):
+        self.path = os.fspath(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")

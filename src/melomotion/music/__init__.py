@@ -1,0 +1,67 @@
+"""Reading songs into a :class:`~melomotion.music.score.Score`.
+
+=====================  ==========================================================
+:func:`read_song`      any supported song file, chosen by its content and extension
+:func:`read_midi`      Standard MIDI Files (``.mid``, ``.midi``, ``.rmi``)
+:func:`read_muse`      MusE projects (``.med``)
+:func:`write_midi`     a Score back to a type 1 MIDI file
+:func:`select_track`   the melody track
+=====================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..errors import InputError
+from .midi import read_midi, write_midi
+from .muse import read_muse
+from .score import Note, Score, TempoMap, TimeSignature, Track, select_track
+
+MIDI_SUFFIXES = (".mid", ".midi", ".smf", ".rmi", ".kar")
+MUSE_SUFFIXES = (".med",)
+
+
+def read_song(path: str | os.PathLike) -> Score:
+    """Read a song file, whatever its kind.
+
+    The kind comes from the file's first bytes (``MThd``/``RIFF`` for MIDI, ``<`` for MusE XML),
+    so a misnamed file is still read; an unknown kind is an :class:`InputError`.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise InputError(p, "file not found")
+    if p.is_dir():
+        raise InputError(p, "is a directory, expected a song file")
+    try:
+        with open(p, "rb") as f:
+            head = f.read(64)
+    except OSError as exc:
+        raise InputError(p, f"cannot read: {exc.strerror or exc}") from None
+    if not head:
+        raise InputError(p, "file is empty")
+    if head.startswith((b"MThd", b"RIFF")):
+        return read_midi(p)
+    if head.lstrip().startswith(b"<"):
+        return read_muse(p)
+    suffix = p.suffix.lower()
+    if suffix in MIDI_SUFFIXES:
+        return read_midi(p)  # reports "not a MIDI file"
+    if suffix in MUSE_SUFFIXES:
+        return read_muse(p)
+    raise InputError(p, "unknown song format (expected a MIDI file or a MusE .med project)")
+
+
+__all__ = [
+    "Note",
+    "Score",
+    "TempoMap",
+    "TimeSignature",
+    "Track",
+    "read_midi",
+    "read_muse",
+    "read_song",
+    "select_track",
+    "write_midi",
+]

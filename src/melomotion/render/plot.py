@@ -1,0 +1,84 @@
+"""Plot a performance: joint angle against time, one panel per joint group, note onsets marked
+(like thesis Fig. 5.18, in degrees with the joint limits shaded).
+
+matplotlib is imported here, inside the function, so the command line starts fast.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .._io import atomic_write
+from ..choreography.performance import Performance
+from ..errors import InputError
+
+PLOT_FORMATS = ("png", "svg", "pdf")
+
+
+def plot_performance(
+    perf: Performance,
+    path: str | os.PathLike,
+    *,
+    t_max: float | None = None,
+    title: str | None = None,
+    dpi: int = 110,
+) -> Path:
+    """Draw ``perf`` to an image file (PNG, SVG or PDF by extension), written atomically.
+
+    Parameters
+    ----------
+    t_max : float, optional
+        Show only the first ``t_max`` seconds (default: the whole performance).
+    """
+    fmt = Path(path).suffix.lstrip(".").lower()
+    if fmt not in PLOT_FORMATS:
+        raise InputError(path, f"plot format {fmt or '(none)'!r} not supported; use {', '.join(PLOT_FORMATS)}")
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    robot = perf.robot
+    moved = [j for j in robot.joints if any(j.name in c.targets for c in perf.cues)]
+    joints = moved or robot.joints
+    groups: dict[str, list] = {}
+    for j in joints:
+        groups.setdefault(j.group, []).append(j)
+    end = perf.duration_s if t_max is None else t_max
+    fig, axes = plt.subplots(
+        len(groups), 1, sharex=True, figsize=(10, 1.9 * len(groups) + 1.0), squeeze=False
+    )
+    onsets = [c.t for c in perf.cues if c.cause.get("kind") == "note" and c.t <= end]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, (group, js) in zip(axes[:, 0], groups.items(), strict=True):
+        for t in onsets:
+            ax.axvline(t, color="0.85", lw=0.6, zorder=0)
+        for k, j in enumerate(js):
+            ts, vs = [0.0], [j.home]
+            for c in perf.cues:
+                if c.t > end:
+                    break
+                if j.name in c.targets:
+                    ts.append(c.t)
+                    vs.append(c.targets[j.name])
+            color = colors[k % len(colors)]
+            ax.plot(ts, vs, "-o", ms=2.5, lw=1.0, color=color, label=j.name)
+            ax.axhspan(j.min, j.max, color=color, alpha=0.04, zorder=0)
+        ax.set_ylabel(f"{group}\n(degrees)")
+        ax.legend(loc="upper right", fontsize=8, ncol=min(len(js), 5), frameon=False)
+        ax.grid(axis="y", color="0.9", lw=0.5)
+    axes[-1, 0].set_xlabel("time (s)  -  grey lines: note onsets that cued a move")
+    axes[-1, 0].set_xlim(0, max(end, 1e-3))
+    src = Path(perf.source.get("path") or "").name or "performance"
+    fig.suptitle(title or f"{src}: {perf.mode} ({perf.preset}) on {robot.name}", fontsize=11)
+    fig.tight_layout()
+
+    def write(tmp: Path) -> None:
+        fig.savefig(tmp, format=fmt, dpi=dpi)
+
+    try:
+        return atomic_write(path, write)
+    finally:
+        plt.close(fig)
