@@ -64,35 +64,47 @@ def k545():
         velocity=84,
     )
     alberti = {
-        "C": "C4 G4 E4 G4", "G7": "D4 G4 F4 G4", "F": "C4 A4 F4 A4", "G": "B3 G4 D4 G4",
-        "Am": "C4 A4 E4 A4", "Dm": "D4 A4 F4 A4",
+        "C": "C4 G4 E4 G4",
+        "G7": "D4 G4 F4 G4",
+        "F": "C4 A4 F4 A4",
+        "G": "B3 G4 D4 G4",
+        "Am": "C4 A4 E4 A4",
+        "Dm": "D4 A4 F4 A4",
     }
-    harmony = ["C", "C", "G7", "C", "F", "C", "G7", "C",
-               "F", "F", "C", "C", "G7", "G7", "C", "C"]
+    harmony = ["C", "C", "G7", "C", "F", "C", "G7", "C", "F", "F", "C", "C", "G7", "G7", "C", "C"]
     bass = " ".join(f"{p}/8" for chord in harmony for p in alberti[chord].split())
     lh = line(bass + " G3+B3+F4/4 G3+B3+D4/4 C3+C4/2", velocity=58, legato=0.85)
     tm = TempoMap(TPB, [(0, round(60e6 / 132))])
     return build_score(
         [RawTrack("Right hand", rh, 0, False, 1, 0), RawTrack("Left hand", lh, 1, False, 2, 0)],
-        tm, time_signatures=[TimeSignature(0, 4, 4)],
+        tm,
+        time_signatures=[TimeSignature(0, 4, 4)],
     )
 
 
 def beethoven5():
     # bars of 2/4; fermata bars slow the tempo down
-    motif = ("r/8 G4!/8 G4/8 G4/8 Eb4!/2 r/8 F4!/8 F4/8 F4/8 D4!/2 D4/2 "
-             "r/8 G4/8 G4/8 G4/8 Eb4/8 Ab4!/8 Ab4/8 Ab4/8 G4/8 Eb5!/8 Eb5/8 Eb5/8 C5/2 "
-             "r/8 G4/8 G4/8 G4/8 D4/8 Ab4/8 Ab4/8 Ab4/8 G4/8 F5/8 F5/8 F5/8 D5/2 "
-             "r/8 G5!/8 G5/8 F5/8 Eb5/8 Eb5/8 D5/8 C5/8 C5/8 Bb4/8 Ab4/8 G4/2 F4/2 G4!/2")
+    motif = (
+        "r/8 G4!/8 G4/8 G4/8 Eb4!/2 r/8 F4!/8 F4/8 F4/8 D4!/2 D4/2 "
+        "r/8 G4/8 G4/8 G4/8 Eb4/8 Ab4!/8 Ab4/8 Ab4/8 G4/8 Eb5!/8 Eb5/8 Eb5/8 C5/2 "
+        "r/8 G4/8 G4/8 G4/8 D4/8 Ab4/8 Ab4/8 Ab4/8 G4/8 F5/8 F5/8 F5/8 D5/2 "
+        "r/8 G5!/8 G5/8 F5/8 Eb5/8 Eb5/8 D5/8 C5/8 C5/8 Bb4/8 Ab4/8 G4/2 F4/2 G4!/2"
+    )
     melody = line(motif, velocity=96)
     low = [(t, d, p - 12, v - 6, r) for t, d, p, v, r in line(motif, velocity=96)]
     bar = 2 * TPB
     fast, slow = round(60e6 / 200), round(60e6 / 70)
     # fermatas on bar 2 (Eb) and bars 4-5 (D): slow during them, back to tempo after
-    tm = TempoMap(TPB, [(0, fast), (1 * bar, slow), (2 * bar, fast), (3 * bar, slow), (5 * bar, fast)])
+    tm = TempoMap(
+        TPB, [(0, fast), (1 * bar, slow), (2 * bar, fast), (3 * bar, slow), (5 * bar, fast)]
+    )
     return build_score(
-        [RawTrack("Violins", melody, 0, False, 1, 48), RawTrack("Cellos and basses", low, 1, False, 2, 48)],
-        tm, time_signatures=[TimeSignature(0, 2, 4)],
+        [
+            RawTrack("Violins", melody, 0, False, 1, 48),
+            RawTrack("Cellos and basses", low, 1, False, 2, 48),
+        ],
+        tm,
+        time_signatures=[TimeSignature(0, 2, 4)],
     )
 
 

@@ -17,6 +17,8 @@ def check_writable(path: str | os.PathLike) -> Path:
     parent = p.parent if str(p.parent) else Path(".")
     if p.is_dir():
         raise OutputError(p, "is a directory, expected a file name")
+    if parent.exists() and not parent.is_dir():
+        raise OutputError(p, f"{str(parent)!r} is not a directory")
     if not parent.is_dir():
         raise OutputError(p, f"directory {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
@@ -33,11 +35,15 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
     renamed over ``path``, on any exception it is removed and the exception propagates.
     """
     p = check_writable(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+    except OSError as exc:
+        raise OutputError(p, f"cannot write here: {exc.strerror or exc}") from None
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         write(tmp_path)
+        os.chmod(tmp_path, _default_mode(p))
         os.replace(tmp_path, p)
     except OSError as exc:
         tmp_path.unlink(missing_ok=True)
@@ -46,6 +52,16 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
         tmp_path.unlink(missing_ok=True)
         raise
     return p
+
+
+def _default_mode(p: Path) -> int:
+    """The mode a plain ``open(p, "w")`` would give: keep an existing file's, else 0o666 - umask."""
+    try:
+        return p.stat().st_mode & 0o777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:

@@ -24,12 +24,33 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        sys.stdout.write(f"melomotion {__version__}\n")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Show the version.")
+    ] = False,
+) -> None:
+    """Make robots perform to music."""
+
+
 SongArg = Annotated[Path, typer.Argument(help="Song file: MIDI (.mid) or MusE project (.med).")]
 PerfArg = Annotated[Path, typer.Argument(help="Performance file written by 'melomotion dance'.")]
 TrackOpt = Annotated[
     int | None,
-    typer.Option("--track", help="Melody track, 0-based over the tracks that have notes "
-                 "(default: automatic, never a drum track)."),
+    typer.Option(
+        "--track",
+        help="Melody track, 0-based over the tracks that have notes "
+        "(default: automatic, never a drum track).",
+    ),
 ]
 TempoOpt = Annotated[
     float | None, typer.Option("--tempo", help="Play at this tempo (bpm) instead of the file's.")
@@ -57,14 +78,17 @@ def _analysis(song: Path, tempo: float | None, track: int | None):
 def _console(stderr: bool = False):
     from rich.console import Console
 
-    return Console(stderr=stderr, highlight=False, soft_wrap=False)
+    stream = sys.stderr if stderr else sys.stdout
+    # a pipe or a file gets full-width tables instead of rich's 80-column default
+    width = None if stream.isatty() else 160
+    return Console(stderr=stderr, highlight=False, soft_wrap=False, width=width)
 
 
 @app.command()
 def demo(
-    out_dir: Annotated[Path, typer.Option("--out-dir", "-d", help="Where to write the files.")] = Path(
-        "melomotion-demo"
-    ),
+    out_dir: Annotated[
+        Path, typer.Option("--out-dir", "-d", help="Where to write the files.")
+    ] = Path("melomotion-demo"),
     robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")] = "al5a",
 ) -> None:
     """Dance the bundled Mozart K. 545 opening on a robot; write a performance and a plot.
@@ -88,8 +112,10 @@ def demo(
     perf_path = perf.save(out_dir / "performance.json")
     plot_path = plot_performance(perf, out_dir / "performance.png")
     out = _console()
-    out.print(f"song         {song.name} ({perf.source['duration_s']:.1f} s, "
-              f"track {perf.source['track']} '{perf.source['track_name']}')")
+    out.print(
+        f"song         {song.name} ({perf.source['duration_s']:.1f} s, "
+        f"track {perf.source['track']} '{perf.source['track_name']}')"
+    )
     out.print(f"robot        {bot.name}, {len(perf.cues)} cues")
     out.print(f"performance  {perf_path}")
     out.print(f"plot         {plot_path}")
@@ -101,7 +127,9 @@ def analyze(
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
     track: TrackOpt = None,
     tempo: TempoOpt = None,
-    rows: Annotated[int, typer.Option("--rows", help="Table rows to show per section (0: all).")] = 12,
+    rows: Annotated[
+        int, typer.Option("--rows", help="Table rows to show per section (0: all).")
+    ] = 12,
 ) -> None:
     """Show a song's tempo, beats, time markers, timed events, phrases and rests.
 
@@ -124,8 +152,11 @@ def _print_analysis(a, rows: int) -> None:
     n_event_beats = sum(1 for b in a.beats if b.notes)
     summary = Table.grid(padding=(0, 2))
     summary.add_row("song", str(a.source))
-    summary.add_row("melody track", f"{a.track.index} '{a.track.name}' ({len(a.track.notes)} notes, "
-                    f"{len(a.score.tracks)} tracks with notes)")
+    summary.add_row(
+        "melody track",
+        f"{a.track.index} '{a.track.name}' ({len(a.track.notes)} notes, "
+        f"{len(a.score.tracks)} tracks with notes)",
+    )
     tempo = f"{tm.bpm_at(0):.2f} bpm" + (" (set by --tempo)" if a.score.tempo_overridden else "")
     if len(tm.changes) > 1:
         tempo += f", {len(tm.changes) - 1} changes"
@@ -145,8 +176,17 @@ def _print_analysis(a, rows: int) -> None:
     for col in ("beat", "t (s)", "tick", "pitch", "vel", "len", "max pitch", "Pos", "Acc"):
         t.add_column(col, justify="right")
     for e in ev:
-        t.add_row(str(e.beat), f"{e.t:.4f}", str(e.tick), str(e.pitch), str(e.velocity),
-                  str(e.note.duration_ticks), str(e.max_pitch), f"{e.pos:.2f}", f"{e.acc:.3f}")
+        t.add_row(
+            str(e.beat),
+            f"{e.t:.4f}",
+            str(e.tick),
+            str(e.pitch),
+            str(e.velocity),
+            str(e.note.duration_ticks),
+            str(e.max_pitch),
+            f"{e.pos:.2f}",
+            f"{e.acc:.3f}",
+        )
     out.print(t)
     if more:
         out.print(f"  ... {more} more events (--rows 0 shows all)")
@@ -157,13 +197,20 @@ def _print_analysis(a, rows: int) -> None:
         t.add_column(col, justify="right")
     for s in seg:
         if hasattr(s, "contour"):
-            t.add_row("surface", f"{s.start_s:.3f}", f"{s.end_s:.3f}", str(s.n_beats),
-                      " ".join(str(c.amplitude) for c in s.contour[:8])
-                      + (" ..." if len(s.contour) > 8 else ""),
-                      " ".join(f"{c.energy:.0f}" for c in s.contour[:4])
-                      + (" ..." if len(s.contour) > 4 else ""))
+            t.add_row(
+                "surface",
+                f"{s.start_s:.3f}",
+                f"{s.end_s:.3f}",
+                str(s.n_beats),
+                " ".join(str(c.amplitude) for c in s.contour[:8])
+                + (" ..." if len(s.contour) > 8 else ""),
+                " ".join(f"{c.energy:.0f}" for c in s.contour[:4])
+                + (" ..." if len(s.contour) > 4 else ""),
+            )
         else:
-            t.add_row("rest", f"{s.start_s:.3f}", f"{s.end_s:.3f}", str(s.n_beats), "", f"{s.energy:.0f}")
+            t.add_row(
+                "rest", f"{s.start_s:.3f}", f"{s.end_s:.3f}", str(s.n_beats), "", f"{s.energy:.0f}"
+            )
     out.print(t)
     if more:
         out.print(f"  ... {more} more segments")
@@ -173,9 +220,18 @@ def _print_analysis(a, rows: int) -> None:
     for col in ("phrase", "start (s)", "end (s)", "notes", "boundary strength"):
         t.add_column(col, justify="right")
     for i, p in enumerate(ph):
-        strength = a.boundaries.strengths[p.last_note] if p.last_note < len(a.boundaries.strengths) else None
-        t.add_row(str(i), f"{p.start_s:.3f}", f"{p.end_s:.3f}", str(p.last_note - p.first_note + 1),
-                  "-" if strength is None else f"{strength:.2f}")
+        strength = (
+            a.boundaries.strengths[p.last_note]
+            if p.last_note < len(a.boundaries.strengths)
+            else None
+        )
+        t.add_row(
+            str(i),
+            f"{p.start_s:.3f}",
+            f"{p.end_s:.3f}",
+            str(p.last_note - p.first_note + 1),
+            "-" if strength is None else f"{strength:.2f}",
+        )
     out.print(t)
     if more:
         out.print(f"  ... {more} more phrases")
@@ -203,14 +259,36 @@ def robots(
     out = _console()
     for bot in bots:
         t = Table(title=f"{bot.name}: {bot.description}", title_justify="left")
-        for col in ("joint", "group", "home", "min", "max", "directions", "max deg/s", "dance",
-                    "controllers"):
-            t.add_column(col, justify="right" if col in ("home", "min", "max", "max deg/s") else "left")
+        for col in (
+            "joint",
+            "group",
+            "home",
+            "min",
+            "max",
+            "directions",
+            "max deg/s",
+            "dance",
+            "controllers",
+        ):
+            t.add_column(
+                col, justify="right" if col in ("home", "min", "max", "max deg/s") else "left"
+            )
         for j in bot.joints:
-            ctrls = " ".join(f"{c}:{cal.channel}" + (f"@{cal.board}" if cal.board else "")
-                             for c, cal in j.controllers.items())
-            t.add_row(j.name, j.group, f"{j.home:g}", f"{j.min:.2f}", f"{j.max:.2f}", j.directions,
-                      f"{j.max_speed_dps:g}", "yes" if j.dance else "", ctrls)
+            ctrls = " ".join(
+                f"{c}:{cal.channel}" + (f"@{cal.board}" if cal.board else "")
+                for c, cal in j.controllers.items()
+            )
+            t.add_row(
+                j.name,
+                j.group,
+                f"{j.home:g}",
+                f"{j.min:.2f}",
+                f"{j.max:.2f}",
+                j.directions,
+                f"{j.max_speed_dps:g}",
+                "yes" if j.dance else "",
+                ctrls,
+            )
         out.print(t)
 
 
@@ -236,18 +314,27 @@ def dance_cmd(
     bot = load_robot(robot)
     perf = dance(_analysis(song, tempo, track), bot, preset=preset)
     perf.save(output)
-    _console(stderr=True).print(f"wrote {output}: {len(perf.cues)} cues for {bot.name}, "
-                                f"{perf.duration_s:.1f} s")
+    _console(stderr=True).print(
+        f"wrote {output}: {len(perf.cues)} cues for {bot.name}, {perf.duration_s:.1f} s"
+    )
 
 
 @app.command()
 def export(
     performance: PerfArg,
     fmt: Annotated[str, typer.Option("--format", "-f", help="csv or json.")] = "csv",
-    units: Annotated[str, typer.Option("--units", "-u", help="degrees, or a controller the robot "
-                                       "calibrates (asc16, ssc32, rcb1).")] = "degrees",
-    output: Annotated[Path | None, typer.Option("--output", "-o", help="File to write "
-                                                "(default: standard output).")] = None,
+    units: Annotated[
+        str,
+        typer.Option(
+            "--units",
+            "-u",
+            help="degrees, or a controller the robot calibrates (asc16, ssc32, rcb1).",
+        ),
+    ] = "degrees",
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", help="File to write (default: standard output)."),
+    ] = None,
 ) -> None:
     """Export a performance as a table: one row per cue, t then one column per joint.
 
@@ -270,8 +357,12 @@ def export(
 @app.command()
 def plot(
     performance: PerfArg,
-    output: Annotated[Path, typer.Option("--output", "-o", help="Image to write (.png, .svg, .pdf).")],
-    seconds: Annotated[float | None, typer.Option("--seconds", help="Plot only the first N seconds.")] = None,
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Image to write (.png, .svg, .pdf).")
+    ],
+    seconds: Annotated[
+        float | None, typer.Option("--seconds", help="Plot only the first N seconds.")
+    ] = None,
 ) -> None:
     """Plot joint angles against time with the note onsets marked (thesis Fig. 5.18).
 
@@ -288,21 +379,29 @@ def plot(
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return (and, as a script, exit with) the exit code."""
-    import click
+    try:  # typer >= 0.2x carries its own copy of click
+        from typer import _click as click
+    except ImportError:  # pragma: no cover - older typer uses the click package
+        import click
 
     from .errors import MelomotionError
 
+    exits = (typer.Exit, getattr(click.exceptions, "Exit", typer.Exit))
+    aborts = (typer.Abort, getattr(click.exceptions, "Abort", typer.Abort))
+    no_args = getattr(click.exceptions, "NoArgsIsHelpError", None) or typer.Exit
     args = sys.argv[1:] if argv is None else argv
     code = 0
     try:
         rv = app(args=args, prog_name="melomotion", standalone_mode=False)
         code = rv if isinstance(rv, int) else 0
-    except click.exceptions.Exit as exc:
+    except exits as exc:
         code = exc.exit_code
-    except click.exceptions.Abort:
+    except aborts:
         sys.stderr.write("melomotion: aborted\n")
         code = 130
-    except click.ClickException as exc:  # usage errors: bad option, missing argument
+    except no_args:  # bare 'melomotion': the help was shown
+        code = 0
+    except click.exceptions.ClickException as exc:  # usage errors: bad option, missing argument
         ctx = getattr(exc, "ctx", None)
         where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
         sys.stderr.write(f"melomotion: error: {exc.format_message()}{where}\n")
@@ -313,11 +412,16 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("melomotion: interrupted\n")
         code = 130
+    except BrokenPipeError:  # output piped into `head` and closed early
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep the interpreter's flush quiet
+        code = 0
     except Exception as exc:  # a fault of ours: one line, traceback on request
         if os.environ.get("MELOMOTION_DEBUG"):
             raise
-        sys.stderr.write(f"melomotion: internal error: {type(exc).__name__}: {exc} "
-                         "(set MELOMOTION_DEBUG=1 for the traceback)\n")
+        sys.stderr.write(
+            f"melomotion: internal error: {type(exc).__name__}: {exc} "
+            "(set MELOMOTION_DEBUG=1 for the traceback)\n"
+        )
         code = 1
     if argv is None:
         sys.exit(code)

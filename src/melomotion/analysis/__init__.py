@@ -78,41 +78,73 @@ class Analysis:
             "tempo": {
                 "bpm": tm.bpm_at(0),
                 "overridden": self.score.tempo_overridden is not None,
-                "changes": [{"tick": t, "bpm": 60e6 / us, "us_per_beat": us} for t, us in tm.changes],
+                "changes": [
+                    {"tick": t, "bpm": 60e6 / us, "us_per_beat": us} for t, us in tm.changes
+                ],
             },
             "key": None if self.key is None else {"name": self.key.name, "r": self.key.correlation},
-            "beats": [{"index": b.index, "tick": b.tick, "t": b.t, "notes": len(b.notes)}
-                      for b in self.beats],
+            "beats": [
+                {"index": b.index, "tick": b.tick, "t": b.t, "notes": len(b.notes)}
+                for b in self.beats
+            ],
             "markers": self.markers,
             "events": [
-                {"beat": e.beat, "t": e.t, "tick": e.tick, "pitch": e.pitch,
-                 "velocity": e.velocity, "duration_ticks": e.note.duration_ticks,
-                 "max_pitch": e.max_pitch, "pos": e.pos, "acc": e.acc, "gradient": e.gradient,
-                 "notes": e.n_notes}
+                {
+                    "beat": e.beat,
+                    "t": e.t,
+                    "tick": e.tick,
+                    "pitch": e.pitch,
+                    "velocity": e.velocity,
+                    "duration_ticks": e.note.duration_ticks,
+                    "max_pitch": e.max_pitch,
+                    "pos": e.pos,
+                    "acc": e.acc,
+                    "gradient": e.gradient,
+                    "notes": e.n_notes,
+                }
                 for e in self.events
             ],
             "surfaces": [
-                {"start_tick": s.start_tick, "end_tick": s.end_tick, "start_s": s.start_s,
-                 "end_s": s.end_s, "length_ticks": s.length_ticks, "beats": s.n_beats,
-                 "contour_amplitudes": [c.amplitude for c in s.contour],
-                 "contour_ticks": [c.tick for c in s.contour],
-                 "contour_times": [c.t for c in s.contour],
-                 "contour_energy": [c.energy for c in s.contour],
-                 "notes": sum(len(g) for g in s.notes)}
+                {
+                    "start_tick": s.start_tick,
+                    "end_tick": s.end_tick,
+                    "start_s": s.start_s,
+                    "end_s": s.end_s,
+                    "length_ticks": s.length_ticks,
+                    "beats": s.n_beats,
+                    "contour_amplitudes": [c.amplitude for c in s.contour],
+                    "contour_ticks": [c.tick for c in s.contour],
+                    "contour_times": [c.t for c in s.contour],
+                    "contour_energy": [c.energy for c in s.contour],
+                    "notes": sum(len(g) for g in s.notes),
+                }
                 for s in self.surfaces
             ],
             "rests": [
-                {"start_tick": r.start_tick, "end_tick": r.end_tick, "start_s": r.start_s,
-                 "end_s": r.end_s, "beats": r.n_beats, "energy": r.energy}
+                {
+                    "start_tick": r.start_tick,
+                    "end_tick": r.end_tick,
+                    "start_s": r.start_s,
+                    "end_s": r.end_s,
+                    "beats": r.n_beats,
+                    "energy": r.energy,
+                }
                 for r in self.rests
             ],
             "phrases": [
-                {"start_s": p.start_s, "end_s": p.end_s, "start_tick": p.start_tick,
-                 "end_tick": p.end_tick, "notes": p.last_note - p.first_note + 1}
+                {
+                    "start_s": p.start_s,
+                    "end_s": p.end_s,
+                    "start_tick": p.start_tick,
+                    "end_tick": p.end_tick,
+                    "notes": p.last_note - p.first_note + 1,
+                }
                 for p in self.boundaries.phrases
             ],
-            "lbdm": {"strengths": list(self.boundaries.strengths),
-                     "boundaries": list(self.boundaries.boundaries)},
+            "lbdm": {
+                "strengths": list(self.boundaries.strengths),
+                "boundaries": list(self.boundaries.boundaries),
+            },
         }
 
 
@@ -147,12 +179,34 @@ def analyze(
     segments = segment_rests(beats, score.tempo_map)
     key = estimate_key(n for t in score.tracks if not t.is_drum for n in t.notes)
     return Analysis(
-        score.source, tr, score, beats, events, segments, lbdm(tr.notes), key,
-        basenote, maxrange, max_acc,
+        score.source,
+        tr,
+        score,
+        beats,
+        events,
+        segments,
+        lbdm(tr.notes),
+        key,
+        basenote,
+        maxrange,
+        max_acc,
     )
 
 
 __all__ = [
-    "LBDM", "Analysis", "Beat", "Key", "Rest", "Surface", "TimedEvent", "amplitude_gradient",
-    "analyze", "beat_grid", "estimate_key", "lbdm", "segment_rests", "time_markers", "timed_events",
+    "LBDM",
+    "Analysis",
+    "Beat",
+    "Key",
+    "Rest",
+    "Surface",
+    "TimedEvent",
+    "amplitude_gradient",
+    "analyze",
+    "beat_grid",
+    "estimate_key",
+    "lbdm",
+    "segment_rests",
+    "time_markers",
+    "timed_events",
 ]

@@ -50,7 +50,12 @@ def beat_grid(notes: Sequence[Note], tempo_map: TempoMap) -> tuple[Beat, ...]:
         buckets[n.start_tick // tpb].append(n)
     t2s = tempo_map.tick_to_seconds
     return tuple(
-        Beat(i, i * tpb, t2s(i * tpb), tuple(sorted(b, key=lambda n: (n.start_tick, -n.velocity, -n.pitch))))
+        Beat(
+            i,
+            i * tpb,
+            t2s(i * tpb),
+            tuple(sorted(b, key=lambda n: (n.start_tick, -n.velocity, -n.pitch))),
+        )
         for i, b in enumerate(buckets)
     )
 

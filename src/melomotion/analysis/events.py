@@ -72,8 +72,15 @@ def timed_events(
         acc = note.duration_ticks / ticks_per_beat * max_acc
         out.append(
             TimedEvent(
-                beat.index, note.start_s, note.start_tick, note, max_pitch, pos, acc,
-                amplitude_gradient(note), len(beat.notes),
+                beat.index,
+                note.start_s,
+                note.start_tick,
+                note,
+                max_pitch,
+                pos,
+                acc,
+                amplitude_gradient(note),
+                len(beat.notes),
             )
         )
     return tuple(out)

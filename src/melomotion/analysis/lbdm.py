@@ -90,12 +90,12 @@ def lbdm(notes: Sequence[Note], *, threshold: float = THRESHOLD, weights=WEIGHTS
             else ()
         )
         return LBDM(tuple(line), (), (), phrases)
-    pitch = [abs(b.pitch - a.pitch) for a, b in zip(line, line[1:])]
-    ioi = [b.start_s - a.start_s for a, b in zip(line, line[1:])]
-    rest = [max(0.0, b.start_s - a.end_s) for a, b in zip(line, line[1:])]
+    pitch = [abs(b.pitch - a.pitch) for a, b in zip(line, line[1:], strict=False)]
+    ioi = [b.start_s - a.start_s for a, b in zip(line, line[1:], strict=False)]
+    rest = [max(0.0, b.start_s - a.end_s) for a, b in zip(line, line[1:], strict=False)]
     sp, si, sr = _strength(pitch), _strength(ioi), _strength(rest)
     wp, wi, wr = weights
-    strengths = [wp * a + wi * b + wr * c for a, b, c in zip(sp, si, sr)]
+    strengths = [wp * a + wi * b + wr * c for a, b, c in zip(sp, si, sr, strict=True)]
     n = len(strengths)
     bounds = []
     for k, v in enumerate(strengths):

@@ -12,7 +12,8 @@ A *rest* is a beat in which no note starts and none sounds. Consecutive rest bea
 - ``notes`` grouped by beat.
 
 A rest records start, end (the start of the next surface), its length in beats, and its energy: the
-last contour energy of the surface before it (0 at the start), which is what Fig. 5.15 shows (its text
+last contour energy of the surface before it (0 at the start), which is what Fig. 5.15 shows
+(its text
 says "note-off velocity", its data does not).
 """
 
@@ -100,8 +101,14 @@ def segment_rests(beats: Sequence[Beat], tempo_map: TempoMap) -> tuple[Surface |
             end_tick = max(n.end_tick for b in group for n in b.notes)
             out.append(
                 Surface(
-                    start_tick, end_tick, t2s(start_tick), t2s(end_tick), i, j - i,
-                    tuple(contour), tuple(b.notes for b in group),
+                    start_tick,
+                    end_tick,
+                    t2s(start_tick),
+                    t2s(end_tick),
+                    i,
+                    j - i,
+                    tuple(contour),
+                    tuple(b.notes for b in group),
                 )
             )
             last_energy = contour[-1].energy

@@ -10,5 +10,12 @@ from .dance import dance
 from .performance import Cue, Performance, load_performance, performance_from_dict
 from .presets import PRESETS, get_preset
 
-__all__ = ["PRESETS", "Cue", "Performance", "dance", "get_preset", "load_performance",
-           "performance_from_dict"]
+__all__ = [
+    "PRESETS",
+    "Cue",
+    "Performance",
+    "dance",
+    "get_preset",
+    "load_performance",
+    "performance_from_dict",
+]

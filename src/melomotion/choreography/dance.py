@@ -3,7 +3,8 @@
 Each timed event becomes one cue at its time marker. Its displacement ``Pos`` moves every joint the
 robot file marks for dance (``dance: true``) away from home in the joint's allowed direction
 (thesis Table 5.3): ``negative`` joints subtract, ``positive`` joints add, ``both`` joints alternate
-(the first event adds). Targets are clamped to the joint limits; the event's ``Acc`` becomes the cue's
+(the first event adds). Targets are clamped to the joint limits; the event's ``Acc`` becomes the
+cue's
 acceleration.
 
 Example: the first event of the thesis's Fig. 5.3 snippet at 120 bpm (Pos 1357.58, Acc 44.375) on
@@ -48,9 +49,7 @@ def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Perfor
     for i, ev in enumerate(analysis.events):
         both = p.first_sign if i % 2 == 0 else -p.first_sign
         pos = ev.pos * scale
-        targets = {
-            j.name: j.clamp(j.home + _SIGN.get(j.directions, both) * pos) for j in joints
-        }
+        targets = {j.name: j.clamp(j.home + _SIGN.get(j.directions, both) * pos) for j in joints}
         n = ev.note
         cues.append(
             Cue(
@@ -58,9 +57,14 @@ def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Perfor
                 targets=targets,
                 acceleration=ev.acc,
                 cause={
-                    "kind": "note", "beat": ev.beat, "tick": n.start_tick, "pitch": n.pitch,
-                    "velocity": n.velocity, "duration_ticks": n.duration_ticks,
-                    "pos": ev.pos, "rule": "thesis free mode: one event per beat",
+                    "kind": "note",
+                    "beat": ev.beat,
+                    "tick": n.start_tick,
+                    "pitch": n.pitch,
+                    "velocity": n.velocity,
+                    "duration_ticks": n.duration_ticks,
+                    "pos": ev.pos,
+                    "rule": "thesis free mode: one event per beat",
                 },
             )
         )
@@ -70,8 +74,12 @@ def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Perfor
         preset=p.name,
         cues=tuple(cues),
         source=source_info(analysis),
-        parameters={**p.to_dict(), "basenote": analysis.basenote, "maxrange": analysis.maxrange,
-                    "max_acc": analysis.max_acc},
+        parameters={
+            **p.to_dict(),
+            "basenote": analysis.basenote,
+            "maxrange": analysis.maxrange,
+            "max_acc": analysis.max_acc,
+        },
     )
 
 

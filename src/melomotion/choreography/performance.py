@@ -114,24 +114,33 @@ def check_cues(robot: Robot, cues: tuple[Cue, ...], source: str | None = None) -
         if not isinstance(cue.t, int | float) or not math.isfinite(cue.t) or cue.t < 0:
             raise PerformanceError(source, f"cue {i}: time {cue.t!r} must be a finite number >= 0")
         if cue.t < last:
-            raise PerformanceError(source, f"cue {i}: time {cue.t:g} s comes before the previous cue ({last:g} s)")
+            raise PerformanceError(
+                source, f"cue {i}: time {cue.t:g} s comes before the previous cue ({last:g} s)"
+            )
         last = cue.t
         for name, value in cue.targets.items():
             lim = limits.get(name)
             if lim is None:
-                raise PerformanceError(source, f"cue {i}: robot {robot.name!r} has no joint {name!r}")
+                raise PerformanceError(
+                    source, f"cue {i}: robot {robot.name!r} has no joint {name!r}"
+                )
             if not isinstance(value, int | float) or not math.isfinite(value):
-                raise PerformanceError(source, f"cue {i}: target {name}={value!r} is not a finite number")
+                raise PerformanceError(
+                    source, f"cue {i}: target {name}={value!r} is not a finite number"
+                )
             if not lim[0] - 1e-9 <= value <= lim[1] + 1e-9:
                 raise PerformanceError(
                     source,
-                    f"cue {i} at {cue.t:g} s: {name} target {value:g} degrees is outside its limits "
+                    f"cue {i} at {cue.t:g} s: {name} target {value:g} degrees is outside its "
+                    "limits "
                     f"{lim[0]:g}..{lim[1]:g}",
                 )
         for key in ("acceleration", "speed", "duration"):
             v = getattr(cue, key)
             if v is not None and (not isinstance(v, int | float) or not math.isfinite(v) or v < 0):
-                raise PerformanceError(source, f"cue {i}: {key} {v!r} must be a number >= 0 or null")
+                raise PerformanceError(
+                    source, f"cue {i}: {key} {v!r} must be a number >= 0 or null"
+                )
 
 
 def performance_from_dict(data: Any, source: str | None = None) -> Performance:
@@ -139,13 +148,22 @@ def performance_from_dict(data: Any, source: str | None = None) -> Performance:
     if not isinstance(data, dict):
         raise PerformanceError(source, "not a melomotion performance (expected a JSON object)")
     if data.get("format") != FORMAT:
-        raise PerformanceError(source, f"not a melomotion performance (format is {data.get('format')!r})")
+        raise PerformanceError(
+            source, f"not a melomotion performance (format is {data.get('format')!r})"
+        )
     if data.get("version") != VERSION:
         raise PerformanceError(
-            source, f"performance version {data.get('version')!r} is not supported (expected {VERSION})"
+            source,
+            f"performance version {data.get('version')!r} is not supported (expected {VERSION})",
         )
-    for key, kind in (("robot", str), ("mode", str), ("preset", str), ("cues", list),
-                      ("joints", list), ("robot_model", dict)):
+    for key, kind in (
+        ("robot", str),
+        ("mode", str),
+        ("preset", str),
+        ("cues", list),
+        ("joints", list),
+        ("robot_model", dict),
+    ):
         if not isinstance(data.get(key), kind):
             raise PerformanceError(source, f"field {key!r} is missing or not a {kind.__name__}")
     try:
@@ -153,7 +171,9 @@ def performance_from_dict(data: Any, source: str | None = None) -> Performance:
     except RobotError as exc:
         raise PerformanceError(source, f"robot_model: {exc.problem}") from None
     if robot.name != data["robot"]:
-        raise PerformanceError(source, f"robot {data['robot']!r} does not match robot_model {robot.name!r}")
+        raise PerformanceError(
+            source, f"robot {data['robot']!r} does not match robot_model {robot.name!r}"
+        )
     if data["joints"] != robot.joint_names:
         raise PerformanceError(source, "field 'joints' does not match the robot's joints")
     cues = []
@@ -166,8 +186,16 @@ def performance_from_dict(data: Any, source: str | None = None) -> Performance:
         cause = c.get("cause") or {}
         if not isinstance(cause, dict):
             raise PerformanceError(source, f"cue {i}: 'cause' must be an object")
-        cues.append(Cue(c["t"], dict(c["targets"]), c.get("acceleration"), c.get("speed"),
-                        c.get("duration"), dict(cause)))
+        cues.append(
+            Cue(
+                c["t"],
+                dict(c["targets"]),
+                c.get("acceleration"),
+                c.get("speed"),
+                c.get("duration"),
+                dict(cause),
+            )
+        )
     cues_t = tuple(cues)
     check_cues(robot, cues_t, source)
     source_info = data.get("source") or {}

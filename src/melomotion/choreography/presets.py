@@ -31,4 +31,6 @@ def get_preset(name: str) -> ThesisPreset:
     try:
         return PRESETS[name]
     except KeyError:
-        raise InputError(None, f"unknown preset {name!r}; available: {', '.join(PRESETS)}") from None
+        raise InputError(
+            None, f"unknown preset {name!r}; available: {', '.join(PRESETS)}"
+        ) from None

@@ -294,11 +294,20 @@ def write_midi(score: Score, path: str | os.PathLike) -> Path:
 
     mid = mido.MidiFile(type=1, ticks_per_beat=score.ticks_per_beat)
     meta = mido.MidiTrack()
-    events = [(t, 0, mido.MetaMessage("set_tempo", tempo=round(us), time=0))
-              for t, us in score.tempo_map.changes]
+    events = [
+        (t, 0, mido.MetaMessage("set_tempo", tempo=round(us), time=0))
+        for t, us in score.tempo_map.changes
+    ]
     for ts in score.time_signatures:
-        events.append((ts.tick, 1, mido.MetaMessage(
-            "time_signature", numerator=ts.numerator, denominator=ts.denominator, time=0)))
+        events.append(
+            (
+                ts.tick,
+                1,
+                mido.MetaMessage(
+                    "time_signature", numerator=ts.numerator, denominator=ts.denominator, time=0
+                ),
+            )
+        )
     _append_delta(meta, events)
     mid.tracks.append(meta)
     for tr in score.tracks:
@@ -311,10 +320,22 @@ def write_midi(score: Score, path: str | os.PathLike) -> Path:
             ev.append((0, 0, mido.Message("program_change", channel=ch, program=tr.program)))
         for nt in tr.notes:
             # note-offs sort before note-ons at the same tick, so repeated notes stay apart
-            ev.append((nt.end_tick, 1 if nt.duration_ticks else 3, mido.Message(
-                "note_off", channel=ch, note=nt.pitch, velocity=nt.release_velocity)))
-            ev.append((nt.start_tick, 2, mido.Message(
-                "note_on", channel=ch, note=nt.pitch, velocity=nt.velocity)))
+            ev.append(
+                (
+                    nt.end_tick,
+                    1 if nt.duration_ticks else 3,
+                    mido.Message(
+                        "note_off", channel=ch, note=nt.pitch, velocity=nt.release_velocity
+                    ),
+                )
+            )
+            ev.append(
+                (
+                    nt.start_tick,
+                    2,
+                    mido.Message("note_on", channel=ch, note=nt.pitch, velocity=nt.velocity),
+                )
+            )
         _append_delta(track, ev)
         mid.tracks.append(track)
     return atomic_write(path, lambda tmp: mid.save(tmp))

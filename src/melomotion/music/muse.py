@@ -49,7 +49,8 @@ def read_muse(path: str | os.PathLike) -> Score:
     Raises
     ------
     InputError
-        If the file is missing, empty, not well-formed XML, not a MusE project, has a tempo of 0 or a
+        If the file is missing, empty, not well-formed XML, not a MusE project, has a tempo of 0
+        or a
         malformed event, or has no notes.
     """
     p = Path(path)

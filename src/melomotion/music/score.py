@@ -84,11 +84,15 @@ class TempoMap:
 
     def __init__(self, ticks_per_beat: int, changes: Iterable[tuple[int, int]] = ()):
         if not isinstance(ticks_per_beat, int) or ticks_per_beat <= 0:
-            raise InputError(None, f"ticks per beat must be a positive integer, got {ticks_per_beat!r}")
+            raise InputError(
+                None, f"ticks per beat must be a positive integer, got {ticks_per_beat!r}"
+            )
         merged: dict[int, int] = {}
         for tick, tempo in sorted(changes, key=lambda c: c[0]):
             if tempo <= 0 or not math.isfinite(tempo):
-                raise InputError(None, f"tempo must be positive, got {tempo} us per beat at tick {tick}")
+                raise InputError(
+                    None, f"tempo must be positive, got {tempo} us per beat at tick {tick}"
+                )
             if tick < 0:
                 raise InputError(None, f"tempo change at negative tick {tick}")
             merged[int(tick)] = tempo
@@ -252,11 +256,11 @@ def build_score(
             s = t2s(start)
             notes.append(Note(start, dur, pitch, vel, rel, idx, ch, s, t2s(start + dur) - s))
         tracks.append(
-            Track(idx, raw.name, tuple(notes), raw.channel, raw.is_drum, raw.source_index, raw.program)
+            Track(
+                idx, raw.name, tuple(notes), raw.channel, raw.is_drum, raw.source_index, raw.program
+            )
         )
-    return Score(
-        tuple(tracks), tempo_map, tempo_map.ticks_per_beat, tuple(time_signatures), source
-    )
+    return Score(tuple(tracks), tempo_map, tempo_map.ticks_per_beat, tuple(time_signatures), source)
 
 
 def select_track(score: Score, track: int | None = None) -> Track:

@@ -3,7 +3,8 @@
 A cue moves only some joints; the others keep their last target (home before the first cue), so
 each row is the robot's whole commanded pose at that cue. Units: ``degrees``, or the name of a
 controller the robot file calibrates (``asc16``, ``ssc32``, ``rcb1``, ...), converted with each
-joint's calibration (``units = zero + degrees * per_degree``), so the thesis's ASC16 counts come back.
+joint's calibration (``units = zero + degrees * per_degree``), so the thesis's ASC16 counts come
+back.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def export_rows(perf: Performance, units: str = "degrees") -> tuple[list[str], l
 def write_export(
     perf: Performance, path: str | os.PathLike | None, *, fmt: str = "csv", units: str = "degrees"
 ) -> str:
-    """Write the export table to ``path`` (atomically), or return it as text when ``path`` is None."""
+    """Write the export table to ``path`` (atomically); return its text either way."""
     header, rows = export_rows(perf, units)
     if fmt == "csv":
         buf = io.StringIO()
@@ -61,9 +62,13 @@ def write_export(
             w.writerow([_fmt(v) for v in r])
         text = buf.getvalue()
     elif fmt == "json":
-        text = json.dumps(
-            {"robot": perf.robot.name, "units": units, "columns": header, "rows": rows}, indent=1
-        ) + "\n"
+        text = (
+            json.dumps(
+                {"robot": perf.robot.name, "units": units, "columns": header, "rows": rows},
+                indent=1,
+            )
+            + "\n"
+        )
     else:
         raise InputError(None, f"unknown export format {fmt!r}; use csv or json")
     if path is not None:

@@ -33,7 +33,9 @@ def plot_performance(
     """
     fmt = Path(path).suffix.lstrip(".").lower()
     if fmt not in PLOT_FORMATS:
-        raise InputError(path, f"plot format {fmt or '(none)'!r} not supported; use {', '.join(PLOT_FORMATS)}")
+        raise InputError(
+            path, f"plot format {fmt or '(none)'!r} not supported; use {', '.join(PLOT_FORMATS)}"
+        )
     os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib
 

@@ -45,11 +45,19 @@ def load_robot(name_or_path: str | os.PathLike) -> Robot:
         if s in builtin_robots():
             return _builtin(s)
         raise RobotError(
-            None, f"unknown robot {s!r}; built-in robots: {', '.join(builtin_robots())} "
-            "(or pass a robot YAML file)"
+            None,
+            f"unknown robot {s!r}; built-in robots: {', '.join(builtin_robots())} "
+            "(or pass a robot YAML file)",
         )
     return load_robot_file(s)
 
 
-__all__ = ["Calibration", "Joint", "Robot", "builtin_robots", "load_robot", "load_robot_file",
-           "robot_from_dict"]
+__all__ = [
+    "Calibration",
+    "Joint",
+    "Robot",
+    "builtin_robots",
+    "load_robot",
+    "load_robot_file",
+    "robot_from_dict",
+]

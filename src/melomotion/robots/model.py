@@ -102,7 +102,9 @@ class Joint(BaseModel):
             if not math.isfinite(getattr(self, field)):
                 raise ValueError(f"joint {self.name}: {field} must be finite")
         if not self.min < self.max:
-            raise ValueError(f"joint {self.name}: min ({self.min:g}) must be below max ({self.max:g})")
+            raise ValueError(
+                f"joint {self.name}: min ({self.min:g}) must be below max ({self.max:g})"
+            )
         if not self.min <= self.home <= self.max:
             raise ValueError(
                 f"joint {self.name}: home {self.home:g} is outside its limits "
@@ -189,7 +191,9 @@ class Robot(BaseModel):
         """Degrees -> a controller's units, through the joint's calibration."""
         cal = self.joint(name).controllers.get(controller)
         if cal is None:
-            raise RobotError(None, f"joint {name!r} of robot {self.name!r} has no {controller} calibration")
+            raise RobotError(
+                None, f"joint {name!r} of robot {self.name!r} has no {controller} calibration"
+            )
         return cal.to_units(degrees)
 
 
@@ -238,8 +242,8 @@ def robot_from_dict(data: Any, source: str | os.PathLike | None = None) -> Robot
         return Robot.model_validate(_preconvert(data))
     except ValidationError as exc:
         err = exc.errors()[0]
-        loc = _location(data, err.get("loc", ()))
         msg = err.get("msg", "invalid").removeprefix("Value error, ")
+        loc = "" if msg.startswith("joint ") else _location(data, err.get("loc", ()))
         more = f" (and {exc.error_count() - 1} more problems)" if exc.error_count() > 1 else ""
         raise RobotError(source, f"invalid robot file: {loc}{msg}{more}") from None
     except ValueError as exc:
@@ -256,7 +260,7 @@ def _location(data: Any, loc: tuple) -> str:
             parts.append(f"joint {name}" if name else f"[{item}]")
         else:
             node = node.get(item) if isinstance(node, dict) else None
-            if item != "joints":
+            if item != "joints" or item == loc[-1]:
                 parts.append(str(item))
     return (" ".join(parts) + ": ") if parts else ""
 

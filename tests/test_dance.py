@@ -1,0 +1,132 @@
+import json
+import math
+
+import pytest
+from conftest import THESIS_MED
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from melomotion.analysis import analyze
+from melomotion.choreography import Cue, Performance, dance, load_performance, performance_from_dict
+from melomotion.errors import PerformanceError
+from melomotion.music import read_song
+from melomotion.music.score import RawTrack, TempoMap, build_score
+from melomotion.robots import builtin_robots, load_robot
+
+ROBOTS = {name: load_robot(name) for name in builtin_robots()}
+
+
+@pytest.mark.parametrize("source", ["med", "mid"])
+def test_first_cue_on_al5a_in_asc16_counts(source, thesis_mid):
+    path = THESIS_MED if source == "med" else thesis_mid
+    perf = dance(analyze(read_song(path).with_tempo(120)), ROBOTS["al5a"])
+    cue = perf.cues[0]
+    assert cue.t == pytest.approx(1.9948, abs=5e-5)
+    counts = {j: perf.robot.to_units("asc16", j, v) for j, v in cue.targets.items()}
+    assert counts == pytest.approx(
+        {"base": 2660, "shoulder": 1202.42, "elbow": 1202.42, "head": 2660}, abs=0.005
+    )
+    assert cue.acceleration == pytest.approx(44.375)
+    assert cue.cause == {**cue.cause, "kind": "note", "tick": 1532, "pitch": 92, "velocity": 110}
+    # both-direction joints alternate: the second event subtracts and hits the 1000-count clamp
+    second = {j: perf.robot.to_units("asc16", j, v) for j, v in perf.cues[1].targets.items()}
+    assert second["base"] == pytest.approx(1000) and second["head"] == pytest.approx(1000)
+
+
+def test_khr1_dance_moves_only_dance_joints_in_allowed_directions(thesis_mid):
+    bot = ROBOTS["khr1"]
+    perf = dance(analyze(read_song(thesis_mid)), bot)
+    dancers = {j.name for j in bot.dance_joints}
+    for i, cue in enumerate(perf.cues):
+        assert set(cue.targets) == dancers
+        for name, v in cue.targets.items():
+            j = bot.joint(name)
+            if j.directions == "positive":
+                assert v >= j.home
+            elif j.directions == "negative":
+                assert v <= j.home
+            else:
+                assert (v >= j.home) if i % 2 == 0 else (v <= j.home)
+
+
+scores = st.builds(
+    lambda notes, tpb, tempos: build_score(
+        [RawTrack("m", notes, 0, False, 0)], TempoMap(tpb, [(0, 500_000), *tempos])
+    ),
+    st.lists(
+        st.tuples(
+            st.integers(0, 20_000),
+            st.integers(0, 3000),
+            st.integers(0, 127),
+            st.integers(1, 127),
+            st.integers(0, 127),
+        ),
+        min_size=1,
+        max_size=60,
+    ),
+    st.sampled_from([96, 120, 384, 480, 960]),
+    st.lists(st.tuples(st.integers(0, 20_000), st.integers(150_000, 3_000_000)), max_size=4),
+)
+
+
+@settings(max_examples=80, deadline=None)
+@given(score=scores, robot=st.sampled_from(sorted(ROBOTS)))
+def test_dance_properties(score, robot, tmp_path_factory):
+    bot = ROBOTS[robot]
+    perf = dance(analyze(score), bot)
+    notes = score.tracks[0].notes
+    beats_with_notes = sorted({n.start_tick // score.ticks_per_beat for n in notes})
+    # one cue per beat that has notes, in time order, at that beat's earliest onset
+    assert [c.cause["beat"] for c in perf.cues] == beats_with_notes
+    times = [c.t for c in perf.cues]
+    assert times == sorted(times)
+    for cue in perf.cues:
+        for name, v in cue.targets.items():
+            j = bot.joint(name)
+            assert j.min <= v <= j.max and math.isfinite(v)
+    # file round trip is exact
+    path = tmp_path_factory.mktemp("perf") / "p.json"
+    perf.save(path)
+    again = load_performance(path)
+    assert again.to_dict() == perf.to_dict()
+    assert again.cues == perf.cues
+
+
+def _perf_dict():
+    perf = dance(analyze(read_song(THESIS_MED)), ROBOTS["al5a"])
+    return json.loads(perf.to_json())
+
+
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda d: d.update(format="other"), "not a melomotion performance"),
+        (lambda d: d.update(version=99), "version 99 is not supported"),
+        (
+            lambda d: d["cues"][0]["targets"].update(base=90.0),
+            "base target 90 degrees is outside its limits",
+        ),
+        (lambda d: d["cues"][0]["targets"].update(wing=1.0), "has no joint 'wing'"),
+        (lambda d: d["cues"][1].update(t=0.1), "comes before the previous cue"),
+        (lambda d: d["cues"][0].update(t=-1), "must be a finite number >= 0"),
+        (lambda d: d["cues"][0].update(acceleration="fast"), "acceleration"),
+        (lambda d: d.pop("cues"), "'cues' is missing"),
+        (lambda d: d.update(robot="khr1"), "does not match robot_model"),
+        (lambda d: d["robot_model"]["joints"][0].update(min=50), "robot_model"),
+    ],
+)
+def test_performance_schema_is_checked_on_load(mutate, message):
+    d = _perf_dict()
+    mutate(d)
+    with pytest.raises(PerformanceError, match=message):
+        performance_from_dict(d, "p.json")
+
+
+def test_performance_constructor_is_the_safety_gate():
+    bot = ROBOTS["al5a"]
+    with pytest.raises(PerformanceError, match="outside its limits"):
+        Performance(bot, "dance", "thesis", (Cue(0.0, {"shoulder": 10.0}),))
+    ok = Performance(
+        bot, "dance", "thesis", (Cue(0.0, {"shoulder": bot.joint("shoulder").clamp(10.0)}),)
+    )
+    assert ok.cues[0].targets["shoulder"] == bot.joint("shoulder").max

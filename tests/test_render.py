@@ -1,0 +1,52 @@
+import csv
+import io
+
+import pytest
+from conftest import THESIS_MED
+
+from melomotion.analysis import analyze
+from melomotion.choreography import Cue, Performance, dance
+from melomotion.errors import InputError
+from melomotion.music import read_song
+from melomotion.render import export_rows, plot_performance, write_export
+from melomotion.robots import load_robot
+
+
+@pytest.fixture
+def perf():
+    return dance(analyze(read_song(THESIS_MED)), load_robot("al5a"))
+
+
+def test_export_asc16_reproduces_thesis_counts(perf):
+    header, rows = export_rows(perf, "asc16")
+    assert header == ["t", "base", "shoulder", "elbow", "head"]
+    assert rows[0][1:] == pytest.approx([2660, 1202.4242, 1202.4242, 2660], abs=1e-4)
+    assert len(rows) == len(perf.cues)
+
+
+def test_export_holds_joints_a_cue_does_not_move():
+    bot = load_robot("al5a")
+    p = Performance(bot, "dance", "thesis", (Cue(0.5, {"base": 10.0}), Cue(1.0, {"head": -5.0})))
+    header, rows = export_rows(p)
+    assert rows == [[0.5, 10.0, 0.0, 0.0, 0.0], [1.0, 10.0, 0.0, 0.0, -5.0]]
+    text = write_export(p, None, fmt="csv", units="ssc32")
+    table = list(csv.reader(io.StringIO(text)))
+    assert table[1] == ["0.5", f"{1500 + 10 * 2000 / 180:.6f}", "1500", "1500", "1500"]
+
+
+def test_export_unknown_units(perf):
+    with pytest.raises(
+        InputError,
+        match="no rcb1 calibration for joint 'base'; units available: degrees, asc16, ssc32",
+    ):
+        export_rows(perf, "rcb1")
+
+
+def test_plot_writes_a_picture(perf, tmp_path):
+    out = plot_performance(perf, tmp_path / "p.png")
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    svg = plot_performance(perf, tmp_path / "p.svg", t_max=3.0).read_text()
+    assert "<svg" in svg and "base" in svg
+    with pytest.raises(InputError, match="plot format 'txt' not supported"):
+        plot_performance(perf, tmp_path / "p.txt")
