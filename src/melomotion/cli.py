@@ -320,6 +320,168 @@ def dance_cmd(
 
 
 @app.command()
+def gestures(
+    robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")] = "khr1",
+    library: Annotated[
+        Path | None,
+        typer.Option(
+            "--library", "-l", help="Gesture library file (default: the robot's built-in library)."
+        ),
+    ] = None,
+) -> None:
+    """List a robot's gestures with their category and stroke count.
+
+    Example: melomotion gestures --robot al5a
+    """
+    from rich.table import Table
+
+    from .gestures import collisions, load_library
+    from .robots import load_robot
+
+    bot = load_robot(robot)
+    lib = load_library(library, bot)
+    t = Table(title=f"Gestures for {bot.name} ({lib.source or 'built in'})", title_justify="left")
+    for col in ("gesture", "category", "strokes", "holds", "joints", "description"):
+        t.add_column(col)
+    for g in lib.gestures.values():
+        holds = sum(1 for s in g.strokes if s.is_hold)
+        bad = sorted({c for p in g.poses(bot.home) for c in collisions(bot, p)})
+        desc = g.description + (f" [collision: {'; '.join(bad)}]" if bad else "")
+        t.add_row(
+            g.name,
+            g.category,
+            str(g.n_strokes),
+            str(holds) if holds else "",
+            str(len(g.joints)),
+            desc,
+        )
+    _console().print(t)
+
+
+@app.command(name="scenario")
+def scenario_cmd(
+    scenario_file: Annotated[Path, typer.Argument(help="Scenario YAML file.")],
+    song: Annotated[
+        Path | None,
+        typer.Argument(
+            help="Song whose timing and dynamics drive the "
+            "scene (omit for the evenly spaced baseline)."
+        ),
+    ] = None,
+    robot: Annotated[
+        str | None,
+        typer.Option(
+            "--robot", "-r", help="Robot name or YAML file (default: the scenario's robot)."
+        ),
+    ] = None,
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Performance file to write.")
+    ] = Path("scenario.json"),
+    factor: Annotated[
+        float, typer.Option("--factor", help="Weight of the music's displacement.")
+    ] = 0.1,
+    spacing: Annotated[
+        float, typer.Option("--spacing", help="Seconds between strokes without a song.")
+    ] = 0.5,
+    blend: Annotated[
+        str, typer.Option("--blend", help="Transitions between gestures: none or sigmoid.")
+    ] = "none",
+    overlap: Annotated[
+        float, typer.Option("--overlap", help="Seconds the blend starts before a recovery.")
+    ] = 0.25,
+    library: Annotated[
+        Path | None, typer.Option("--library", "-l", help="Gesture library file.")
+    ] = None,
+    tempo: TempoOpt = None,
+    track: TrackOpt = None,
+) -> None:
+    """Perform a scenario of gestures with a song's timing and dynamics (thesis Scenario mode).
+
+    Example: melomotion scenario examples/scenarios/khr1_thesis.yaml song.mid -r khr1 -o perf.json
+    Without SONG: the mechanical baseline, every stroke --spacing seconds apart.
+    """
+    from ._io import check_writable
+    from .choreography import scenario
+    from .errors import InputError
+    from .gestures import expand, load_scenario
+    from .gestures.scenario import scenario_library
+    from .robots import load_robot
+
+    check_writable(output)
+    sc = load_scenario(scenario_file)
+    name = robot or sc.robot
+    if not name:
+        raise InputError(scenario_file, "names no robot; pass --robot")
+    bot = load_robot(name)
+    uses = expand(sc, scenario_library(sc, bot, library), bot)
+    analysis = _analysis(song, tempo, track) if song is not None else None
+    perf = scenario(
+        uses,
+        bot,
+        analysis,
+        factor=factor,
+        spacing=spacing,
+        blend=blend,
+        overlap=overlap,
+        scenario_source=str(scenario_file),
+    )
+    perf.save(output)
+    _console(stderr=True).print(
+        f"wrote {output}: {len(uses)} gestures, {len(perf.cues)} cues for "
+        f"{bot.name}, {perf.duration_s:.1f} s"
+    )
+
+
+@app.command()
+def improvise(
+    song: SongArg,
+    robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")] = "khr1",
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Performance file to write.")
+    ] = Path("improvise.json"),
+    library: Annotated[
+        Path | None, typer.Option("--library", "-l", help="Gesture library file.")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the gesture choice.")] = 0,
+    factor: Annotated[
+        float, typer.Option("--factor", help="Weight of the music's displacement.")
+    ] = 0.1,
+    blend: Annotated[str, typer.Option("--blend", help="none or sigmoid.")] = "none",
+    overlap: Annotated[
+        float, typer.Option("--overlap", help="Seconds the blend starts early.")
+    ] = 0.25,
+    tempo: TempoOpt = None,
+    track: TrackOpt = None,
+) -> None:
+    """Let the robot choose gestures from the melody (thesis Gesture mode).
+
+    Example: melomotion improvise song.mid --robot khr1 --seed 3 -o perf.json
+    """
+    from ._io import check_writable
+    from .choreography import improvise as improvise_fn
+    from .gestures import load_library
+    from .robots import load_robot
+
+    check_writable(output)
+    bot = load_robot(robot)
+    lib = load_library(library, bot)
+    perf = improvise_fn(
+        _analysis(song, tempo, track),
+        bot,
+        lib,
+        seed=seed,
+        factor=factor,
+        blend=blend,
+        overlap=overlap,
+    )
+    perf.save(output)
+    _console(stderr=True).print(
+        f"wrote {output}: {len(perf.parameters['gestures'])} gestures, "
+        f"{len(perf.cues)} cues for {bot.name}"
+    )
+
+
+@app.command()
 def export(
     performance: PerfArg,
     fmt: Annotated[str, typer.Option("--format", "-f", help="csv or json.")] = "csv",

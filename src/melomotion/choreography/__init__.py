@@ -1,14 +1,18 @@
-"""Choreography: from an Analysis and a Robot to a Performance.
+"""Choreography: from an Analysis, a Robot (and gestures) to a Performance.
 
 =======================  ==========================================================
 :func:`dance`            dance mode (the thesis's Free mode)
+:func:`scenario`         scenario mode: a directed scene timed by the music (or evenly spaced)
+:func:`improvise`        gesture mode: gestures chosen from the melody
 :class:`Performance`     the central artefact; :func:`load_performance` reads a file
 =======================  ==========================================================
 """
 
 from .dance import dance
+from .improvise import improvise
 from .performance import Cue, Performance, load_performance, performance_from_dict
 from .presets import PRESETS, get_preset
+from .scenario import scenario
 
 __all__ = [
     "PRESETS",
@@ -16,6 +20,8 @@ __all__ = [
     "Performance",
     "dance",
     "get_preset",
+    "improvise",
     "load_performance",
     "performance_from_dict",
+    "scenario",
 ]

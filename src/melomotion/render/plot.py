@@ -1,5 +1,6 @@
-"""Plot a performance: joint angle against time, one panel per joint group, note onsets marked
-(like thesis Fig. 5.18, in degrees with the joint limits shaded).
+"""Plot a performance: commanded joint angle against time, one panel per joint group, with the
+time markers (note onsets) that cued each move (like thesis Fig. 5.18, in degrees with the joint
+limits shaded).
 
 matplotlib is imported here, inside the function, so the command line starts fast.
 """
@@ -52,7 +53,11 @@ def plot_performance(
     fig, axes = plt.subplots(
         len(groups), 1, sharex=True, figsize=(10, 1.9 * len(groups) + 1.0), squeeze=False
     )
-    onsets = [c.t for c in perf.cues if c.cause.get("kind") == "note" and c.t <= end]
+    onsets = [
+        c.t
+        for c in perf.cues
+        if c.t <= end and (c.cause.get("kind") == "note" or c.cause.get("marker") is not None)
+    ]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, (group, js) in zip(axes[:, 0], groups.items(), strict=True):
         for t in onsets:
@@ -66,12 +71,16 @@ def plot_performance(
                     ts.append(c.t)
                     vs.append(c.targets[j.name])
             color = colors[k % len(colors)]
-            ax.plot(ts, vs, "-o", ms=2.5, lw=1.0, color=color, label=j.name)
+            # a servo goes to its target and holds it: draw the commanded targets as steps
+            ax.plot(ts, vs, "-", drawstyle="steps-post", lw=1.0, color=color, label=j.name)
+            ax.plot(ts[1:], vs[1:], "o", ms=2.5, color=color)
             ax.axhspan(j.min, j.max, color=color, alpha=0.04, zorder=0)
         ax.set_ylabel(f"{group}\n(degrees)")
         ax.legend(loc="upper right", fontsize=8, ncol=min(len(js), 5), frameon=False)
         ax.grid(axis="y", color="0.9", lw=0.5)
-    axes[-1, 0].set_xlabel("time (s)  -  grey lines: note onsets that cued a move")
+    axes[-1, 0].set_xlabel(
+        "time (s)  -  commanded targets; grey lines: the time markers that cued them"
+    )
     axes[-1, 0].set_xlim(0, max(end, 1e-3))
     src = Path(perf.source.get("path") or "").name or "performance"
     fig.suptitle(title or f"{src}: {perf.mode} ({perf.preset}) on {robot.name}", fontsize=11)

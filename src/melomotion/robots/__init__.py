@@ -26,7 +26,7 @@ def builtin_robots() -> list[str]:
 
 @lru_cache(maxsize=16)
 def _builtin(name: str) -> Robot:
-    path = resources.files(__package__).joinpath("data", f"{name}.yaml")
+    path = resources.files(__package__).joinpath("data").joinpath(f"{name}.yaml")
     return load_robot_file(Path(str(path)))
 
 

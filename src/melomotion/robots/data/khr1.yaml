@@ -19,7 +19,16 @@ references:
   - "Sunardi 2010, Melodic Motion System, sections 5.4.2 and Table 5.6"
   - "Kondo KHR-1 and RCB-1 manuals (Kondo Kagaku, 2004)"
 geometry:
-  links_mm: {upper_arm: 60, forearm: 65, shoulder_width: 120, torso_height: 95, hip_width: 60, thigh: 62, shin: 62}
+  # for the arm self-collision test (gestures/collision.py): mm, x left, y forward, z up, origin
+  # between the hip joints; links are capsules of link_radius_mm. Measured off KHR-1 drawings,
+  # rounded.
+  link_radius_mm: 12
+  body_boxes_mm:
+    torso: {x: [-45, 45], y: [-35, 35], z: [0, 100]}
+    hips: {x: [-40, 40], y: [-30, 30], z: [-30, 0]}
+  arms:
+    left: {side: 1, shoulder_mm: [60, 0, 90], upper_arm_mm: 60, forearm_mm: 65, pitch: l_shoulder_pitch, roll: l_shoulder_roll, elbow_roll: l_elbow_roll, elbow: l_elbow}
+    right: {side: -1, shoulder_mm: [-60, 0, 90], upper_arm_mm: 60, forearm_mm: 65, pitch: r_shoulder_pitch, roll: r_shoulder_roll, elbow_roll: r_elbow_roll, elbow: r_elbow}
 joints:
   - name: head_tilt
     group: head
