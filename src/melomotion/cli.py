@@ -539,6 +539,161 @@ def plot(
     _console(stderr=True).print(f"wrote {output}")
 
 
+def _driver_options(values: list[str]) -> dict:
+    from .errors import InputError
+
+    out: dict = {}
+    for item in values:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise InputError(None, f"--driver-option takes KEY=VALUE, got {item!r}")
+        low = raw.lower()
+        if low in ("true", "yes", "on"):
+            out[key] = True
+        elif low in ("false", "no", "off"):
+            out[key] = False
+        else:
+            try:
+                out[key] = int(raw)
+            except ValueError:
+                out[key] = raw
+    return out
+
+
+@app.command()
+def drivers() -> None:
+    """List the servo-controller drivers and their settings.
+
+    Example: melomotion drivers
+    """
+    from rich.table import Table
+
+    from .drivers import DRIVERS, get_driver
+
+    t = Table(title="Drivers", title_justify="left")
+    for col in ("driver", "default baud", "speed control", "robot calibration key", "what"):
+        t.add_column(col)
+    for name in DRIVERS:
+        cls = get_driver(name)
+        t.add_row(
+            name,
+            str(cls.default_baud),
+            "yes" if cls.speed_control else "step-limited",
+            cls.controller if name != "sim" else "(all joints)",
+            cls.description,
+        )
+    _console().print(t)
+    _console().print(
+        "Driver options (-O KEY=VALUE): maestro protocol=compact|pololu crc=true "
+        "device=12 probe=false; ssc32/dynamixel probe=false; rcb1 ack=false"
+    )
+
+
+@app.command()
+def play(
+    performance: PerfArg,
+    driver: Annotated[
+        str, typer.Option("--driver", "-d", help="sim, asc16, ssc32, maestro, rcb1 or dynamixel.")
+    ] = "sim",
+    port: Annotated[
+        str | None, typer.Option("--port", "-p", help="Serial device or pyserial URL.")
+    ] = None,
+    baud: Annotated[
+        int | None, typer.Option("--baud", help="Baud rate (default: the driver's).")
+    ] = None,
+    audio: Annotated[
+        Path | None, typer.Option("--audio", help="Audio file to play (default: the song).")
+    ] = None,
+    no_audio: Annotated[bool, typer.Option("--no-audio", help="Play without sound.")] = False,
+    audio_offset_ms: Annotated[
+        float, typer.Option("--audio-offset-ms", help="Shift motion against the sound.")
+    ] = 0.0,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Plan and report; send nothing.")
+    ] = False,
+    sink: Annotated[
+        str, typer.Option("--sink", help="Audio output: sounddevice or fake (no sound card).")
+    ] = "sounddevice",
+    driver_option: Annotated[
+        list[str], typer.Option("--driver-option", "-O", help="Driver setting KEY=VALUE.")
+    ] = [],  # noqa: B006
+) -> None:
+    """Play a performance on a servo controller in sync with the song.
+
+    Example: melomotion play perf.json --driver ssc32 --port /dev/ttyUSB0 --baud 115200
+    """
+    from .choreography import load_performance
+    from .drivers import get_driver
+    from .errors import InputError
+    from .show import ShowError, plan_show, run_show
+
+    perf = load_performance(performance)
+    cls = get_driver(driver)
+    opts = _driver_options(driver_option)
+    if baud is not None and not 300 <= baud <= 10_000_000:
+        raise InputError(None, f"--baud must be 300..10000000, got {baud}")
+
+    def make():
+        try:
+            return cls(perf.robot, port, baud=baud, **opts)
+        except TypeError as exc:
+            raise InputError(None, f"driver {driver}: {exc}") from None
+
+    err = _console(stderr=True)
+    plan = plan_show(perf, make)
+    err.print(
+        f"plan: {len(plan.dispatches)} commands ({plan.cues_in} cues), {plan.bytes} bytes at "
+        f"{plan.baud} baud, wire busy {plan.utilisation():.0%}, pre-roll {plan.preroll:.3f} s"
+    )
+    for p in plan.passages:
+        err.print(f"thinned {p.start:.2f}-{p.end:.2f} s: {p.merged} cues merged ({p.reason})")
+    if dry_run:
+        return
+    player = None
+    if not no_audio:
+        from .show.audio import FakeSink, Player, SoundDeviceSink, song_audio
+
+        src = audio or (Path(perf.source["path"]) if perf.source.get("path") else None)
+        if src is None:
+            raise InputError(performance, "names no song to play; pass --audio FILE or --no-audio")
+        samples, sr, how = song_audio(src)
+        err.print(f"audio: {src} ({how}, {len(samples) / sr:.1f} s)")
+        out = FakeSink() if sink == "fake" else SoundDeviceSink()
+        player = Player(samples, sr, out, offset=audio_offset_ms / 1000)
+    live = _show_progress(err) if err.is_terminal else None
+    try:
+        log = run_show(perf, make, player=player, progress=live, plan=plan)
+    except ShowError as exc:
+        err.print(f"melomotion: {exc}", markup=False)
+        raise typer.Exit(exc.code) from None
+    st = log.stats()
+    err.print(
+        f"done: {log.sent} commands, dispatch error p50 {st['p50_ms']:.2f} ms, "
+        f"p99 {st['p99_ms']:.2f} ms, max {st['max_ms']:.2f} ms"
+    )
+
+
+def _show_progress(console):
+    import time as _time
+
+    state = {"last": 0.0}
+
+    def update(log, k):
+        now = _time.monotonic()
+        if now - state["last"] < 0.2 and k + 1 < len(log.plan.dispatches):
+            return
+        state["last"] = now
+        worst = max((abs(e) for e in log.errors), default=0.0) * 1e3
+        d = log.plan.dispatches[k]
+        console.print(
+            f"\r{d.t:8.2f} s  cue {k + 1}/{len(log.plan.dispatches)}  worst error {worst:.2f} ms",
+            end="",
+            markup=False,
+        )
+
+    return update
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return (and, as a script, exit with) the exit code."""
     try:  # typer >= 0.2x carries its own copy of click

@@ -2,7 +2,8 @@
 # Table 5.3 constraints, Table 5.7 channels). 0 degrees is the home pose on every joint.
 # ASC16 calibration: 1400 counts ~ 60 degrees (thesis 5.3.1.2.2); home counts 1636 (base, head)
 # and 2560 (shoulder, elbow); limits are the thesis's clamp of 1000..2660 counts (Table 5.4 note).
-# SSC-32: 1500 us centre, 2000 us ~ 180 degrees (Lynxmotion convention; calibrate your servos).
+# SSC-32 and Pololu Maestro: 1500 us centre, 2000 us ~ 180 degrees (Lynxmotion convention;
+# calibrate your servos).
 # Speed limits: no-load HS-422 ~286 deg/s and HS-755HB ~214 deg/s at 4.8 V, planned at 65 %.
 name: al5a
 description: Lynxmotion AL5A-style 4-DOF arm (base pan, shoulder, elbow, head roll), thesis Table 5.7
@@ -24,6 +25,7 @@ joints:
     controllers:
       asc16: {channel: 1, units: asc16, zero: 1636, per_degree: "1400/60"}
       ssc32: {channel: 0, units: us, zero: 1500, per_degree: "2000/180"}
+      maestro: {channel: 0, units: us, zero: 1500, per_degree: "2000/180"}
   - name: shoulder
     group: arm
     description: shoulder forward-up-back (HS-755HB)
@@ -36,6 +38,7 @@ joints:
     controllers:
       asc16: {channel: 2, units: asc16, zero: 2560, per_degree: "1400/60"}
       ssc32: {channel: 1, units: us, zero: 1500, per_degree: "2000/180"}
+      maestro: {channel: 1, units: us, zero: 1500, per_degree: "2000/180"}
   - name: elbow
     group: arm
     description: elbow bend
@@ -48,6 +51,7 @@ joints:
     controllers:
       asc16: {channel: 3, units: asc16, zero: 2560, per_degree: "1400/60"}
       ssc32: {channel: 2, units: us, zero: 1500, per_degree: "2000/180"}
+      maestro: {channel: 2, units: us, zero: 1500, per_degree: "2000/180"}
   - name: head
     group: head
     description: head/face roll left-right
@@ -60,3 +64,4 @@ joints:
     controllers:
       asc16: {channel: 4, units: asc16, zero: 1636, per_degree: "1400/60"}
       ssc32: {channel: 3, units: us, zero: 1500, per_degree: "2000/180"}
+      maestro: {channel: 3, units: us, zero: 1500, per_degree: "2000/180"}

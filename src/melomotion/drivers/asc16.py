@@ -1,0 +1,49 @@
+"""Medonis Engineering ASC16, the controller the thesis used (thesis 5.4.1, 5.5).
+
+No public manual could be found; the codes are those the thesis author's own public code (2010,
+Python 2) sent to a real ASC16 at 9600 baud, 8N1 (reference/protocols.md). Positions are counts
+0..4000; the thesis calibrated 1400 counts ~ 60 degrees.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .base import Command, ServoController
+
+# Command table (provenance: the thesis author's code; see the module docstring)
+ASC16 = {
+    "move_absolute": 0,  # [ch, hi, lo], ch = 1..16, position hi*256+lo, 0..4000
+    "move_relative": 40,  # [40+ch, hi, lo], signed 16-bit offset (not used)
+    "set_acceleration": 80,  # [80+ch, value], 1..255 (the thesis used 1..50)
+    "delay": 111,  # [111, n], n * 10 ms (not used: timing is done in software, thesis 5.5)
+    "wait": 180,  # [180+ch], wait until the servo reaches its target (not used)
+}
+MAX_POSITION = 4000
+
+
+class ASC16Driver(ServoController):
+    name = "asc16"
+    controller = "asc16"
+    default_baud = 9600
+    speed_control = False  # the acceleration is set per channel; the speed is the servo's own
+    description = "Medonis ASC16 (the thesis board): binary move-absolute + set-acceleration"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._acc: dict[int, int] = {}
+
+    def encode(self, commands: Sequence[Command]) -> bytes:
+        out = bytearray()
+        for cmd in commands:
+            for name, deg in cmd.targets.items():
+                ch = self.channel(name).channel
+                if cmd.acceleration is not None:
+                    acc = int(round(min(max(cmd.acceleration, 1), 255)))
+                    if self._acc.get(ch) != acc:
+                        out += bytes([ASC16["set_acceleration"] + ch, acc])
+                        self._acc[ch] = acc
+                pos = int(round(self.units(name, deg)))
+                pos = min(max(pos, 0), MAX_POSITION)
+                out += bytes([ASC16["move_absolute"] + ch, pos >> 8, pos & 0xFF])
+        return bytes(out)

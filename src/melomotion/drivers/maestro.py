@@ -1,0 +1,128 @@
+"""Pololu Maestro, compact and Pololu protocols, optional CRC-7 (reference/protocols.md; Pololu
+Maestro Servo Controller User's Guide, "Serial Servo Commands").
+
+Targets are quarter-microseconds sent as two 7-bit bytes. On open the driver sets each channel's
+speed (units of 0.25 us per 10 ms) and acceleration (0.25 us per 10 ms per 80 ms) from the joint's
+limits, and asks for errors (``0xA1``) to check a Maestro answers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .base import Command, DriverError, ServoController
+
+MAESTRO = {
+    "set_target": 0x84,  # ch, lo, hi (quarter-us)
+    "set_speed": 0x87,  # ch, lo, hi (0.25 us / 10 ms; 0 = unlimited)
+    "set_acceleration": 0x89,  # ch, lo, hi (0..255)
+    "set_multiple_targets": 0x9F,  # n, first ch, lo, hi, ... (Mini Maestro 12/18/24)
+    "get_position": 0x90,
+    "get_moving_state": 0x93,
+    "get_errors": 0xA1,
+    "go_home": 0xA2,
+}
+POLOLU_START = 0xAA
+DEFAULT_DEVICE = 12
+CRC7_POLY = 0x91
+
+
+def crc7(data: bytes) -> int:
+    """Pololu CRC-7 (polynomial 0x91, LSB first) over a whole packet."""
+    crc = 0
+    for b in data:
+        crc ^= b
+        for _ in range(8):
+            if crc & 1:
+                crc ^= CRC7_POLY
+            crc >>= 1
+    return crc
+
+
+def seven_bit(value: int) -> bytes:
+    value = int(value)
+    if not 0 <= value < 1 << 14:
+        raise ValueError(f"Maestro value {value} does not fit 14 bits")
+    return bytes([value & 0x7F, (value >> 7) & 0x7F])
+
+
+class MaestroDriver(ServoController):
+    name = "maestro"
+    controller = "maestro"
+    default_baud = 115200
+    speed_control = True
+    description = "Pololu Maestro: compact or Pololu protocol, optional CRC-7, speed + acceleration"
+
+    def __init__(
+        self,
+        *args,
+        protocol: str = "compact",
+        device: int = DEFAULT_DEVICE,
+        crc: bool = False,
+        probe: bool = True,
+        **kwargs,
+    ):
+        super().__init__(*args, **kwargs)
+        if protocol not in ("compact", "pololu"):
+            raise DriverError(f"Maestro protocol must be compact or pololu, got {protocol!r}")
+        self.protocol = protocol
+        self.device = device
+        self.crc = crc
+        self.probe = probe
+        self._speed: dict[int, int] = {}
+
+    def packet(self, cmd: int, data: bytes = b"") -> bytes:
+        if self.protocol == "pololu":
+            pkt = bytes([POLOLU_START, self.device, cmd & 0x7F]) + data
+        else:
+            pkt = bytes([cmd]) + data
+        return pkt + bytes([crc7(pkt)]) if self.crc else pkt
+
+    def speed_units(self, name: str, dps: float) -> int:
+        us_per_s = dps * abs(self.channel(name).per_degree)
+        return max(1, min(16383, int(us_per_s * 4 / 100)))  # round down: never faster
+
+    def accel_units(self, name: str, dps2: float) -> int:
+        us_per_s2 = dps2 * abs(self.channel(name).per_degree)
+        return max(1, min(255, int(us_per_s2 * 4 * 0.01 * 0.08)))
+
+    def on_open(self) -> None:
+        setup = bytearray()
+        for j in self.joints:
+            ch = self.channel(j.name).channel
+            setup += self.packet(
+                MAESTRO["set_speed"],
+                bytes([ch]) + seven_bit(self.speed_units(j.name, j.max_speed_dps)),
+            )
+            setup += self.packet(
+                MAESTRO["set_acceleration"],
+                bytes([ch]) + seven_bit(self.accel_units(j.name, j.max_accel_dps2)),
+            )
+            self._speed[ch] = self.speed_units(j.name, j.max_speed_dps)
+        self.write(bytes(setup))
+        if self.probe:
+            self.write(self.packet(MAESTRO["get_errors"]))
+            reply = self.read_exact(2, "get errors (0xA1)")
+            errors = reply[0] | (reply[1] << 8)
+            if errors & 0xFE00:  # bits 9+ are not Maestro error bits: not a Maestro
+                raise DriverError(
+                    f"{self.port_name or 'the controller'} answered garbage to "
+                    f"get errors: {reply.hex(' ')}"
+                )
+            if errors:
+                self.log.append(f"Maestro reported errors 0x{errors:04X} (cleared by reading)")
+
+    def encode(self, commands: Sequence[Command]) -> bytes:
+        out = bytearray()
+        for cmd in commands:
+            for name, deg in cmd.targets.items():
+                cal = self.channel(name)
+                sp = self.speed_units(
+                    name, (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
+                )
+                if self._speed.get(cal.channel) != sp:
+                    out += self.packet(MAESTRO["set_speed"], bytes([cal.channel]) + seven_bit(sp))
+                    self._speed[cal.channel] = sp
+                q = int(round(cal.to_units(deg) * 4))
+                out += self.packet(MAESTRO["set_target"], bytes([cal.channel]) + seven_bit(q))
+        return bytes(out)

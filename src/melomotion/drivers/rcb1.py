@@ -1,0 +1,80 @@
+"""Kondo RCB-1, the KHR-1's own board (thesis 5.4.2, Fig. 5.26; reference/protocols.md).
+
+One frame sets all twelve channels of one board: ``FD ID SPD CH1..CH12 SUM`` (16 bytes), checksum =
+sum of the preceding bytes & 0x7F, positions 0..180 degrees; the board answers ``ID 06``. One speed
+(``SPD`` 0 fastest .. 7 slowest) holds for the whole frame. The KHR-1 has two boards (ID 0 upper
+body, ID 1 legs); a cue sends a frame to each board whose joints it moves, with the other channels
+at their last positions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .base import Command, DriverError, ServoController
+
+RCB1 = {"set_positions": 0xFD, "get_positions": 0xFC, "ack": 0x06}
+CHANNELS = 12
+# SPD s is taken to divide the servo's own speed by (s + 1) - unconfirmed, kept in one place.
+SERVO_NO_LOAD_DPS = 430.0  # Kondo KRS-786ICS, about 0.14 s / 60 degrees at 6 V (unconfirmed)
+
+
+def checksum(data: bytes) -> int:
+    return sum(data) & 0x7F
+
+
+def spd_for(speed_dps: float) -> int:
+    """The fastest SPD whose speed stays within ``speed_dps``."""
+    for s in range(8):
+        if SERVO_NO_LOAD_DPS / (s + 1) <= speed_dps:
+            return s
+    return 7
+
+
+class RCB1Driver(ServoController):
+    name = "rcb1"
+    controller = "rcb1"
+    default_baud = 115200
+    speed_control = True  # one SPD per frame, chosen so the fastest joint stays under its limit
+    description = "Kondo RCB-1: 12-channel frames FD ID SPD CH1..12 SUM, reply ID 06"
+
+    def __init__(self, *args, ack: bool = True, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.ack = ack
+        self._frame: dict[int, list[int]] = {}
+        for j in self.joints:
+            cal = self.channel(j.name)
+            if not 1 <= cal.channel <= CHANNELS:
+                raise DriverError(f"joint {j.name}: RCB-1 channel {cal.channel} is not 1..12")
+            frame = self._frame.setdefault(cal.board, [90] * CHANNELS)
+            frame[cal.channel - 1] = int(round(cal.to_units(j.home)))
+        self._pending_acks = 0
+
+    def encode(self, commands: Sequence[Command]) -> bytes:
+        out = bytearray()
+        for cmd in commands:
+            boards: dict[int, float] = {}
+            for name, deg in cmd.targets.items():
+                cal = self.channel(name)
+                pos = min(max(int(round(cal.to_units(deg))), 0), 180)
+                self._frame[cal.board][cal.channel - 1] = pos
+                sp = (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
+                boards[cal.board] = min(boards.get(cal.board, sp), sp)
+            for board, sp in sorted(boards.items()):
+                frame = bytes([RCB1["set_positions"], board, spd_for(sp), *self._frame[board]])
+                out += frame + bytes([checksum(frame)])
+        return bytes(out)
+
+    def write(self, data: bytes, at: float | None = None) -> float:
+        self._pending_acks = len(data) // 16 if self.ack else 0
+        return super().write(data, at)
+
+    def check_reply(self) -> None:
+        for _ in range(self._pending_acks):
+            reply = self.read_exact(2, "a position frame")
+            if reply[1] != RCB1["ack"]:
+                raise DriverError(
+                    f"{self.port_name or 'the RCB-1'} answered garbage to a position "
+                    f"frame: {reply.hex(' ')} (expected 'ID 06')"
+                )
+        self._pending_acks = 0

@@ -1,0 +1,66 @@
+"""A virtual controller: no port, servos simulated with their speed limits, every command logged.
+
+Units are degrees. Use it to rehearse a show (``melomotion play perf.json --driver sim``) and in
+tests; ``trace`` holds ``(t, joint, target)`` for every command and :meth:`position` the simulated
+servo angle at any time (rate-limited by ``max_speed_dps``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .base import Command, ServoController
+
+
+class _NullPort:
+    def write(self, data: bytes) -> int:
+        return len(data)
+
+    def read(self, n: int) -> bytes:
+        return b""
+
+    def close(self) -> None:
+        pass
+
+
+class SimDriver(ServoController):
+    name = "sim"
+    controller = "sim"
+    default_baud = 1_000_000
+    speed_control = True
+    description = "virtual controller: simulates the servos with their speed limits, logs commands"
+
+    def __init__(self, robot, port=None, **kwargs):
+        kwargs.setdefault("serial", _NullPort())
+        super().__init__(robot, port, **kwargs)
+        self.trace: list[tuple[float, str, float, float]] = []
+
+    def driven_joints(self):
+        return list(self.robot.joints)  # every joint is simulated
+
+    def encode(self, commands: Sequence[Command]) -> bytes:
+        out = []
+        for cmd in commands:
+            for name, deg in cmd.targets.items():
+                sp = (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
+                self.trace.append((cmd.t, name, deg, sp))
+                out.append(f"{name}={deg:.3f}@{sp:.0f}")
+        return (" ".join(out) + "\n").encode() if out else b""
+
+    def position(self, name: str, t: float) -> float:
+        """The simulated angle of ``name`` at ``t``: each move runs at its commanded speed."""
+        j = self.robot.joint(name)
+        pos, target, speed, last = j.home, j.home, j.max_speed_dps, 0.0
+        for tc, n, tg, sp in self.trace:
+            if n != name:
+                continue
+            if tc > t:
+                break
+            pos = _toward(pos, target, speed, tc - last)
+            target, speed, last = tg, sp, tc
+        return _toward(pos, target, speed, t - last)
+
+
+def _toward(pos: float, target: float, speed: float, dt: float) -> float:
+    step = speed * max(dt, 0.0)
+    return target if abs(target - pos) <= step else pos + step * (1 if target > pos else -1)

@@ -1,0 +1,68 @@
+"""Lynxmotion SSC-32 / SSC-32U (ASCII protocol, reference/protocols.md).
+
+A cue becomes one *group move*: ``#<ch>P<pw>`` for every joint, then one ``T<ms>`` so that all
+start and finish together, ``\\r``. ``T`` is the time the slowest joint needs at its speed limit (or
+the cue's duration when longer), so no joint exceeds its limit. On open the driver asks ``VER``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .base import Command, DriverError, ServoController
+
+PW_RANGE = (500, 2500)
+MAX_T_MS = 65535
+
+
+class SSC32Driver(ServoController):
+    name = "ssc32"
+    controller = "ssc32"
+    default_baud = 9600
+    speed_control = True  # through the group move time T
+    description = "Lynxmotion SSC-32/32U: ASCII group moves #chPpw...T<ms>"
+
+    def __init__(self, *args, probe: bool = True, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.probe = probe
+        self.version = None
+        self._prev: dict[str, float] = {}
+
+    def on_open(self) -> None:
+        if not self.probe:
+            return
+        self.write(b"VER\r")
+        data = b""
+        for _ in range(64):
+            ch = self._serial.read(1)
+            if not ch or ch == b"\r":
+                break
+            data += ch
+        text = data.decode("ascii", "replace")
+        if not text.startswith("SSC32"):
+            raise DriverError(
+                f"{self.port_name or 'the controller'} did not answer VER like an "
+                f"SSC-32 (got {data[:20]!r})"
+            )
+        self.version = text
+        self.log.append(f"controller {text}")
+
+    def encode(self, commands: Sequence[Command]) -> bytes:
+        out = []
+        for cmd in commands:
+            parts = []
+            t_needed = 0.0
+            for name, deg in cmd.targets.items():
+                cal = self.channel(name)
+                pw = int(round(cal.to_units(deg)))
+                pw = min(max(pw, PW_RANGE[0]), PW_RANGE[1])
+                parts.append(f"#{cal.channel}P{pw}")
+                prev = self._prev.get(name, self.robot.joint(name).home)
+                speed = (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
+                t_needed = max(t_needed, abs(deg - prev) / speed)
+                self._prev[name] = deg
+            if cmd.duration:
+                t_needed = max(t_needed, cmd.duration)
+            ms = min(MAX_T_MS, max(1, int(-(-t_needed * 1000 // 1))))  # round up: never faster
+            out.append("".join(parts) + f"T{ms}\r")
+        return "".join(out).encode("ascii")

@@ -1,0 +1,107 @@
+"""Running a show: plan, open the controller, start the music, dispatch every command on the
+music's clock, and always end with the robot home and the port closed.
+
+Ctrl-C, any error or a vanished port: the robot goes home slowly (where the port still works), the
+port closes, and :class:`ShowError` carries a one-line reason; the command line exits non-zero.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from ..choreography.performance import Performance
+from ..drivers.base import DriverError, ServoController
+from ..errors import MelomotionError
+from .clock import AudioClock, Clock, MonotonicClock
+from .scheduler import Plan, plan_show
+
+
+class ShowError(MelomotionError):
+    """A show stopped before its end; ``code`` is the exit code (1 fault, 130 interrupted)."""
+
+    def __init__(self, message: str, code: int = 1, log: ShowLog | None = None):
+        super().__init__(message)
+        self.code = code
+        self.log = log
+
+
+@dataclass(slots=True)
+class ShowLog:
+    plan: Plan
+    sent: int = 0
+    errors: list[float] = field(default_factory=list)  # actual - planned send time, seconds
+    reason: str = "completed"
+    driver_log: list[str] = field(default_factory=list)
+
+    def stats(self) -> dict[str, float]:
+        if not self.errors:
+            return {"p50_ms": 0.0, "p99_ms": 0.0, "max_ms": 0.0}
+        e = sorted(abs(x) for x in self.errors)
+        p99 = e[min(len(e) - 1, math.ceil(0.99 * len(e)) - 1)]
+        return {"p50_ms": statistics.median(e) * 1e3, "p99_ms": p99 * 1e3, "max_ms": e[-1] * 1e3}
+
+
+def run_show(
+    perf: Performance,
+    make_driver: Callable[[], ServoController],
+    *,
+    clock: Clock | None = None,
+    player=None,
+    lead_mode: str = "land",
+    latency: float = 0.0,
+    progress: Callable[[ShowLog, int], None] | None = None,
+    plan: Plan | None = None,
+) -> ShowLog:
+    """Play ``perf``; return its log. Raises :class:`ShowError` if it cannot finish."""
+    if plan is None:
+        plan = plan_show(perf, make_driver, lead_mode=lead_mode, latency=latency)
+    driver = plan.encoder or make_driver()
+    log = ShowLog(plan)
+    start = -plan.preroll
+    last = None
+    try:
+        try:
+            driver.open()
+        except DriverError as exc:
+            raise ShowError(str(exc), 1, log) from None
+        if clock is None:
+            clock = AudioClock(player, start) if player is not None else MonotonicClock(start)
+        clock.reset(start)
+        started_audio = False
+        for k, d in enumerate(plan.dispatches):
+            if player is not None and not started_audio and d.send_t >= 0:
+                player.start()
+                started_audio = True
+            clock.sleep_until(d.send_t)
+            log.errors.append(clock.now() - d.send_t)
+            driver.write(d.data, d.send_t)
+            last = d
+            log.sent += 1
+            if progress is not None:
+                progress(log, k)
+        if player is not None and not started_audio:
+            player.start()
+        # the show lasts as long as the music: home only after the last cue has landed
+        end = perf.duration_s
+        if player is not None:
+            while not player.done.is_set() and clock.now() < end + 1.0:
+                clock.sleep_until(min(clock.now() + 0.05, end + 1.0))
+        else:
+            clock.sleep_until(max(end, plan.dispatches[-1].t if plan.dispatches else 0.0))
+    except KeyboardInterrupt:
+        log.reason = "interrupted (Ctrl-C): the robot went home"
+        raise ShowError(log.reason, 130, log) from None
+    except DriverError as exc:
+        log.reason = str(exc)
+        raise ShowError(f"show stopped: {exc}", 1, log) from None
+    finally:
+        if last is not None:
+            driver.gate.position.update(last.positions)
+        if player is not None:
+            player.stop()
+        driver.close(home=True)
+        log.driver_log = list(driver.log)
+    return log

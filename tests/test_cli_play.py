@@ -1,0 +1,65 @@
+import json
+
+from conftest import mido_file
+
+from melomotion.drivers.emulators import EMULATORS, PtyLink
+from melomotion.robots import load_robot
+
+
+def _short_perf(cli, tmp_path):
+    song = tmp_path / "short.mid"
+    mido_file([[(i * 480, 200, 60 + 3 * i, 100, 64) for i in range(4)]], ticks_per_beat=480).save(
+        song
+    )
+    perf = tmp_path / "p.json"
+    code, _, err = cli("dance", song, "--robot", "al5a", "-o", perf)
+    assert code == 0, err
+    return song, perf
+
+
+def test_drivers_lists_every_driver(cli):
+    code, out, _ = cli("drivers")
+    assert code == 0
+    for name in ("sim", "asc16", "ssc32", "maestro", "rcb1", "dynamixel"):
+        assert name in out
+
+
+def test_play_dry_run_and_sim(cli, tmp_path):
+    song, perf = _short_perf(cli, tmp_path)
+    code, _, err = cli("play", perf, "--driver", "asc16", "--dry-run")
+    assert code == 0 and "plan: 4 commands (4 cues)" in err and "9600 baud" in err
+    code, _, err = cli("play", perf, "--driver", "sim", "--no-audio")
+    assert code == 0, err
+    assert "done: 4 commands" in err and "p99" in err
+    code, _, err = cli("play", perf, "--driver", "sim", "--sink", "fake")  # the song, synthesised
+    assert code == 0, err
+    assert "audio:" in err and "done: 4 commands" in err
+
+
+def test_play_on_an_emulated_ssc32(cli, tmp_path):
+    _, perf = _short_perf(cli, tmp_path)
+    emu = EMULATORS["ssc32"](load_robot("al5a"))
+    with PtyLink(emu) as link:
+        code, _, err = cli(
+            "play", perf, "--driver", "ssc32", "--port", link.port, "--baud", "115200", "--no-audio"
+        )
+        link.wait_idle()
+    assert code == 0, err
+    assert emu.malformed == [] and len(emu.received) >= 4 * 4
+
+
+def test_play_faults_are_one_line_and_non_zero(cli, tmp_path):
+    _, perf = _short_perf(cli, tmp_path)
+    code, _, err = cli(
+        "play", perf, "--driver", "ssc32", "--port", str(tmp_path / "no-such-tty"), "--no-audio"
+    )
+    assert code == 1 and "cannot open" in err and "Traceback" not in err
+    code, _, err = cli("play", perf, "--driver", "warp")
+    assert code == 2 and "unknown driver 'warp'" in err
+    code, _, err = cli("play", perf, "--driver", "rcb1", "--dry-run")
+    assert code == 2 and "has no rcb1 calibration" in err
+    d = json.loads(perf.read_text())
+    d["source"]["path"] = None
+    perf.write_text(json.dumps(d))
+    code, _, err = cli("play", perf, "--driver", "sim")
+    assert code == 2 and "--no-audio" in err
