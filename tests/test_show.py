@@ -252,3 +252,50 @@ def test_no_sound_card_is_a_clear_error():
         assert "--no-audio" in str(exc)
     else:  # a machine with a sound card (or a null ALSA device) plays
         sink.stop()
+
+
+def test_ctrl_c_sends_the_robot_home_and_exits_130():
+    perf = _perf(AL5A)
+    emu = EMULATORS["maestro"](AL5A)
+
+    def interrupt(log, k):
+        if k == 3:
+            raise KeyboardInterrupt
+
+    with PtyLink(emu) as link:
+        with pytest.raises(ShowError) as exc:
+            run_show(
+                perf,
+                lambda: get_driver("maestro")(AL5A, link.port),
+                clock=SimulatedClock(),
+                progress=interrupt,
+            )
+        link.wait_idle()
+    assert exc.value.code == 130 and "went home" in str(exc.value)
+    got = emu.targets_by_key()
+    assert all(v[-1] == 1500 for v in got.values())  # home is 1500 us on every channel
+    slow = [v for what, k, v in emu.settings if what == "speed"][-4:]
+    fast = [v for what, k, v in emu.settings if what == "speed"][:4]
+    assert all(s < f for s, f in zip(slow, fast, strict=True))  # homed at a fraction of the speed
+
+
+def test_robot_show_settings_change_the_lead():
+    perf = _perf(AL5A)
+    land = plan_show(perf, lambda: get_driver("ssc32")(AL5A, serial=object()))
+    start_bot = AL5A.model_copy(
+        update={"show": AL5A.show.model_copy(update={"lead": "start", "latency_ms": 5})}
+    )
+    perf2 = Performance(start_bot, perf.mode, perf.preset, perf.cues, perf.source)
+    start = plan_show(perf2, lambda: get_driver("ssc32")(start_bot, serial=object()))
+    for a, b in zip(land.dispatches, start.dispatches, strict=True):
+        assert b.lead == pytest.approx(b.tx + 0.005) and a.lead >= b.lead - 0.005
+
+
+def test_emulated_servos_move_at_their_speed_limit():
+    emu = EMULATORS["ssc32"](AL5A)
+    emu.feed(b"#0P2000T100\r")
+    t0 = emu._servo[0][2]
+    speed = AL5A.joint("base").max_speed_dps * 2000 / 180  # us per second
+    assert emu.position(0, t0) == 1500
+    assert emu.position(0, t0 + 0.1) == pytest.approx(1500 + speed * 0.1)
+    assert emu.position(0, t0 + 10) == 2000

@@ -129,6 +129,15 @@ class Joint(BaseModel):
         return self.min - tol <= degrees <= self.max + tol
 
 
+class ShowSettings(BaseModel):
+    """How a show times this robot's commands (see :mod:`melomotion.show.scheduler`)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    lead: Literal["land", "start"] = "land"  # land the pose on the note, or start moving on it
+    latency_ms: float = Field(default=0.0, ge=0, le=1000)  # controller processing delay
+
+
 class Robot(BaseModel):
     """A robot: named joints, their limits and controller calibrations."""
 
@@ -138,6 +147,7 @@ class Robot(BaseModel):
     description: str = ""
     references: list[str] = Field(default_factory=list)
     geometry: dict[str, Any] = Field(default_factory=dict)
+    show: ShowSettings = Field(default_factory=ShowSettings)
     joints: list[Joint] = Field(min_length=1)
 
     @model_validator(mode="after")

@@ -50,8 +50,8 @@ def run_show(
     *,
     clock: Clock | None = None,
     player=None,
-    lead_mode: str = "land",
-    latency: float = 0.0,
+    lead_mode: str | None = None,
+    latency: float | None = None,
     progress: Callable[[ShowLog, int], None] | None = None,
     plan: Plan | None = None,
 ) -> ShowLog:

@@ -3,7 +3,8 @@
 Each cue is dispatched at ``t - lead``, ``lead = transmit time + travel time + latency``: the bytes
 take ``bytes * 10 / baud`` on the wire (8N1) and the slowest joint of the cue needs
 ``|target - previous target| / speed`` to get there at the speed the safety gate allows
-(``lead: start`` in the robot's show settings drops the travel term: motion starts on the note).
+(the robot file's ``show: {lead: start}`` drops the travel term: motion starts on the note;
+``show: {latency_ms: N}`` adds a controller's processing delay).
 
 The wire carries one command at a time, so a dispatch must wait for the previous one to finish.
 Where that cannot be done on time (the commands of a dense passage take longer to send than the
@@ -111,8 +112,8 @@ def plan_show(
     make_driver: Callable[[], ServoController],
     *,
     final: ServoController | None = None,
-    lead_mode: str = "land",
-    latency: float = 0.0,
+    lead_mode: str | None = None,
+    latency: float | None = None,
     max_rounds: int = 100,
 ) -> Plan:
     """Plan ``perf`` for a driver.
@@ -121,6 +122,9 @@ def plan_show(
     starts from the same state; the final encoding is done by ``final`` (the driver that will play
     the show), whose gate then knows every commanded pose.
     """
+    settings = perf.robot.show
+    lead_mode = lead_mode or settings.lead
+    latency = settings.latency_ms / 1000 if latency is None else latency
     cmds = _commands(perf)
     n_in = len(cmds)
     passages: list[Passage] = []
