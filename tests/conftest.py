@@ -178,3 +178,4 @@ def corpus_midi(tmp_path_factory) -> dict[str, Path]:
 
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering; set before mujoco is imported

@@ -525,18 +525,176 @@ def plot(
     seconds: Annotated[
         float | None, typer.Option("--seconds", help="Plot only the first N seconds.")
     ] = None,
+    simulated: Annotated[
+        bool, typer.Option("--simulated", help="Draw the servo model's trajectory too.")
+    ] = False,
+    scenario_fig: Annotated[
+        bool,
+        typer.Option(
+            "--scenario", help="The thesis's scenario figures (Fig. 5.21, 5.22) for one joint."
+        ),
+    ] = False,
+    joint: Annotated[str | None, typer.Option("--joint", help="Joint for --scenario.")] = None,
 ) -> None:
     """Plot joint angles against time with the note onsets marked (thesis Fig. 5.18).
 
-    Example: melomotion plot perf.json -o perf.png
+    Example: melomotion plot perf.json -o perf.png --simulated
     """
     from ._io import check_writable
     from .choreography import load_performance
-    from .render import plot_performance
+    from .render import plot_performance, plot_scenario
 
     check_writable(output)
-    plot_performance(load_performance(performance), output, t_max=seconds)
+    perf = load_performance(performance)
+    if scenario_fig:
+        plot_scenario(perf, output, joint=joint)
+    else:
+        plot_performance(perf, output, t_max=seconds, simulated=simulated)
     _console(stderr=True).print(f"wrote {output}")
+
+
+@app.command()
+def simulate(
+    performance: PerfArg,
+    rate: Annotated[
+        float, typer.Option("--rate", help="Samples per second of the trajectory.")
+    ] = 100.0,
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Trajectory CSV to write.")
+    ] = None,
+    report: Annotated[
+        bool, typer.Option("--report", help="Per-cue table: reached, arrival.")
+    ] = False,
+    physics: Annotated[
+        bool,
+        typer.Option(
+            "--physics", help="Also run the MuJoCo model: self-collisions and joint-limit contacts."
+        ),
+    ] = False,
+    lead: Annotated[
+        str, typer.Option("--lead", help="robot (as the show sends), land or none.")
+    ] = "robot",
+) -> None:
+    """Predict what the servos do with a performance (servo model, optionally physics).
+
+    Example: melomotion simulate perf.json --report -o trajectory.csv
+    """
+    from ._io import atomic_write_text, check_writable
+    from .choreography import load_performance
+    from .errors import InputError
+    from .motion import simulate as run
+
+    if output is not None:
+        check_writable(output)
+    if not 1 <= rate <= 1000:
+        raise InputError(None, f"--rate must be 1..1000 Hz, got {rate:g}")
+    if lead not in ("robot", "land", "none"):
+        raise InputError(None, f"--lead must be robot, land or none, got {lead!r}")
+    perf = load_performance(performance)
+    traj = run(perf, rate=rate, lead=lead)
+    rep = traj.report
+    out = _console()
+    if output is not None:
+        lines = ["t," + ",".join(traj.joints)]
+        lines += [
+            f"{t:.4f}," + ",".join(f"{v:.4f}" for v in row)
+            for t, row in zip(traj.t, traj.q, strict=True)
+        ]
+        atomic_write_text(output, "\n".join(lines) + "\n")
+        out.print(f"wrote {output}: {len(traj.t)} samples at {rate:g} Hz")
+    if report:
+        from rich.table import Table
+
+        t = Table(title="Cues", title_justify="left")
+        for col in ("cue", "t (s)", "joint", "target", "reached", "arrival (ms)", "short by (deg)"):
+            t.add_column(col, justify="right")
+        for r in rep.reaches:
+            t.add_row(
+                str(r.cue),
+                f"{r.t:.3f}",
+                r.joint,
+                f"{r.target:.2f}",
+                "yes" if r.reached else "no",
+                "-" if r.arrival is None else f"{r.arrival * 1e3:+.0f}",
+                "" if r.reached else f"{r.error:.1f}",
+            )
+        out.print(t)
+    cues = rep.per_cue()
+    reached = sum(cues.values())
+    out.print(
+        f"cues reached: {reached} of {len(cues)} ({rep.reached_share:.0%} of joint moves), "
+        f"worst lateness {rep.worst_lateness * 1e3:.0f} ms"
+    )
+    if physics:
+        from .sim import run_physics
+
+        ph = run_physics(perf, trajectory=traj)
+        for c in ph.collisions:
+            out.print(
+                f"collision at {c.t:.3f} s: {c.body1} / {c.body2} (cue {c.cue}, "
+                f"{c.depth * 1e3:.1f} mm)"
+            )
+        for t_, j, cue in ph.limit_contacts:
+            out.print(f"joint limit at {t_:.3f} s: {j} (cue {cue})")
+        worst = max(ph.tracking_max_deg.values(), default=0.0)
+        out.print(
+            f"physics: {len(ph.collisions)} self-collisions, {len(ph.limit_contacts)} limit "
+            f"contacts, warnings {ph.warnings or 'none'}, tracking within {worst:.1f} degrees"
+        )
+        if ph.collisions:
+            raise typer.Exit(1)
+
+
+@app.command()
+def render(
+    performance: PerfArg,
+    output: Annotated[Path, typer.Option("--output", "-o", help="MP4 file to write.")],
+    audio: Annotated[
+        Path | None,
+        typer.Option("--audio", help="Song for the sound track (default: the performance's song)."),
+    ] = None,
+    no_audio: Annotated[bool, typer.Option("--no-audio", help="A silent video.")] = False,
+    size: Annotated[str, typer.Option("--size", help="WIDTHxHEIGHT, multiples of 16.")] = "640x480",
+    fps: Annotated[float, typer.Option("--fps", help="Frames per second.")] = 30.0,
+    renderer: Annotated[str, typer.Option("--renderer", help="auto, mujoco or 2d.")] = "auto",
+) -> None:
+    """Render a video of the performance with its music (MuJoCo offscreen, or a 2D stick figure).
+
+    Example: melomotion render perf.json -o show.mp4 --size 640x480 --fps 30
+    """
+    from ._io import check_writable
+    from .choreography import load_performance
+    from .errors import InputError
+    from .render.video import render_video
+
+    check_writable(output)
+    try:
+        w, h = (int(x) for x in size.lower().split("x"))
+    except ValueError:
+        raise InputError(None, f"--size must look like 640x480, got {size!r}") from None
+    perf = load_performance(performance)
+    song = None
+    if not no_audio:
+        song = audio or (Path(perf.source["path"]) if perf.source.get("path") else None)
+        if song is not None and not song.is_file():
+            raise InputError(song, "song file not found (pass --audio FILE or --no-audio)")
+    from rich.progress import Progress
+
+    with Progress(console=_console(stderr=True), transient=True) as bar:
+        task = bar.add_task("rendering", total=None)
+        info = render_video(
+            perf,
+            output,
+            audio=song,
+            size=(w, h),
+            fps=fps,
+            renderer=renderer,
+            progress=lambda k, n: bar.update(task, completed=k, total=n),
+        )
+    _console(stderr=True).print(
+        f"wrote {output}: {info['frames']} frames, {info['seconds']:.2f} s, "
+        f"{info['renderer']} renderer, audio {'yes' if info['audio'] else 'no'}"
+    )
 
 
 def _driver_options(values: list[str]) -> dict:

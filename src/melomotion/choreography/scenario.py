@@ -149,6 +149,7 @@ def perform(
             "stroke": slot.stroke,
             "marker": tm.marker,
             "pos": tm.pos,
+            "original": dict(slot.pose),
             **(tm.extra or {}),
         }
         cues.append(Cue(tm.t, tg, tm.acc, None, tm.duration, cause))

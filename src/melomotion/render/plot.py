@@ -24,6 +24,7 @@ def plot_performance(
     t_max: float | None = None,
     title: str | None = None,
     dpi: int = 110,
+    simulated: bool = False,
 ) -> Path:
     """Draw ``perf`` to an image file (PNG, SVG or PDF by extension), written atomically.
 
@@ -31,6 +32,8 @@ def plot_performance(
     ----------
     t_max : float, optional
         Show only the first ``t_max`` seconds (default: the whole performance).
+    simulated : bool
+        Draw the servo model's trajectory over the commanded targets.
     """
     fmt = Path(path).suffix.lstrip(".").lower()
     if fmt not in PLOT_FORMATS:
@@ -59,6 +62,11 @@ def plot_performance(
         if c.t <= end and (c.cause.get("kind") == "note" or c.cause.get("marker") is not None)
     ]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    traj = None
+    if simulated:
+        from ..motion.servo import simulate
+
+        traj = simulate(perf, rate=100.0)
     for ax, (group, js) in zip(axes[:, 0], groups.items(), strict=True):
         for t in onsets:
             ax.axvline(t, color="0.85", lw=0.6, zorder=0)
@@ -74,6 +82,17 @@ def plot_performance(
             # a servo goes to its target and holds it: draw the commanded targets as steps
             ax.plot(ts, vs, "-", drawstyle="steps-post", lw=1.0, color=color, label=j.name)
             ax.plot(ts[1:], vs[1:], "o", ms=2.5, color=color)
+            if traj is not None:
+                keep = traj.t <= end
+                ax.plot(
+                    traj.t[keep],
+                    traj.column(j.name)[keep],
+                    "-",
+                    lw=1.6,
+                    alpha=0.55,
+                    color=color,
+                    label=f"{j.name} (servo model)",
+                )
             ax.axhspan(j.min, j.max, color=color, alpha=0.04, zorder=0)
         ax.set_ylabel(f"{group}\n(degrees)")
         ax.legend(loc="upper right", fontsize=8, ncol=min(len(js), 5), frameon=False)
@@ -84,6 +103,69 @@ def plot_performance(
     axes[-1, 0].set_xlim(0, max(end, 1e-3))
     src = Path(perf.source.get("path") or "").name or "performance"
     fig.suptitle(title or f"{src}: {perf.mode} ({perf.preset}) on {robot.name}", fontsize=11)
+    fig.tight_layout()
+
+    def write(tmp: Path) -> None:
+        fig.savefig(tmp, format=fmt, dpi=dpi)
+
+    try:
+        return atomic_write(path, write)
+    finally:
+        plt.close(fig)
+
+
+def plot_scenario(
+    perf: Performance, path: str | os.PathLike, *, joint: str | None = None, dpi: int = 110
+) -> Path:
+    """The thesis's scenario figures for one joint: the original scenario data against the data
+    the music modified, by stroke (Fig. 5.21), and the modified data against the time markers
+    (Fig. 5.22). Needs a scenario performance (its cues carry the original poses)."""
+    fmt = Path(path).suffix.lstrip(".").lower()
+    if fmt not in PLOT_FORMATS:
+        raise InputError(
+            path, f"plot format {fmt or '(none)'!r} not supported; use {', '.join(PLOT_FORMATS)}"
+        )
+    cues = [c for c in perf.cues if c.cause.get("kind") == "gesture" and "original" in c.cause]
+    if not cues:
+        raise InputError(None, "not a scenario performance: its cues carry no original poses")
+    moved = [j for j in perf.robot.joint_names if any(j in c.targets for c in cues)]
+    if joint is None:
+        joint = max(moved, key=lambda j: sum(j in c.targets for c in cues))
+    if joint not in moved:
+        raise InputError(
+            None, f"joint {joint!r} is not moved by this scenario; it moves: {', '.join(moved)}"
+        )
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    rows = [(c.t, c.cause["original"][joint], c.targets[joint]) for c in cues if joint in c.targets]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6.5))
+    k = list(range(len(rows)))
+    a1.plot(k, [r[1] for r in rows], "--o", ms=3, lw=1, color="0.4", label="original scenario")
+    a1.plot(k, [r[2] for r in rows], "-o", ms=3, lw=1.2, color="C3", label="modified by the music")
+    a1.set_xlabel("data point (stroke)")
+    a1.set_ylabel(f"{joint} (degrees)")
+    a1.set_title("Original and modified scenario data (thesis Fig. 5.21)", fontsize=10)
+    a1.legend(fontsize=8, frameon=False)
+    a2.plot(
+        [r[0] for r in rows],
+        [r[2] for r in rows],
+        "-o",
+        ms=3,
+        lw=1.2,
+        color="C3",
+        drawstyle="steps-post",
+    )
+    a2.set_xlabel("time marker (s)")
+    a2.set_ylabel(f"{joint} (degrees)")
+    a2.set_title(
+        "Modified scenario data mapped to the time markers (thesis Fig. 5.22)", fontsize=10
+    )
+    for ax in (a1, a2):
+        ax.grid(color="0.9", lw=0.5)
     fig.tight_layout()
 
     def write(tmp: Path) -> None:

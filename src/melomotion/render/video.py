@@ -1,0 +1,188 @@
+"""Video of a performance with its music: H.264 + AAC MP4 (imageio-ffmpeg's bundled ffmpeg).
+
+Frames come from the servo model's trajectory (what the servos do, not the raw commands), posed in
+the robot's MuJoCo model and rendered offscreen (``MUJOCO_GL=egl``, no display needed). Where
+MuJoCo or GL is not available, or the robot has no MuJoCo model, a 2D stick figure drawn with
+matplotlib takes its place, with the same command. The video lasts the performance plus ``tail``
+seconds; the song, when given, is the audio track, cut to the same length.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import wave
+from collections.abc import Callable
+from pathlib import Path
+
+from .._io import atomic_write
+from ..choreography.performance import Performance
+from ..errors import InputError
+from ..motion.servo import Trajectory, simulate
+
+
+def _frames_mujoco(perf: Performance, traj: Trajectory, times, width: int, height: int):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+    import numpy as np
+
+    from ..sim.physics import load_model
+
+    model, data = load_model(perf.robot.name)
+    renderer = mujoco.Renderer(model, height, width)
+    jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in traj.joints]
+    qadr = [model.jnt_qposadr[j] for j in jid]
+    cam = mujoco.MjvCamera()
+    mujoco.mjv_defaultFreeCamera(model, cam)
+    extent = {"al5a": (0.42, (0.0, 0.0, 0.12), 135), "khr1": (0.75, (0.0, 0.0, 0.25), -65)}
+    dist, look, azimuth = extent.get(perf.robot.name, (0.6, (0, 0, 0.15), 130))
+    cam.distance, cam.azimuth, cam.elevation = dist, azimuth, -15
+    cam.lookat[:] = look
+    opt = mujoco.MjvOption()
+    try:
+        for t in times:
+            for i, a in enumerate(qadr):
+                data.qpos[a] = math.radians(float(np.interp(t, traj.t, traj.q[:, i])))
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera=cam, scene_option=opt)
+            for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+                renderer.scene.flags[flag] = 0
+            yield renderer.render()
+    finally:
+        renderer.close()
+
+
+def _frames_2d(perf: Performance, traj: Trajectory, times, width: int, height: int):
+    """A stick figure per joint group: each joint a link turned by its angle, drawn with Agg."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    groups: dict[str, list[int]] = {}
+    for i, n in enumerate(traj.joints):
+        groups.setdefault(perf.robot.joint(n).group, []).append(i)
+    dpi = 100
+    fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    ax = fig.add_axes([0, 0, 1, 1])
+    try:
+        for t in times:
+            ax.clear()
+            ax.set_xlim(-1.2, len(groups) * 2.4 - 1.2)
+            ax.set_ylim(-1.4, 1.4)
+            ax.set_axis_off()
+            for g, (name, idx) in enumerate(groups.items()):
+                x, y, heading = g * 2.4, -1.0, math.pi / 2
+                xs, ys = [x], [y]
+                for i in idx:
+                    heading += math.radians(float(np.interp(t, traj.t, traj.q[:, i])))
+                    x += math.cos(heading) * 1.8 / len(idx)
+                    y += math.sin(heading) * 1.8 / len(idx)
+                    xs.append(x)
+                    ys.append(y)
+                ax.plot(xs, ys, "-o", lw=4, ms=7, color=f"C{g % 10}")
+                ax.text(g * 2.4, -1.3, name, ha="center", fontsize=9)
+            ax.text(-1.1, 1.25, f"{perf.robot.name}  {t:6.2f} s", fontsize=10)
+            fig.canvas.draw()
+            buf = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+            yield np.ascontiguousarray(buf)
+    finally:
+        plt.close(fig)
+
+
+def gl_available(robot_name: str) -> bool:
+    """Whether MuJoCo can render this robot offscreen here."""
+    try:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        import mujoco
+
+        from ..sim.physics import load_model
+
+        model, _ = load_model(robot_name)
+        r = mujoco.Renderer(model, 32, 32)
+        r.close()
+        return True
+    except Exception:  # noqa: BLE001 - no mujoco, no GL, no model: fall back
+        return False
+
+
+def _write_wav(path: Path, samples, sr: int, seconds: float) -> None:
+    import numpy as np
+
+    n = int(round(seconds * sr))
+    data = samples[:n]
+    if len(data) < n:
+        data = np.concatenate([data, np.zeros((n - len(data), data.shape[1]), data.dtype)])
+    pcm = (np.clip(data, -1, 1) * 32767).astype("<i2")
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(pcm.shape[1])
+        w.setsampwidth(2)
+        w.setframerate(sr)
+        w.writeframes(pcm.tobytes())
+
+
+def render_video(
+    perf: Performance,
+    path: str | os.PathLike,
+    *,
+    audio: str | os.PathLike | None = None,
+    size: tuple[int, int] = (640, 480),
+    fps: float = 30.0,
+    tail: float = 1.0,
+    renderer: str = "auto",
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Render ``perf`` to an MP4 file; return what was done (renderer, frames, seconds)."""
+    import imageio_ffmpeg
+
+    width, height = size
+    if width % 16 or height % 16 or not (64 <= width <= 3840 and 64 <= height <= 2160):
+        raise InputError(
+            None, f"--size must be a multiple of 16 in 64..3840 x 64..2160, got {width}x{height}"
+        )
+    if not 1 <= fps <= 120:
+        raise InputError(None, f"--fps must be 1..120, got {fps:g}")
+    if renderer not in ("auto", "mujoco", "2d"):
+        raise InputError(None, f"renderer must be auto, mujoco or 2d, got {renderer!r}")
+    duration = perf.duration_s + tail
+    traj = simulate(perf, rate=max(fps * 2, 100.0), tail=tail + 0.5)
+    n = int(math.ceil(duration * fps - 1e-9))
+    times = [k / fps for k in range(n)]
+    use = renderer
+    if use == "auto":
+        use = "mujoco" if gl_available(perf.robot.name) else "2d"
+    frames = (_frames_mujoco if use == "mujoco" else _frames_2d)(perf, traj, times, width, height)
+    samples = None
+    if audio is not None:
+        from ..show.audio import song_audio
+
+        samples, sr, _how = song_audio(audio)
+
+    def write(tmp: Path) -> None:
+        with tempfile.TemporaryDirectory() as td:
+            wav = None
+            if samples is not None:
+                wav = Path(td) / "audio.wav"
+                _write_wav(wav, samples, sr, n / fps)
+            writer = imageio_ffmpeg.write_frames(
+                str(tmp),
+                (width, height),
+                fps=fps,
+                codec="libx264",
+                macro_block_size=16,
+                audio_path=str(wav) if wav else None,
+                audio_codec="aac" if wav else None,
+                output_params=["-f", "mp4"],
+                ffmpeg_log_level="error",
+            )
+            writer.send(None)
+            for k, frame in enumerate(frames):
+                writer.send(frame)
+                if progress is not None:
+                    progress(k + 1, n)
+            writer.close()
+
+    atomic_write(path, write)
+    return {"renderer": use, "frames": n, "seconds": n / fps, "audio": samples is not None}

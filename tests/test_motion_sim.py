@@ -1,0 +1,235 @@
+"""Servo model, MuJoCo physics, video and the scenario plots."""
+
+import os
+import subprocess
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from melomotion.analysis import analyze
+from melomotion.choreography import Cue, Performance, dance, scenario
+from melomotion.gestures import expand, load_library, load_scenario
+from melomotion.motion import move_time, simulate
+from melomotion.music import read_song
+from melomotion.robots import load_robot
+
+SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
+AL5A, KHR1 = load_robot("al5a"), load_robot("khr1")
+
+
+def _one(robot, targets, t=0.5, acc=None, duration=2.0):
+    return Performance(robot, "dance", "thesis", (Cue(t, targets, acc),), {"duration_s": duration})
+
+
+@pytest.mark.parametrize("distance", [2.0, 10.0, 40.0, -25.0])
+def test_unit_step_takes_the_trapezoid_time(distance):
+    j = AL5A.joint("base")
+    tr = simulate(_one(AL5A, {"base": distance}), rate=1000, lead="none")
+    col = tr.column("base")
+    arrived = tr.t[np.argmax(np.abs(col - distance) < 1e-6)]
+    expected = move_time(distance, j.max_speed_dps, j.max_accel_dps2)
+    assert (
+        col.min() >= min(0, distance) - 1e-9 and col.max() <= max(0, distance) + 1e-9
+    )  # no overshoot
+    assert arrived - 0.5 == pytest.approx(expected, abs=0.005)  # within 5 steps of 1 kHz
+    assert np.abs(tr.qd[:, 0]).max() <= j.max_speed_dps + 1e-6
+
+
+def test_thesis_acceleration_scales_the_ramp():
+    slow = simulate(_one(AL5A, {"base": 40.0}, acc=5), rate=1000, lead="none")
+    fast = simulate(_one(AL5A, {"base": 40.0}, acc=50), rate=1000, lead="none")
+    t_slow = slow.t[np.argmax(slow.column("base") >= 40 - 1e-6)]
+    t_fast = fast.t[np.argmax(fast.column("base") >= 40 - 1e-6)]
+    j = AL5A.joint("base")
+    assert t_fast - 0.5 == pytest.approx(
+        move_time(40, j.max_speed_dps, j.max_accel_dps2), abs=0.005
+    )
+    assert t_slow - 0.5 == pytest.approx(
+        move_time(40, j.max_speed_dps, j.max_accel_dps2 * 5 / 50), abs=0.005
+    )
+
+
+def test_faster_than_the_servo_is_reported_not_reached():
+    cues = tuple(Cue(0.5 + 0.05 * k, {"base": 40.0 if k % 2 == 0 else -25.0}) for k in range(10))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 1.5})
+    rep = simulate(perf, lead="none").report
+    assert rep.reached_share < 0.2
+    assert not rep.reaches[0].reached and rep.reaches[0].error > 10
+    assert rep.reaches[-1].reached  # the last one has time
+
+
+def test_land_lead_makes_reachable_poses_arrive_on_the_note():
+    perf = dance(analyze(read_song(SONGS / "mozart_k545.mid")), AL5A)
+    on_time = simulate(perf, lead="land").report
+    late = simulate(perf, lead="none").report
+    arrivals = [r.arrival for r in on_time.reaches if r.arrival is not None]
+    # with the lead, reachable poses arrive on their note; the lead is estimated from the previous
+    # target, so a move that starts from an interrupted one can still be a little late
+    assert np.percentile(arrivals, 95) <= 0.0 and max(arrivals) <= 0.05
+    assert max(r.arrival for r in late.reaches if r.arrival is not None) > 0.1
+    assert on_time.reached_share >= late.reached_share - 0.05
+
+
+# ---- physics ------------------------------------------------------------------------------------
+
+
+def test_every_builtin_gesture_runs_in_physics_without_warnings_or_collisions():
+    from melomotion.sim import run_physics
+
+    for robot in (AL5A, KHR1):
+        lib = load_library(None, robot)
+        for name in lib.gestures:
+            uses = expand(
+                __import__("melomotion.gestures", fromlist=["x"]).scenario_from_dict(
+                    {"robot": robot.name, "sequence": [name]}
+                ),
+                lib,
+                robot,
+            )
+            perf = scenario(uses, robot, None, spacing=0.6)
+            rep = run_physics(perf)
+            assert rep.warnings == {}, (robot.name, name)
+            assert rep.collisions == [], (robot.name, name, rep.collisions)
+
+
+@pytest.mark.parametrize("song", ["mozart_k545.mid", "beethoven_5.mid"])
+@pytest.mark.parametrize("robot", [AL5A, KHR1], ids=["al5a", "khr1"])
+def test_bundled_performances_in_physics_agree_with_the_servo_model(song, robot):
+    from melomotion.sim import run_physics
+
+    perf = dance(analyze(read_song(SONGS / song)), robot)
+    rep = run_physics(perf)
+    assert rep.warnings == {} and rep.collisions == [] and rep.limit_contacts == []
+    # stated tolerance: the physics servos track the servo model within 2.5 deg RMS, 6 deg max
+    assert max(rep.tracking_rms_deg.values()) < 2.5
+    assert max(rep.tracking_max_deg.values()) < 6.0
+
+
+def test_a_colliding_khr1_pose_is_reported_with_its_cue():
+    from melomotion.sim import run_physics
+
+    cues = (Cue(0.3, {"r_shoulder_pitch": 40.0}), Cue(1.0, {"l_elbow_roll": 80.0, "l_elbow": 90.0}))
+    perf = Performance(KHR1, "dance", "thesis", cues, {"duration_s": 2.0})
+    rep = run_physics(perf)
+    assert ("l_forearm", "torso") in rep.collision_pairs
+    assert all(c.cue == 1 for c in rep.collisions)
+
+
+# ---- video --------------------------------------------------------------------------------------
+
+
+def _probe(path):
+    import imageio_ffmpeg
+
+    frames, secs = imageio_ffmpeg.count_frames_and_secs(str(path))
+    r = subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-v",
+            "error",
+            "-i",
+            str(path),
+            "-vn",
+            "-ac",
+            "1",
+            "-ar",
+            "8000",
+            "-f",
+            "s16le",
+            "-",
+        ],
+        capture_output=True,
+    )
+    return frames, secs, len(r.stdout) / 2 / 8000
+
+
+def _frames_at(path, times, fps):
+    import imageio_ffmpeg
+
+    gen = imageio_ffmpeg.read_frames(str(path))
+    meta = next(gen)
+    want = {int(round(t * fps)): t for t in times}
+    out = {}
+    for k, f in enumerate(gen):
+        if k in want:
+            out[want[k]] = np.frombuffer(f, np.uint8).reshape(meta["size"][1], meta["size"][0], 3)
+    return out
+
+
+@pytest.mark.parametrize("renderer", ["2d", "mujoco"])
+def test_video_with_audio(renderer, tmp_path):
+    from melomotion.render.video import gl_available, render_video
+
+    if renderer == "mujoco":
+        assert gl_available("al5a") or os.environ.get("MELOMOTION_NO_GL"), (
+            "EGL should work on this machine"
+        )
+    song = SONGS / "beethoven_5.mid"
+    perf = dance(analyze(read_song(song)), AL5A)
+    out = tmp_path / "show.mp4"
+    info = render_video(perf, out, audio=song, size=(320, 240), fps=24, renderer=renderer, tail=1.0)
+    frames, secs, audio_s = _probe(out)
+    assert info["renderer"] == renderer
+    assert frames == info["frames"] and abs(secs - (perf.duration_s + 1.0)) <= 1 / 24 + 1e-6
+    assert audio_s == pytest.approx(secs, abs=0.1)  # the song, as long as the video
+    # frames at two cue times where the robot moved differ
+    t1, t2 = perf.cues[2].t, perf.cues[3].t
+    imgs = _frames_at(out, [t1 + 0.2, t2 + 0.2], 24)
+    assert np.abs(imgs[t1 + 0.2].astype(int) - imgs[t2 + 0.2].astype(int)).mean() > 0.5
+
+
+def test_scenario_figures_and_simulated_overlay(tmp_path):
+    from melomotion.render import plot_performance, plot_scenario
+
+    sc = load_scenario("examples/scenarios/khr1_thesis.yaml")
+    uses = expand(sc, load_library(None, KHR1), KHR1)
+    perf = scenario(uses, KHR1, analyze(read_song(SONGS / "beethoven_5.mid")))
+    p = plot_scenario(perf, tmp_path / "fig521.png", joint="head_tilt")
+    assert p.read_bytes()[:4] == b"\x89PNG"
+    assert plot_performance(perf, tmp_path / "sim.png", simulated=True).stat().st_size > 20_000
+
+
+def test_cli_simulate_render_and_plots(cli, tmp_path):
+    perf = tmp_path / "p.json"
+    code, _, err = cli("dance", SONGS / "beethoven_5.mid", "--robot", "khr1", "-o", perf)
+    assert code == 0, err
+    code, out, err = cli("simulate", perf, "--report", "--physics", "-o", tmp_path / "tr.csv")
+    assert code == 0, err
+    assert "cues reached:" in out and "physics: 0 self-collisions" in out and "reached" in out
+    header = (tmp_path / "tr.csv").read_text().splitlines()[0]
+    assert header.startswith("t,head_tilt,head_pan")
+    code, _, err = cli(
+        "render",
+        perf,
+        "-o",
+        tmp_path / "v.mp4",
+        "--size",
+        "320x240",
+        "--fps",
+        "12",
+        "--renderer",
+        "2d",
+        "--no-audio",
+    )
+    assert code == 0, err and "2d renderer" in err
+    code, _, err = cli("render", perf, "-o", tmp_path / "v.mp4", "--size", "321x240")
+    assert code == 2 and "multiple of 16" in err
+    code, _, err = cli("plot", perf, "--simulated", "-o", tmp_path / "s.png")
+    assert code == 0, err
+    code, _, err = cli("plot", perf, "--scenario", "-o", tmp_path / "f.png")
+    assert code == 2 and "not a scenario performance" in err
+    bad = tmp_path / "bad.json"
+    data = perf.read_text().replace('"l_elbow": 0.0', '"l_elbow": 0.0')
+    bad.write_text(data)
+    collide = Performance(
+        KHR1,
+        "dance",
+        "thesis",
+        (Cue(0.5, {"l_elbow_roll": 80.0, "l_elbow": 90.0}),),
+        {"duration_s": 1.5},
+    )
+    collide.save(bad)
+    code, out, _ = cli("simulate", bad, "--physics")
+    assert code == 1 and "collision at" in out and "l_forearm / torso (cue 0" in out
