@@ -94,10 +94,14 @@ def test_dispatch_happens_exactly_at_t_minus_lead():
         log = run_show(perf, make, clock=clock)
     assert log.errors == [0.0] * len(perf.cues)
     pos = dict(AL5A.home)
+    prev_t = None
     for d, cue in zip(log.plan.dispatches, perf.cues, strict=True):
         tx = len(d.data) * 10 / 9600
         travel = max(abs(v - pos[j]) / AL5A.joint(j).max_speed_dps for j, v in cue.targets.items())
+        if prev_t is not None:
+            travel = min(travel, cue.t - prev_t)  # never before the previous cue's moment
         pos.update(cue.targets)
+        prev_t = cue.t
         assert d.send_t == pytest.approx(cue.t - tx - travel, abs=1e-12)
 
 

@@ -697,6 +697,141 @@ def render(
     )
 
 
+def _metrics_for(performance: Path, song: Path | None, track: int | None):
+    from .analysis import analyze
+    from .choreography import load_performance
+    from .errors import InputError
+    from .evaluate import evaluate
+    from .music import read_song
+
+    perf = load_performance(performance)
+    src = song or (Path(perf.source["path"]) if perf.source.get("path") else None)
+    if src is None:
+        raise InputError(performance, "names no song; pass SONG")
+    score = read_song(src)
+    if perf.source.get("tempo_bpm"):
+        score = score.with_tempo(perf.source["tempo_bpm"])
+    t = track if track is not None else perf.source.get("track")
+    return perf, evaluate(perf, analyze(score, track=t))
+
+
+def _print_metrics(columns: list[tuple[str, dict]]) -> None:
+    from rich.table import Table
+
+    from .evaluate import GROUPS, flatten
+
+    flat = [(name, flatten(res)) for name, res in columns]
+    t = Table(title="Metrics", title_justify="left")
+    t.add_column("metric")
+    for name, _ in flat:
+        t.add_column(name, justify="right")
+    for group in GROUPS:
+        keys = [k for k in flat[0][1] if k.startswith(group + ".")]
+        for k in keys:
+            t.add_row(k, *[_fmt_metric(f.get(k)) for _, f in flat])
+    _console().print(t)
+
+
+def _fmt_metric(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.4g}"
+
+
+@app.command(name="evaluate")
+def evaluate_cmd(
+    performance: PerfArg,
+    song: Annotated[
+        Path | None, typer.Argument(help="The song (default: the performance's).")
+    ] = None,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="Print JSON grouped by question.")
+    ] = False,
+    track: TrackOpt = None,
+) -> None:
+    """Measure a performance: timing, expression, safety (on the simulated trajectory).
+
+    Example: melomotion evaluate perf.json song.mid --json
+    """
+    perf, res = _metrics_for(performance, song, track)
+    if json_out:
+        import json
+
+        sys.stdout.write(json.dumps(res, indent=1) + "\n")
+        return
+    _print_metrics([(performance.name, res)])
+
+
+@app.command()
+def compare(
+    files: Annotated[
+        list[Path], typer.Argument(help="Performances, then the song: A.json B.json ... SONG")
+    ],
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    track: TrackOpt = None,
+) -> None:
+    """Compare performances of one song side by side.
+
+    Example: melomotion compare thesis.json shuffled.json song.mid
+    """
+    from .errors import InputError
+
+    if len(files) < 3:
+        raise InputError(None, "compare needs at least two performances and the song")
+    *perfs, song = files
+    results = [(p.name, _metrics_for(p, song, track)[1]) for p in perfs]
+    if json_out:
+        import json
+
+        sys.stdout.write(json.dumps({name: r for name, r in results}, indent=1) + "\n")
+        return
+    _print_metrics(results)
+
+
+@app.command()
+def batch(
+    folder: Annotated[Path, typer.Argument(help="Folder of songs.")],
+    robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")],
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Folder for performances and summary.csv.")
+    ],
+    mode: Annotated[str, typer.Option("--mode", help="dance or improvise.")] = "dance",
+    preset: Annotated[str, typer.Option("--preset", help="Mapping preset.")] = "thesis",
+    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Local worker processes.")] = 1,
+    dask: Annotated[str | None, typer.Option("--dask", help="Dask scheduler address.")] = None,
+) -> None:
+    """Run a mode over every song in a folder; write performances, summary.csv and failures.txt.
+
+    Example: melomotion batch songs/ --robot al5a --mode dance --jobs 2 -o out/
+    """
+    from rich.progress import Progress
+
+    from .batch import run_batch
+
+    err = _console(stderr=True)
+    with Progress(console=err, transient=True) as bar:
+        task = bar.add_task("songs", total=None)
+        results = run_batch(
+            folder,
+            output,
+            robot=robot,
+            mode=mode,
+            preset=preset,
+            jobs=jobs,
+            dask_address=dask,
+            progress=lambda r, k, n: bar.update(task, completed=k, total=n),
+        )
+    bad = [r for r in results if not r.ok]
+    for r in bad:
+        err.print(f"failed: {r.error}", markup=False)
+    err.print(
+        f"{len(results) - len(bad)} of {len(results)} songs done; "
+        f"summary in {output / 'summary.csv'}"
+    )
+
+
 def _driver_options(values: list[str]) -> dict:
     from .errors import InputError
 

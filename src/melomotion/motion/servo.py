@@ -12,8 +12,9 @@ stops hold it). The thesis's acceleration value (ASC16 units, 1..255; no visible
 Integration runs at 1 kHz internally and is reported at ``rate`` Hz.
 
 By default commands take effect as :func:`melomotion.show.run_show` would send them: ``t - lead``
-with the travel part of the lead (the robot file's ``show.lead``), so a reachable pose lands on its
-note; ``lead="none"`` applies each command at its cue time.
+with the travel part of the lead (the robot file's ``show.lead``), but never before the previous
+cue's moment, so a reachable pose lands on its note and an unreachable one turns on it;
+``lead="none"`` applies each command at its cue time.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from dataclasses import dataclass, field
 from ..choreography.performance import Performance
 
 ACC_FULL = 50.0  # ASC16 acceleration value at which the ramp is the joint's full max_accel
-REACH_TOL_DEG = 0.5
+REACH_TOL_DEG = 0.5  # interrupted this close to its target, a move still counts as reached
+ARRIVED_DEG = 1e-3  # arrival time: when the joint is (all but) on its target
 INTERNAL_RATE = 1000
 
 
@@ -58,10 +60,9 @@ def command_times(perf: Performance, lead: str = "robot") -> list[float]:
                 travel = max(travel, move_time(v - pos[name], speed, _accel(j, cue.acceleration)))
         for name, v in cue.targets.items():
             pos[name] = v
-        out.append(cue.t - travel)
-    # commands keep their order even if a long move would have to leave before an earlier one
-    for k in range(len(out) - 2, -1, -1):
-        out[k] = min(out[k], out[k + 1])
+        # never before the previous cue's moment: that pose gets its note, then this one leaves
+        prev = perf.cues[len(out) - 1].t if out else -math.inf
+        out.append(max(cue.t - travel, prev))
     return out
 
 
@@ -74,6 +75,7 @@ class CueReach:
     reached: bool
     arrival: float | None  # arrival time minus cue time (s); None if interrupted first
     error: float  # distance to the target when the next command came (degrees)
+    end_t: float | None = None  # when the move ended: arrival, or the next command taking over
 
 
 @dataclass(slots=True)
@@ -152,8 +154,11 @@ def simulate(
                 i = idx[name]
                 if i in pending:  # interrupted before it got there
                     pk, pt, ptg = pending.pop(i)
+                    near = abs(pos[i] - ptg) <= REACH_TOL_DEG
                     report.reaches.append(
-                        CueReach(pk, name, pt, ptg, False, None, abs(pos[i] - ptg))
+                        CueReach(
+                            pk, name, pt, ptg, near, t - pt if near else None, abs(pos[i] - ptg), t
+                        )
                     )
                 target[i] = v
                 j = joints[i]
@@ -161,7 +166,7 @@ def simulate(
                 acc[i] = _accel(j, cue.acceleration)
                 if abs(pos[i] - v) <= REACH_TOL_DEG and abs(vel[i]) < 1e-6:
                     report.reaches.append(
-                        CueReach(k, name, cue.t, v, True, t - cue.t, abs(pos[i] - v))
+                        CueReach(k, name, cue.t, v, True, t - cue.t, abs(pos[i] - v), t)
                     )
                 else:
                     pending[i] = (k, cue.t, v)
@@ -184,16 +189,16 @@ def simulate(
         vel = np.where(stopped, 0.0, vel)
         pos = new
         for i in list(pending):
-            if abs(pos[i] - target[i]) <= REACH_TOL_DEG:
+            if abs(pos[i] - target[i]) <= ARRIVED_DEG:
                 pk, pt, ptg = pending.pop(i)
                 report.reaches.append(
-                    CueReach(pk, names[i], pt, ptg, True, t + dt - pt, abs(pos[i] - ptg))
+                    CueReach(pk, names[i], pt, ptg, True, t + dt - pt, abs(pos[i] - ptg), t + dt)
                 )
         if step % every == 0:
             out_t.append(t + dt)  # the state after this step
             out_q.append(pos.copy())
             out_v.append(vel.copy())
     for i, (pk, pt, ptg) in pending.items():
-        report.reaches.append(CueReach(pk, names[i], pt, ptg, False, None, abs(pos[i] - ptg)))
+        report.reaches.append(CueReach(pk, names[i], pt, ptg, False, None, abs(pos[i] - ptg), end))
     report.reaches.sort(key=lambda r: (r.cue, r.joint))
     return Trajectory(names, np.array(out_t), np.array(out_q), np.array(out_v), rate, report)

@@ -2,7 +2,9 @@
 
 Each cue is dispatched at ``t - lead``, ``lead = transmit time + travel time + latency``: the bytes
 take ``bytes * 10 / baud`` on the wire (8N1) and the slowest joint of the cue needs
-``|target - previous target| / speed`` to get there at the speed the safety gate allows
+``|target - previous target| / speed`` to get there at the speed the safety gate allows, capped
+at the time since the previous cue (a pose that cannot be reached in time turns on its note rather
+than cut the previous one short)
 (the robot file's ``show: {lead: start}`` drops the travel term: motion starts on the note;
 ``show: {latency_ms: N}`` adds a controller's processing delay).
 
@@ -97,6 +99,8 @@ def _encode_all(cmds: list[Command], driver: ServoController, lead_mode: str, la
                         speed = min(speed, cmd.speed[name])
                     travel = max(travel, abs(after[name] - before[name]) / speed)
         tx = driver.transmit_time(len(data))
+        if rows:  # never leave so early that the previous cue loses its moment
+            travel = min(travel, max(cmd.t - rows[-1][0].t, 0.0))
         rows.append((cmd, data, tx, travel, tx + travel + latency, after))
     return rows
 

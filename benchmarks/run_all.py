@@ -1,0 +1,41 @@
+"""Run every benchmark and print its table: one command for the whole set.
+
+    python benchmarks/run_all.py [--quick]
+
+Each benchmark measures its figure next to its baseline in the same run (see each script).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+BENCHMARKS = [
+    ("pipeline speed vs pretty_midi, CLI wall time", "pipeline_speed.py", []),
+    ("scheduler dispatch error vs the thesis loop", "dispatch_timing.py", []),
+    ("video rendering vs real time", "render_speed.py", []),
+    ("batch throughput, 1 and 2 jobs", "batch_throughput.py", []),
+]
+
+
+def main() -> int:
+    quick = "--quick" in sys.argv
+    failed = []
+    for title, script, extra in BENCHMARKS:
+        args = list(extra)
+        if quick and script == "batch_throughput.py":
+            args += ["--songs", "12"]
+        print(f"\n## {title}\n", flush=True)
+        r = subprocess.run([sys.executable, str(HERE / script), "--check", *args])
+        if r.returncode:
+            failed.append(script)
+    if failed:
+        print(f"\nmissed targets: {', '.join(failed)}")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,174 @@
+"""Objective measures of a performance: the thesis's survey questions (timing, expression, overall)
+answered with numbers, on the servo model's trajectory rather than the raw commands.
+
+=====================  ==========================================================
+:func:`evaluate`       all metrics of a performance against its song's analysis
+:data:`GROUPS`         the metric names by question
+=====================  ==========================================================
+
+Timing (survey question 1): each cue's *landing* is when the servos it moves arrive (all of them),
+or, for a move interrupted before it arrives, when the next command takes over (the motion changes
+direction); its *asynchrony* is landing minus the note's time. Landings are scored with
+mir_eval's beat F-measure (70 ms) against the melody's note onsets and against the beat grid, and
+the Beat Align Score relates the motion beats (local minima of overall joint speed) to the music's
+beats, both ways, next to its chance level.
+
+Expression (question 2): Spearman correlation of motion energy (sum of squared joint speeds) with
+loudness (the root of summed squared velocities of sounding notes) in 100 ms frames, with the lag of
+the best cross-correlation; Laban Weight, Time, Space and Flow per phrase (LBDM); range of motion
+per joint; variety (distinct poses at 5 degrees, distinct gestures, longest run of one pose).
+
+Safety: samples of the trajectory outside a joint's limits or faster than its speed limit (both
+must be 0) and the share of joint moves that reached their target.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..analysis import Analysis
+from ..choreography.performance import Performance
+from ..motion.servo import Trajectory, simulate
+from . import metrics
+
+GROUPS = ("timing", "expression", "safety")
+FRAME_S = 0.1
+POSE_GRID_DEG = 5.0
+
+
+def _landings(perf: Performance, traj: Trajectory) -> tuple[list[float], list[float]]:
+    """(event times, landing times) of the cues that a musical event caused."""
+    ends: dict[int, float] = {}
+    for r in traj.report.reaches:
+        if r.end_t is not None:
+            ends[r.cue] = max(ends.get(r.cue, -math.inf), r.end_t)
+    ev, land = [], []
+    for k, c in enumerate(perf.cues):
+        if c.cause.get("kind") not in ("note", "gesture") or k not in ends:
+            continue
+        ev.append(c.t)
+        land.append(ends[k])
+    return ev, land
+
+
+def _loudness(analysis: Analysis, times) -> list[float]:
+    import numpy as np
+
+    notes = [n for tr in analysis.score.tracks if not tr.is_drum for n in tr.notes]
+    out = np.zeros(len(times))
+    if not notes:
+        return out
+    starts = np.array([n.start_s for n in notes])
+    ends = np.array([n.end_s for n in notes])
+    vel2 = np.array([n.velocity**2 for n in notes], float)
+    for i, t in enumerate(times):
+        on = (starts <= t) & (ends > t - FRAME_S)
+        out[i] = math.sqrt(float(vel2[on].sum()))
+    return out
+
+
+def evaluate(
+    perf: Performance, analysis: Analysis, *, trajectory: Trajectory | None = None
+) -> dict:
+    """All metrics, grouped by question: ``{"timing": ..., "expression": ..., "safety": ...}``."""
+    import numpy as np
+
+    traj = trajectory or simulate(perf, rate=100.0)
+    robot = perf.robot
+    t, q, qd = traj.t, traj.q, traj.qd
+    duration = max(perf.duration_s, analysis.duration_s)
+    # ---- timing
+    ev, land = _landings(perf, traj)
+    onsets = sorted({n.start_s for n in analysis.track.notes})
+    beats = [b.t for b in analysis.beats]
+    speed = np.sqrt((qd**2).sum(axis=1))
+    mbeats = metrics.motion_beats(t, speed)
+    timing = {
+        "events": len(ev),
+        **metrics.asynchrony(ev, land),
+        "onset_f_measure": metrics.f_measure(onsets, land),
+        "beat_f_measure": metrics.f_measure(beats, land),
+        "motion_beats": len(mbeats),
+        **metrics.beat_align_score(beats, mbeats, duration=duration),
+    }
+    # ---- expression
+    frames = np.arange(0.0, duration, FRAME_S)
+    energy = np.array(
+        [
+            float((qd[(t >= f) & (t < f + FRAME_S)] ** 2).sum(axis=1).mean())
+            if np.any((t >= f) & (t < f + FRAME_S))
+            else 0.0
+            for f in frames
+        ]
+    )
+    loud = _loudness(analysis, frames + FRAME_S)
+    corr = metrics.spearman_with_lag(loud, energy, rate=1 / FRAME_S)
+    moved = [i for i, n in enumerate(traj.joints) if np.ptp(q[:, i]) > 1e-6]
+    phrases = []
+    for p in analysis.boundaries.phrases:
+        sel = (t >= p.start_s) & (t <= p.end_s)
+        if sel.sum() >= 4 and moved:
+            phrases.append(metrics.laban_efforts(q[sel][:, moved], traj.rate))
+    laban = {
+        k: float(np.mean([ph[k] for ph in phrases])) if phrases else 0.0
+        for k in ("weight", "time", "space", "flow")
+    }
+    rom = {n: float(np.ptp(q[:, i])) for i, n in enumerate(traj.joints)}
+    rom_share = {n: rom[n] / (robot.joint(n).max - robot.joint(n).min) for n in traj.joints}
+    pose = dict(robot.home)
+    poses = []
+    for c in perf.cues:
+        if not c.targets:
+            continue
+        pose.update(c.targets)
+        poses.append(tuple(round(pose[n] / POSE_GRID_DEG) for n in robot.joint_names))
+    run = longest = 1 if poses else 0
+    for a, b in zip(poses, poses[1:], strict=False):
+        run = run + 1 if a == b else 1
+        longest = max(longest, run)
+    gestures = [c.cause.get("gesture") for c in perf.cues if c.cause.get("kind") == "gesture"]
+    expression = {
+        "energy_loudness_spearman": corr["rho"],
+        "energy_loudness_lag_s": corr["lag_s"],
+        "energy_loudness_spearman_at_lag": corr["rho_at_lag"],
+        **{f"laban_{k}": v for k, v in laban.items()},
+        "phrases": len(phrases),
+        "range_of_motion_deg": rom,
+        "range_of_motion_share": rom_share,
+        "mean_range_of_motion_share": float(
+            np.mean([rom_share[n] for n in traj.joints if rom[n] > 0])
+        )
+        if any(rom.values())
+        else 0.0,
+        "distinct_poses": len(set(poses)),
+        "distinct_gestures": len({g for g in gestures if g}),
+        "longest_repetition": longest,
+    }
+    # ---- safety
+    lo = np.array([robot.joint(n).min for n in traj.joints])
+    hi = np.array([robot.joint(n).max for n in traj.joints])
+    vmax = np.array([robot.joint(n).max_speed_dps for n in traj.joints])
+    cue_limit = sum(
+        1 for c in perf.cues for j, v in c.targets.items() if not robot.joint(j).contains(v)
+    )
+    safety = {
+        "limit_violations": int(((q < lo - 1e-6) | (q > hi + 1e-6)).sum()) + cue_limit,
+        "speed_violations": int((np.abs(qd) > vmax * (1 + 1e-6) + 1e-9).sum()),
+        "reached_share": traj.report.reached_share,
+        "worst_lateness_ms": traj.report.worst_lateness * 1e3,
+        "cues": len(perf.cues),
+    }
+    return {"timing": timing, "expression": expression, "safety": safety}
+
+
+def flatten(result: dict) -> dict[str, float]:
+    """``{"timing.onset_f_measure": 0.8, ...}`` with the per-joint maps left out."""
+    out = {}
+    for group, values in result.items():
+        for k, v in values.items():
+            if isinstance(v, int | float):
+                out[f"{group}.{k}"] = v
+    return out
+
+
+__all__ = ["GROUPS", "evaluate", "flatten", "metrics"]
