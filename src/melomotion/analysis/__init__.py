@@ -83,6 +83,11 @@ class Analysis:
                 ],
             },
             "key": None if self.key is None else {"name": self.key.name, "r": self.key.correlation},
+            "onsets": (
+                list(self.score.audio["onsets"])
+                if self.score.audio
+                else sorted({n.start_s for n in self.track.notes})
+            ),
             "beats": [
                 {"index": b.index, "tick": b.tick, "t": b.t, "notes": len(b.notes)}
                 for b in self.beats

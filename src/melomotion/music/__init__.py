@@ -4,6 +4,7 @@
 :func:`read_song`      any supported song file, chosen by its content and extension
 :func:`read_midi`      Standard MIDI Files (``.mid``, ``.midi``, ``.rmi``)
 :func:`read_muse`      MusE projects (``.med``)
+:func:`read_audio_song`  recordings (WAV, FLAC, OGG, MP3), transcribed (:mod:`.audio`)
 :func:`write_midi`     a Score back to a type 1 MIDI file
 :func:`select_track`   the melody track
 =====================  ==========================================================
@@ -20,6 +21,7 @@ from .muse import read_muse
 from .score import Note, Score, TempoMap, TimeSignature, Track, select_track
 
 MIDI_SUFFIXES = (".mid", ".midi", ".smf", ".rmi", ".kar")
+AUDIO_SUFFIXES = (".wav", ".flac", ".ogg", ".oga", ".mp3", ".aiff", ".aif")
 MUSE_SUFFIXES = (".med",)
 
 
@@ -41,16 +43,28 @@ def read_song(path: str | os.PathLike) -> Score:
         raise InputError(p, f"cannot read: {exc.strerror or exc}") from None
     if not head:
         raise InputError(p, "file is empty")
+    suffix = p.suffix.lower()
+    if (
+        suffix in AUDIO_SUFFIXES
+        or head.startswith(
+            (b"fLaC", b"OggS", b"ID3", b"\xff\xfb", b"\xff\xf3", b"\xff\xf2", b"FORM")
+        )
+        or (head.startswith(b"RIFF") and head[8:12] == b"WAVE")
+    ):
+        from .audio import read_audio_song
+
+        return read_audio_song(p)
     if head.startswith((b"MThd", b"RIFF")):
         return read_midi(p)
     if head.lstrip().startswith(b"<"):
         return read_muse(p)
-    suffix = p.suffix.lower()
     if suffix in MIDI_SUFFIXES:
         return read_midi(p)  # reports "not a MIDI file"
     if suffix in MUSE_SUFFIXES:
         return read_muse(p)
-    raise InputError(p, "unknown song format (expected a MIDI file or a MusE .med project)")
+    raise InputError(
+        p, "unknown song format (expected MIDI, a MusE .med project, or WAV/FLAC/OGG/MP3)"
+    )
 
 
 __all__ = [

@@ -192,6 +192,7 @@ class Score:
     time_signatures: tuple[TimeSignature, ...] = ()
     source: str | None = None
     tempo_overridden: float | None = field(default=None)
+    audio: dict | None = None  # for a recording: onsets, beats, tempo found in it (music.audio)
 
     @property
     def notes(self) -> list[Note]:

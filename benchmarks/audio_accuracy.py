@@ -1,0 +1,185 @@
+"""Audio transcription accuracy against MIDI ground truth, next to librosa's defaults.
+
+Each piece (music21 corpus, converted to MIDI by music21, plus the bundled songs) is rendered to
+audio with FluidSynth, read back with melomotion's audio reader, and scored with mir_eval:
+
+- onset F-measure (50 ms window) of the detected onsets against every note-on of the MIDI file;
+- beat F-measure (70 ms) of the tracked beats against the MIDI file's beat grid;
+- pitch: the share of timed events (one per beat) whose pitch is within a semitone of a note of the
+  MIDI melody track starting within 70 ms of it, over the events that have such a note;
+- speed: analysis time (decode + transcription + analysis) against the audio's length.
+
+Baseline, in the same run: ``librosa.onset.onset_detect(y, sr)`` and ``librosa.beat.beat_track``
+with their defaults.
+
+    python benchmarks/audio_accuracy.py [--font PATH] [--pieces N] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+PIECES = [  # (music21 corpus name or bundled song, kind)
+    ("joplin/maple_leaf_rag", "piano"),
+    ("cpebach/h186", "piano"),
+    ("bundled:mozart_k545.mid", "piano"),
+    ("schubert/Lindenbaum", "voice and piano"),
+    ("verdi/laDonnaEMobile", "voice and piano"),
+    ("bach/bwv66.6", "chorale"),
+    ("bach/bwv1.6", "chorale"),
+    ("ryansMammoth/7thRegimentReel", "folk (monophonic)"),
+    ("ryansMammoth/42dHighlandRegimentStrathspey", "folk (monophonic)"),
+    ("ryansMammoth/AcrobatsHornpipe", "folk (monophonic)"),
+    ("bundled:beethoven_5.mid", "orchestra"),
+]
+FONTS = ("/usr/share/sounds/sf2/FluidR3_GM.sf2", "/usr/share/sounds/sf2/TimGM6mb.sf2")
+
+
+def to_midi(name: str, out: Path) -> Path:
+    if name.startswith("bundled:"):
+        from importlib import resources
+
+        return Path(
+            str(resources.files("melomotion").joinpath("data", "songs", name.split(":", 1)[1]))
+        )
+    from music21 import corpus, midi, stream
+
+    path = out / (name.replace("/", "_") + ".mid")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = corpus.parse(name)
+        if isinstance(s, stream.Opus):
+            s = s.scores[0]
+        mf = midi.translate.streamToMidiFile(s)
+        mf.open(str(path), "wb")
+        mf.write()
+        mf.close()
+    return path
+
+
+def render(mid: Path, font: str, out: Path) -> Path:
+    wav = out / (mid.stem + ".wav")
+    subprocess.run(
+        ["fluidsynth", "-ni", "-q", "-r", "22050", "-F", str(wav), font, str(mid)], check=True
+    )
+    return wav
+
+
+def score_piece(mid: Path, wav: Path) -> dict:
+    import librosa
+    import mir_eval
+    import numpy as np
+
+    from melomotion.analysis import analyze
+    from melomotion.music import read_song
+
+    ref = read_song(mid)
+    onsets_ref = np.unique(
+        np.round([n.start_s for t in ref.tracks if not t.is_drum for n in t.notes], 3)
+    )
+    end = ref.duration_s
+    beats_ref = np.array(
+        [
+            b * 0 + ref.tempo_map.tick_to_seconds(b * ref.ticks_per_beat)
+            for b in range(int(ref.end_tick / ref.ticks_per_beat) + 1)
+        ]
+    )
+    beats_ref = beats_ref[beats_ref <= end]
+    t0 = time.perf_counter()
+    song = read_song(wav)
+    a = analyze(song)
+    elapsed = time.perf_counter() - t0
+    est_onsets = np.array(song.audio["onsets"])
+    est_beats = np.array(song.audio["beats"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        onset_f = mir_eval.onset.f_measure(onsets_ref, est_onsets, window=0.05)[0]
+        beat_f = mir_eval.beat.f_measure(beats_ref, est_beats, f_measure_threshold=0.07)
+        y, sr = librosa.load(str(wav), sr=22050)
+        base_on = librosa.onset.onset_detect(y=y, sr=sr, units="time")
+        _, base_b = librosa.beat.beat_track(y=y, sr=sr, units="time")
+        base_onset_f = mir_eval.onset.f_measure(onsets_ref, base_on, window=0.05)[0]
+        base_beat_f = mir_eval.beat.f_measure(beats_ref, base_b, f_measure_threshold=0.07)
+    # the MIDI note of the melody track that starts nearest the audio event (within 70 ms)
+    melody = analyze(ref).track.notes
+    ref_t = np.array([n.start_s for n in melody])
+    hits = total = 0
+    for e in a.events:
+        near = np.nonzero(np.abs(ref_t - e.t) <= 0.07)[0]
+        if len(near):
+            total += 1
+            hits += any(abs(melody[k].pitch - e.pitch) <= 1 for k in near)
+    return {
+        "onset_f": float(onset_f),
+        "beat_f": float(beat_f),
+        "pitch": hits / total if total else 0.0,
+        "pitch_events": total,
+        "base_onset_f": float(base_onset_f),
+        "base_beat_f": float(base_beat_f),
+        "seconds": song.audio["seconds"],
+        "analysis_s": elapsed,
+        "speed_x": song.audio["seconds"] / elapsed,
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--font", default=next((f for f in FONTS if Path(f).is_file()), None))
+    ap.add_argument("--pieces", type=int, default=len(PIECES))
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args()
+    if not args.font:
+        print("no soundfont found (apt-get install fluid-soundfont-gm)")
+        return 1
+    rows = []
+    import numpy as np
+
+    from melomotion.music.audio import transcribe
+
+    transcribe(
+        np.random.default_rng(0).standard_normal(22050).astype("float32") * 0.1, 22050
+    )  # warm-up
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        for name, kind in PIECES[: args.pieces]:
+            mid = to_midi(name, out)
+            wav = render(mid, args.font, out)
+            r = score_piece(mid, wav)
+            rows.append({"piece": name.split(":")[-1], "kind": kind, **r})
+            print(
+                f"  {name}: onset F {r['onset_f']:.3f}, beat F {r['beat_f']:.3f}, pitch {r['pitch']:.2f}",
+                file=sys.stderr,
+                flush=True,
+            )
+    print(f"soundfont: {Path(args.font).name}\n")
+    print(
+        "| piece | kind | onset F (librosa default) | beat F (librosa default) | pitch within a semitone | x real time |"
+    )
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['piece']} | {r['kind']} | {r['onset_f']:.3f} ({r['base_onset_f']:.3f}) | "
+            f"{r['beat_f']:.3f} ({r['base_beat_f']:.3f}) | {r['pitch']:.2f} ({r['pitch_events']} events) | "
+            f"{r['speed_x']:.0f} |"
+        )
+    mean = statistics.mean
+    print(
+        f"| **all** | | {mean(r['onset_f'] for r in rows):.3f} ({mean(r['base_onset_f'] for r in rows):.3f}) | "
+        f"{mean(r['beat_f'] for r in rows):.3f} ({mean(r['base_beat_f'] for r in rows):.3f}) | "
+        f"{mean(r['pitch'] for r in rows):.2f} | {mean(r['speed_x'] for r in rows):.0f} |"
+    )
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
