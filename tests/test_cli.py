@@ -12,7 +12,9 @@ SONG = THESIS_MED
 
 def test_dance_export_plot_chain(cli, tmp_path):
     perf = tmp_path / "p.json"
-    code, out, err = cli("dance", SONG, "--robot", "al5a", "--tempo", "120", "-o", perf)
+    code, out, err = cli(
+        "dance", SONG, "--robot", "al5a", "--preset", "thesis", "--tempo", "120", "-o", perf
+    )
     assert code == 0, err
     assert "7 cues" in err
     d = json.loads(perf.read_text())

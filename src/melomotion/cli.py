@@ -104,7 +104,7 @@ def demo(
 
     song = Path(str(resources.files("melomotion").joinpath("data", "songs", "mozart_k545.mid")))
     bot = load_robot(robot)
-    perf = dance(_analysis(song, None, None), bot)
+    perf = dance(_analysis(song, None, None), bot, preset="expressive")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -297,25 +297,56 @@ def dance_cmd(
     song: SongArg,
     robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")],
     output: Annotated[Path, typer.Option("--output", "-o", help="Performance file to write.")],
-    preset: Annotated[str, typer.Option("--preset", help="Mapping preset.")] = "thesis",
+    preset: Annotated[
+        str, typer.Option("--preset", help="expressive (default) or thesis.")
+    ] = "expressive",
     tempo: TempoOpt = None,
     track: TrackOpt = None,
+    tracks: Annotated[
+        str | None,
+        typer.Option(
+            "--tracks",
+            help="Roles of tracks, e.g. melody=1,beat=2 "
+            "(expressive: the beat track drives head and base).",
+        ),
+    ] = None,
+    idle: Annotated[
+        str, typer.Option("--idle", help="Motion when no note plays: breathing or none.")
+    ] = "none",
 ) -> None:
-    """Generate a dance from a song (the thesis's Free mode) and write a performance file.
+    """Generate a dance from a song and write a performance file.
 
-    Example: melomotion dance song.mid --robot al5a --tempo 120 -o perf.json
+    Example: melomotion dance song.mid --robot al5a -o perf.json
+    The thesis's Free mode: melomotion dance song.mid -r al5a --preset thesis --tempo 120 -o p.json
     """
     from ._io import check_writable
     from .choreography import dance, get_preset
+    from .errors import InputError
     from .robots import load_robot
 
     check_writable(output)
     get_preset(preset)
+    if idle not in ("none", "breathing"):
+        raise InputError(None, f"--idle must be breathing or none, got {idle!r}")
+    roles = {}
+    for part in (tracks or "").split(","):
+        if not part.strip():
+            continue
+        key, sep, val = part.partition("=")
+        if not sep or key.strip() not in ("melody", "beat") or not val.strip().isdigit():
+            raise InputError(None, f"--tracks takes melody=N,beat=M, got {tracks!r}")
+        roles[key.strip()] = int(val)
     bot = load_robot(robot)
-    perf = dance(_analysis(song, tempo, track), bot, preset=preset)
+    melody = roles.get("melody", track)
+    perf = dance(_analysis(song, tempo, melody), bot, preset=preset, beat_track=roles.get("beat"))
+    if idle == "breathing":
+        from .choreography.ambient import add_breathing
+
+        perf = add_breathing(perf)
     perf.save(output)
     _console(stderr=True).print(
-        f"wrote {output}: {len(perf.cues)} cues for {bot.name}, {perf.duration_s:.1f} s"
+        f"wrote {output}: {len(perf.cues)} cues for {bot.name} ({perf.preset}), "
+        f"{perf.duration_s:.1f} s"
     )
 
 
@@ -798,7 +829,7 @@ def batch(
         Path, typer.Option("--output", "-o", help="Folder for performances and summary.csv.")
     ],
     mode: Annotated[str, typer.Option("--mode", help="dance or improvise.")] = "dance",
-    preset: Annotated[str, typer.Option("--preset", help="Mapping preset.")] = "thesis",
+    preset: Annotated[str, typer.Option("--preset", help="Mapping preset.")] = "expressive",
     jobs: Annotated[int, typer.Option("--jobs", "-j", help="Local worker processes.")] = 1,
     dask: Annotated[str | None, typer.Option("--dask", help="Dask scheduler address.")] = None,
 ) -> None:
@@ -851,6 +882,55 @@ def _driver_options(values: list[str]) -> dict:
             except ValueError:
                 out[key] = raw
     return out
+
+
+@app.command()
+def shape(
+    performance: PerfArg,
+    output: Annotated[Path, typer.Option("--output", "-o", help="Performance file to write.")],
+    exaggerate: Annotated[
+        float | None, typer.Option("--exaggerate", help="Gain of the lower bands (> 1 larger).")
+    ] = None,
+    calm: Annotated[
+        float | None, typer.Option("--calm", help="Gain of the finest band (< 1 smoother).")
+    ] = None,
+    smooth: Annotated[
+        str | None, typer.Option("--smooth", help="Kochanek-Bartels between cues: tcb=T,C,B.")
+    ] = None,
+    timewarp: Annotated[
+        float | None, typer.Option("--timewarp", help="Multiply every cue time by F.")
+    ] = None,
+) -> None:
+    """Shape a performance: exaggerate, calm, smooth between cues, timewarp.
+
+    Example: melomotion shape perf.json --exaggerate 1.3 --smooth tcb=0,0,0 -o shaped.json
+    """
+    from ._io import check_writable
+    from .choreography import load_performance
+    from .errors import InputError
+    from .motion.shaping import shape as run
+
+    check_writable(output)
+    tcb = None
+    if smooth is not None:
+        try:
+            key, _, vals = smooth.partition("=")
+            if key != "tcb":
+                raise ValueError
+            tcb = tuple(float(x) for x in vals.split(","))
+            if len(tcb) != 3:
+                raise ValueError
+        except ValueError:
+            raise InputError(None, f"--smooth takes tcb=T,C,B, got {smooth!r}") from None
+    out = run(
+        load_performance(performance),
+        exaggerate=exaggerate,
+        calm=calm,
+        smooth=tcb,
+        timewarp=timewarp,
+    )
+    out.save(output)
+    _console(stderr=True).print(f"wrote {output}: {len(out.cues)} cues")
 
 
 @app.command()

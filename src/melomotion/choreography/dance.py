@@ -25,7 +25,9 @@ from .presets import get_preset
 _SIGN = {"positive": 1, "negative": -1}
 
 
-def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Performance:
+def dance(
+    analysis: Analysis, robot: Robot, *, preset: str = "thesis", beat_track: int | None = None
+) -> Performance:
     """Generate a dance from an analysed song.
 
     Parameters
@@ -33,7 +35,11 @@ def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Perfor
     analysis : Analysis
         From :func:`melomotion.analysis.analyze` (MIDI, MusE or audio alike).
     robot : Robot
-    preset : {"thesis"}
+    preset : {"thesis", "expressive"}
+        ``thesis`` reproduces the thesis (the library default, the regression anchor);
+        ``expressive`` is the command line's default (:mod:`.expressive`).
+    beat_track : int, optional
+        For ``expressive``: the track whose onsets drive the head and base.
 
     Returns
     -------
@@ -41,6 +47,8 @@ def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Perfor
         One cue per beat that has notes, every target inside the joint limits.
     """
     p = get_preset(preset)
+    if p.name == "expressive":
+        return _expressive(analysis, robot, p, beat_track)
     joints = robot.dance_joints
     if not joints:
         raise InputError(None, f"robot {robot.name!r} marks no joint for dance (set dance: true)")
@@ -80,6 +88,34 @@ def dance(analysis: Analysis, robot: Robot, *, preset: str = "thesis") -> Perfor
             "maxrange": analysis.maxrange,
             "max_acc": analysis.max_acc,
         },
+    )
+
+
+def _expressive(analysis: Analysis, robot: Robot, p, beat_track: int | None) -> Performance:
+    from .expressive import expressive_cues
+
+    tracks = analysis.score.tracks
+    beat = None
+    if beat_track is not None:
+        if not 0 <= beat_track < len(tracks):
+            raise InputError(
+                analysis.source,
+                f"beat track {beat_track} does not exist; tracks with notes "
+                f"are 0..{len(tracks) - 1}",
+            )
+        beat = tracks[beat_track]
+    else:
+        beat = next((t for t in tracks if t.is_drum), None)
+    if beat is not None and beat.index == analysis.track.index:
+        beat = None
+    cues = expressive_cues(analysis, robot, p, beat)
+    return Performance(
+        robot=robot,
+        mode="dance",
+        preset=p.name,
+        cues=tuple(cues),
+        source=source_info(analysis),
+        parameters={**p.to_dict(), "beat_track": None if beat is None else beat.index},
     )
 
 

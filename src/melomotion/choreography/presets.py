@@ -4,7 +4,7 @@
 ``maxrange`` (1400 ASC16 counts) becomes ``maxrange_deg`` (60 degrees, the thesis's "1400 ~ 60
 degrees"), joints with both directions alternate +/- (first event adds), positive/negative joints
 only add/subtract, everything clamped to the joint limits (the thesis's 1000..2660 counts on the
-AL5A). ``expressive`` comes with a later release.
+AL5A). ``expressive`` (the default) is described in :mod:`melomotion.choreography.expressive`.
 """
 
 from __future__ import annotations
@@ -24,12 +24,19 @@ class ThesisPreset:
         return asdict(self)
 
 
-PRESETS = {"thesis": ThesisPreset()}
+def _presets():
+    from .expressive import ExpressivePreset
+
+    return {"expressive": ExpressivePreset(), "thesis": ThesisPreset()}
 
 
-def get_preset(name: str) -> ThesisPreset:
+PRESETS = ("expressive", "thesis")
+DEFAULT_PRESET = "expressive"
+
+
+def get_preset(name: str):
     try:
-        return PRESETS[name]
+        return _presets()[name]
     except KeyError:
         raise InputError(
             None, f"unknown preset {name!r}; available: {', '.join(PRESETS)}"

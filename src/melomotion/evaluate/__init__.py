@@ -19,7 +19,8 @@ the best cross-correlation; Laban Weight, Time, Space and Flow per phrase (LBDM)
 per joint; variety (distinct poses at 5 degrees, distinct gestures, longest run of one pose).
 
 Safety: samples of the trajectory outside a joint's limits or faster than its speed limit (both
-must be 0) and the share of joint moves that reached their target.
+must be 0) and the share of joint moves that reached their target (over the cues that set a goal:
+an expressive sustain drift is meant to be cut short by the next note).
 """
 
 from __future__ import annotations
@@ -154,11 +155,17 @@ def evaluate(
     safety = {
         "limit_violations": int(((q < lo - 1e-6) | (q > hi + 1e-6)).sum()) + cue_limit,
         "speed_violations": int((np.abs(qd) > vmax * (1 + 1e-6) + 1e-9).sum()),
-        "reached_share": traj.report.reached_share,
+        # over the cues that set a goal: a sustain drift is meant to be cut short by the next note
+        "reached_share": _reached_share(perf, traj),
         "worst_lateness_ms": traj.report.worst_lateness * 1e3,
         "cues": len(perf.cues),
     }
     return {"timing": timing, "expression": expression, "safety": safety}
+
+
+def _reached_share(perf: Performance, traj: Trajectory) -> float:
+    goals = [r for r in traj.report.reaches if perf.cues[r.cue].cause.get("kind") != "sustain"]
+    return sum(r.reached for r in goals) / len(goals) if goals else 1.0
 
 
 def flatten(result: dict) -> dict[str, float]:

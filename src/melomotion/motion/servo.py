@@ -23,21 +23,12 @@ import math
 from dataclasses import dataclass, field
 
 from ..choreography.performance import Performance
+from ..robots.dynamics import move_time
 
 ACC_FULL = 50.0  # ASC16 acceleration value at which the ramp is the joint's full max_accel
 REACH_TOL_DEG = 0.5  # interrupted this close to its target, a move still counts as reached
 ARRIVED_DEG = 1e-3  # arrival time: when the joint is (all but) on its target
 INTERNAL_RATE = 1000
-
-
-def move_time(distance: float, speed: float, accel: float) -> float:
-    """Time of a rest-to-rest trapezoidal move (triangular when too short to reach ``speed``)."""
-    d = abs(distance)
-    if d == 0:
-        return 0.0
-    if d >= speed * speed / accel:
-        return d / speed + speed / accel
-    return 2 * math.sqrt(d / accel)
 
 
 def _accel(joint, acc_value: float | None) -> float:

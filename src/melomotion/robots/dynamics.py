@@ -1,0 +1,26 @@
+"""Servo move timing from a joint's limits (reference/algorithms.md, "Servo motion"): shared by
+the choreography (servo-aware planning), the servo model and the scheduler."""
+
+from __future__ import annotations
+
+import math
+
+
+def move_time(distance: float, speed: float, accel: float) -> float:
+    """Time of a rest-to-rest trapezoidal move: ``D/V + V/A``, or ``2 sqrt(D/A)`` when the move is
+    too short to reach ``V``."""
+    d = abs(distance)
+    if d == 0:
+        return 0.0
+    if d >= speed * speed / accel:
+        return d / speed + speed / accel
+    return 2 * math.sqrt(d / accel)
+
+
+def reachable_distance(seconds: float, speed: float, accel: float) -> float:
+    """The longest rest-to-rest move that :func:`move_time` completes in ``seconds``."""
+    if seconds <= 0:
+        return 0.0
+    if seconds >= 2 * speed / accel:
+        return speed * (seconds - speed / accel)
+    return accel * (seconds / 2) ** 2
