@@ -1067,6 +1067,48 @@ def _show_progress(console):
     return update
 
 
+@app.command()
+def studio(
+    port: Annotated[int, typer.Option("--port", help="TCP port.")] = 8765,
+    host: Annotated[
+        str,
+        typer.Option(
+            "--host", help="Address to bind (another than 127.0.0.1 requires the printed token)."
+        ),
+    ] = "127.0.0.1",
+    data: Annotated[
+        Path, typer.Option("--data", help="Folder for songs, scenarios, performances.")
+    ] = Path("melomotion-studio"),
+    open_browser: Annotated[bool, typer.Option("--open", help="Open the browser.")] = False,
+) -> None:
+    """Start the studio web app: build scenarios, load songs, generate, watch and perform.
+
+    Example: melomotion studio --port 8765 --open
+    """
+    import secrets
+
+    from .errors import InputError
+
+    try:
+        import uvicorn
+
+        from .studio.app import create_app
+    except ImportError:
+        raise InputError(None, "the studio needs: pip install 'melomotion[studio]'") from None
+    if not 1 <= port <= 65535:
+        raise InputError(None, f"--port must be 1..65535, got {port}")
+    token = None if host in ("127.0.0.1", "localhost", "::1") else secrets.token_urlsafe(16)
+    url = f"http://{host}:{port}/" + (f"?token={token}" if token else "")
+    _console(stderr=True).print(f"studio: {url}  (data in {data})")
+    if token:
+        _console(stderr=True).print(f"token: {token}")
+    if open_browser:
+        import webbrowser
+
+        webbrowser.open(url)
+    uvicorn.run(create_app(data, token=token), host=host, port=port, log_level="warning")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return (and, as a script, exit with) the exit code."""
     try:  # typer >= 0.2x carries its own copy of click

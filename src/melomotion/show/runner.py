@@ -54,8 +54,13 @@ def run_show(
     latency: float | None = None,
     progress: Callable[[ShowLog, int], None] | None = None,
     plan: Plan | None = None,
+    stop=None,
 ) -> ShowLog:
-    """Play ``perf``; return its log. Raises :class:`ShowError` if it cannot finish."""
+    """Play ``perf``; return its log. Raises :class:`ShowError` if it cannot finish.
+
+    ``stop`` (a :class:`threading.Event`) ends the show early the same way Ctrl-C does: the robot
+    goes home slowly and the port closes.
+    """
     if plan is None:
         plan = plan_show(perf, make_driver, lead_mode=lead_mode, latency=latency)
     driver = plan.encoder or make_driver()
@@ -75,6 +80,12 @@ def run_show(
             if player is not None and not started_audio and d.send_t >= 0:
                 player.start()
                 started_audio = True
+            while stop is not None and d.send_t - clock.now() > 0.05:
+                if stop.is_set():
+                    raise KeyboardInterrupt
+                clock.sleep_until(min(d.send_t, clock.now() + 0.05))
+            if stop is not None and stop.is_set():
+                raise KeyboardInterrupt
             clock.sleep_until(d.send_t)
             log.errors.append(clock.now() - d.send_t)
             driver.write(d.data, d.send_t)
@@ -92,7 +103,11 @@ def run_show(
         else:
             clock.sleep_until(max(end, plan.dispatches[-1].t if plan.dispatches else 0.0))
     except KeyboardInterrupt:
-        log.reason = "interrupted (Ctrl-C): the robot went home"
+        log.reason = (
+            "stopped: the robot went home"
+            if stop is not None and stop.is_set()
+            else "interrupted (Ctrl-C): the robot went home"
+        )
         raise ShowError(log.reason, 130, log) from None
     except DriverError as exc:
         log.reason = str(exc)

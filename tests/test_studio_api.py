@@ -1,0 +1,181 @@
+"""Every studio endpoint through FastAPI's test client, bad input included."""
+
+import json
+from importlib import resources
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from melomotion.studio.app import MAX_UPLOAD, create_app
+
+SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
+
+
+@pytest.fixture
+def client(tmp_path):
+    app = create_app(tmp_path / "data")
+    with TestClient(app) as c:
+        c.data_dir = tmp_path / "data"
+        yield c
+
+
+def _upload(client, name="mozart_k545.mid", data=None):
+    data = data if data is not None else (SONGS / "mozart_k545.mid").read_bytes()
+    return client.post("/api/songs", files={"file": (name, data, "application/octet-stream")})
+
+
+def test_library_and_model(client):
+    robots = client.get("/api/robots").json()
+    assert [r["name"] for r in robots] == ["al5a", "khr1"]
+    g = client.get("/api/robots/khr1/gestures").json()
+    box = next(x for x in g if x["name"] == "box")
+    assert box["category"] == "iconic" and box["strokes"] == 6 and len(box["poses"]) == 6
+    model = client.get("/api/robots/khr1/model").json()
+    names = json.dumps(model)
+    assert "r_shoulder_pitch" in names and "torso" in names
+    assert client.get("/api/robots/r2d2/gestures").status_code == 400
+    assert client.get("/").status_code == 200 and "melomotion" in client.get("/").text
+    assert client.get("/static/app.js").status_code == 200
+
+
+def test_scenarios_save_load_and_errors(client):
+    body = {"robot": "khr1", "sequence": ["home", {"gesture": "box", "repeat": 2, "invert": True}]}
+    r = client.put("/api/scenarios/scene1", json=body)
+    assert r.status_code == 200
+    assert client.get("/api/scenarios").json() == ["scene1"]
+    assert client.get("/api/scenarios/scene1").json() == body
+    bad = client.put(
+        "/api/scenarios/scene2", json={"robot": "khr1", "sequence": ["box", "moonwalk"]}
+    )
+    assert bad.status_code == 422 and bad.json() == {
+        "error": "unknown gesture 'moonwalk'",
+        "item": 1,
+    }
+    assert not (client.data_dir / "scenarios" / "scene2.yaml").exists()
+    for evil in ("..%2F..%2Fetc%2Fpasswd", "..", ".hidden"):
+        r = client.put(f"/api/scenarios/{evil}", json=body)
+        assert r.status_code in (400, 404), evil
+    assert client.get("/api/scenarios/nothere").status_code == 404
+    assert client.put("/api/scenarios/x", content=b"not json").status_code == 400
+
+
+def test_song_upload_analysis_audio_and_bad_uploads(client):
+    r = _upload(client)
+    assert r.status_code == 200
+    d = r.json()
+    assert d["name"] == "mozart_k545.mid" and d["beats"] and d["phrases"] and d["notes"]
+    assert client.get("/api/songs").json() == ["mozart_k545.mid"]
+    assert client.get("/api/songs/mozart_k545.mid/analysis").json()["tempo"] == pytest.approx(
+        132, rel=0.01
+    )
+    a = client.get("/api/songs/mozart_k545.mid/audio")
+    assert a.status_code == 200 and a.content[:4] == b"RIFF"
+    big = _upload(client, "big.mid", b"MThd" + bytes(MAX_UPLOAD + 10))
+    assert big.status_code == 413 and "too large" in big.json()["error"]
+    junk = _upload(client, "junk.mid", b"this is not music at all")
+    assert junk.status_code == 400 and "not a MIDI file" in junk.json()["error"]
+    evil = _upload(client, "../../etc/passwd", b"MThd")
+    assert evil.status_code == 400 and "bad file name" in evil.json()["error"]
+    exe = _upload(client, "song.exe", b"MZ")
+    assert exe.status_code == 400
+    assert sorted(p.name for p in (client.data_dir / "songs").iterdir()) == ["mozart_k545.mid"]
+    assert list((client.data_dir / "cache").glob("upload-*")) == []
+    assert client.get("/api/songs/missing.mid/analysis").status_code == 404
+
+
+def test_generate_download_and_perform(client):
+    _upload(client)
+    for mode in ("dance", "improvise", "scenario"):
+        r = client.post(
+            "/api/performances",
+            json={
+                "robot": "khr1",
+                "mode": mode,
+                "song": "mozart_k545.mid",
+                "preset": "expressive",
+                "scenario": {"sequence": ["home", "box", "point_up_right"]},
+            },
+        )
+        assert r.status_code == 200, r.text
+        p = r.json()
+        assert p["cues"] > 0 and len(p["t"]) == len(p["q"]) and len(p["joints"]) == 20
+    pid = p["id"]
+    perf = client.get(f"/api/performances/{pid}").json()
+    assert perf["format"] == "melomotion-performance"
+    csv = client.get(f"/api/performances/{pid}/csv")
+    assert csv.status_code == 200 and csv.text.startswith("t,head_tilt")
+    mp4 = client.get(f"/api/performances/{pid}/mp4?renderer=2d")
+    assert mp4.status_code == 200 and mp4.content[4:8] == b"ftyp"
+    assert client.get("/api/performances/zzz").status_code == 400
+    assert client.get("/api/performances/0123456789ab").status_code == 404
+    assert (
+        client.post("/api/performances", json={"robot": "khr1", "mode": "fly"}).status_code == 400
+    )
+    short = client.post(
+        "/api/performances",
+        json={"robot": "al5a", "mode": "scenario", "scenario": {"sequence": ["home", "box"]}},
+    ).json()
+    r = client.post(f"/api/performances/{short['id']}/play", json={"driver": "sim"})
+    assert r.status_code == 200 and r.json()["state"] == "playing"
+    assert (
+        client.post(f"/api/performances/{short['id']}/play", json={"driver": "sim"}).status_code
+        == 400
+    )
+    stopped = client.post("/api/show/stop").json()
+    assert stopped["state"] in ("stopped", "done")
+    assert client.get("/api/show").json()["state"] in ("stopped", "done")
+    assert (
+        client.post(f"/api/performances/{short['id']}/play", json={"driver": "rcb1"}).status_code
+        == 400
+    )
+
+
+def test_token_required_off_localhost(tmp_path):
+    app = create_app(tmp_path / "d", token="s3cret")
+    with TestClient(app) as c:
+        assert c.get("/api/robots").status_code == 401
+        assert c.get("/api/robots", headers={"X-Studio-Token": "s3cret"}).status_code == 200
+        assert c.get("/api/robots?token=s3cret").status_code == 200
+        assert c.get("/api/robots?token=wrong").status_code == 401
+
+
+def test_saving_is_atomic_when_the_server_dies_mid_save(tmp_path):
+    import os
+    import subprocess
+    import sys
+    import time
+
+    data = tmp_path / "d"
+    app = create_app(data)
+    with TestClient(app) as c:
+        assert (
+            c.put("/api/scenarios/keep", json={"robot": "khr1", "sequence": ["box"]}).status_code
+            == 200
+        )
+    original = (data / "scenarios" / "keep.yaml").read_text()
+    # a server process that hangs inside the write, after the temporary file is started
+    code = f"""
+import time, melomotion._io as io
+real = io.atomic_write
+def slow(path, write):
+    def w(tmp):
+        tmp.write_text("robot: khr1\\nsequence: [box")  # half a file
+        time.sleep(30)
+        write(tmp)
+    return real(path, w)
+io.atomic_write = slow
+import melomotion.studio.app as appmod
+appmod.atomic_write_text = lambda p, text: slow(p, lambda t: t.write_text(text))
+from fastapi.testclient import TestClient
+with TestClient(appmod.create_app({str(data)!r})) as c:
+    c.put("/api/scenarios/keep", json={{"robot": "khr1", "sequence": ["home", "box"]}})
+"""
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.time() + 20
+    while time.time() < deadline and not list((data / "scenarios").glob(".keep.yaml.*")):
+        time.sleep(0.1)
+    assert list((data / "scenarios").glob(".keep.yaml.*")), "the save never started"
+    os.kill(proc.pid, 9)
+    proc.wait()
+    assert (data / "scenarios" / "keep.yaml").read_text() == original

@@ -1,0 +1,116 @@
+"""The studio in a real browser: Playwright driving Debian's Chromium, headless."""
+
+import socket
+import threading
+import time
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM = "/usr/bin/chromium"
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    import uvicorn
+
+    from melomotion.studio.app import create_app
+
+    data = tmp_path_factory.mktemp("studio")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    config = uvicorn.Config(create_app(data), host="127.0.0.1", port=port, log_level="warning")
+    srv = uvicorn.Server(config)
+    thread = threading.Thread(target=srv.run, daemon=True)
+    thread.start()
+    deadline = time.time() + 15
+    while not srv.started and time.time() < deadline:
+        time.sleep(0.05)
+    assert srv.started
+    yield f"http://127.0.0.1:{port}/"
+    srv.should_exit = True
+    thread.join(timeout=5)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    assert Path(CHROMIUM).exists(), "the test command installs Debian's chromium"
+    with sync_playwright() as p:
+        b = p.chromium.launch(
+            executable_path=CHROMIUM,
+            headless=True,
+            args=[
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-background-networking",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-component-update",
+                "--disable-sync",
+                "--use-angle=swiftshader",
+                "--enable-unsafe-swiftshader",
+                "--autoplay-policy=no-user-gesture-required",
+            ],
+        )
+        yield b
+        b.close()
+
+
+def test_build_save_reload_scenario(server, browser):
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page.goto(server)
+    page.wait_for_selector("body[data-ready='1']")
+    for name in ("box", "point_up_right", "head_updown"):
+        page.click(f".gesture[data-gesture='{name}']")
+    assert page.locator("#scenario-list li").count() == 3
+    page.locator("#scenario-list li").nth(1).locator("input[type=checkbox]").check()
+    page.fill("#scenario-name", "browser_scene")
+    page.click("#save-scenario")
+    page.wait_for_function(
+        "document.getElementById('status').textContent.includes('saved scenario browser_scene')"
+    )
+    page.reload()
+    page.wait_for_selector("body[data-ready='1']")
+    assert page.locator("#scenario-list li").count() == 0
+    page.select_option("#scenario-select", "browser_scene")
+    page.click("#load-scenario")
+    page.wait_for_function("document.querySelectorAll('#scenario-list li').length === 3")
+    names = page.locator("#scenario-list li .name").all_inner_texts()
+    assert names == ["box", "point_up_right", "head_updown"]
+    assert page.locator("#scenario-list li").nth(1).locator("input[type=checkbox]").is_checked()
+    page.close()
+
+
+def test_upload_generate_play(server, browser):
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page.goto(server)
+    page.wait_for_selector("body[data-ready='1']")
+    page.set_input_files("#song-file", str(SONGS / "beethoven_5.mid"))
+    page.wait_for_function(
+        "document.getElementById('status').textContent.includes('beethoven_5.mid')", timeout=30000
+    )
+    page.click("#generate")
+    page.wait_for_function(
+        "document.getElementById('status').textContent.startsWith('performance')", timeout=30000
+    )
+    pose0 = page.get_attribute("#pose", "data-pose")
+    head0 = float(page.get_attribute("#timeline", "data-playhead"))
+    page.check("#mute")
+    page.click("#play")
+    page.wait_for_function(
+        f"parseFloat(document.getElementById('timeline').dataset.playhead) > {head0 + 1.0}",
+        timeout=20000,
+    )
+    pose1 = page.get_attribute("#pose", "data-pose")
+    assert pose1 != pose0  # the robot moved
+    page.click("#pause")
+    renderer = page.get_attribute("#view", "data-renderer")
+    assert renderer in ("3d", "2d")
+    page.screenshot(path=str(ROOT / "docs" / "studio.png"), full_page=True)
+    page.close()
