@@ -23,7 +23,7 @@ def test_lint_is_clean():
     import sys
 
     r = subprocess.run(
-        [sys.executable, "-m", "ruff", "check", "src", "tests", "benchmarks", "examples"],
+        [sys.executable, "-m", "ruff", "check", "src", "tests", "benchmarks", "examples", "fuzz"],
         cwd=ROOT,
         capture_output=True,
         text=True,

@@ -1,3 +1,5 @@
+import json
+
 import pytest
 import yaml
 
@@ -43,7 +45,8 @@ def test_builtin_robots_load_and_match_the_thesis():
 
 def _robot_yaml(tmp_path, joints, name="mybot"):
     p = tmp_path / "bot.yaml"
-    p.write_text(yaml.safe_dump({"name": name, "joints": joints}))
+    # through JSON first: shared dicts would otherwise become YAML aliases, which are refused
+    p.write_text(yaml.safe_dump(json.loads(json.dumps({"name": name, "joints": joints}))))
     return p
 
 

@@ -8,6 +8,32 @@ from typing import Any
 
 from .errors import InputError
 
+MAX_YAML_BYTES = 1024 * 1024
+MAX_YAML_DEPTH = 64
+
+
+def _check_tree(root, p, error) -> None:
+    """Refuse anchors and aliases (a billion-laughs file, a recursive one) and deep nesting."""
+    import yaml
+
+    seen: set[int] = set()
+    stack = [(root, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if id(node) in seen:
+            raise error(
+                p, f"YAML anchors and aliases are not supported (line {node.start_mark.line + 1})"
+            )
+        seen.add(id(node))
+        if depth > MAX_YAML_DEPTH:
+            raise error(p, f"YAML is nested more than {MAX_YAML_DEPTH} levels deep")
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                stack.append((k, depth + 1))
+                stack.append((v, depth + 1))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((v, depth + 1) for v in node.value)
+
 
 def load_yaml_with_lines(
     path: str | os.PathLike, error: type[InputError] = InputError
@@ -22,21 +48,31 @@ def load_yaml_with_lines(
 
     p = Path(path)
     try:
+        if p.stat().st_size > MAX_YAML_BYTES:
+            raise error(
+                p, f"file is larger than {MAX_YAML_BYTES // 1024} KiB; not a melomotion file"
+            )
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise error(p, "file not found") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise error(p, f"cannot read: {exc}") from None
-    loader = yaml.SafeLoader(text)
+    loader = None
     try:
+        loader = yaml.SafeLoader(text)  # the reader itself refuses control characters
         node = loader.get_single_node()
+        if node is not None:
+            _check_tree(node, p, error)
         data = loader.construct_document(node) if node is not None else None
+    except RecursionError:
+        raise error(p, "YAML is nested too deeply") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise error(p, f"YAML error{where}: {getattr(exc, 'problem', None) or exc}") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     lines: dict[tuple, int] = {}
 
     def walk(n, path: tuple) -> None:

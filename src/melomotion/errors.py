@@ -27,8 +27,9 @@ class InputError(MelomotionError, ValueError):
 
     def __init__(self, path: str | os.PathLike | None, problem: str):
         self.path = None if path is None else os.fspath(path)
-        self.problem = problem
-        super().__init__(f"{self.path}: {problem}" if self.path else problem)
+        # one line, whatever a library put in its message
+        self.problem = " ".join(str(problem).split()) if "\n" in str(problem) else problem
+        super().__init__(f"{self.path}: {self.problem}" if self.path else self.problem)
 
 
 class RobotError(InputError):

@@ -36,6 +36,7 @@ from ..errors import PerformanceError, RobotError
 from ..robots import Robot, robot_from_dict
 
 FORMAT = "melomotion-performance"
+MAX_PERFORMANCE_BYTES = 256 * 2**20
 VERSION = 1
 
 
@@ -111,7 +112,12 @@ def check_cues(robot: Robot, cues: tuple[Cue, ...], source: str | None = None) -
     limits = {j.name: (j.min, j.max) for j in robot.joints}
     last = -math.inf
     for i, cue in enumerate(cues):
-        if not isinstance(cue.t, int | float) or not math.isfinite(cue.t) or cue.t < 0:
+        if (
+            isinstance(cue.t, bool)
+            or not isinstance(cue.t, int | float)
+            or not math.isfinite(cue.t)
+            or cue.t < 0
+        ):
             raise PerformanceError(source, f"cue {i}: time {cue.t!r} must be a finite number >= 0")
         if cue.t < last:
             raise PerformanceError(
@@ -124,7 +130,11 @@ def check_cues(robot: Robot, cues: tuple[Cue, ...], source: str | None = None) -
                 raise PerformanceError(
                     source, f"cue {i}: robot {robot.name!r} has no joint {name!r}"
                 )
-            if not isinstance(value, int | float) or not math.isfinite(value):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
+            ):
                 raise PerformanceError(
                     source, f"cue {i}: target {name}={value!r} is not a finite number"
                 )
@@ -212,6 +222,8 @@ def load_performance(path: str | os.PathLike) -> Performance:
     """Read and validate a performance file."""
     p = Path(path)
     try:
+        if p.stat().st_size > MAX_PERFORMANCE_BYTES:
+            raise PerformanceError(p, f"file is larger than {MAX_PERFORMANCE_BYTES // 2**20} MB")
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise PerformanceError(p, "file not found") from None
@@ -219,8 +231,16 @@ def load_performance(path: str | os.PathLike) -> Performance:
         raise PerformanceError(p, f"cannot read: {exc}") from None
     if not text.strip():
         raise PerformanceError(p, "file is empty")
+
+    def no_constants(name):  # NaN and Infinity are not JSON
+        raise ValueError(f"{name} is not allowed")
+
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_constant=no_constants)
     except json.JSONDecodeError as exc:
         raise PerformanceError(p, f"not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    except ValueError as exc:
+        raise PerformanceError(p, f"not valid JSON: {exc}") from None
+    except RecursionError:
+        raise PerformanceError(p, "JSON is nested too deeply") from None
     return performance_from_dict(data, str(p))

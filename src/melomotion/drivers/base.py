@@ -68,12 +68,18 @@ class SafetyGate:
     def admit(self, cmd: Command) -> Command:
         targets: dict[str, float] = {}
         speeds: dict[str, float] = {}
+        if not isinstance(cmd.t, int | float) or not math.isfinite(cmd.t):
+            raise DriverError(f"refused a command with time {cmd.t!r}")
         for name, value in cmd.targets.items():
+            if not isinstance(value, int | float) or not math.isfinite(value):
+                raise DriverError(f"refused a non-finite target {name}={value!r}")
             j = self.robot.joint(name)
             v = j.clamp(value)
             if v != value:
                 self.report.clamped += 1
             want = (cmd.speed or {}).get(name, j.max_speed_dps)
+            if want is not None and not math.isfinite(want):
+                raise DriverError(f"refused a non-finite speed for {name}: {want!r}")
             sp = min(want, j.max_speed_dps) if want and want > 0 else j.max_speed_dps
             if sp < want:
                 self.report.speed_capped += 1
@@ -94,6 +100,8 @@ class SafetyGate:
             self.position[name] = v
             self.last_t[name] = cmd.t
         acc = cmd.acceleration
+        if acc is not None and not math.isfinite(acc):
+            raise DriverError(f"refused a non-finite acceleration {acc!r}")
         if acc is not None:
             acc = min(max(acc, 1.0), 255.0)
         return Command(cmd.t, targets, speeds, acc, cmd.duration)

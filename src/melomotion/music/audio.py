@@ -38,6 +38,7 @@ HOP = 256
 TPB = 480
 BLOCK = 1 << 16
 MIN_SECONDS = 0.5
+MAX_AUDIO_SECONDS = 3 * 3600
 TOP_VOICE_RATIO = 0.5
 BACKTRACK = 3  # frames (35 ms): how far an onset may move back to the start of its attack
 
@@ -87,6 +88,8 @@ def read_audio(path: str | os.PathLike, sr: int = SR):
         raise InputError(p, f"not a readable audio file ({_first_line(exc)})") from None
     if info.frames <= 0 or info.samplerate <= 0:
         raise InputError(p, "audio file has no samples")
+    if info.frames / info.samplerate > MAX_AUDIO_SECONDS:
+        raise InputError(p, f"audio is longer than {MAX_AUDIO_SECONDS // 3600} hours")
     blocks = []
     try:
         with sf.SoundFile(str(p)) as f:

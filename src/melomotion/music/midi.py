@@ -33,6 +33,8 @@ _META_TEMPO = 0x51
 _META_TIME_SIGNATURE = 0x58
 _META_TRACK_NAME = 0x03
 _META_END_OF_TRACK = 0x2F
+MAX_MIDI_BYTES = 64 * 2**20
+MAX_NOTES = 2_000_000
 
 
 class _Malformed(Exception):
@@ -65,6 +67,8 @@ def read_midi(path: str | os.PathLike) -> Score:
     """
     p = Path(path)
     try:
+        if p.stat().st_size > MAX_MIDI_BYTES:
+            raise InputError(p, f"MIDI file is larger than {MAX_MIDI_BYTES // 2**20} MB")
         data = p.read_bytes()
     except FileNotFoundError:
         raise InputError(p, "file not found") from None
@@ -140,6 +144,8 @@ def parse_midi_bytes(data: bytes, *, source: str | None = None) -> Score:
             raise InputError(source, f"truncated: track {found} ends inside an event") from None
         found += 1
 
+    if sum(len(t.notes) for t in raw_tracks) > MAX_NOTES:
+        raise InputError(source, f"more than {MAX_NOTES} notes; not a song melomotion can perform")
     for tick, tempo in tempos:
         if tempo == 0:
             raise InputError(source, f"tempo 0 (microseconds per beat) at tick {tick}")

@@ -22,6 +22,7 @@ from ..errors import InputError
 from .score import DEFAULT_TEMPO_US, DRUM_CHANNEL, RawTrack, Score, TempoMap, build_score
 
 MUSE_TICKS_PER_BEAT = 384
+MAX_MUSE_BYTES = 64 * 2**20
 
 
 def _int(el: ET.Element, attr: str, source: str, what: str) -> int:
@@ -56,6 +57,8 @@ def read_muse(path: str | os.PathLike) -> Score:
     p = Path(path)
     src = str(p)
     try:
+        if p.stat().st_size > MAX_MUSE_BYTES:
+            raise InputError(p, f"MusE project is larger than {MAX_MUSE_BYTES // 2**20} MB")
         text = p.read_bytes()
     except FileNotFoundError:
         raise InputError(p, "file not found") from None
@@ -67,6 +70,8 @@ def read_muse(path: str | os.PathLike) -> Score:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise InputError(p, f"broken MusE XML: {exc}") from None
+    except RecursionError:
+        raise InputError(p, "broken MusE XML: nested too deeply") from None
     if root.tag != "muse":
         raise InputError(p, f"not a MusE project (root element <{root.tag}>, expected <muse>)")
 

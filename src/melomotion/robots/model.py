@@ -218,7 +218,9 @@ def _preconvert(data: Any) -> Any:
             continue
         j = dict(j)
         name = j.get("name", "?")
-        ctrls = j.get("controllers") or {}
+        ctrls = j.get("controllers")
+        if not isinstance(ctrls, dict):  # pydantic reports what is wrong with it
+            ctrls = {}
         converted: set[str] = set()
         for field in ("home", "min", "max"):
             v = j.get(field)
@@ -277,22 +279,12 @@ def _location(data: Any, loc: tuple) -> str:
 
 def load_robot_file(path: str | os.PathLike) -> Robot:
     """Load and validate a robot YAML file."""
-    import yaml
+    from .._yaml import load_yaml_with_lines
 
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RobotError(p, "robot file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotError(p, f"cannot read robot file: {exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "syntax error"
-        raise RobotError(p, f"YAML error{where}: {problem}") from None
+    if not p.is_file():
+        raise RobotError(p, "robot file not found")
+    data, _lines = load_yaml_with_lines(p, RobotError)
     if not isinstance(data, dict):
         raise RobotError(p, "invalid robot file: expected a mapping with 'name' and 'joints'")
     return robot_from_dict(data, p)
