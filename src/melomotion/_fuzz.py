@@ -104,8 +104,10 @@ def seeds() -> dict[str, list[bytes]]:
         w.writeframes((np.sin(np.arange(8000) / 5) * 8000).astype("<i2").tobytes())
     robots = [(root / "robots" / "data" / f).read_bytes() for f in ("al5a.yaml", "khr1.yaml")]
     gestures = [(root / "gestures" / "data" / "khr1.yaml").read_bytes()]
-    scen = (b"robot: khr1\nsequence:\n  - home\n  - {gesture: box, repeat: 2}\n"
-            b"  - {gesture: head_updown, invert: true}\n")
+    scen = (
+        b"robot: khr1\nsequence:\n  - home\n  - {gesture: box, repeat: 2}\n"
+        b"  - {gesture: head_updown, invert: true}\n"
+    )
     perf = dance(analyze(read_song(songs / "beethoven_5.mid")), load_robot("al5a"), preset="thesis")
     return {
         "midi": midi,

@@ -104,14 +104,7 @@ def plot_performance(
     src = Path(perf.source.get("path") or "").name or "performance"
     fig.suptitle(title or f"{src}: {perf.mode} ({perf.preset}) on {robot.name}", fontsize=11)
     fig.tight_layout()
-
-    def write(tmp: Path) -> None:
-        fig.savefig(tmp, format=fmt, dpi=dpi)
-
-    try:
-        return atomic_write(path, write)
-    finally:
-        plt.close(fig)
+    return _save(fig, path, fmt, dpi)
 
 
 def plot_scenario(
@@ -167,11 +160,14 @@ def plot_scenario(
     for ax in (a1, a2):
         ax.grid(color="0.9", lw=0.5)
     fig.tight_layout()
+    return _save(fig, path, fmt, dpi)
 
-    def write(tmp: Path) -> None:
-        fig.savefig(tmp, format=fmt, dpi=dpi)
+
+def _save(fig, path, fmt: str, dpi: int) -> Path:
+    """Write a figure atomically and close it."""
+    import matplotlib.pyplot as plt
 
     try:
-        return atomic_write(path, write)
+        return atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=dpi))
     finally:
         plt.close(fig)

@@ -42,6 +42,16 @@ class SimulatedClock:
 SPIN_S = 0.002  # the last 2 ms of a wait are spent spinning: time.sleep overshoots by ~0.1-1 ms
 
 
+def wait_until(now, t: float, slice_s: float | None = None) -> None:
+    """Sleep until ``now() >= t``, spinning the last ``SPIN_S`` for precision."""
+    while True:
+        left = t - now()
+        if left <= 0:
+            return
+        if left > SPIN_S:
+            time.sleep(left - SPIN_S if slice_s is None else min(left - SPIN_S, slice_s))
+
+
 class MonotonicClock:
     """``time.perf_counter`` based; show time ``start`` at construction."""
 
@@ -55,12 +65,7 @@ class MonotonicClock:
         return time.perf_counter() - self._origin
 
     def sleep_until(self, t: float) -> None:
-        while True:
-            left = t - self.now()
-            if left <= 0:
-                return
-            if left > SPIN_S:
-                time.sleep(left - SPIN_S)
+        wait_until(self.now, t)
 
 
 class AudioClock:
@@ -80,9 +85,4 @@ class AudioClock:
         return self._pre.now() if pos is None else pos
 
     def sleep_until(self, t: float) -> None:
-        while True:
-            left = t - self.now()
-            if left <= 0:
-                return
-            if left > SPIN_S:
-                time.sleep(min(left - SPIN_S, 0.005))
+        wait_until(self.now, t, slice_s=0.005)  # short slices: the audio clock moves in blocks
