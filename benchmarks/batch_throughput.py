@@ -1,6 +1,7 @@
 """Batch throughput: ``melomotion batch`` over 50 music21-corpus chorales (converted to MIDI by
-music21 once, cached under benchmarks/out/), dance mode on the AL5A with metrics, with 1 job and
-with 2 jobs in the same run. Target: 2 jobs at least 1.6 times faster.
+music21 once, cached under benchmarks/out/) and one corrupt file, dance mode on the AL5A with
+metrics, with 1 job and with 2 jobs in the same run. Targets: 2 jobs at least 1.6 times faster;
+the corrupt file is reported and the batch goes on.
 
     python benchmarks/batch_throughput.py [--songs 50] [--check]
 """
@@ -58,14 +59,19 @@ def main() -> int:
         songs.mkdir()
         for p in sorted(src.glob("*.mid"))[: args.songs]:
             shutil.copy(p, songs / p.name)
+        (songs / "zz_corrupt.mid").write_bytes(b"MThd\x00\x00\x00\x06\x00\x01\x00\x05\x01\xe0MTrk")
         times = {}
         for jobs in (1, 2):
             t0 = time.perf_counter()
             res = run_batch(songs, Path(tmp) / f"out{jobs}", robot="al5a", jobs=jobs)
             times[jobs] = time.perf_counter() - t0
             ok = sum(r.ok for r in res)
+            failed = [f"{Path(r.song).name}: {r.error}" for r in res if not r.ok]
     n = args.songs
-    print(f"{n} chorales, dance + evaluate on al5a ({ok} ok)\n")
+    print(
+        f"{n} chorales and one corrupt file, dance + evaluate on al5a: {ok} ok, "
+        f"reported and skipped: {'; '.join(failed) or 'none'}\n"
+    )
     print("| jobs | wall time | songs per second | speed-up |")
     print("|---|---|---|---|")
     for j in (1, 2):

@@ -17,6 +17,7 @@ BENCHMARKS = [
     ("scheduler dispatch error vs the thesis loop", "dispatch_timing.py", []),
     ("video rendering vs real time", "render_speed.py", []),
     ("batch throughput, 1 and 2 jobs", "batch_throughput.py", []),
+    ("audio analysis accuracy and speed vs real time", "audio_accuracy.py", []),
 ]
 
 
@@ -27,8 +28,11 @@ def main() -> int:
         args = list(extra)
         if quick and script == "batch_throughput.py":
             args += ["--songs", "12"]
+        if quick and script == "audio_accuracy.py":
+            args += ["--pieces", "3"]
         print(f"\n## {title}\n", flush=True)
-        r = subprocess.run([sys.executable, str(HERE / script), "--check", *args])
+        check = [] if script == "audio_accuracy.py" else ["--check"]  # it reports, the table judges
+        r = subprocess.run([sys.executable, str(HERE / script), *check, *args])
         if r.returncode:
             failed.append(script)
     if failed:

@@ -181,7 +181,7 @@ def test_a_controller_that_stops_answering(name, robot, answers):
         t0 = time.monotonic()
         with pytest.raises(ShowError) as exc:
             run_show(perf, lambda: get_driver(name)(bot, link.port), clock=SimulatedClock())
-        assert time.monotonic() - t0 < 3.0
+        assert time.monotonic() - t0 < 1.0  # stopped, homed (where possible) and closed within 1 s
     assert exc.value.code == 1 and "no reply" in str(exc.value)
     time.sleep(0.1)
     assert set(threading.enumerate()) <= before  # no thread left running
