@@ -28,9 +28,19 @@ def test_first_cue_on_al5a_in_asc16_counts(source, thesis_mid):
     )
     assert cue.acceleration == pytest.approx(44.375)
     assert cue.cause == {**cue.cause, "kind": "note", "tick": 1532, "pitch": 92, "velocity": 110}
-    # both-direction joints alternate: the second event subtracts and hits the 1000-count clamp
+    # thesis Table 5.4 row 2: the second event (Pos 5600) subtracts on the both-direction joints
+    # and on the negative ones; 1636 - 5600 and 2560 - 5600 fall below zero counts, and the thesis
+    # system took the absolute value before its 1000..2660 clamp, so all four joints are at 2660
     second = {j: perf.robot.to_units("asc16", j, v) for j, v in perf.cues[1].targets.items()}
-    assert second["base"] == pytest.approx(1000) and second["head"] == pytest.approx(1000)
+    assert second == pytest.approx(
+        {"base": 2660, "shoulder": 2660, "elbow": 2660, "head": 2660}, abs=0.005
+    )
+    assert perf.cues[1].cause["pos"] == pytest.approx(5600, abs=0.01)
+    # a displacement that stays above zero counts is clamped as before: home 1636 - 1357.58
+    third = {j: perf.robot.to_units("asc16", j, v) for j, v in perf.cues[2].targets.items()}
+    assert third == pytest.approx(
+        {"base": 2660, "shoulder": 2560 - 1357.58, "elbow": 2560 - 1357.58, "head": 2660}, abs=0.01
+    )
 
 
 def test_khr1_dance_moves_only_dance_joints_in_allowed_directions(thesis_mid):
@@ -46,7 +56,21 @@ def test_khr1_dance_moves_only_dance_joints_in_allowed_directions(thesis_mid):
             elif j.directions == "negative":
                 assert v <= j.home
             else:
-                assert (v >= j.home) if i % 2 == 0 else (v <= j.home)
+                sign = 1 if i % 2 == 0 else -1
+                raw = j.home + sign * cue.cause["pos"] * 60 / 1400
+                cal = j.controllers["asc16"]
+                if cal.zero + raw * cal.per_degree < 0:  # the thesis's abs() of negative counts
+                    assert v == pytest.approx(
+                        min(
+                            max(
+                                (-(cal.zero + raw * cal.per_degree) - cal.zero) / cal.per_degree,
+                                j.min,
+                            ),
+                            j.max,
+                        )
+                    )
+                else:
+                    assert (v >= j.home) if sign > 0 else (v <= j.home)
 
 
 scores = st.builds(

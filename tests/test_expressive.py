@@ -165,8 +165,6 @@ def test_shaping_identity_exaggerate_calm():
     assert slow.cues[-1].t == pytest.approx(perf.cues[-1].t * 2)
 
 
-
-
 def test_expressive_against_thesis_on_corpus_and_bundled(corpus_midi):
     songs = [corpus_midi[p] for p in DYNAMIC_PIECES] + [
         SONGS / "mozart_k545.mid",

@@ -5,7 +5,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from melomotion.errors import InputError
-from melomotion.music.score import RawTrack, Score, TempoMap, build_score, select_track
+from melomotion.music.score import (
+    RawTrack,
+    Score,
+    TempoMap,
+    build_score,
+    melody_choice,
+    select_track,
+)
 
 
 def test_tempo_map_piecewise():
@@ -96,8 +103,12 @@ def test_select_track_rules():
     assert select_track(s, 3).is_drum  # an explicit choice is honoured
     only = _score(low, drums)
     assert select_track(only).name == "t0"  # the single non-drum track, never the drums
-    with pytest.raises(InputError, match="only drum tracks"):
-        select_track(_score(drums))
+    # a song of drums only dances to its busiest drum track, and says so
+    fewer = ([(i * 480, 100, 38, 100, 64) for i in range(10)], 9)
+    kit = _score(fewer, drums)
+    assert select_track(kit).name == "t1"
+    assert "only drum tracks" in melody_choice(kit)[1]
+    assert "highest median pitch" in melody_choice(s)[1]
     with pytest.raises(InputError, match=r"track 7 does not exist; tracks with notes are 0\.\.3"):
         select_track(s, 7)
     with pytest.raises(InputError, match="no notes"):

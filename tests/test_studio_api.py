@@ -66,9 +66,13 @@ def test_song_upload_analysis_audio_and_bad_uploads(client):
     d = r.json()
     assert d["name"] == "mozart_k545.mid" and d["beats"] and d["phrases"] and d["notes"]
     assert client.get("/api/songs").json() == ["mozart_k545.mid"]
-    assert client.get("/api/songs/mozart_k545.mid/analysis").json()["tempo"] == pytest.approx(
-        132, rel=0.01
-    )
+    info = client.get("/api/songs/mozart_k545.mid/analysis").json()
+    assert info["tempo"] == pytest.approx(132, rel=0.01)
+    # the song panel's track list: the same facts as `melomotion tracks`
+    rows = info["tracks"]["tracks"]
+    assert len(rows) >= 1 and sum(r["melody"] for r in rows) == 1
+    assert info["tracks"]["melody"]["track"] == info["track"]["index"]
+    assert all(r["notes"] > 0 and r["lowest"] <= r["highest"] for r in rows)
     a = client.get("/api/songs/mozart_k545.mid/audio")
     assert a.status_code == 200 and a.content[:4] == b"RIFF"
     big = _upload(client, "big.mid", b"MThd" + bytes(MAX_UPLOAD + 10))

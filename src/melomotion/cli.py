@@ -42,7 +42,12 @@ def _root(
     """Make robots perform to music."""
 
 
-SongArg = Annotated[Path, typer.Argument(help="Song file: MIDI (.mid) or MusE project (.med).")]
+SongArg = Annotated[
+    Path,
+    typer.Argument(
+        help="Song file: MIDI (.mid), MusE project (.med) or a recording (.wav .flac .ogg .mp3)."
+    ),
+]
 PerfArg = Annotated[Path, typer.Argument(help="Performance file written by 'melomotion dance'.")]
 TrackOpt = Annotated[
     int | None,
@@ -148,6 +153,47 @@ def analyze(
         sys.stdout.write(json.dumps(a.to_dict(), indent=1) + "\n")
         return
     _print_analysis(a, rows)
+
+
+@app.command()
+def tracks(
+    song: SongArg,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
+) -> None:
+    """List a song's tracks: index (what --track and --tracks take), name, channel, instrument,
+    drums, note count, pitch range, median pitch, and which one becomes the melody and why.
+
+    Example: melomotion tracks song.mid
+    """
+    from rich.table import Table
+
+    from .music import read_song
+    from .music.tracks import note_name, track_summaries
+
+    info = track_summaries(read_song(song))
+    if json_out:
+        import json
+
+        sys.stdout.write(json.dumps(info, indent=1) + "\n")
+        return
+    out = _console()
+    t = Table(title=f"{song}: {len(info['tracks'])} tracks with notes", title_justify="left")
+    for col in ("track", "name", "channel", "instrument", "notes", "range", "median", "melody"):
+        t.add_column(col, justify="right" if col in ("track", "channel", "notes") else "left")
+    for r in info["tracks"]:
+        t.add_row(
+            str(r["index"]),
+            r["name"] or "-",
+            "-" if r["channel"] is None else str(r["channel"]),
+            r["instrument"],
+            str(r["notes"]),
+            f"{note_name(r['lowest'])}..{note_name(r['highest'])}",
+            note_name(round(r["median_pitch"])),
+            "<- melody" if r["melody"] else "",
+        )
+    out.print(t)
+    m = info["melody"]
+    out.print(f"melody: track {m['track']} ({m['reason']}); choose another with --track N")
 
 
 def _print_analysis(a, rows: int) -> None:

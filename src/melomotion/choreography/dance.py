@@ -3,12 +3,13 @@
 Each timed event becomes one cue at its time marker. Its displacement ``Pos`` moves every joint the
 robot file marks for dance (``dance: true``) away from home in the joint's allowed direction
 (thesis Table 5.3): ``negative`` joints subtract, ``positive`` joints add, ``both`` joints alternate
-(the first event adds). Targets are clamped to the joint limits; the event's ``Acc`` becomes the
-cue's
-acceleration.
+(the first event adds). Targets are clamped to the joint limits, after the thesis system's
+absolute value of a negative ASC16 count (:func:`_thesis_target`); the event's ``Acc`` becomes the
+cue's acceleration.
 
 Example: the first event of the thesis's Fig. 5.3 snippet at 120 bpm (Pos 1357.58, Acc 44.375) on
-the AL5A gives base 2660, shoulder 1202.42, elbow 1202.42, head 2660 ASC16 counts at t = 1.9948 s.
+the AL5A gives base 2660, shoulder 1202.42, elbow 1202.42, head 2660 ASC16 counts at t = 1.9948 s;
+the second (Pos 5600) gives 2660 on all four joints (thesis Table 5.4 row 2).
 """
 
 from __future__ import annotations
@@ -57,7 +58,9 @@ def dance(
     for i, ev in enumerate(analysis.events):
         both = p.first_sign if i % 2 == 0 else -p.first_sign
         pos = ev.pos * scale
-        targets = {j.name: j.clamp(j.home + _SIGN.get(j.directions, both) * pos) for j in joints}
+        targets = {
+            j.name: _thesis_target(j, j.home + _SIGN.get(j.directions, both) * pos) for j in joints
+        }
         n = ev.note
         cues.append(
             Cue(
@@ -89,6 +92,19 @@ def dance(
             "max_acc": analysis.max_acc,
         },
     )
+
+
+def _thesis_target(joint, degrees: float) -> float:
+    """The thesis system's clamp: where ``home +/- Pos`` falls below zero ASC16 counts, it took
+    the absolute value before clamping to the limits (``limitpos(abs(x))`` in the thesis author's
+    code). That is why Table 5.4 row 2 (Pos 5600) is 2660 counts on all four AL5A joints, not
+    1000. Joints without an ASC16 calibration are only clamped."""
+    cal = joint.controllers.get("asc16")
+    if cal is not None:
+        counts = cal.to_units(degrees)
+        if counts < 0:
+            degrees = cal.to_degrees(-counts)
+    return joint.clamp(degrees)
 
 
 def _expressive(analysis: Analysis, robot: Robot, p, beat_track: int | None) -> Performance:

@@ -306,9 +306,6 @@ def expressive_cues(
         before = [n.end_s for n in line if n.start_s < r.start_s]
         if before:  # the rest is handled at the note-off that starts it
             events.append((max(before), "rest", r))
-    if beat_track is not None and beat_joints:
-        for k, n in enumerate(_line(beat_track.notes, max(preset.min_ioi, 0.2))):
-            events.append((n.start_s, "beat", (k, n)))
     events.sort(key=lambda e: (e[0], e[1] != "rest"))
 
     pos = dict(robot.home)
@@ -418,34 +415,6 @@ def expressive_cues(
                 pos.update(tg)
                 last_t = t_home
             continue
-        if kind == "beat":
-            k, n = item
-            loud = n.velocity / 127
-            amp = preset.beat_amplitude * (0.5 + 0.5 * loud)
-            want = {j.name: _target(j, 1 if k % 2 == 0 else -1, amp) for j in beat_joints}
-            speed = min(j.max_speed_dps for j in beat_joints)
-            tg, scale = _reachable(robot, pos, want, dt, speed, 40.0)
-            tg, _ = _clear(robot, pos, tg)
-            cues.append(
-                Cue(
-                    t,
-                    tg,
-                    40.0,
-                    speed,
-                    None,
-                    {
-                        "kind": "note",
-                        "rule": "beat track drives head and base",
-                        "tick": n.start_tick,
-                        "pitch": n.pitch,
-                        "velocity": n.velocity,
-                        "scaled": round(scale, 4),
-                    },
-                )
-            )
-            pos.update(tg)
-            last_t = t
-            continue
         n: Note = item
         level = level_of[id(n)]
         ph = phrase_of(n.start_s)
@@ -520,7 +489,75 @@ def expressive_cues(
     if prev_kind == "note" and sway_joints:
         end = last_note.end_s
         pulse(end, _level_between(last_t, end), last_acc)
+    if beat_track is not None and beat_joints:
+        cues = _merge(cues, _beat_cues(robot, preset, beat_track, beat_joints, cues))
     return cues
+
+
+def _beat_cues(robot: Robot, preset, beat_track: Track, beat_joints: list, melody: list[Cue]):
+    """The beat track's cues: its onsets drive small alternating beats of the head and base
+    groups. They are planned apart from the melody's (the two drive different joints), each
+    reachable from the beat joints' previous pose, and checked for collisions against the
+    melody's pose at that instant."""
+    pos = dict(robot.home)
+    body = dict(robot.home)  # the melody's pose, followed cue by cue
+    times = [c.t for c in melody]
+    last_t, out, k_mel = None, [], 0
+    for k, n in enumerate(_line(beat_track.notes, max(preset.min_ioi, 0.2))):
+        t = n.start_s
+        while k_mel < len(melody) and times[k_mel] <= t + 1e-9:
+            body.update(melody[k_mel].targets)
+            k_mel += 1
+        dt = max(t - last_t, 1e-3) if last_t is not None else max(t, 1.0)
+        loud = n.velocity / 127
+        amp = preset.beat_amplitude * (0.5 + 0.5 * loud)
+        want = {j.name: _target(j, 1 if k % 2 == 0 else -1, amp) for j in beat_joints}
+        speed = min(j.max_speed_dps for j in beat_joints)
+        tg, scale = _reachable(robot, pos, want, dt, speed, 40.0)
+        tg, _ = _clear(robot, {**body, **pos}, tg)
+        out.append(
+            Cue(
+                t,
+                tg,
+                40.0,
+                speed,
+                None,
+                {
+                    "kind": "note",
+                    "rule": "beat track drives head and base",
+                    "tick": n.start_tick,
+                    "pitch": n.pitch,
+                    "velocity": n.velocity,
+                    "scaled": round(scale, 4),
+                },
+            )
+        )
+        pos.update(tg)
+        last_t = t
+    return out
+
+
+def _merge(melody: list[Cue], beat: list[Cue]) -> list[Cue]:
+    """Both streams in time order, one pose per instant: a melody cue and a beat cue at the same
+    time become one cue (their joints differ; the faster speed and acceleration of the two)."""
+    merged = sorted(melody + beat, key=lambda c: c.t)
+    out: list[Cue] = []
+    for c in merged:
+        if out and abs(c.t - out[-1].t) < 1e-9:
+            a = out[-1]
+            speeds = [v for v in (a.speed, c.speed) if v is not None]
+            accs = [v for v in (a.acceleration, c.acceleration) if v is not None]
+            out[-1] = Cue(
+                a.t,
+                {**a.targets, **c.targets},
+                max(accs) if accs else None,
+                max(speeds) if speeds else None,
+                None,
+                {**a.cause, "also": c.cause.get("rule")},
+            )
+        else:
+            out.append(c)
+    return out
 
 
 def modulate_gestures(

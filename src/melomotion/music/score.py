@@ -268,9 +268,10 @@ def select_track(score: Score, track: int | None = None) -> Track:
     """Choose the track whose notes become the melody.
 
     With ``track`` given, that track (0-based over the tracks that contain notes). Otherwise the
-    automatic rule:
+    automatic rule (:func:`melody_choice` says which track it picks and why):
 
-    1. drum tracks (MIDI channel 10, or a MusE drum track) are never chosen;
+    1. drum tracks (MIDI channel 10, or a MusE drum track) are not chosen while another track
+       has notes; a song of drum tracks only dances to its busiest one;
     2. with one remaining track, that track;
     3. otherwise, among the tracks with at least a quarter as many notes as the busiest one
        (so a few high ornaments do not win), the one with the highest median pitch - the
@@ -279,7 +280,7 @@ def select_track(score: Score, track: int | None = None) -> Track:
     Raises
     ------
     InputError
-        If the score has no notes, only drum tracks, or ``track`` is out of range.
+        If the score has no notes or ``track`` is out of range.
     """
     if not score.tracks:
         raise InputError(score.source, "contains no notes")
@@ -290,17 +291,33 @@ def select_track(score: Score, track: int | None = None) -> Track:
                 f"track {track} does not exist; tracks with notes are 0..{len(score.tracks) - 1}",
             )
         return score.tracks[track]
+    return melody_choice(score)[0]
+
+
+def median_pitch(track: Track) -> float:
+    """The median MIDI pitch of a track's notes (0 for a track without notes)."""
+    ps = sorted(n.pitch for n in track.notes)
+    if not ps:
+        return 0.0
+    m = len(ps) // 2
+    return float(ps[m]) if len(ps) % 2 else (ps[m - 1] + ps[m]) / 2
+
+
+def melody_choice(score: Score) -> tuple[Track, str]:
+    """The track the automatic melody rule picks, and why (one sentence)."""
+    if not score.tracks:
+        raise InputError(score.source, "contains no notes")
     melodic = [tr for tr in score.tracks if not tr.is_drum]
     if not melodic:
-        raise InputError(score.source, "has only drum tracks; choose one with --track N")
+        best = max(score.tracks, key=lambda tr: (len(tr.notes), -tr.index))
+        return best, "only drum tracks: the busiest one"
     if len(melodic) == 1:
-        return melodic[0]
+        why = "the only track with notes" if len(score.tracks) == 1 else "the only non-drum track"
+        return melodic[0], why
     busiest = max(len(tr.notes) for tr in melodic)
     candidates = [tr for tr in melodic if 4 * len(tr.notes) >= busiest]
-
-    def median_pitch(tr: Track) -> float:
-        ps = sorted(n.pitch for n in tr.notes)
-        m = len(ps) // 2
-        return ps[m] if len(ps) % 2 else (ps[m - 1] + ps[m]) / 2
-
-    return max(candidates, key=lambda tr: (median_pitch(tr), -tr.index))
+    best = max(candidates, key=lambda tr: (median_pitch(tr), -tr.index))
+    return best, (
+        f"highest median pitch ({median_pitch(best):g}) among the {len(candidates)} non-drum "
+        f"tracks with at least a quarter of the busiest one's {busiest} notes"
+    )

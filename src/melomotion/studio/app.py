@@ -331,11 +331,13 @@ def perf_path(studio: Studio, pid: str) -> Path:
 def song_summary(studio: Studio, name: str) -> dict:
     from ..analysis import analyze
     from ..music import read_song
+    from ..music.tracks import track_summaries
 
     p = studio.path("songs", name)
     if not p.is_file():
         raise InputError(None, f"song {name!r} not found")
-    a = analyze(read_song(p))
+    score = read_song(p)
+    a = analyze(score)
     d = a.to_dict()
     notes = [
         [n.start_s, n.duration_s, n.pitch, n.velocity] for t in a.score.tracks for n in t.notes
@@ -350,6 +352,7 @@ def song_summary(studio: Studio, name: str) -> dict:
         "rests": [[r["start_s"], r["end_s"]] for r in d["rests"]],
         "notes": notes,
         "track": d["track"],
+        "tracks": {k: v for k, v in track_summaries(score).items() if k != "source"},
     }
 
 

@@ -129,7 +129,25 @@ async function chooseSong(name) {
     $("audio").src = `/api/songs/${encodeURIComponent(name)}/audio`;
     status(`${name}: ${state.analysis.duration_s.toFixed(1)} s, ${state.analysis.tempo.toFixed(0)} bpm`);
   } else $("audio").removeAttribute("src");
+  showTracks(state.analysis);
   drawTimeline();
+}
+
+function showTracks(a) {
+  const table = $("tracks");
+  table.replaceChildren();
+  const row = (cells, tag) => {
+    const tr = document.createElement("tr");
+    for (const c of cells) { const td = document.createElement(tag); td.textContent = c; tr.appendChild(td); }
+    table.appendChild(tr);
+  };
+  if (!a || !a.tracks) { row(["Choose or upload a song to see its tracks."], "td"); $("melody-reason").textContent = ""; return; }
+  row(["track", "name", "channel", "instrument", "notes", "pitch range", "median", "melody"], "th");
+  for (const t of a.tracks.tracks) {
+    row([t.index, t.name || "-", t.channel ?? "-", t.instrument, t.notes, `${t.lowest}..${t.highest}`,
+         t.median_pitch, t.melody ? "melody" : ""], "td");
+  }
+  $("melody-reason").textContent = `Melody: track ${a.tracks.melody.track} (${a.tracks.melody.reason}).`;
 }
 
 async function upload(file) {
