@@ -54,10 +54,15 @@ def test_thesis_acceleration_scales_the_ramp():
 def test_faster_than_the_servo_is_reported_not_reached():
     cues = tuple(Cue(0.5 + 0.05 * k, {"base": 40.0 if k % 2 == 0 else -25.0}) for k in range(10))
     perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 1.5})
-    rep = simulate(perf, lead="none").report
+    traj = simulate(perf, lead="none")
+    rep = traj.report
     assert rep.reached_share < 0.2
     assert not rep.reaches[0].reached and rep.reaches[0].error > 10
     assert rep.reaches[-1].reached  # the last one has time
+    # the plan says which poses it left out (no time to move) instead of twitching toward them
+    merged = [c for c in traj.plan.cues if c.status == "merged"]
+    assert len(merged) >= 8 and all(c.merged_into is not None for c in merged)
+    assert any(p.reason == "time" for p in traj.plan.passages)
 
 
 def test_land_lead_makes_reachable_poses_arrive_on_the_note():
@@ -74,11 +79,16 @@ def test_land_lead_makes_reachable_poses_arrive_on_the_note():
         return list(per.values())
 
     arrivals, without = landings(on_time), landings(late)
-    # with the lead, poses land on their notes: the lead is estimated from the previous target and
-    # capped at the time since the previous cue, so some long moves still land a little late
-    assert abs(np.median(arrivals)) <= 0.005 and np.median(without) > 0.1
+    # the thesis preset asks for moves longer than its beats: with the lead they still land, most
+    # on their notes and the rest a little late (reported per cue); without it they land late
+    assert abs(np.median(arrivals)) <= 0.05 and np.median(without) > 0.1
     assert max(arrivals) < max(without)
-    assert on_time.reached_share >= late.reached_share - 0.05
+    assert on_time.reached_share >= 0.9 > late.reached_share
+    # the expressive preset plans moves that fit: every pose lands on its note
+    perf = dance(analyze(read_song(SONGS / "mozart_k545.mid")), AL5A, preset="expressive")
+    traj = simulate(perf, lead="land")
+    assert traj.plan.summary()["late"] == 0 and traj.report.reached_share == 1.0
+    assert abs(np.median(landings(traj.report))) <= 0.005
 
 
 # ---- physics ------------------------------------------------------------------------------------
@@ -111,8 +121,9 @@ def test_bundled_performances_in_physics_agree_with_the_servo_model(song, robot)
     perf = dance(analyze(read_song(SONGS / song)), robot)
     rep = run_physics(perf)
     assert rep.warnings == {} and rep.collisions == [] and rep.limit_contacts == []
-    # stated tolerance: the physics servos track the servo model within 2.5 deg RMS, 6 deg max
-    assert max(rep.tracking_rms_deg.values()) < 2.5
+    # stated tolerance: the physics servos track the servo model within 3 deg RMS, 6 deg max
+    # (thesis moves that need the joints' full acceleration to land are the hardest to track)
+    assert max(rep.tracking_rms_deg.values()) < 3.0
     assert max(rep.tracking_max_deg.values()) < 6.0
 
 

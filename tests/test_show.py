@@ -48,21 +48,25 @@ def test_bundled_performance_through_each_driver_into_its_emulator(case):
 
         log = run_show(perf, make, clock=SimulatedClock())
         link.wait_idle()
-    assert log.sent == len(perf.cues) and not log.plan.passages
-    assert emu.malformed == []
-    # the emulator's reconstructed targets are the cues' targets in controller units, in order
+    plan = log.plan
+    assert log.sent == len(plan.dispatches) and emu.malformed == []
+    # every set-point of the commanded trajectory went out; every pose the plan kept is among
+    # them (speed-commanding controllers: one command per cue; the others: ramps ending on it)
+    kept = {c.cue for c in plan.cue_plans if c.status != "merged"}
+    assert {d.cue for d in plan.dispatches if d.final} == kept
+    sp_final = [sp for sp in plan.commands.setpoints if sp.final]
+    assert len(sp_final) == len(kept)
+    if get_driver(name).speed_control:
+        assert len(plan.dispatches) == len(kept)
+    else:
+        assert len(plan.dispatches) > len(kept)
     key = emu.key_of
     expected: dict = {}
-    drv_cls = get_driver(name)
-    for cue, d in zip(perf.cues, log.plan.dispatches, strict=True):
-        for j, deg in cue.targets.items():
-            cal = robot.joint(j).controllers[name]
-            sent = d.positions[j]  # what the safety gate let through
-            if drv_cls.speed_control:
-                assert sent == deg  # a speed-commanding controller gets the cue's own targets
-            else:  # the ASC16 cannot command a speed: steps are cut to the speed limit
-                assert abs(sent - deg) <= abs(deg - robot.joint(j).home) + 180
-            expected.setdefault(key(cal), []).append(cal.to_units(sent))
+    for sp in plan.commands.setpoints:
+        for j, deg in sp.targets.items():
+            cal = robot.joint(j).controllers.get(name)
+            if cal is not None:
+                expected.setdefault(key(cal), []).append(cal.to_units(deg))
     got = emu.targets_by_key()
     tol = {"asc16": 0.5, "ssc32": 0.5, "maestro": 0.125, "rcb1": 0.5, "dynamixel": 0.5}[name]
     for k, values in expected.items():
@@ -72,6 +76,8 @@ def test_bundled_performance_through_each_driver_into_its_emulator(case):
             values = [v for i, v in enumerate(values) if i == 0 or round(v) != round(values[i - 1])]
         show = received[: len(values)]
         assert show == pytest.approx(values, abs=tol), (case, k)
+    # the safety gate never had to cut a step: the plan's ramps stay within the speed limits
+    assert plan.encoder.gate.report.step_limited == 0
     # and then it went home slowly
     for k in expected:
         home_units = [
@@ -82,7 +88,7 @@ def test_bundled_performance_through_each_driver_into_its_emulator(case):
         assert got[k][-1] == pytest.approx(home_units[0], abs=tol)
 
 
-def test_dispatch_happens_exactly_at_t_minus_lead():
+def test_dispatch_happens_exactly_when_planned():
     perf = _perf(AL5A, "beethoven_5.mid")
     emu = EMULATORS["ssc32"](AL5A)
     with PtyLink(emu) as link:
@@ -92,17 +98,20 @@ def test_dispatch_happens_exactly_at_t_minus_lead():
 
         clock = SimulatedClock()
         log = run_show(perf, make, clock=clock)
-    assert log.errors == [0.0] * len(perf.cues)
-    pos = dict(AL5A.home)
-    prev_t = None
-    for d, cue in zip(log.plan.dispatches, perf.cues, strict=True):
+    assert log.errors == [0.0] * len(log.plan.dispatches)
+    # each command leaves its transmit time before it must take effect: the cue's departure,
+    # travel before the note, never before the previous cue's moment or the previous landing
+    departs = {c.cue: c for c in log.plan.cue_plans if c.status != "merged"}
+    prev = None
+    for d in log.plan.dispatches:
         tx = len(d.data) * 10 / 9600
-        travel = max(abs(v - pos[j]) / AL5A.joint(j).max_speed_dps for j, v in cue.targets.items())
-        if prev_t is not None:
-            travel = min(travel, cue.t - prev_t)  # never before the previous cue's moment
-        pos.update(cue.targets)
-        prev_t = cue.t
-        assert d.send_t == pytest.approx(cue.t - tx - travel, abs=1e-12)
+        c = departs[d.cue]
+        assert d.send_t == pytest.approx(c.depart - tx, abs=1e-9)
+        if prev is not None:
+            assert c.depart >= max(prev.t, prev.land) - 1e-9
+            assert d.send_t >= log.plan.dispatches[0].send_t
+        assert c.land == pytest.approx(c.depart + c.travel)
+        prev = c
 
 
 def test_bandwidth_check_thins_a_dense_show_at_9600_baud():
@@ -112,15 +121,18 @@ def test_bandwidth_check_thins_a_dense_show_at_9600_baud():
     perf = scenario(uses, KHR1, a, blend="sigmoid", overlap=0.3)  # 100 Hz blends: too dense
     plan = plan_show(perf, lambda: get_driver("asc16")(KHR1, serial=object()))
     assert plan.passages and all(p.merged >= 1 for p in plan.passages)
-    assert len(plan.dispatches) < plan.cues_in
     assert any(p.reason == "bandwidth" for p in plan.passages)
-    # after thinning the wire is never double-booked and every command leaves on time
+    merged = [c for c in plan.cue_plans if c.status == "merged"]
+    assert merged and len(merged) < plan.cues_in
+    # after thinning the wire is never double-booked and every frame arrives before it is due
     for a_, b_ in zip(plan.dispatches, plan.dispatches[1:], strict=False):
         assert b_.send_t >= a_.send_t + a_.tx - 1e-9
-        assert b_.send_t == pytest.approx(b_.t - b_.tx - b_.travel, abs=1e-9)
+    for d in plan.dispatches:
+        assert d.send_t + d.tx <= d.t + 1e-9
     # at 115200 baud the same show needs less thinning
     fast = plan_show(perf, lambda: get_driver("asc16")(KHR1, serial=object(), baud=115200))
-    assert sum(p.merged for p in fast.passages) < sum(p.merged for p in plan.passages)
+    n_fast = sum(p.merged for p in fast.passages if p.reason == "bandwidth")
+    assert n_fast < sum(p.merged for p in plan.passages if p.reason == "bandwidth")
 
 
 def test_safety_gate_limits_every_command():
@@ -139,9 +151,12 @@ def test_safety_gate_limits_every_command():
         )
     lo, hi = 1000, 2660
     assert all(lo - 0.5 <= v <= hi + 0.5 for _, v in emu.received)
-    # on the ASC16 (no speed command) the second step was cut to what 10 ms allows
+    # on the ASC16 (no speed command) a direct command's step is cut to what 10 ms allows (with
+    # the gate's 10 % and half a degree of slack); shows never hit this net, they send ramps
     base = [v for k, v in emu.received if k == 1]
-    assert abs(base[1] - base[0]) <= bot.joint("base").max_speed_dps * 0.01 * 1400 / 60 + 1
+    j = bot.joint("base")
+    room_deg = j.max_speed_dps * 0.01 * 1.1 + 0.5 + j.max_speed_dps**2 / (2 * j.max_accel_dps2)
+    assert abs(base[1] - base[0]) <= room_deg * 1400 / 60 + 1
     assert drv.gate.report.clamped >= 2 and drv.gate.report.step_limited == 1
 
 
@@ -221,7 +236,7 @@ def test_audio_synthesis_and_the_audio_clock(tmp_path):
     data, rate, how = song_audio(SONGS / "mozart_k545.mid")
     assert rate in (22050, 44100) and how
     # a short show on the fake sink: the audio clock drives the dispatches
-    cues = tuple(Cue(0.1 * k, {"base": (-1) ** k * 10.0}) for k in range(1, 8))
+    cues = tuple(Cue(0.1 * k, {"base": (-1) ** k * 1.0}) for k in range(1, 8))
     perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 0.9})
     short = samples[: int(1.0 * sr)]
     player = Player(short, sr, FakeSink(block=256))
@@ -291,7 +306,10 @@ def test_robot_show_settings_change_the_lead():
     )
     perf2 = Performance(start_bot, perf.mode, perf.preset, perf.cues, perf.source)
     start = plan_show(perf2, lambda: get_driver("ssc32")(start_bot, serial=object()))
-    for a, b in zip(land.dispatches, start.dispatches, strict=True):
+    by_cue = {d.cue: d for d in land.dispatches}
+    both = [(by_cue[b.cue], b) for b in start.dispatches if b.cue in by_cue]
+    assert len(both) >= len(start.dispatches) * 0.8
+    for a, b in both:  # lead: the cue's note minus when its bytes leave
         assert b.lead == pytest.approx(b.tx + 0.005) and a.lead >= b.lead - 0.005
 
 

@@ -661,10 +661,19 @@ def simulate(
     lead: Annotated[
         str, typer.Option("--lead", help="robot (as the show sends), land or none.")
     ] = "robot",
+    driver: Annotated[
+        str,
+        typer.Option(
+            "--driver",
+            help="The controller the show will play on: its commands (speeds, or ramps on the "
+            "asc16 and rcb1), rounding and wire, as play sends them (default: sim, ideal).",
+        ),
+    ] = "sim",
 ) -> None:
-    """Predict what the servos do with a performance (servo model, optionally physics).
+    """Predict what the servos do with a performance (servo model, optionally physics): the
+    commanded trajectory that play sends, followed by the servo model.
 
-    Example: melomotion simulate perf.json --report -o trajectory.csv
+    Example: melomotion simulate perf.json --driver asc16 --report -o trajectory.csv
     """
     from ._io import atomic_write_text, check_writable
     from .choreography import load_performance
@@ -678,7 +687,7 @@ def simulate(
     if lead not in ("robot", "land", "none"):
         raise InputError(None, f"--lead must be robot, land or none, got {lead!r}")
     perf = load_performance(performance)
-    traj = run(perf, rate=rate, lead=lead)
+    traj = run(perf, rate=rate, lead=lead, caps=_capabilities(driver, perf.robot))
     rep = traj.report
     out = _console()
     if output is not None:
@@ -711,6 +720,11 @@ def simulate(
     out.print(
         f"cues reached: {reached} of {len(cues)} ({rep.reached_share:.0%} of joint moves), "
         f"worst lateness {rep.worst_lateness * 1e3:.0f} ms"
+    )
+    ps = traj.plan.summary()
+    out.print(
+        f"plan ({driver}): {ps['setpoints']} set-points, {ps['late']} cues land late "
+        f"(worst {ps['worst_lateness_ms']:.0f} ms), {ps['merged']} merged into the next"
     )
     if physics:
         from .sim import run_physics
@@ -990,14 +1004,30 @@ def shape(
 
 
 @app.command()
-def drivers() -> None:
-    """List the servo-controller drivers and their settings.
+def drivers(
+    ports: Annotated[
+        bool, typer.Option("--ports", help="List this machine's serial ports instead.")
+    ] = False,
+) -> None:
+    """List the servo-controller drivers and their settings, or the serial ports (--ports).
 
-    Example: melomotion drivers
+    Example: melomotion drivers --ports
     """
     from rich.table import Table
 
-    from .drivers import DRIVERS, get_driver
+    from .drivers import DRIVERS, get_driver, list_ports
+
+    if ports:
+        found = list_ports()
+        t = Table(title=f"Serial ports ({len(found)})", title_justify="left")
+        for col in ("device", "description", "hardware id"):
+            t.add_column(col)
+        for p in found:
+            t.add_row(p["device"], p["description"], p["hwid"])
+        _console().print(t)
+        if not found:
+            _console().print("no serial ports found: is the controller plugged in and powered?")
+        return
 
     t = Table(title="Drivers", title_justify="left")
     for col in ("driver", "default baud", "speed control", "robot calibration key", "what"):
@@ -1007,7 +1037,7 @@ def drivers() -> None:
         t.add_row(
             name,
             str(cls.default_baud),
-            "yes" if cls.speed_control else "step-limited",
+            "yes" if cls.speed_control else "ramps of set-points",
             cls.controller if name != "sim" else "(all joints)",
             cls.description,
         )
@@ -1025,7 +1055,20 @@ def play(
         str, typer.Option("--driver", "-d", help="sim, asc16, ssc32, maestro, rcb1 or dynamixel.")
     ] = "sim",
     port: Annotated[
-        str | None, typer.Option("--port", "-p", help="Serial device or pyserial URL.")
+        str | None,
+        typer.Option(
+            "--port",
+            "-p",
+            help="Serial device, e.g. /dev/ttyUSB0 (melomotion drivers --ports lists them).",
+        ),
+    ] = None,
+    port_url: Annotated[
+        str | None,
+        typer.Option(
+            "--port-url",
+            help="A pyserial URL instead of a device (loop://, "
+            "socket://...; for tests and bridges).",
+        ),
     ] = None,
     baud: Annotated[
         int | None, typer.Option("--baud", help="Baud rate (default: the driver's).")
@@ -1038,7 +1081,11 @@ def play(
         float, typer.Option("--audio-offset-ms", help="Shift motion against the sound.")
     ] = 0.0,
     dry_run: Annotated[
-        bool, typer.Option("--dry-run", help="Plan and report; send nothing.")
+        bool,
+        typer.Option("--dry-run", help="Plan and print the per-cue plan; send nothing."),
+    ] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="With --dry-run: the plan as JSON on stdout.")
     ] = False,
     sink: Annotated[
         str, typer.Option("--sink", help="Audio output: sounddevice or fake (no sound card).")
@@ -1049,10 +1096,13 @@ def play(
 ) -> None:
     """Play a performance on a servo controller in sync with the song.
 
+    Every move is sent as simulate predicts it (the commanded trajectory): to the end, as one
+    command with its speed or, on controllers without speed commands, as a ramp of set-points.
+
     Example: melomotion play perf.json --driver ssc32 --port /dev/ttyUSB0 --baud 115200
     """
     from .choreography import load_performance
-    from .drivers import get_driver
+    from .drivers import check_port, get_driver
     from .errors import InputError
     from .show import ShowError, plan_show, run_show
 
@@ -1061,22 +1111,59 @@ def play(
     opts = _driver_options(driver_option)
     if baud is not None and not 300 <= baud <= 10_000_000:
         raise InputError(None, f"--baud must be 300..10000000, got {baud}")
+    if port and port_url:
+        raise InputError(None, "give --port (a device) or --port-url, not both")
+    needs_port = cls.name != "sim" and not dry_run
+    if needs_port and not (port or port_url):
+        raise InputError(
+            None,
+            f"driver {driver} needs --port (a serial device; see 'melomotion drivers --ports')",
+        )
+    if port and needs_port:
+        check_port(port)  # before any audio is rendered: a wrong port fails at once
 
     def make():
         try:
-            return cls(perf.robot, port, baud=baud, **opts)
+            return cls(perf.robot, port_url or port, baud=baud, allow_url=bool(port_url), **opts)
         except TypeError as exc:
             raise InputError(None, f"driver {driver}: {exc}") from None
 
     err = _console(stderr=True)
     plan = plan_show(perf, make)
+    summary = plan.commands.summary()
+    if dry_run and json_out:
+        import json
+
+        doc = {
+            "driver": plan.driver,
+            "baud": plan.baud,
+            "commands": len(plan.dispatches),
+            "bytes": plan.bytes,
+            "preroll_s": plan.preroll,
+            "wire_busy": plan.utilisation(),
+            "summary": summary,
+            "passages": [
+                {"start": p.start, "end": p.end, "merged": p.merged, "reason": p.reason}
+                for p in plan.passages
+            ],
+            "cues": [c.to_dict() for c in plan.cue_plans],
+        }
+        sys.stdout.write(json.dumps(doc, indent=1) + "\n")
+        return
     err.print(
         f"plan: {len(plan.dispatches)} commands ({plan.cues_in} cues), {plan.bytes} bytes at "
         f"{plan.baud} baud, wire busy {plan.utilisation():.0%}, pre-roll {plan.preroll:.3f} s"
     )
+    err.print(
+        f"cues: {summary['cues'] - summary['late'] - summary['merged']} on time, "
+        f"{summary['late']} late (worst {summary['worst_lateness_ms']:.0f} ms), "
+        f"{summary['merged']} merged into the next"
+    )
     for p in plan.passages:
-        err.print(f"thinned {p.start:.2f}-{p.end:.2f} s: {p.merged} cues merged ({p.reason})")
+        why = "the wire cannot carry them" if p.reason == "bandwidth" else "no time to move"
+        err.print(f"thinned {p.start:.2f}-{p.end:.2f} s: {p.merged} cues merged ({why})")
     if dry_run:
+        _print_cue_plan(_console(), plan, perf)
         return
     player = None
     if not no_audio:
@@ -1089,36 +1176,84 @@ def play(
         err.print(f"audio: {src} ({how}, {len(samples) / sr:.1f} s)")
         out = FakeSink() if sink == "fake" else SoundDeviceSink()
         player = Player(samples, sr, out, offset=audio_offset_ms / 1000)
-    live = _show_progress(err) if err.is_terminal else None
+    live = _show_progress(err, pose=cls.name == "sim")
     try:
         log = run_show(perf, make, player=player, progress=live, plan=plan)
     except ShowError as exc:
         err.print(f"melomotion: {exc}", markup=False)
         raise typer.Exit(exc.code) from None
+    if err.is_terminal:
+        err.print()
     st = log.stats()
     err.print(
         f"done: {log.sent} commands, dispatch error p50 {st['p50_ms']:.2f} ms, "
-        f"p99 {st['p99_ms']:.2f} ms, max {st['max_ms']:.2f} ms"
+        f"p99 {st['p99_ms']:.2f} ms, max {st['max_ms']:.2f} ms; {summary['late']} cues landed "
+        f"late (worst {summary['worst_lateness_ms']:.0f} ms)"
     )
 
 
-def _show_progress(console):
+def _print_cue_plan(out, plan, perf) -> None:
+    from rich.table import Table
+
+    t = Table(
+        title="Per-cue plan (times in s; lateness: landing minus note, ms)", title_justify="left"
+    )
+    for col in ("cue", "note", "depart", "land", "late ms", "status", "joints"):
+        t.add_column(col, justify="left" if col in ("status", "joints") else "right")
+    for c in plan.cue_plans:
+        cue = perf.cues[c.cue]
+        status = c.status + (f" into {c.merged_into}" if c.merged_into is not None else "")
+        if c.escalated:
+            status += " (at the joints' limits)"
+        t.add_row(
+            str(c.cue),
+            f"{c.t:.3f}",
+            "-" if c.status == "merged" else f"{c.depart:.3f}",
+            "-" if c.land is None else f"{c.land:.3f}",
+            "-" if c.lateness is None else f"{max(c.lateness, 0.0) * 1e3:.0f}",
+            status,
+            ", ".join(cue.targets),
+        )
+    out.print(t)
+
+
+def _capabilities(driver: str, robot):
+    """What the named driver can be told, for planning without a port (simulate, evaluate)."""
+    from .drivers import get_driver
+
+    cls = get_driver(driver)
+    try:
+        return cls(robot, serial=object()).capabilities()
+    except Exception as exc:  # noqa: BLE001 - a driver the robot has no calibration for
+        from .errors import InputError
+
+        raise InputError(None, f"--driver {driver}: {exc}") from None
+
+
+def _show_progress(console, *, pose: bool = False):
+    """A progress line: time, command count, worst dispatch error, and (sim) the pose. On a
+    terminal it rewrites itself 5 times a second; elsewhere one line a second."""
     import time as _time
 
     state = {"last": 0.0}
+    every = 0.2 if console.is_terminal else 1.0
 
     def update(log, k):
         now = _time.monotonic()
-        if now - state["last"] < 0.2 and k + 1 < len(log.plan.dispatches):
+        if now - state["last"] < every and k + 1 < len(log.plan.dispatches):
             return
         state["last"] = now
         worst = max((abs(e) for e in log.errors), default=0.0) * 1e3
         d = log.plan.dispatches[k]
-        console.print(
-            f"\r{d.t:8.2f} s  cue {k + 1}/{len(log.plan.dispatches)}  worst error {worst:.2f} ms",
-            end="",
-            markup=False,
+        line = (
+            f"{d.t:8.2f} s  command {k + 1}/{len(log.plan.dispatches)}  worst error {worst:.2f} ms"
         )
+        if pose:
+            line += "  " + " ".join(f"{n} {v:+.1f}" for n, v in d.positions.items())
+        if console.is_terminal:
+            console.print("\r" + line, end="", markup=False)
+        elif pose:
+            console.print(line, markup=False)
 
     return update
 

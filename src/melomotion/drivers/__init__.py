@@ -18,7 +18,7 @@ from __future__ import annotations
 from importlib import import_module
 
 from ..errors import InputError
-from .base import Command, DriverError, SafetyGate, ServoController
+from .base import Command, DriverError, SafetyGate, ServoController, check_port, list_ports
 
 DRIVERS = {
     "sim": "sim:SimDriver",
@@ -39,4 +39,13 @@ def get_driver(name: str) -> type[ServoController]:
     return getattr(import_module(f"{__name__}.{module}"), cls)
 
 
-__all__ = ["DRIVERS", "Command", "DriverError", "SafetyGate", "ServoController", "get_driver"]
+__all__ = [
+    "DRIVERS",
+    "Command",
+    "DriverError",
+    "SafetyGate",
+    "ServoController",
+    "check_port",
+    "get_driver",
+    "list_ports",
+]

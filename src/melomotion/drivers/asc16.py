@@ -26,12 +26,20 @@ class ASC16Driver(ServoController):
     name = "asc16"
     controller = "asc16"
     default_baud = 9600
-    speed_control = False  # the acceleration is set per channel; the speed is the servo's own
+    speed_control = False  # the speed is the servo's own: moves are sent as ramps
+    acceleration_control = True  # set per channel
     description = "Medonis ASC16 (the thesis board): binary move-absolute + set-acceleration"
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._acc: dict[int, int] = {}
+
+    def realized_acceleration(self, value: float) -> float:
+        return float(int(round(min(max(value, 1), 255))))
+
+    def frame_bytes(self, joints) -> int:
+        n = len([j for j in joints if j in self.driven])
+        return 5 * n  # move (3) and, where it changes, acceleration (2)
 
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = bytearray()
@@ -43,7 +51,7 @@ class ASC16Driver(ServoController):
                     if self._acc.get(ch) != acc:
                         out += bytes([ASC16["set_acceleration"] + ch, acc])
                         self._acc[ch] = acc
-                pos = int(round(self.units(name, deg)))
+                pos = int(self.wire_units(name, deg))
                 pos = min(max(pos, 0), MAX_POSITION)
                 out += bytes([ASC16["move_absolute"] + ch, pos >> 8, pos & 0xFF])
         return bytes(out)

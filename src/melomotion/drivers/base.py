@@ -4,9 +4,14 @@ A driver turns *commands* (joint targets in degrees, with the speed and accelera
 into bytes for one controller protocol, through four steps that are the same everywhere:
 
 1. the **safety gate** (:class:`SafetyGate`): every target is clamped to its joint's limits, every
-   commanded speed to its joint's ``max_speed_dps``; on a protocol that cannot command a speed, the
-   step itself is cut to what the speed limit allows in the time since the joint's previous
-   command (the log says so). Nothing reaches a robot outside its limits;
+   commanded speed to its joint's ``max_speed_dps``; on a protocol that cannot command a speed, a
+   step larger than the speed limit allows in the time since the joint's previous command (with
+   10 % and half a degree of slack for timing, plus the joint's stopping distance at its limit,
+   ``v^2 / 2a``, by which a ramp's set-points lead the servo) is cut to that, and the log says
+   so. Shows never trigger that net: their moves reach such controllers as ramps of set-points
+   within the limit (:mod:`melomotion.motion.commanded`), so nothing is lost; it guards commands
+   from elsewhere.
+   Nothing reaches a robot outside its limits;
 2. :meth:`ServoController.encode`, pure: commands -> bytes, one protocol table per driver;
 3. the write, with transmit-time bookkeeping from the baud rate (``bytes * 10 / baud``: 8N1);
 4. on close, the robot goes home slowly (where the port still works) and the port closes.
@@ -24,11 +29,63 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from ..errors import MelomotionError
+from ..motion.commanded import RAMP_PERIOD, Capabilities
 from ..robots import Robot
+
+GATE_SLACK = 1.1  # the gate's net for protocols without speed commands: 10 % over the limit
 
 
 class DriverError(MelomotionError):
     """A fault talking to a controller: the port vanished, a write timed out, a garbage reply."""
+
+
+def check_port(port: str) -> str:
+    """A serial port is a device: a path that exists and is a character device (``/dev/ttyUSB0``,
+    a pty), or a Windows ``COMn`` name. Never a pyserial URL (``spy://``, ``socket://``...: those
+    can write files and reach the network; a caller that means one passes ``allow_url``).
+
+    Raises
+    ------
+    InputError
+        Naming the port and what is wrong with it.
+    """
+    import os
+    import re
+    import stat
+
+    from ..errors import InputError
+
+    if not isinstance(port, str) or not port or "\x00" in port:
+        raise InputError(None, f"bad serial port {port!r}")
+    if re.fullmatch(r"(?i)COM\d{1,3}", port) and os.name == "nt":  # pragma: no cover - Windows
+        return port
+    if "://" in port:
+        raise InputError(port, "is a URL, not a serial device (tests and bridges: --port-url)")
+    try:
+        st = os.stat(port)
+    except FileNotFoundError:
+        raise InputError(
+            port, "no such serial device (melomotion drivers --ports lists them)"
+        ) from None
+    except OSError as exc:
+        raise InputError(port, f"cannot use this serial device: {exc.strerror or exc}") from None
+    if not stat.S_ISCHR(st.st_mode):
+        raise InputError(port, "is not a serial device (not a character device)")
+    if not os.access(port, os.R_OK | os.W_OK):
+        raise InputError(port, "permission denied (add yourself to the 'dialout' group)")
+    return port
+
+
+def list_ports() -> list[dict]:
+    """The serial ports this machine has (pyserial's list): device, description, hardware id."""
+    try:
+        from serial.tools import list_ports as lp
+    except ImportError:  # pragma: no cover - pyserial is a dependency
+        return []
+    return [
+        {"device": p.device, "description": p.description, "hwid": p.hwid}
+        for p in sorted(lp.comports(), key=lambda p: p.device)
+    ]
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,7 +143,10 @@ class SafetyGate:
             if not self.speed_control:
                 prev_t = self.last_t.get(name)
                 if prev_t is not None:
-                    room = j.max_speed_dps * max(cmd.t - prev_t, 0.0)
+                    # what the limit allows since the last command, plus the stopping distance a
+                    # ramp's feed-forward may lead the servo by (module docstring)
+                    stop = j.max_speed_dps**2 / (2 * j.max_accel_dps2)
+                    room = j.max_speed_dps * max(cmd.t - prev_t, 0.0) * GATE_SLACK + 0.5 + stop
                     step = v - self.position[name]
                     if abs(step) > room + 1e-9:
                         v = self.position[name] + math.copysign(room, step)
@@ -118,6 +178,8 @@ class ServoController:
     controller = ""  # the key of the robot file's calibration for this controller
     default_baud = 9600
     speed_control = False
+    acceleration_control = False  # the cue's acceleration reaches the servo
+    ramp_period = RAMP_PERIOD  # fastest set-point stream for ramps (no speed control)
     description = ""
 
     def __init__(
@@ -129,7 +191,9 @@ class ServoController:
         serial=None,
         write_timeout: float = 0.5,
         home_speed_fraction: float = 0.25,
+        allow_url: bool = False,
     ):
+        self.allow_url = allow_url
         self.robot = robot
         self.port_name = port
         self.baud = baud or self.default_baud
@@ -151,6 +215,54 @@ class ServoController:
         self.driven = {j.name for j in self.joints}
         self.skipped = [j.name for j in robot.joints if j.name not in self.driven]
 
+    def capabilities(self) -> Capabilities:
+        """What this controller can be told and what its wire costs, for the command plan."""
+        return Capabilities(
+            name=self.name,
+            speed=self.speed_control,
+            acceleration=self.acceleration_control,
+            frame_period=self.ramp_period,
+            latency=self.robot.show.latency_ms / 1000,
+            tx_time=lambda joints: self.transmit_time(self.frame_bytes(joints)),
+            realize_speed=self.realized_speed,
+            realize_acceleration=self.realized_acceleration,
+            realize_position=self.realized_position,
+        )
+
+    def frame_bytes(self, joints) -> int:
+        """An upper bound of the bytes one command moving ``joints`` takes (with set-ups such as
+        a speed change). Default: 8 per joint."""
+        return 8 * len([j for j in joints if j in self.driven])
+
+    def realized_speed(self, name: str, dps: float) -> float:
+        """The speed the controller really runs when asked for ``dps`` (its unit rounding)."""
+        return dps
+
+    position_step = 1.0  # the controller's position resolution, in its own units
+
+    def wire_units(self, name: str, degrees: float) -> float:
+        """``degrees`` in this controller's units, rounded to ``position_step`` and never outside
+        the joint's limits (a rounding that would step over a limit steps inward instead)."""
+        j = self.robot.joint(name)
+        cal = j.controllers[self.controller]
+        q = self.position_step
+        u = round(cal.to_units(degrees) / q) * q
+        for cand in (u, u - q, u + q):  # the exact value is inside: one neighbour is too
+            if j.min - 1e-9 <= cal.to_degrees(cand) <= j.max + 1e-9:
+                return cand
+        return u
+
+    def realized_position(self, name: str, degrees: float) -> float:
+        """The angle the controller really receives: its units rounded to ``position_step``."""
+        cal = self.robot.joint(name).controllers.get(self.controller)
+        if cal is None:
+            return degrees
+        return cal.to_degrees(self.wire_units(name, degrees))
+
+    def realized_acceleration(self, value: float) -> float:
+        """The acceleration value the controller really receives (ASC16 units)."""
+        return min(max(value, 1.0), 255.0)
+
     def driven_joints(self):
         """The joints this controller drives: those the robot file calibrates for it."""
         return [j for j in self.robot.joints if self.controller in j.controllers]
@@ -166,13 +278,26 @@ class ServoController:
                 raise DriverError(
                     "pyserial is not installed: pip install 'melomotion[serial]'"
                 ) from None
+            from ..errors import InputError
+
             try:
-                self._serial = serial.serial_for_url(
-                    self.port_name,
-                    baudrate=self.baud,
-                    timeout=0.2,
-                    write_timeout=self.write_timeout,
-                )
+                if self.allow_url:
+                    self._serial = serial.serial_for_url(
+                        self.port_name,
+                        baudrate=self.baud,
+                        timeout=0.2,
+                        write_timeout=self.write_timeout,
+                    )
+                else:
+                    check_port(self.port_name)  # a device, never a URL
+                    self._serial = serial.Serial(
+                        self.port_name,
+                        baudrate=self.baud,
+                        timeout=0.2,
+                        write_timeout=self.write_timeout,
+                    )
+            except InputError as exc:
+                raise DriverError(f"cannot open {exc}") from None
             except (serial.SerialException, OSError, ValueError) as exc:
                 raise DriverError(f"cannot open {self.port_name}: {exc}") from None
         self.closed = False

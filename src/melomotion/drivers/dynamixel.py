@@ -106,6 +106,13 @@ class DynamixelDriver(ServoController):
     def ids(self) -> dict[str, int]:
         return {j.name: self.channel(j.name).channel for j in self.joints}
 
+    def frame_bytes(self, joints) -> int:
+        n = len([j for j in joints if j in self.driven])
+        return 2 * (14 + 5 * n) + 4  # goal and velocity sync writes, room for byte stuffing
+
+    def realized_speed(self, name: str, dps: float) -> float:
+        return self.velocity_units(dps) * VELOCITY_UNIT_RPM * 6
+
     def velocity_units(self, dps: float) -> int:
         return max(1, int(dps / 6 / VELOCITY_UNIT_RPM))  # round down: never faster
 
@@ -151,7 +158,7 @@ class DynamixelDriver(ServoController):
                 v = self.velocity_units(sp)
                 if self._velocity.get(cal.channel) != v:
                     vel[cal.channel] = v
-                goals[cal.channel] = min(max(int(round(cal.to_units(deg))), 0), 4095)
+                goals[cal.channel] = min(max(int(self.wire_units(name, deg)), 0), 4095)
             if vel:
                 out += sync_write(*ADDR["profile_velocity"], vel)
                 self._velocity.update(vel)

@@ -51,6 +51,7 @@ class MaestroDriver(ServoController):
     controller = "maestro"
     default_baud = 115200
     speed_control = True
+    position_step = 0.25  # quarter-microseconds
     description = "Pololu Maestro: compact or Pololu protocol, optional CRC-7, speed + acceleration"
 
     def __init__(
@@ -77,6 +78,14 @@ class MaestroDriver(ServoController):
         else:
             pkt = bytes([cmd]) + data
         return pkt + bytes([crc7(pkt)]) if self.crc else pkt
+
+    def frame_bytes(self, joints) -> int:
+        n = len([j for j in joints if j in self.driven])
+        pkt = (6 if self.protocol == "pololu" else 4) + (1 if self.crc else 0)
+        return 2 * pkt * n  # set target and, where it changes, set speed
+
+    def realized_speed(self, name: str, dps: float) -> float:
+        return self.speed_units(name, dps) * 100 / 4 / abs(self.channel(name).per_degree)
 
     def speed_units(self, name: str, dps: float) -> int:
         us_per_s = dps * abs(self.channel(name).per_degree)
@@ -123,6 +132,6 @@ class MaestroDriver(ServoController):
                 if self._speed.get(cal.channel) != sp:
                     out += self.packet(MAESTRO["set_speed"], bytes([cal.channel]) + seven_bit(sp))
                     self._speed[cal.channel] = sp
-                q = int(round(cal.to_units(deg) * 4))
+                q = int(round(self.wire_units(name, deg) * 4))
                 out += self.packet(MAESTRO["set_target"], bytes([cal.channel]) + seven_bit(q))
         return bytes(out)

@@ -2,7 +2,9 @@
 
 One frame sets all twelve channels of one board: ``FD ID SPD CH1..CH12 SUM`` (16 bytes), checksum =
 sum of the preceding bytes & 0x7F, positions 0..180 degrees; the board answers ``ID 06``. One speed
-(``SPD`` 0 fastest .. 7 slowest) holds for the whole frame. The KHR-1 has two boards (ID 0 upper
+(``SPD`` 0 fastest .. 7 slowest) holds for the whole frame; what a SPD step means is not confirmed,
+so the driver sends SPD 0 and moves arrive as ramps of frames within the joints' speed limits
+(:mod:`melomotion.motion.commanded`). The KHR-1 has two boards (ID 0 upper
 body, ID 1 legs); a cue sends a frame to each board whose joints it moves, with the other channels
 at their last positions.
 """
@@ -35,7 +37,7 @@ class RCB1Driver(ServoController):
     name = "rcb1"
     controller = "rcb1"
     default_baud = 115200
-    speed_control = True  # one SPD per frame, chosen so the fastest joint stays under its limit
+    speed_control = False  # SPD's meaning is unconfirmed: moves are ramps of frames at SPD 0
     description = "Kondo RCB-1: 12-channel frames FD ID SPD CH1..12 SUM, reply ID 06"
 
     def __init__(self, *args, ack: bool = True, **kwargs):
@@ -50,18 +52,21 @@ class RCB1Driver(ServoController):
             frame[cal.channel - 1] = int(round(cal.to_units(j.home)))
         self._pending_acks = 0
 
+    def frame_bytes(self, joints) -> int:
+        boards = {self.channel(j).board for j in joints if j in self.driven}
+        return 18 * len(boards)  # a 16-byte frame per board and its 2-byte acknowledgement
+
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = bytearray()
         for cmd in commands:
             boards: dict[int, float] = {}
             for name, deg in cmd.targets.items():
                 cal = self.channel(name)
-                pos = min(max(int(round(cal.to_units(deg))), 0), 180)
+                pos = min(max(int(self.wire_units(name, deg)), 0), 180)
                 self._frame[cal.board][cal.channel - 1] = pos
-                sp = (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
-                boards[cal.board] = min(boards.get(cal.board, sp), sp)
-            for board, sp in sorted(boards.items()):
-                frame = bytes([RCB1["set_positions"], board, spd_for(sp), *self._frame[board]])
+                boards[cal.board] = 0  # SPD 0: the servo's own speed; the ramp paces the move
+            for board, spd in sorted(boards.items()):
+                frame = bytes([RCB1["set_positions"], board, spd, *self._frame[board]])
                 out += frame + bytes([checksum(frame)])
         return bytes(out)
 

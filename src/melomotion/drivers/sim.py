@@ -1,8 +1,8 @@
 """A virtual controller: no port, servos simulated with their speed limits, every command logged.
 
 Units are degrees. Use it to rehearse a show (``melomotion play perf.json --driver sim``) and in
-tests; ``trace`` holds ``(t, joint, target)`` for every command and :meth:`position` the simulated
-servo angle at any time (rate-limited by ``max_speed_dps``).
+tests; ``trace`` holds ``(t, joint, target, speed, acceleration)`` for every command and
+:meth:`position` the simulated servo angle at any time (rate-limited by ``max_speed_dps``).
 """
 
 from __future__ import annotations
@@ -28,12 +28,19 @@ class SimDriver(ServoController):
     controller = "sim"
     default_baud = 1_000_000
     speed_control = True
+    acceleration_control = True
     description = "virtual controller: simulates the servos with their speed limits, logs commands"
 
     def __init__(self, robot, port=None, **kwargs):
         kwargs.setdefault("serial", _NullPort())
         super().__init__(robot, port, **kwargs)
-        self.trace: list[tuple[float, str, float, float]] = []
+        self.trace: list[tuple[float, str, float, float, float | None]] = []
+
+    def capabilities(self):
+        """The ideal controller: speed and acceleration, no wire cost; ``simulate``'s default."""
+        from ..motion.commanded import IDEAL
+
+        return IDEAL
 
     def driven_joints(self):
         return list(self.robot.joints)  # every joint is simulated
@@ -43,7 +50,7 @@ class SimDriver(ServoController):
         for cmd in commands:
             for name, deg in cmd.targets.items():
                 sp = (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
-                self.trace.append((cmd.t, name, deg, sp))
+                self.trace.append((cmd.t, name, deg, sp, cmd.acceleration))
                 out.append(f"{name}={deg:.3f}@{sp:.0f}")
         return (" ".join(out) + "\n").encode() if out else b""
 
@@ -51,7 +58,7 @@ class SimDriver(ServoController):
         """The simulated angle of ``name`` at ``t``: each move runs at its commanded speed."""
         j = self.robot.joint(name)
         pos, target, speed, last = j.home, j.home, j.max_speed_dps, 0.0
-        for tc, n, tg, sp in self.trace:
+        for tc, n, tg, sp, _acc in self.trace:
             if n != name:
                 continue
             if tc > t:

@@ -7,12 +7,18 @@ the cue's duration when longer), so no joint exceeds its limit. On open the driv
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from .base import Command, DriverError, ServoController
 
 PW_RANGE = (500, 2500)
 MAX_T_MS = 65535
+
+
+def group_ms(seconds: float) -> int:
+    """A group move's ``T``: whole milliseconds, rounded up (never faster), 1..65535."""
+    return min(MAX_T_MS, max(1, math.ceil(round(seconds * 1000, 3))))
 
 
 class SSC32Driver(ServoController):
@@ -47,6 +53,19 @@ class SSC32Driver(ServoController):
         self.version = text
         self.log.append(f"controller {text}")
 
+    def capabilities(self):
+        from dataclasses import replace
+
+        return replace(
+            super().capabilities(),
+            synchronized=True,
+            realize_group_time=lambda s: group_ms(s) / 1000,
+        )
+
+    def frame_bytes(self, joints) -> int:
+        n = len([j for j in joints if j in self.driven])
+        return 8 * n + 7  # "#31P2500" per joint, "T65535\r"
+
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = []
         for cmd in commands:
@@ -54,15 +73,17 @@ class SSC32Driver(ServoController):
             t_needed = 0.0
             for name, deg in cmd.targets.items():
                 cal = self.channel(name)
-                pw = int(round(cal.to_units(deg)))
+                pw = int(self.wire_units(name, deg))
                 pw = min(max(pw, PW_RANGE[0]), PW_RANGE[1])
                 parts.append(f"#{cal.channel}P{pw}")
                 prev = self._prev.get(name, self.robot.joint(name).home)
-                speed = (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
+                limit = self.robot.joint(name).max_speed_dps
+                # a planned group time (the command's duration) holds, never faster than a limit
+                speed = limit if cmd.duration else (cmd.speed or {}).get(name) or limit
                 t_needed = max(t_needed, abs(deg - prev) / speed)
                 self._prev[name] = deg
             if cmd.duration:
                 t_needed = max(t_needed, cmd.duration)
-            ms = min(MAX_T_MS, max(1, int(-(-t_needed * 1000 // 1))))  # round up: never faster
+            ms = group_ms(t_needed)
             out.append("".join(parts) + f"T{ms}\r")
         return "".join(out).encode("ascii")

@@ -1,12 +1,29 @@
-"""Motion: what the servos do with a performance's commands.
+"""Motion: the commanded trajectory, the servo model that follows it, and shaping.
 
-=====================  ==========================================================
-:func:`simulate`       the predicted trajectory of every joint (servo model), and a reach report
-:func:`move_time`      trapezoidal rest-to-rest move time for a distance, speed and acceleration
-:func:`command_times`  when each cue's command takes effect as a show plays it (lead included)
-=====================  ==========================================================
+=========================  ==================================================================
+:func:`plan_commands`      the commanded trajectory: what leaves for each joint, and when
+:class:`Capabilities`      what a controller can be told (speed, acceleration) and its wire
+:func:`simulate`           the servo model over a performance's commanded trajectory
+:func:`follow`             the servo model over any set-points (a plan's, or decoded bytes)
+:func:`command_times`      when each cue's move departs (the ideal controller)
+=========================  ==================================================================
 """
 
-from .servo import ServoReport, Trajectory, command_times, move_time, simulate
+from ..robots.dynamics import move_time
+from .commanded import IDEAL, Capabilities, CommandPlan, CuePlan, SetPoint, plan_commands
+from .servo import ServoReport, Trajectory, command_times, follow, simulate
 
-__all__ = ["ServoReport", "Trajectory", "command_times", "move_time", "simulate"]
+__all__ = [
+    "IDEAL",
+    "Capabilities",
+    "CommandPlan",
+    "CuePlan",
+    "ServoReport",
+    "SetPoint",
+    "Trajectory",
+    "command_times",
+    "follow",
+    "move_time",
+    "plan_commands",
+    "simulate",
+]

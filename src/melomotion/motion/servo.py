@@ -11,19 +11,21 @@ stops hold it). The thesis's acceleration value (ASC16 units, 1..255; no visible
 
 Integration runs at 1 kHz internally and is reported at ``rate`` Hz.
 
-By default commands take effect as :func:`melomotion.show.run_show` would send them: ``t - lead``
-with the travel part of the lead (the robot file's ``show.lead``), but never before the previous
-cue's moment, so a reachable pose lands on its note and an unreachable one turns on it;
-``lead="none"`` applies each command at its cue time.
+The model follows the **commanded trajectory** (:mod:`.commanded`): the set-points a show really
+sends, when they take effect, on the kind of controller given (``caps``; default: one command per
+cue with its speed and acceleration, as the ``sim`` driver and the speed-commanded controllers
+take them; ramps of set-points for controllers without speed commands). :func:`follow` runs the
+same model over any list of set-points, such as the commands decoded from a controller's wire.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from ..choreography.performance import Performance
-from ..robots.dynamics import move_time
+from .commanded import IDEAL, Capabilities, CommandPlan, SetPoint, accel_dps2, plan_commands
 
 ACC_FULL = 50.0  # ASC16 acceleration value at which the ramp is the joint's full max_accel
 REACH_TOL_DEG = 0.5  # interrupted this close to its target, a move still counts as reached
@@ -31,30 +33,18 @@ ARRIVED_DEG = 1e-3  # arrival time: when the joint is (all but) on its target
 INTERNAL_RATE = 1000
 
 
-def _accel(joint, acc_value: float | None) -> float:
-    if acc_value is None:
-        return joint.max_accel_dps2
-    return joint.max_accel_dps2 * min(max(acc_value, 1.0), ACC_FULL) / ACC_FULL
+_accel = accel_dps2
 
 
 def command_times(perf: Performance, lead: str = "robot") -> list[float]:
-    """When each cue's command takes effect: ``t - travel`` (show lead) or ``t``."""
-    mode = perf.robot.show.lead if lead == "robot" else lead
-    pos = dict(perf.robot.home)
-    out = []
-    for cue in perf.cues:
-        travel = 0.0
-        if mode == "land":
-            for name, v in cue.targets.items():
-                j = perf.robot.joint(name)
-                speed = min(j.max_speed_dps, cue.speed) if cue.speed else j.max_speed_dps
-                travel = max(travel, move_time(v - pos[name], speed, _accel(j, cue.acceleration)))
-        for name, v in cue.targets.items():
-            pos[name] = v
-        # never before the previous cue's moment: that pose gets its note, then this one leaves
-        prev = perf.cues[len(out) - 1].t if out else -math.inf
-        out.append(max(cue.t - travel, prev))
-    return out
+    """When each cue's move departs on the commanded trajectory (the ideal controller); a cue
+    merged into a later one by the bandwidth check departs with it."""
+    plan = plan_commands(perf, IDEAL, lead=lead)
+    depart = {c.cue: c.depart for c in plan.cues if c.status != "merged"}
+    return [
+        depart.get(k, depart.get(next((p.merged_into for p in plan.cues if p.cue == k), k), c.t))
+        for k, c in enumerate(perf.cues)
+    ]
 
 
 @dataclass(slots=True)
@@ -99,15 +89,53 @@ class Trajectory:
     qd: object  # velocities, deg/s
     rate: float
     report: ServoReport
+    plan: CommandPlan | None = None  # the commanded trajectory it follows, when simulated
 
     def column(self, joint: str):
         return self.q[:, self.joints.index(joint)]
 
 
 def simulate(
-    perf: Performance, *, rate: float = 100.0, lead: str = "robot", tail: float = 1.0
+    perf: Performance,
+    *,
+    rate: float = 100.0,
+    lead: str = "robot",
+    tail: float = 1.0,
+    caps: Capabilities = IDEAL,
+    plan: CommandPlan | None = None,
 ) -> Trajectory:
-    """Run the servo model over a performance (see the module docstring)."""
+    """Run the servo model over the performance's commanded trajectory (module docstring)."""
+    import numpy as np
+
+    plan = plan or plan_commands(perf, caps, lead=lead)
+    traj = follow(perf, plan.setpoints, rate=rate, tail=tail)
+    # a pose the plan left out (no wire time, or no time to move) was not performed
+    for cp in plan.cues:
+        if cp.status != "merged":
+            continue
+        cue = perf.cues[cp.cue]
+        for name, v in cue.targets.items():
+            q = float(np.interp(cue.t, traj.t, traj.column(name)))
+            traj.report.reaches.append(CueReach(cp.cue, name, cue.t, v, False, None, abs(q - v)))
+    traj.report.reaches.sort(key=lambda r: (r.cue, r.joint))
+    traj.plan = plan
+    return traj
+
+
+def follow(
+    perf: Performance,
+    setpoints: Sequence[SetPoint],
+    *,
+    rate: float = 100.0,
+    tail: float = 1.0,
+) -> Trajectory:
+    """The servo model over a list of set-points (the plan's, or ones decoded from a wire).
+
+    A set-point's ``speed`` (deg/s per joint) caps the joint's speed where given, else the joint's
+    limit; its ``acceleration`` (ASC16 units) scales the ramp where given. A cue is reached on a
+    joint when the joint arrives on the cue's target after its ``final`` set-point, before a later
+    cue's set-point for that joint takes over (within 0.5 degrees then counts too).
+    """
     import numpy as np
 
     if not 1 <= rate <= INTERNAL_RATE:
@@ -116,9 +144,9 @@ def simulate(
     names = robot.joint_names
     idx = {n: i for i, n in enumerate(names)}
     joints = robot.joints
-    times = command_times(perf, lead)
-    start = min([0.0, *times])
-    end = max([perf.duration_s, *(c.t for c in perf.cues)]) + tail
+    sps = sorted(setpoints, key=lambda s: s.t)
+    start = min([0.0, *(s.t for s in sps)])
+    end = max([perf.duration_s, *(c.t for c in perf.cues), *(s.t for s in sps)]) + tail
     dt = 1.0 / INTERNAL_RATE
     n_steps = int(math.ceil((end - start) / dt)) + 1
     every = max(1, int(round(INTERNAL_RATE / rate)))
@@ -130,38 +158,49 @@ def simulate(
     acc = amax.copy()
     lo = np.array([j.min for j in joints], float)
     hi = np.array([j.max for j in joints], float)
-    # pending reach bookkeeping per joint: (cue index, cue t, target)
-    pending: dict[int, tuple[int, float, float]] = {}
+    # per joint: the cue it is heading for (cue, cue t, cue target, final set-point applied)
+    goal: dict[int, list] = {}
     report = ServoReport()
+
+    def close_goal(i: int, t: float, reached_now: bool) -> None:
+        k, ct, tg, _final = goal.pop(i)
+        near = abs(pos[i] - tg) <= REACH_TOL_DEG
+        reached = reached_now or near
+        report.reaches.append(
+            CueReach(k, names[i], ct, tg, reached, t - ct if reached else None, abs(pos[i] - tg), t)
+        )
+
     out_t, out_q, out_v = [], [], []
-    order = sorted(range(len(perf.cues)), key=lambda k: times[k])
-    ci = 0
+    si = 0
     for step in range(n_steps):
         t = start + step * dt
-        while ci < len(order) and times[order[ci]] <= t + 1e-12:
-            k = order[ci]
-            cue = perf.cues[k]
-            for name, v in cue.targets.items():
+        while si < len(sps) and sps[si].t <= t + 1e-12:
+            sp = sps[si]
+            cue = perf.cues[sp.cue] if 0 <= sp.cue < len(perf.cues) else None
+            for name, v in sp.targets.items():
                 i = idx[name]
-                if i in pending:  # interrupted before it got there
-                    pk, pt, ptg = pending.pop(i)
-                    near = abs(pos[i] - ptg) <= REACH_TOL_DEG
-                    report.reaches.append(
-                        CueReach(
-                            pk, name, pt, ptg, near, t - pt if near else None, abs(pos[i] - ptg), t
-                        )
-                    )
+                g = goal.get(i)
+                if g is not None and g[0] != sp.cue:
+                    close_goal(i, t, False)  # a later cue takes over before it got there
+                    g = None
+                if g is None and cue is not None and name in cue.targets:
+                    goal[i] = [sp.cue, cue.t, cue.targets[name], False]
+                if sp.final and i in goal:
+                    goal[i][3] = True
+                    goal[i][2] = v  # the target as commanded (the controller's rounding)
                 target[i] = v
                 j = joints[i]
-                vmax[i] = min(j.max_speed_dps, cue.speed) if cue.speed else j.max_speed_dps
-                acc[i] = _accel(j, cue.acceleration)
-                if abs(pos[i] - v) <= REACH_TOL_DEG and abs(vel[i]) < 1e-6:
-                    report.reaches.append(
-                        CueReach(k, name, cue.t, v, True, t - cue.t, abs(pos[i] - v), t)
-                    )
-                else:
-                    pending[i] = (k, cue.t, v)
-            ci += 1
+                want = (sp.speed or {}).get(name)
+                vmax[i] = min(j.max_speed_dps, want) if want else j.max_speed_dps
+                acc[i] = _accel(j, sp.acceleration)
+                if (
+                    i in goal
+                    and goal[i][3]
+                    and abs(pos[i] - goal[i][2]) <= ARRIVED_DEG
+                    and abs(vel[i]) < 1e-6
+                ):
+                    close_goal(i, t, True)
+            si += 1
         err = target - pos
         # the fastest speed from which the joint can still stop on the target, in discrete time:
         # v dt + v^2 / (2 a) <= |e|
@@ -179,17 +218,15 @@ def simulate(
         new = np.clip(new, lo, hi)
         vel = np.where(stopped, 0.0, vel)
         pos = new
-        for i in list(pending):
-            if abs(pos[i] - target[i]) <= ARRIVED_DEG:
-                pk, pt, ptg = pending.pop(i)
-                report.reaches.append(
-                    CueReach(pk, names[i], pt, ptg, True, t + dt - pt, abs(pos[i] - ptg), t + dt)
-                )
+        for i in list(goal):
+            if goal[i][3] and abs(pos[i] - goal[i][2]) <= ARRIVED_DEG:
+                close_goal(i, t + dt, True)
         if step % every == 0:
             out_t.append(t + dt)  # the state after this step
             out_q.append(pos.copy())
             out_v.append(vel.copy())
-    for i, (pk, pt, ptg) in pending.items():
-        report.reaches.append(CueReach(pk, names[i], pt, ptg, False, None, abs(pos[i] - ptg), end))
+    for i in list(goal):
+        k, ct, tg, _f = goal.pop(i)
+        report.reaches.append(CueReach(k, names[i], ct, tg, False, None, abs(pos[i] - tg), end))
     report.reaches.sort(key=lambda r: (r.cue, r.joint))
     return Trajectory(names, np.array(out_t), np.array(out_q), np.array(out_v), rate, report)

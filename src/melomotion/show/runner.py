@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from ..choreography.performance import Performance
 from ..drivers.base import DriverError, ServoController
 from ..errors import MelomotionError
-from .clock import AudioClock, Clock, MonotonicClock
+from .clock import AudioClock, Clock, MonotonicClock, SimulatedClock
 from .scheduler import Plan, plan_show
 
 
@@ -35,6 +35,7 @@ class ShowLog:
     errors: list[float] = field(default_factory=list)  # actual - planned send time, seconds
     reason: str = "completed"
     driver_log: list[str] = field(default_factory=list)
+    priority: str = "normal"  # the dispatch thread's scheduling: "realtime (SCHED_FIFO 50)" ...
 
     def stats(self) -> dict[str, float]:
         if not self.errors:
@@ -42,6 +43,44 @@ class ShowLog:
         e = sorted(abs(x) for x in self.errors)
         p99 = e[min(len(e) - 1, math.ceil(0.99 * len(e)) - 1)]
         return {"p50_ms": statistics.median(e) * 1e3, "p99_ms": p99 * 1e3, "max_ms": e[-1] * 1e3}
+
+
+RT_PRIORITY = 50
+
+
+class _Realtime:
+    """While a show dispatches, its thread runs under the real-time FIFO scheduler where the OS
+    allows it (Linux, root or CAP_SYS_NICE / an rtprio limit), so a busy machine cannot delay a
+    command by a scheduler time slice; it sleeps between commands, so it takes no core from
+    anything else. Restored afterwards. Where not allowed, the thread keeps normal priority and
+    the log says so."""
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = enabled
+        self.label = "normal"
+        self._old = None
+
+    def __enter__(self):
+        import os
+
+        if not self.enabled or not hasattr(os, "sched_setscheduler"):
+            return self
+        try:
+            self._old = (os.sched_getscheduler(0), os.sched_getparam(0))
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
+            self.label = f"realtime (SCHED_FIFO {RT_PRIORITY})"
+        except (OSError, AttributeError):
+            self._old = None
+        return self
+
+    def __exit__(self, *exc):
+        import os
+
+        if self._old is not None:
+            try:
+                os.sched_setscheduler(0, self._old[0], self._old[1])
+            except OSError:  # pragma: no cover - restoring what we set cannot fail
+                pass
 
 
 def run_show(
@@ -55,11 +94,14 @@ def run_show(
     progress: Callable[[ShowLog, int], None] | None = None,
     plan: Plan | None = None,
     stop=None,
+    realtime: bool = True,
 ) -> ShowLog:
     """Play ``perf``; return its log. Raises :class:`ShowError` if it cannot finish.
 
     ``stop`` (a :class:`threading.Event`) ends the show early the same way Ctrl-C does: the robot
-    goes home slowly and the port closes.
+    goes home slowly and the port closes. ``realtime``: dispatch under the real-time scheduler
+    where allowed (:class:`_Realtime`); the bytes are all encoded before the show starts, so the
+    loop only waits and writes.
     """
     if plan is None:
         plan = plan_show(perf, make_driver, lead_mode=lead_mode, latency=latency)
@@ -76,23 +118,25 @@ def run_show(
             clock = AudioClock(player, start) if player is not None else MonotonicClock(start)
         clock.reset(start)
         started_audio = False
-        for k, d in enumerate(plan.dispatches):
-            if player is not None and not started_audio and d.send_t >= 0:
-                player.start()
-                started_audio = True
-            while stop is not None and d.send_t - clock.now() > 0.05:
-                if stop.is_set():
+        with _Realtime(realtime and not isinstance(clock, SimulatedClock)) as rt:
+            log.priority = rt.label
+            for k, d in enumerate(plan.dispatches):
+                if player is not None and not started_audio and d.send_t >= 0:
+                    player.start()
+                    started_audio = True
+                while stop is not None and d.send_t - clock.now() > 0.05:
+                    if stop.is_set():
+                        raise KeyboardInterrupt
+                    clock.sleep_until(min(d.send_t, clock.now() + 0.05))
+                if stop is not None and stop.is_set():
                     raise KeyboardInterrupt
-                clock.sleep_until(min(d.send_t, clock.now() + 0.05))
-            if stop is not None and stop.is_set():
-                raise KeyboardInterrupt
-            clock.sleep_until(d.send_t)
-            log.errors.append(clock.now() - d.send_t)
-            driver.write(d.data, d.send_t)
-            last = d
-            log.sent += 1
-            if progress is not None:
-                progress(log, k)
+                clock.sleep_until(d.send_t)
+                log.errors.append(clock.now() - d.send_t)
+                driver.write(d.data, d.send_t)
+                last = d
+                log.sent += 1
+                if progress is not None:
+                    progress(log, k)
         if player is not None and not started_audio:
             player.start()
         # the show lasts as long as the music: home only after the last cue has landed

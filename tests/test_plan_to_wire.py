@@ -1,0 +1,281 @@
+"""What the robot is sent is what ``simulate`` predicts, on every controller.
+
+Each show is played through its driver into the controller's emulator (bytes decoded the way the
+controller reads them); the decoded commands, with the times they take effect and the speeds and
+accelerations the controller was told, are fed through the servo model and compared with
+``simulate`` of the same performance on the same controller.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import THESIS_MED
+
+from melomotion.analysis import analyze
+from melomotion.choreography import dance
+from melomotion.drivers import get_driver
+from melomotion.drivers.dynamixel import VELOCITY_UNIT_RPM
+from melomotion.drivers.emulators import EMULATORS
+from melomotion.motion import SetPoint, follow, plan_commands, simulate
+from melomotion.music import read_song
+from melomotion.robots import load_robot, load_robot_file
+from melomotion.show import SimulatedClock, plan_show, run_show
+
+SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
+AL5A, KHR1 = load_robot("al5a"), load_robot("khr1")
+DXL = load_robot_file("examples/robots/dxl_arm.yaml")
+
+DRIVERS = {
+    "asc16": (AL5A, {}, {}),
+    "ssc32": (AL5A, {"probe": False}, {}),
+    "maestro": (AL5A, {"probe": False}, {}),
+    "maestro-pololu": (AL5A, {"protocol": "pololu", "crc": True, "probe": False}, {"crc": True}),
+    "rcb1": (KHR1, {}, {}),
+    "dynamixel": (DXL, {"probe": False}, {}),
+    "sim": (AL5A, {}, None),
+}
+
+
+class Wire:
+    """A serial port that hands every write to the emulator and records, per write, when its
+    bytes take effect and what the emulator decoded from them (new targets and settings)."""
+
+    def __init__(self, emu, clock, baud, latency):
+        self.emu, self.clock, self.baud, self.latency = emu, clock, baud, latency
+        self.writes: list[tuple[float, list, list]] = []
+        self.replies = bytearray()
+
+    def write(self, data):
+        n_rx, n_set = len(self.emu.received), len(self.emu.settings)
+        self.replies += self.emu.feed(bytes(data))
+        t = self.clock.now() + len(data) * 10 / self.baud + self.latency
+        self.writes.append((t, self.emu.received[n_rx:], self.emu.settings[n_set:]))
+        return len(data)
+
+    def read(self, n):
+        out = bytes(self.replies[:n])
+        del self.replies[:n]
+        return out
+
+    def flush(self):
+        pass
+
+    def close(self):
+        pass
+
+
+def _decode(name: str, robot, wire: Wire) -> list[SetPoint]:
+    """Set-points from what the controller received: units -> degrees by the robot file's
+    calibration, speeds and accelerations from the controller's own settings."""
+    ctrl = name.split("-")[0]
+    by_key = {}
+    for j in robot.joints:
+        cal = j.controllers.get(ctrl)
+        if cal is not None:
+            by_key[EMULATORS[ctrl].key_of(cal)] = (j, cal)
+    speed: dict[str, float] = {}
+    acc: dict[str, float] = {}
+    last_units: dict[object, float] = {}
+    out = []
+    for t, received, settings in wire.writes:
+        targets, speeds = {}, {}
+        moved_units = {}
+        for key, units in received:
+            if key not in by_key:
+                continue
+            j, cal = by_key[key]
+            targets[j.name] = cal.to_degrees(units)
+            moved_units[j.name] = (key, units)
+        for what, key, value in settings:
+            if ctrl == "maestro" and what == "speed":
+                j, cal = by_key[key]
+                speed[j.name] = value * 100 / 4 / abs(cal.per_degree) if value else None
+            elif ctrl == "dynamixel" and what == "register 112":
+                j, cal = by_key[key]
+                speed[j.name] = value * VELOCITY_UNIT_RPM * 6
+            elif ctrl == "asc16" and what == "acceleration":
+                j, _ = by_key[key]
+                acc[j.name] = value
+            elif ctrl == "ssc32" and what == "time_ms":
+                for jn, (key2, units) in moved_units.items():
+                    cal = by_key[key2][1]
+                    du = abs(units - last_units.get(key2, cal.to_units(robot.joint(jn).home)))
+                    speeds[jn] = max(du / abs(cal.per_degree) / (value / 1000), 1e-6)
+        for key, units in moved_units.values():
+            last_units[key] = units
+        if not targets:
+            continue
+        if ctrl in ("maestro", "dynamixel"):
+            speeds = {n: speed[n] for n in targets if speed.get(n)}
+        accs = {acc[n] for n in targets if n in acc}
+        out.append(
+            SetPoint(
+                t, targets, speeds or None, accs.pop() if len(accs) == 1 else None, -1, False, t
+            )
+        )
+    return out
+
+
+def _played(name, perf):
+    robot, opts, emu_opts = DRIVERS[name]
+    ctrl = name.split("-")[0]
+    clock = SimulatedClock()
+    if emu_opts is None:  # the sim driver: its own trace is the wire
+        drv = get_driver("sim")(robot)
+        plan = plan_show(perf, lambda: drv)
+        n_show = len(drv.trace)  # what the plan encoded; the rest is going home afterwards
+        log = run_show(perf, lambda: drv, clock=clock, plan=plan)
+        sps = [
+            SetPoint(t, {n: deg}, {n: sp}, acc, -1, False, t)
+            for t, n, deg, sp, acc in drv.trace[:n_show]
+        ]
+        return log, sps
+    emu = EMULATORS[ctrl](robot, **emu_opts)
+    holder = {}
+
+    def make():
+        if "drv" not in holder:
+            d = get_driver(ctrl)(robot, serial=None, **opts)
+            wire = Wire(emu, clock, d.baud, robot.show.latency_ms / 1000)
+            d._serial, d._owns_serial = wire, False
+            holder.update(drv=d, wire=wire)
+        return holder["drv"]
+
+    first = {}
+
+    def progress(log, k):  # called after each dispatch's write: the first one marks the set-up
+        if k == 0:
+            first["at"] = len(holder["wire"].writes) - 1
+
+    log = run_show(perf, make, clock=clock, plan=plan_show(perf, make), progress=progress)
+    assert emu.malformed == []
+    # before the first dispatch: set-up writes (speeds, torque); after the last: going home
+    wire = holder["wire"]
+    n_show = len(log.plan.dispatches)
+    wire.writes = wire.writes[first["at"] : first["at"] + n_show]
+    return log, _decode(name, robot, wire)
+
+
+def _compare(perf, name, decoded):
+    robot = DRIVERS[name][0]
+    ctrl = name.split("-")[0]
+    caps = get_driver(ctrl)(robot, serial=object(), **_no_probe(DRIVERS[name][1])).capabilities()
+    want = simulate(perf, caps=caps, rate=200.0)
+    got = follow(perf, decoded, rate=200.0)
+    cols = [robot.joint_names.index(j.name) for j in robot.joints if _drives(ctrl, j)]
+    err = []
+    for c in cols:
+        err.append(np.interp(want.t, got.t, got.q[:, c]) - want.q[:, c])
+    err = np.abs(np.array(err))
+    return float(np.sqrt(np.mean(err**2))), float(err.max())
+
+
+def _drives(ctrl, joint):
+    return ctrl == "sim" or ctrl in joint.controllers
+
+
+def _no_probe(opts):
+    return {k: v for k, v in opts.items() if k != "probe"} | (
+        {"probe": False} if "probe" in opts else {}
+    )
+
+
+def _song_perf(robot, preset, song):
+    return dance(analyze(read_song(song)), robot, preset=preset)
+
+
+FAST_SONGS = ["mozart_k545.mid", "beethoven_5.mid"]
+
+
+@pytest.mark.parametrize("preset", ["thesis", "expressive"])
+@pytest.mark.parametrize("name", sorted(DRIVERS))
+def test_decoded_wire_through_the_servo_model_is_what_simulate_predicts(name, preset):
+    robot = DRIVERS[name][0]
+    for song in FAST_SONGS:
+        perf = _song_perf(robot, preset, SONGS / song)
+        log, decoded = _played(name, perf)
+        assert decoded, name
+        rms, worst = _compare(perf, name, decoded)
+        assert rms <= 0.5 and worst <= 2.0, (name, preset, song, rms, worst)
+
+
+def test_fig53_thesis_preset_every_target_reaches_the_asc16_in_order():
+    """The issue's reproduction: the Fig. 5.3 snippet, thesis preset, AL5A, ASC16. The wire used
+    to carry 2660 -> 2615 -> 2660 -> 1000 -> 1599 -> 1000 -> 2660 on the base."""
+    perf = dance(analyze(read_song(THESIS_MED).with_tempo(120)), AL5A, preset="thesis")
+    log, decoded = _played("asc16", perf)
+    base_counts = [
+        round(AL5A.joint("base").controllers["asc16"].to_units(sp.targets["base"]))
+        for sp in decoded
+        if "base" in sp.targets
+    ]
+    wanted = [
+        round(AL5A.joint("base").controllers["asc16"].to_units(c.targets["base"]))
+        for c in perf.cues
+    ]
+    # every cue's target is commanded, in order, ramps between them; on every joint. The only
+    # exception the plan may make is a cue it merged into the next one because the wire cannot
+    # carry both (the first two cues are 10 ms apart: 20 bytes at 9600 baud take 21 ms), and it
+    # reports that merge
+    plan = log.plan.commands
+    merged = {c.cue for c in plan.cues if c.status == "merged"}
+    assert merged == {0} and plan.passages
+    for j in AL5A.joint_names:
+        cal = AL5A.joint(j).controllers["asc16"]
+        stream = iter([round(cal.to_units(sp.targets[j])) for sp in decoded if j in sp.targets])
+        for k, c in enumerate(perf.cues):
+            if k not in merged:
+                w = round(cal.to_units(c.targets[j]))
+                assert any(v == w for v in stream), (j, k, w)
+    assert base_counts[-1] == wanted[-1] == 2660
+    # and the ramps never step faster than the speed limit allows between frames, beyond the
+    # stopping distance by which the set-points lead the servo (feed-forward)
+    j = AL5A.joint("base")
+    limit = j.max_speed_dps * 1400 / 60
+    lead = j.max_speed_dps**2 / (2 * j.max_accel_dps2) * 1400 / 60
+    times = [sp.t for sp in decoded if "base" in sp.targets]
+    for (a, ta), (b, tb) in zip(
+        zip(base_counts, times, strict=True),
+        list(zip(base_counts, times, strict=True))[1:],
+        strict=False,
+    ):
+        assert abs(b - a) <= limit * (tb - ta) * 1.1 + lead + 1.5
+    assert all(c.status in ("on time", "late", "merged") for c in plan.cues)
+    assert log.plan.encoder.gate.report.step_limited == 0
+
+
+def test_a_move_without_time_lands_late_and_says_so():
+    from melomotion.choreography import Cue, Performance
+
+    # 30 -> -25 degrees is 55 degrees: 0.42 s on the base; the second cue gives it 0.2 s
+    cues = (Cue(1.0, {"base": 30.0}), Cue(1.2, {"base": -25.0}), Cue(3.0, {"base": 0.0}))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 3.5})
+    plan = plan_commands(perf)
+    second = plan.cues[1]
+    assert second.status == "late" and second.lateness > 0.1
+    assert second.land == pytest.approx(second.depart + second.travel)
+    # the commanded trajectory still ends on the target: nothing was shortened
+    traj = simulate(perf)
+    i = int(np.searchsorted(traj.t, 2.5))
+    assert traj.column("base")[i] == pytest.approx(-25.0, abs=1e-3)
+    # a pose that could not land even before the next note is left out, not twitched toward:
+    # its targets join the next cue's and the plan reports it
+    cues = (
+        Cue(1.0, {"base": 40.0}),
+        Cue(1.05, {"base": -25.0, "head": 10.0}),
+        Cue(1.1, {"base": 40.0}),
+    )
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 2})
+    plan = plan_commands(perf)
+    assert plan.cues[1].status == "merged" and plan.cues[1].merged_into == 2
+    assert [p.reason for p in plan.passages] == ["time"]
+    last = [sp for sp in plan.setpoints if sp.cue == 2][-1]
+    assert last.targets == {"base": 40.0, "head": 10.0}  # the head's target was carried
+    # every set-point that is sent is a move sent to its end: departures never overlap moves
+    for a, b in zip(plan.cues, plan.cues[1:], strict=False):
+        if a.status != "merged" and b.status != "merged":
+            assert b.depart >= a.land - 1e-9
