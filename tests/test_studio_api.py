@@ -12,17 +12,25 @@ from melomotion.studio.app import MAX_UPLOAD, create_app
 SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
 
 
+TOKEN = "test-token"
+
+
 @pytest.fixture
 def client(tmp_path):
-    app = create_app(tmp_path / "data")
-    with TestClient(app) as c:
+    app = create_app(tmp_path / "data", token=TOKEN)
+    with TestClient(app, headers={"X-Studio-Token": TOKEN}) as c:
         c.data_dir = tmp_path / "data"
         yield c
 
 
 def _upload(client, name="mozart_k545.mid", data=None):
     data = data if data is not None else (SONGS / "mozart_k545.mid").read_bytes()
-    return client.post("/api/songs", files={"file": (name, data, "application/octet-stream")})
+    return client.post(
+        "/api/songs",
+        params={"name": name},
+        content=data,
+        headers={"Content-Type": "application/octet-stream"},
+    )
 
 
 def test_library_and_model(client):
@@ -48,16 +56,18 @@ def test_scenarios_save_load_and_errors(client):
     bad = client.put(
         "/api/scenarios/scene2", json={"robot": "khr1", "sequence": ["box", "moonwalk"]}
     )
-    assert bad.status_code == 422 and bad.json() == {
-        "error": "unknown gesture 'moonwalk'",
-        "item": 1,
-    }
+    assert bad.status_code == 400
+    assert bad.json() == {"error": "unknown gesture 'moonwalk' (item 1)"}
     assert not (client.data_dir / "scenarios" / "scene2.yaml").exists()
     for evil in ("..%2F..%2Fetc%2Fpasswd", "..", ".hidden"):
         r = client.put(f"/api/scenarios/{evil}", json=body)
         assert r.status_code in (400, 404), evil
     assert client.get("/api/scenarios/nothere").status_code == 404
-    assert client.put("/api/scenarios/x", content=b"not json").status_code == 400
+    assert client.put("/api/scenarios/x", content=b"not json").status_code == 415  # no type
+    bad = client.put(
+        "/api/scenarios/x", content=b"not json", headers={"Content-Type": "application/json"}
+    )
+    assert bad.status_code == 400 and "not valid JSON" in bad.json()["error"]
 
 
 def test_song_upload_analysis_audio_and_bad_uploads(client):
@@ -65,7 +75,8 @@ def test_song_upload_analysis_audio_and_bad_uploads(client):
     assert r.status_code == 200
     d = r.json()
     assert d["name"] == "mozart_k545.mid" and d["beats"] and d["phrases"] and d["notes"]
-    assert client.get("/api/songs").json() == ["mozart_k545.mid"]
+    # the uploaded song first, then the bundled ones (a fresh studio offers songs at once)
+    assert client.get("/api/songs").json() == ["mozart_k545.mid", "beethoven_5.mid"]
     info = client.get("/api/songs/mozart_k545.mid/analysis").json()
     assert info["tempo"] == pytest.approx(132, rel=0.01)
     # the song panel's track list: the same facts as `melomotion tracks`
@@ -79,6 +90,7 @@ def test_song_upload_analysis_audio_and_bad_uploads(client):
     assert big.status_code == 413 and "too large" in big.json()["error"]
     junk = _upload(client, "junk.mid", b"this is not music at all")
     assert junk.status_code == 400 and "not a MIDI file" in junk.json()["error"]
+    assert str(client.data_dir) not in junk.json()["error"]  # no server paths in answers
     evil = _upload(client, "../../etc/passwd", b"MThd")
     assert evil.status_code == 400 and "bad file name" in evil.json()["error"]
     exe = _upload(client, "song.exe", b"MZ")
@@ -127,8 +139,13 @@ def test_generate_download_and_perform(client):
         client.post(f"/api/performances/{short['id']}/play", json={"driver": "sim"}).status_code
         == 400
     )
+    import time
+
     stopped = client.post("/api/show/stop").json()
-    assert stopped["state"] in ("stopped", "done")
+    assert stopped["state"] in ("stopping", "stopped", "done")  # STOP answers at once
+    deadline = time.monotonic() + 5
+    while client.get("/api/show").json()["state"] == "playing" and time.monotonic() < deadline:
+        time.sleep(0.02)
     assert client.get("/api/show").json()["state"] in ("stopped", "done")
     assert (
         client.post(f"/api/performances/{short['id']}/play", json={"driver": "rcb1"}).status_code
@@ -136,13 +153,20 @@ def test_generate_download_and_perform(client):
     )
 
 
-def test_token_required_off_localhost(tmp_path):
+def test_token_required_everywhere_on_loopback_too(tmp_path):
     app = create_app(tmp_path / "d", token="s3cret")
     with TestClient(app) as c:
         assert c.get("/api/robots").status_code == 401
         assert c.get("/api/robots", headers={"X-Studio-Token": "s3cret"}).status_code == 200
-        assert c.get("/api/robots?token=s3cret").status_code == 200
-        assert c.get("/api/robots?token=wrong").status_code == 401
+        assert c.get("/api/robots?token=s3cret").status_code == 401  # not in URLs of the API
+        assert c.get("/api/robots", headers={"X-Studio-Token": "wrong"}).status_code == 401
+        # the page is public; opening the printed URL sets the token as a strict cookie
+        r = c.get("/?token=s3cret")
+        assert r.status_code == 200
+        cookie = r.headers["set-cookie"].lower()
+        assert "samesite=strict" in cookie and "httponly" in cookie
+        assert c.get("/api/robots").status_code == 200  # the cookie now carries it
+        assert c.get("/?token=bad").status_code == 401
 
 
 def test_saving_is_atomic_when_the_server_dies_mid_save(tmp_path):
@@ -152,14 +176,14 @@ def test_saving_is_atomic_when_the_server_dies_mid_save(tmp_path):
     import time
 
     data = tmp_path / "d"
-    app = create_app(data)
-    with TestClient(app) as c:
+    app = create_app(data, token=TOKEN)
+    with TestClient(app, headers={"X-Studio-Token": TOKEN}) as c:
         assert (
             c.put("/api/scenarios/keep", json={"robot": "khr1", "sequence": ["box"]}).status_code
             == 200
         )
     original = (data / "scenarios" / "keep.yaml").read_text()
-    # a server process that hangs inside the write, after the temporary file is started
+    # a studio job that hangs inside the write, after the temporary file is started
     code = f"""
 import time, melomotion._io as io
 real = io.atomic_write
@@ -169,12 +193,9 @@ def slow(path, write):
         time.sleep(30)
         write(tmp)
     return real(path, w)
-io.atomic_write = slow
-import melomotion.studio.app as appmod
-appmod.atomic_write_text = lambda p, text: slow(p, lambda t: t.write_text(text))
-from fastapi.testclient import TestClient
-with TestClient(appmod.create_app({str(data)!r})) as c:
-    c.put("/api/scenarios/keep", json={{"robot": "khr1", "sequence": ["home", "box"]}})
+import melomotion.studio.work as work
+work.atomic_write_text = lambda p, text: slow(p, lambda t: t.write_text(text))
+work.save_scenario({str(data)!r}, "keep", {{"robot": "khr1", "sequence": ["home", "box"]}})
 """
     proc = subprocess.Popen([sys.executable, "-c", code])
     deadline = time.time() + 20

@@ -23,7 +23,8 @@ def server(tmp_path_factory):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    config = uvicorn.Config(create_app(data), host="127.0.0.1", port=port, log_level="warning")
+    app = create_app(data, token="browser-token", hosts=[f"127.0.0.1:{port}"])
+    config = uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning")
     srv = uvicorn.Server(config)
     thread = threading.Thread(target=srv.run, daemon=True)
     thread.start()
@@ -31,7 +32,7 @@ def server(tmp_path_factory):
     while not srv.started and time.time() < deadline:
         time.sleep(0.05)
     assert srv.started
-    yield f"http://127.0.0.1:{port}/"
+    yield f"http://127.0.0.1:{port}/?token=browser-token"
     srv.should_exit = True
     thread.join(timeout=5)
 
@@ -63,7 +64,7 @@ def browser():
 
 
 def test_build_save_reload_scenario(server, browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page = browser.new_page(viewport={"width": 1400, "height": 900}, bypass_csp=True)
     page.goto(server)
     page.wait_for_selector("body[data-ready='1']")
     for name in ("box", "point_up_right", "head_updown"):
@@ -87,8 +88,8 @@ def test_build_save_reload_scenario(server, browser):
     page.close()
 
 
-def test_upload_generate_play(server, browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+def test_upload_generate_play(server, browser, tmp_path):
+    page = browser.new_page(viewport={"width": 1400, "height": 900}, bypass_csp=True)
     page.goto(server)
     page.wait_for_selector("body[data-ready='1']")
     page.set_input_files("#song-file", str(SONGS / "beethoven_5.mid"))
@@ -112,5 +113,18 @@ def test_upload_generate_play(server, browser):
     page.click("#pause")
     renderer = page.get_attribute("#view", "data-renderer")
     assert renderer in ("3d", "2d")
-    page.screenshot(path=str(ROOT / "docs" / "studio.png"), full_page=True)
+    page.screenshot(path=str(tmp_path / "studio.png"), full_page=True)  # never into the repo
+    page.close()
+
+
+def test_the_page_runs_under_its_content_security_policy(server, browser):
+    """The studio's CSP (no inline script, no eval, no framing) does not break the page itself."""
+    page = browser.new_page(viewport={"width": 1200, "height": 800})  # CSP enforced
+    violations = []
+    page.on("console", lambda m: "Content Security Policy" in m.text and violations.append(m.text))
+    resp = page.goto(server)
+    assert "frame-ancestors 'none'" in resp.headers["content-security-policy"]
+    page.wait_for_selector("body[data-ready='1']")
+    page.wait_for_selector("#song option:has-text('mozart_k545.mid')", state="attached")
+    assert violations == []
     page.close()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -11,40 +12,82 @@ from pathlib import Path
 from .errors import OutputError
 
 
-def check_writable(path: str | os.PathLike) -> Path:
-    """Fail early, with :class:`OutputError`, if ``path`` cannot be written."""
+def check_writable(path: str | os.PathLike, *inputs: str | os.PathLike | None) -> Path:
+    """Fail early, with :class:`OutputError`, if ``path`` cannot or must not be written.
+
+    Only regular files are written: a directory, a device (``/dev/null``), a FIFO or a socket is
+    refused, never replaced. A symbolic link is written through to its target (the link stays).
+    An output that is one of the command's ``inputs`` (``dance s.mid -o s.mid``) is refused.
+    Returns the path that will really be written (the link's target, where it is one).
+    """
     p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
+    if str(path) == "" or p.name in ("", ".", ".."):
+        raise OutputError(p, "is not a file name")
+    target = Path(os.path.realpath(p)) if p.is_symlink() else p
+    parent = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
         raise OutputError(p, "is a directory, expected a file name")
+    if target.exists() or p.is_symlink():
+        try:
+            st = target.stat()
+        except OSError:
+            st = None  # a dangling link: its target will be created
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            kind = (
+                "a device"
+                if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                else "a FIFO"
+                if stat.S_ISFIFO(st.st_mode)
+                else "a socket"
+                if stat.S_ISSOCK(st.st_mode)
+                else "not a regular file"
+            )
+            raise OutputError(p, f"is {kind}; melomotion writes regular files only")
+    for inp in inputs:
+        if inp is None:
+            continue
+        try:
+            same = Path(inp).exists() and target.exists() and os.path.samefile(inp, target)
+        except OSError:
+            same = False
+        if same:
+            raise OutputError(p, f"is the input {str(inp)!r}; choose another output name")
     if parent.exists() and not parent.is_dir():
         raise OutputError(p, f"{str(parent)!r} is not a directory")
     if not parent.is_dir():
         raise OutputError(p, f"directory {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(p, f"directory {str(parent)!r} is not writable")
-    if p.exists() and not os.access(p, os.W_OK):
+    if target.exists() and not os.access(target, os.W_OK):
         raise OutputError(p, "file exists and is not writable")
-    return p
+    return target
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
     """Write a file so that it either appears complete or not at all.
 
-    ``write`` is called with a temporary path in the same directory; on success that file is
-    renamed over ``path``, on any exception it is removed and the exception propagates.
+    ``write`` is called with a temporary path in the same directory; on success the file is
+    flushed to disk (fsync), renamed over ``path`` (through a symbolic link, to its target) and
+    the directory entry synced; on any exception it is removed and the exception propagates.
+    Returns ``path`` as given.
     """
-    p = check_writable(path)
+    p = Path(path)
+    target = check_writable(path)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or "."
+        )
     except OSError as exc:
         raise OutputError(p, f"cannot write here: {exc.strerror or exc}") from None
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         write(tmp_path)
-        os.chmod(tmp_path, _default_mode(p))
-        os.replace(tmp_path, p)
+        os.chmod(tmp_path, _default_mode(target))
+        with open(tmp_path, "rb+") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp_path, target)
+        _fsync_dir(target.parent)
     except OSError as exc:
         tmp_path.unlink(missing_ok=True)
         raise OutputError(p, exc.strerror or str(exc)) from exc
@@ -52,6 +95,19 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
         tmp_path.unlink(missing_ok=True)
         raise
     return p
+
+
+def _fsync_dir(directory: Path) -> None:
+    try:
+        fd = os.open(directory or ".", os.O_RDONLY)
+    except OSError:  # pragma: no cover - a platform without directory handles
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover - some file systems refuse; the rename is done
+        pass
+    finally:
+        os.close(fd)
 
 
 def _default_mode(p: Path) -> int:

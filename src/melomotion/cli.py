@@ -376,7 +376,7 @@ def dance_cmd(
     from .errors import InputError
     from .robots import load_robot
 
-    check_writable(output)
+    check_writable(output, song)
     get_preset(preset)
     if idle not in ("none", "breathing"):
         raise InputError(None, f"--idle must be breathing or none, got {idle!r}")
@@ -491,7 +491,7 @@ def scenario_cmd(
     from .gestures.scenario import scenario_library
     from .robots import load_robot
 
-    check_writable(output)
+    check_writable(output, scenario_file, song)
     sc = load_scenario(scenario_file)
     name = robot or sc.robot
     if not name:
@@ -548,7 +548,7 @@ def improvise(
     from .gestures import load_library
     from .robots import load_robot
 
-    check_writable(output)
+    check_writable(output, song)
     bot = load_robot(robot)
     lib = load_library(library, bot)
     perf = improvise_fn(
@@ -597,7 +597,7 @@ def export(
     if fmt not in ("csv", "json"):
         raise InputError(None, f"--format must be csv or json, got {fmt!r}")
     if output is not None:
-        check_writable(output)
+        check_writable(output, performance)
     text = write_export(load_performance(performance), output, fmt=fmt, units=units)
     if output is None:
         sys.stdout.write(text)
@@ -631,7 +631,7 @@ def plot(
     from .choreography import load_performance
     from .render import plot_performance, plot_scenario
 
-    check_writable(output)
+    check_writable(output, performance)
     perf = load_performance(performance)
     if scenario_fig:
         plot_scenario(perf, output, joint=joint)
@@ -681,7 +681,7 @@ def simulate(
     from .motion import simulate as run
 
     if output is not None:
-        check_writable(output)
+        check_writable(output, performance)
     if not 1 <= rate <= 1000:
         raise InputError(None, f"--rate must be 1..1000 Hz, got {rate:g}")
     if lead not in ("robot", "land", "none"):
@@ -768,7 +768,7 @@ def render(
     from .errors import InputError
     from .render.video import render_video
 
-    check_writable(output)
+    check_writable(output, performance, audio)
     try:
         w, h = (int(x) for x in size.lower().split("x"))
     except ValueError:
@@ -980,7 +980,7 @@ def shape(
     from .errors import InputError
     from .motion.shaping import shape as run
 
-    check_writable(output)
+    check_writable(output, performance)
     tcb = None
     if smooth is not None:
         try:
@@ -1260,23 +1260,26 @@ def _show_progress(console, *, pose: bool = False):
 
 @app.command()
 def studio(
-    port: Annotated[int, typer.Option("--port", help="TCP port.")] = 8765,
+    port: Annotated[int, typer.Option("--port", help="TCP port (0: any free one).")] = 8765,
     host: Annotated[
         str,
-        typer.Option(
-            "--host", help="Address to bind (another than 127.0.0.1 requires the printed token)."
-        ),
+        typer.Option("--host", help="Address to bind (default: this machine only)."),
     ] = "127.0.0.1",
     data: Annotated[
         Path, typer.Option("--data", help="Folder for songs, scenarios, performances.")
     ] = Path("melomotion-studio"),
     open_browser: Annotated[bool, typer.Option("--open", help="Open the browser.")] = False,
+    workers: Annotated[
+        int, typer.Option("--workers", help="Jobs (analysis, generation) that run at once.")
+    ] = 2,
 ) -> None:
     """Start the studio web app: build scenarios, load songs, generate, watch and perform.
 
-    Example: melomotion studio --port 8765 --open
+    Every request needs the per-run token in the printed URL (open that URL; it is kept as a
+    cookie). Example: melomotion studio --port 8765 --open
     """
     import secrets
+    import socket
 
     from .errors import InputError
 
@@ -1286,18 +1289,58 @@ def studio(
         from .studio.app import create_app
     except ImportError:
         raise InputError(None, "the studio needs: pip install 'melomotion[studio]'") from None
-    if not 1 <= port <= 65535:
-        raise InputError(None, f"--port must be 1..65535, got {port}")
-    token = None if host in ("127.0.0.1", "localhost", "::1") else secrets.token_urlsafe(16)
-    url = f"http://{host}:{port}/" + (f"?token={token}" if token else "")
-    _console(stderr=True).print(f"studio: {url}  (data in {data})")
-    if token:
-        _console(stderr=True).print(f"token: {token}")
-    if open_browser:
-        import webbrowser
+    if not 0 <= port <= 65535:
+        raise InputError(None, f"--port must be 0..65535, got {port}")
+    if not 1 <= workers <= 16:
+        raise InputError(None, f"--workers must be 1..16, got {workers}")
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        if exc.errno == 98:
+            raise InputError(
+                None,
+                f"port {port} on {host} is taken (another studio?); use --port 0 for a free one",
+            ) from None
+        raise InputError(None, f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+    sock.listen(64)
+    port = sock.getsockname()[1]
+    token = secrets.token_urlsafe(24)
+    names = {f"{host}:{port}"}
+    if host in ("127.0.0.1", "::1", "localhost"):
+        names |= {f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}"}
+    shown = f"[{host}]" if ":" in host else host
+    url = f"http://{shown}:{port}/?token={token}"
+    app_ = create_app(data, token=token, hosts=sorted(names), workers=workers)
+    config = uvicorn.Config(app_, log_level="warning")
+    server = uvicorn.Server(config)
+    err = _console(stderr=True)
 
-        webbrowser.open(url)
-    uvicorn.run(create_app(data, token=token), host=host, port=port, log_level="warning")
+    async def announce():
+        import asyncio
+
+        while not server.started:
+            await asyncio.sleep(0.02)
+        err.print(f"studio: {url}  (data in {data})", markup=False)
+        if open_browser:
+            import webbrowser
+
+            if not webbrowser.open(url):
+                err.print("--open: no browser found here; open the URL above yourself")
+
+    async def serve():
+        import asyncio
+
+        task = asyncio.create_task(announce())
+        await server.serve(sockets=[sock])
+        task.cancel()
+
+    import asyncio
+
+    asyncio.run(serve())
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -141,6 +141,14 @@ def expand(scenario: Scenario, library: GestureLibrary, robot: Robot) -> list[Ge
         raise GestureError(
             scenario.source, f"scenario is for robot {scenario.robot!r}, not {robot.name!r}"
         )
+    from ..limits import MAX_SCENARIO_USES
+
+    total = sum(use.repeat for use in scenario.sequence)
+    if total > MAX_SCENARIO_USES:
+        raise GestureError(
+            scenario.source,
+            f"{total:,} gesture uses after repeats; at most {MAX_SCENARIO_USES:,} in one scene",
+        )
     out: list[GestureUse] = []
     home = robot.home
     for i, use in enumerate(scenario.sequence):

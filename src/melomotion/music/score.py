@@ -244,8 +244,28 @@ def build_score(
     time_signatures: Sequence[TimeSignature] = (),
     source: str | None = None,
 ) -> Score:
-    """Assemble a :class:`Score`: keep tracks with notes, sort notes, compute their seconds."""
+    """Assemble a :class:`Score`: keep tracks with notes, sort notes, compute their seconds.
+
+    Raises
+    ------
+    InputError
+        If the song is longer than :data:`melomotion.limits.MAX_SONG_S` or its beat grid has
+        more than :data:`melomotion.limits.MAX_BEATS` beats (checked before any note is timed).
+    """
+    from ..limits import MAX_BEATS, MAX_SONG_S
+
     t2s = tempo_map.tick_to_seconds
+    end = max((s + max(d, 1) for raw in raw_tracks for s, d, *_ in raw.notes), default=0)
+    if end // tempo_map.ticks_per_beat > MAX_BEATS:
+        raise InputError(
+            source,
+            f"{end // tempo_map.ticks_per_beat:,} beats; more than {MAX_BEATS:,} is not a song "
+            "melomotion can perform",
+        )
+    if t2s(end) > MAX_SONG_S:
+        raise InputError(
+            source, f"lasts {t2s(end) / 3600:.1f} hours; longer than {MAX_SONG_S // 3600} hours"
+        )
     tracks = []
     for raw in raw_tracks:
         if not raw.notes:

@@ -1,39 +1,53 @@
 """The studio's HTTP API (FastAPI) and its single-page front end (``static/``, no build step).
 
-Everything the studio writes lives under one data folder (``songs/``, ``scenarios/``,
-``performances/``, ``cache/``); file names from clients are checked against a strict pattern, so a
-name like ``../../etc/passwd`` is a 400, and every write is atomic. Bound to 127.0.0.1 by default;
-on another host every request must carry the token printed at start-up (header ``X-Studio-Token``
-or ``?token=``).
+Security model (the studio drives real servos, so these are safety rules):
 
-Like :mod:`melomotion.cli`, this module wires the stages together.
+- **Every request is authenticated**, on loopback too: a per-run token, printed in the start-up
+  URL; opening that URL sets it as a cookie (``HttpOnly``, ``SameSite=Strict``), and programs may
+  send it as ``X-Studio-Token``. The page, its scripts and styles are public; ``/api`` is not.
+- **Host and Origin are checked** against the address the studio serves (DNS rebinding and
+  cross-site requests are refused), JSON is accepted only as ``application/json`` (no
+  cross-origin "simple" requests), and every answer carries a content security policy with
+  ``frame-ancestors 'none'``.
+- **STOP and the show status never wait**: they run on the event loop and only set an event and
+  read a dict; all CPU work (reading, analysing, generating, simulating, rendering) runs in
+  child processes (:mod:`.jobs`), a few at a time, stopped when the client goes away or after a
+  time limit; a show's dispatch runs in its own real-time thread and shares no GIL with them.
+- **Costs are bounded before work starts** (:mod:`melomotion.limits`): uploads are streamed and
+  stopped at the limit, JSON bodies are size- and depth-limited, songs and scenes have length
+  limits; analyses are cached per song.
+- **A serial port is a device** (``/dev/...``, a character device), never a pyserial URL; the
+  list of this machine's ports is offered. Robots are the built-in ones by name, never a path.
+- Every bad request is a 4xx with a one-line message, and no answer names a server path.
+
+Everything the studio writes lives under one data folder (``songs/``, ``scenarios/``,
+``performances/``, ``cache/``); file names are checked against a strict pattern and every write
+is atomic. Like :mod:`melomotion.cli`, this module wires the stages together.
 """
 
+import asyncio
 import json
-import re
+import os
 import secrets
 import threading
 import uuid
 from pathlib import Path
 from typing import Any
 
-from .._io import atomic_write, atomic_write_text
 from ..errors import InputError, MelomotionError
+from ..limits import MAX_JSON_BYTES, MAX_JSON_DEPTH, MAX_UPLOAD_BYTES
+from .work import builtin_robot, safe_name, under
 
-NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_. -]{0,80}$")
-MAX_UPLOAD = 20 * 1024 * 1024
+MAX_UPLOAD = MAX_UPLOAD_BYTES
 STATIC = Path(__file__).parent / "static"
 SIM_DIR = Path(__file__).resolve().parent.parent / "sim"
-
-
-def safe_name(name: str, suffixes: tuple[str, ...] | None = None) -> str:
-    """A client-given file name, or InputError: no path parts, no '..', a known suffix."""
-    base = name.strip()
-    if not NAME.match(base) or ".." in base or "/" in base or "\\" in base:
-        raise InputError(None, f"bad file name {name!r}: letters, digits, '_', '-', '.', ' ' only")
-    if suffixes and not base.lower().endswith(suffixes):
-        raise InputError(None, f"bad file name {name!r}: expected {', '.join(suffixes)}")
-    return base
+COOKIE = "melomotion_token"
+CSP = (
+    "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; "
+    "media-src 'self' blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; "
+    "form-action 'self'; frame-ancestors 'none'"
+)
+UNSAFE = ("POST", "PUT", "PATCH", "DELETE")
 
 
 def robot_model(name: str) -> dict:
@@ -80,49 +94,189 @@ def robot_model(name: str) -> dict:
 
 
 class Studio:
-    """The studio's state: its data folder and the one show that may be running."""
+    """The studio's state: its data folder, its jobs and the one show that may be running."""
 
-    def __init__(self, data_dir: str | Path):
+    def __init__(self, data_dir: str | Path, workers: int = 2):
+        from .jobs import JobRunner
+
         self.data = Path(data_dir).resolve()
         for sub in ("songs", "scenarios", "performances", "cache"):
             (self.data / sub).mkdir(parents=True, exist_ok=True)
+        self.jobs = JobRunner(workers=workers)
         self.show_thread: threading.Thread | None = None
         self.show_stop = threading.Event()
         self.show_status: dict[str, Any] = {"state": "idle"}
+        self.show_log = None
 
     def path(self, sub: str, name: str) -> Path:
-        p = (self.data / sub / name).resolve()
-        if self.data / sub not in p.parents:
-            raise InputError(None, f"bad file name {name!r}")
-        return p
+        return under(self.data, sub, name)
 
 
-def create_app(data_dir: str | Path, *, token: str | None = None):
-    """The FastAPI app of a studio whose files live in ``data_dir``."""
-    from fastapi import FastAPI, File, Request, UploadFile
-    from fastapi.responses import FileResponse, JSONResponse, PlainTextResponse, Response
+def _depth_ok(doc, limit: int) -> bool:
+    stack = [(doc, 0)]
+    while stack:
+        node, d = stack.pop()
+        if d > limit:
+            return False
+        if isinstance(node, dict):
+            stack.extend((v, d + 1) for v in node.values())
+        elif isinstance(node, list):
+            stack.extend((v, d + 1) for v in node)
+    return True
+
+
+async def read_limited(request, limit: int) -> bytes:
+    """The request body, read as it streams in and refused (413) at ``limit`` bytes."""
+    length = request.headers.get("content-length")
+    if length is not None:
+        try:
+            if int(length) > limit:
+                raise HTTPProblem(413, f"request too large (limit {limit // 1024} KiB)")
+        except ValueError:
+            raise HTTPProblem(400, "bad Content-Length") from None
+    body = bytearray()
+    async for chunk in request.stream():
+        body += chunk
+        if len(body) > limit:
+            raise HTTPProblem(413, f"request too large (limit {limit // 1024} KiB)")
+    return bytes(body)
+
+
+async def read_json(request) -> Any:
+    """A JSON request body: ``application/json`` only, size- and depth-limited, or a 4xx."""
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype != "application/json":
+        raise HTTPProblem(415, "send JSON with Content-Type: application/json")
+    raw = await read_limited(request, MAX_JSON_BYTES)
+    try:
+        doc = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise HTTPProblem(400, "the body is not valid JSON") from None
+    except RecursionError:
+        raise HTTPProblem(400, "the JSON is nested too deeply") from None
+    if not _depth_ok(doc, MAX_JSON_DEPTH):
+        raise HTTPProblem(400, f"the JSON is nested more than {MAX_JSON_DEPTH} levels deep")
+    return doc
+
+
+class HTTPProblem(Exception):
+    def __init__(self, status: int, message: str):
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+def create_app(
+    data_dir: str | Path,
+    *,
+    token: str | None = None,
+    hosts: list[str] | None = None,
+    workers: int = 2,
+):
+    """The FastAPI app of a studio whose files live in ``data_dir``.
+
+    ``token``: the per-run secret every ``/api`` request must carry (a fresh one when not
+    given, in ``app.state.token``). ``hosts``: the ``host:port`` names the studio answers to
+    (its bind address; default the loopback names on any port, for tests).
+    """
+    from fastapi import FastAPI, Request
+    from fastapi.exceptions import RequestValidationError
+    from fastapi.responses import FileResponse, JSONResponse, Response
     from fastapi.staticfiles import StaticFiles
+    from starlette.exceptions import HTTPException as StarletteHTTPException
 
-    studio = Studio(data_dir)
-    app = FastAPI(title="melomotion studio", docs_url="/api/docs", openapi_url="/api/openapi.json")
+    from . import work
+    from .jobs import JobError
+
+    token = token or secrets.token_urlsafe(24)
+    token_b = token.encode()
+    studio = Studio(data_dir, workers=workers)
+    app = FastAPI(title="melomotion studio", docs_url=None, redoc_url=None, openapi_url=None)
     app.state.studio = studio
+    app.state.token = token
+    data = str(studio.data)
+
+    def host_ok(host: str) -> bool:
+        if hosts is not None:
+            return host.lower() in {h.lower() for h in hosts}
+        name = host.rsplit(":", 1)[0] if not host.startswith("[") else host.split("]")[0] + "]"
+        return name.lower() in ("127.0.0.1", "localhost", "[::1]", "testserver")
+
+    def authorised(request: Request) -> bool:
+        given = request.headers.get("x-studio-token") or request.cookies.get(COOKIE) or ""
+        return secrets.compare_digest(given.encode("utf-8", "replace"), token_b)
+
+    def problem(status: int, message: str):
+        return JSONResponse({"error": " ".join(str(message).split())}, status_code=status)
 
     @app.middleware("http")
-    async def check_token(request: Request, call_next):
-        if token is not None:
-            given = request.headers.get("x-studio-token") or request.query_params.get("token")
-            if not given or not secrets.compare_digest(given, token):
-                return JSONResponse({"error": "missing or wrong studio token"}, status_code=401)
-        return await call_next(request)
+    async def guard(request: Request, call_next):
+        host = request.headers.get("host", "")
+        if not host_ok(host):
+            resp = problem(400, f"this studio does not answer to Host {host!r}")
+        else:
+            path = request.url.path
+            origin = request.headers.get("origin")
+            fetch_site = request.headers.get("sec-fetch-site", "")
+            if request.method in UNSAFE and (
+                (origin is not None and origin not in (f"http://{host}", f"https://{host}"))
+                or fetch_site == "cross-site"
+            ):
+                resp = problem(403, "cross-origin requests are refused")
+            elif path.startswith("/api/") and not authorised(request):
+                resp = problem(
+                    401,
+                    "missing or wrong studio token: open the URL printed by 'melomotion studio'",
+                )
+            else:
+                try:
+                    resp = await call_next(request)
+                except HTTPProblem as exc:
+                    resp = problem(exc.status, exc.message)
+        resp.headers["Content-Security-Policy"] = CSP
+        resp.headers["X-Frame-Options"] = "DENY"
+        resp.headers["X-Content-Type-Options"] = "nosniff"
+        resp.headers["Referrer-Policy"] = "no-referrer"
+        resp.headers["Cross-Origin-Resource-Policy"] = "same-origin"
+        if request.url.path.startswith("/api/"):
+            resp.headers["Cache-Control"] = "no-store"
+        return resp
+
+    @app.exception_handler(HTTPProblem)
+    async def _problem(request: Request, exc: HTTPProblem):
+        return problem(exc.status, exc.message)
+
+    @app.exception_handler(JobError)
+    async def _job(request: Request, exc: JobError):
+        return problem(exc.status if exc.status != 499 else 400, exc.problem)
 
     @app.exception_handler(MelomotionError)
-    async def melomotion_error(request: Request, exc: MelomotionError):
-        status = 404 if "not found" in str(exc) else 400
-        return JSONResponse({"error": str(exc)}, status_code=status)
+    async def _melomotion(request: Request, exc: MelomotionError):
+        return problem(404 if "not found" in str(exc) else 400, str(exc))
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError):
+        first = exc.errors()[0] if exc.errors() else {}
+        where = ".".join(str(x) for x in first.get("loc", ()))
+        return problem(422, f"{where}: {first.get('msg', 'invalid request')}")
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException):
+        return problem(exc.status_code, exc.detail)
+
+    @app.exception_handler(Exception)
+    async def _fault(request: Request, exc: Exception):  # pragma: no cover - a bug, said in a line
+        return problem(500, f"internal error: {type(exc).__name__}")
+
+    async def job(name: str, *args, request=None):
+        return await studio.jobs.run(name, *args, request=request)
+
+    def json_bytes(b: bytes):
+        return Response(b, media_type="application/json")
 
     # ---- library ------------------------------------------------------------------------------
     @app.get("/api/robots")
-    def robots():
+    async def robots():
         from ..robots import builtin_robots, load_robot
 
         out = []
@@ -147,18 +301,15 @@ def create_app(data_dir: str | Path, *, token: str | None = None):
         return out
 
     @app.get("/api/robots/{name}/model")
-    def model(name: str):
-        from ..robots import load_robot
-
-        load_robot(safe_name(name))
+    async def model(name: str):
+        builtin_robot(name)
         return robot_model(name)
 
     @app.get("/api/robots/{name}/gestures")
-    def gestures(name: str):
+    async def gestures(name: str):
         from ..gestures import load_library
-        from ..robots import load_robot
 
-        r = load_robot(safe_name(name))
+        r = builtin_robot(name)
         lib = load_library(None, r)
         return [
             {
@@ -171,280 +322,153 @@ def create_app(data_dir: str | Path, *, token: str | None = None):
             for g in lib.gestures.values()
         ]
 
+    @app.get("/api/ports")
+    async def ports():
+        from ..drivers import list_ports
+
+        return list_ports()
+
     # ---- scenarios ----------------------------------------------------------------------------
     @app.get("/api/scenarios")
-    def scenarios():
+    async def scenarios():
         return sorted(p.stem for p in (studio.data / "scenarios").glob("*.yaml"))
 
     @app.get("/api/scenarios/{name}")
-    def get_scenario(name: str):
-        import yaml
-
-        p = studio.path("scenarios", safe_name(name) + ".yaml")
-        if not p.is_file():
-            raise InputError(None, f"scenario {name!r} not found")
-        return yaml.safe_load(p.read_text())
+    async def get_scenario(name: str, request: Request):
+        return json_bytes(await job("load_scenario_file", data, name, request=request))
 
     @app.put("/api/scenarios/{name}")
     async def put_scenario(name: str, request: Request):
-        import yaml
-
-        from ..gestures import expand, load_library, scenario_from_dict
-        from ..robots import load_robot
-
-        fname = safe_name(name) + ".yaml"
-        try:
-            body = await request.json()
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            raise InputError(None, "the scenario must be JSON: {robot, sequence}") from None
-        if not isinstance(body, dict):
-            raise InputError(None, "the scenario must be an object: {robot, sequence}")
-        data = {"robot": body.get("robot"), "sequence": body.get("sequence")}
-        robot = load_robot(str(data["robot"] or ""))
-        sc = scenario_from_dict(data, source=fname)
-        lib = load_library(None, robot)
-        for i, use in enumerate(sc.sequence):
-            if use.gesture not in lib.gestures:
-                return JSONResponse(
-                    {"error": f"unknown gesture {use.gesture!r}", "item": i}, status_code=422
-                )
-        expand(sc, lib, robot)
-        atomic_write_text(studio.path("scenarios", fname), yaml.safe_dump(data, sort_keys=False))
-        return {"saved": name}
+        body = await read_json(request)
+        safe_name(name)
+        return json_bytes(await job("save_scenario", data, name, body, request=request))
 
     # ---- songs --------------------------------------------------------------------------------
     @app.get("/api/songs")
-    def songs():
-        return sorted(p.name for p in (studio.data / "songs").iterdir() if p.is_file())
+    async def songs():
+        mine = sorted(p.name for p in (studio.data / "songs").iterdir() if p.is_file())
+        return mine + [b for b in work.bundled_songs() if b not in mine]
 
     @app.post("/api/songs")
-    async def upload(file: UploadFile = File(...)):  # noqa: B008 - FastAPI declares uploads so
-        from ..music import AUDIO_SUFFIXES, MIDI_SUFFIXES, MUSE_SUFFIXES, read_song
+    async def upload(request: Request, name: str = ""):
+        from ..music import AUDIO_SUFFIXES, MIDI_SUFFIXES, MUSE_SUFFIXES
 
-        name = safe_name(file.filename or "", MIDI_SUFFIXES + MUSE_SUFFIXES + AUDIO_SUFFIXES)
-        data = await file.read(MAX_UPLOAD + 1)
-        if len(data) > MAX_UPLOAD:
-            return JSONResponse(
-                {"error": f"file too large (limit {MAX_UPLOAD // 2**20} MB)"}, status_code=413
-            )
-        target = studio.path("songs", name)
-        tmp = studio.path("cache", f"upload-{uuid.uuid4().hex}{Path(name).suffix}")
-        tmp.write_bytes(data)
+        fname = safe_name(name, MIDI_SUFFIXES + MUSE_SUFFIXES + AUDIO_SUFFIXES)
+        ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+        if ctype != "application/octet-stream":
+            raise HTTPProblem(415, "send the song's bytes as application/octet-stream")
+        tmp = studio.path("cache", f"upload-{uuid.uuid4().hex}{Path(fname).suffix}")
         try:
-            read_song(tmp)  # a song, or a clear 400
-        except MelomotionError as exc:
-            raise InputError(name, str(exc).split(": ", 1)[-1]) from None
+            raw = await read_limited(request, MAX_UPLOAD)
+            await asyncio.to_thread(tmp.write_bytes, raw)
+            return json_bytes(await job("check_upload", data, str(tmp), fname, request=request))
         finally:
             tmp.unlink(missing_ok=True)
-        atomic_write(target, lambda t: t.write_bytes(data))
-        return {"name": name, **song_summary(studio, name)}
 
     @app.get("/api/songs/{name}/analysis")
-    def analysis(name: str):
-        return song_summary(studio, safe_name(name))
+    async def analysis(name: str, request: Request):
+        return json_bytes(await job("summary", data, name, request=request))
 
     @app.get("/api/songs/{name}/audio")
-    def audio(name: str):
-        p = song_wav(studio, safe_name(name))
+    async def audio(name: str, request: Request):
+        p = await job("song_wav", data, name, request=request)
         return FileResponse(p, media_type="audio/wav")
 
     # ---- performances -------------------------------------------------------------------------
     @app.post("/api/performances")
     async def generate(request: Request):
-        body = await request.json()
-        return make_performance(studio, body)
+        body = await read_json(request)
+        return json_bytes(await job("generate", data, body, request=request))
 
     @app.get("/api/performances/{pid}")
-    def get_perf(pid: str):
-        return json.loads(perf_path(studio, pid).read_text())
+    async def get_perf(pid: str):
+        return FileResponse(work.perf_file(data, pid), media_type="application/json")
 
     @app.get("/api/performances/{pid}/csv")
-    def get_csv(pid: str):
-        from ..choreography import load_performance
-        from ..render import write_export
-
-        text = write_export(load_performance(perf_path(studio, pid)), None, fmt="csv")
-        return PlainTextResponse(
+    async def get_csv(pid: str, request: Request):
+        text = await job("perf_csv", data, pid, request=request)
+        return Response(
             text,
             media_type="text/csv",
             headers={"Content-Disposition": f'attachment; filename="{pid}.csv"'},
         )
 
     @app.get("/api/performances/{pid}/mp4")
-    def get_mp4(pid: str, renderer: str = "auto"):
-        from ..choreography import load_performance
-        from ..render.video import render_video
-
-        perf = load_performance(perf_path(studio, pid))
-        out = studio.path("cache", f"{pid}.mp4")
-        if not out.is_file():
-            song = perf.source.get("path")
-            render_video(
-                perf,
-                out,
-                audio=song if song and Path(song).is_file() else None,
-                size=(480, 368),
-                fps=24,
-                renderer=renderer,
-            )
+    async def get_mp4(pid: str, request: Request, renderer: str = "auto"):
+        out = await job("perf_mp4", data, pid, renderer, request=request)
         return FileResponse(out, media_type="video/mp4", filename=f"{pid}.mp4")
 
     # ---- perform ------------------------------------------------------------------------------
     @app.post("/api/performances/{pid}/play")
     async def play(pid: str, request: Request):
-        body = await request.json()
+        body = await read_json(request)
         return start_show(studio, pid, body)
 
     @app.post("/api/show/stop")
-    def stop():
+    async def stop():
+        # STOP never waits: it sets the event the show thread checks between commands (every
+        # 50 ms at most); the thread homes the robot and closes the port
         studio.show_stop.set()
-        t = studio.show_thread
-        if t is not None:
-            t.join(timeout=5)
-        return studio.show_status
+        st = dict(studio.show_status)
+        if st.get("state") == "playing":
+            st["state"] = "stopping"
+        return st
 
     @app.get("/api/show")
-    def show():
+    async def show():
         return studio.show_status
 
+    # ---- the page -----------------------------------------------------------------------------
     @app.get("/")
-    def index():
-        return FileResponse(STATIC / "index.html")
+    async def index(request: Request, token: str | None = None):
+        resp = FileResponse(STATIC / "index.html")
+        if token is not None:
+            if not secrets.compare_digest(token.encode("utf-8", "replace"), token_b):
+                return problem(401, "wrong studio token")
+            resp.set_cookie(COOKIE, token, httponly=True, samesite="strict", path="/")
+        return resp
 
     @app.get("/favicon.ico")
-    def favicon():
+    async def favicon():
         return Response(status_code=204)
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     return app
 
 
-def perf_path(studio: Studio, pid: str) -> Path:
-    if not re.fullmatch(r"[a-f0-9]{12}", pid):
-        raise InputError(None, f"bad performance id {pid!r}")
-    p = studio.path("performances", f"{pid}.json")
-    if not p.is_file():
-        raise InputError(None, f"performance {pid} not found")
-    return p
-
-
-def song_summary(studio: Studio, name: str) -> dict:
-    from ..analysis import analyze
-    from ..music import read_song
-    from ..music.tracks import track_summaries
-
-    p = studio.path("songs", name)
-    if not p.is_file():
-        raise InputError(None, f"song {name!r} not found")
-    score = read_song(p)
-    a = analyze(score)
-    d = a.to_dict()
-    notes = [
-        [n.start_s, n.duration_s, n.pitch, n.velocity] for t in a.score.tracks for n in t.notes
-    ][:20000]
-    return {
-        "duration_s": d["duration_s"],
-        "tempo": d["tempo"]["bpm"],
-        "key": d["key"],
-        "beats": [b["t"] for b in d["beats"]],
-        "onsets": d["onsets"],
-        "phrases": [[p_["start_s"], p_["end_s"]] for p_ in d["phrases"]],
-        "rests": [[r["start_s"], r["end_s"]] for r in d["rests"]],
-        "notes": notes,
-        "track": d["track"],
-        "tracks": {k: v for k, v in track_summaries(score).items() if k != "source"},
-    }
-
-
-def song_wav(studio: Studio, name: str) -> Path:
-    from ..render.video import _write_wav
-    from ..show.audio import song_audio
-
-    src = studio.path("songs", name)
-    if not src.is_file():
-        raise InputError(None, f"song {name!r} not found")
-    out = studio.path("cache", f"{name}.wav")
-    if not out.is_file() or out.stat().st_mtime < src.stat().st_mtime:
-        samples, sr, _ = song_audio(src)
-        atomic_write(out, lambda t: _write_wav(t, samples, sr, len(samples) / sr))
-    return out
-
-
-def make_performance(studio: Studio, body: dict) -> dict:
-    from ..analysis import analyze
-    from ..choreography import dance, improvise, scenario
-    from ..gestures import expand, load_library, scenario_from_dict
-    from ..motion import simulate
-    from ..music import read_song
-    from ..robots import load_robot
+def start_show(studio: Studio, pid: str, body: dict) -> dict:
+    """Start a show in its own thread: plan, open, dispatch (real-time), home. Ports are devices."""
+    from ..drivers import check_port, get_driver
+    from ..show import ShowError, plan_show, run_show
+    from .work import load_show
 
     if not isinstance(body, dict):
-        raise InputError(None, "expected a JSON object")
-    robot = load_robot(str(body.get("robot", "")))
-    mode = body.get("mode", "dance")
-    song = body.get("song")
-    a = None
-    if song:
-        p = studio.path("songs", safe_name(str(song)))
-        if not p.is_file():
-            raise InputError(None, f"song {song!r} not found")
-        a = analyze(read_song(p))
-    preset = str(body.get("preset", "expressive"))
-    if mode == "dance":
-        if a is None:
-            raise InputError(None, "dance needs a song")
-        perf = dance(a, robot, preset=preset)
-    elif mode == "improvise":
-        if a is None:
-            raise InputError(None, "improvise needs a song")
-        perf = improvise(
-            a, robot, load_library(None, robot), seed=int(body.get("seed", 0)), preset=preset
-        )
-    elif mode == "scenario":
-        sc_body = body.get("scenario") or {}
-        sc = scenario_from_dict(
-            {"robot": robot.name, "sequence": sc_body.get("sequence")}, source="scenario"
-        )
-        uses = expand(sc, load_library(None, robot), robot)
-        perf = scenario(
-            uses,
-            robot,
-            a,
-            factor=float(body.get("factor", 0.1)),
-            blend=str(body.get("blend", "none")),
-            preset=preset,
-        )
-    else:
-        raise InputError(None, f"mode must be dance, scenario or improvise, got {mode!r}")
-    pid = uuid.uuid4().hex[:12]
-    perf.save(studio.path("performances", f"{pid}.json"))
-    traj = simulate(perf, rate=30.0)
-    return {
-        "id": pid,
-        "robot": robot.name,
-        "mode": perf.mode,
-        "preset": perf.preset,
-        "cues": len(perf.cues),
-        "duration_s": perf.duration_s,
-        "joints": traj.joints,
-        "t": [round(float(x), 4) for x in traj.t],
-        "q": [[round(float(v), 3) for v in row] for row in traj.q],
-        "song": song,
-    }
-
-
-def start_show(studio: Studio, pid: str, body: dict) -> dict:
-    from ..choreography import load_performance
-    from ..drivers import get_driver
-    from ..show import ShowError, run_show
-
+        raise InputError(None, "expected a JSON object: {driver, port, baud}")
     if studio.show_thread is not None and studio.show_thread.is_alive():
         raise InputError(None, "a show is already running; stop it first")
-    perf = load_performance(perf_path(studio, pid))
-    name = str(body.get("driver", "sim"))
+    perf = load_show(str(studio.data), pid)
+    name = body.get("driver", "sim")
+    if not isinstance(name, str):
+        raise InputError(None, f"driver must be a name, got {name!r}")
     cls = get_driver(name)
     port = body.get("port") or None
     baud = body.get("baud") or None
+    if baud is not None and (
+        isinstance(baud, bool) or not isinstance(baud, int) or not 300 <= baud <= 10_000_000
+    ):
+        raise InputError(None, f"baud must be a whole number 300..10000000, got {baud!r}")
+    if cls.name != "sim":
+        if (
+            not isinstance(port, str)
+            or not port.startswith("/dev/")
+            and not (os.name == "nt" and port.upper().startswith("COM"))
+        ):
+            raise InputError(
+                None, "port must be a serial device such as /dev/ttyUSB0 (see the list of ports)"
+            )
+        check_port(port)
+    else:
+        port = None
 
     def make():
         return cls(perf.robot, port, baud=baud)
@@ -458,18 +482,22 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
 
     def run():
         try:
-            log = run_show(perf, make, progress=progress, stop=studio.show_stop)
+            plan = plan_show(perf, make)
+            log = run_show(perf, make, progress=progress, stop=studio.show_stop, plan=plan)
+            studio.show_log = log
             studio.show_status = {
                 "state": "done",
                 "performance": pid,
                 "sent": log.sent,
+                "priority": log.priority,
                 **log.stats(),
             }
         except ShowError as exc:
+            studio.show_log = exc.log
             studio.show_status = {"state": "stopped", "performance": pid, "reason": str(exc)}
         except Exception as exc:  # noqa: BLE001 - report, never kill the server
             studio.show_status = {"state": "failed", "performance": pid, "reason": str(exc)}
 
-    studio.show_thread = threading.Thread(target=run, daemon=True)
+    studio.show_thread = threading.Thread(target=run, daemon=True, name="melomotion-show")
     studio.show_thread.start()
     return studio.show_status

@@ -1,11 +1,13 @@
 // melomotion studio front end: library, scenario editor, song timeline, 3D watch view, perform.
 // Plain ES modules, no build step; three.js (MIT) is vendored under vendor/three.
 const $ = (id) => document.getElementById(id);
+// The studio's token comes in the printed URL; the server keeps it as a SameSite=Strict cookie,
+// so API calls, audio and download links carry it without it appearing in the page.
+if (new URLSearchParams(location.search).has("token")) history.replaceState(null, "", "/");
 const api = async (path, opts = {}) => {
-  const token = new URLSearchParams(location.search).get("token");
   const headers = { ...(opts.headers || {}) };
-  if (token) headers["X-Studio-Token"] = token;
-  const r = await fetch(path, { ...opts, headers });
+  const r = await fetch(path, { ...opts, headers, credentials: "same-origin" });
+  if (r.status === 401) status("Open the URL printed by 'melomotion studio' (it carries this run's token).", true);
   const type = r.headers.get("content-type") || "";
   const body = type.includes("json") ? await r.json() : await r.text();
   if (!r.ok) throw Object.assign(new Error(body.error || body.detail || r.statusText), { body, status: r.status });
@@ -151,9 +153,8 @@ function showTracks(a) {
 }
 
 async function upload(file) {
-  const fd = new FormData(); fd.append("file", file);
   try {
-    const r = await api("/api/songs", { method: "POST", body: fd });
+    const r = await api(`/api/songs?name=${encodeURIComponent(file.name)}`, { method: "POST", headers: { "Content-Type": "application/octet-stream" }, body: file });
     await listSongs(r.name); await chooseSong(r.name);
   } catch (e) { status(e.message, true); }
 }

@@ -1,0 +1,317 @@
+"""The studio's jobs: pure functions of the data folder and a request, run in child processes
+(:mod:`.jobs`). Each returns JSON bytes (or a file path) and raises :class:`MelomotionError` on bad
+input. Like :mod:`melomotion.cli`, this module wires the stages together.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import uuid
+from pathlib import Path
+
+from .._io import atomic_write, atomic_write_text
+from ..errors import InputError
+from ..limits import MAX_STUDIO_NOTES
+
+NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_. -]{0,80}$")
+
+
+def safe_name(name: str, suffixes: tuple[str, ...] | None = None) -> str:
+    """A client-given file name, or InputError: no path parts, no '..', a known suffix."""
+    base = str(name).strip()
+    if not NAME.match(base) or ".." in base or "/" in base or "\\" in base:
+        raise InputError(None, f"bad file name {name!r}: letters, digits, '_', '-', '.', ' ' only")
+    if suffixes and not base.lower().endswith(suffixes):
+        raise InputError(None, f"bad file name {name!r}: expected {', '.join(suffixes)}")
+    return base
+
+
+def under(data: Path, sub: str, name: str) -> Path:
+    p = (data / sub / name).resolve()
+    if (data / sub).resolve() not in p.parents:
+        raise InputError(None, f"bad file name {name!r}")
+    return p
+
+
+def builtin_robot(name) -> object:
+    """A built-in robot by name; the studio never loads a robot file from a client's path."""
+    from ..robots import builtin_robots, load_robot
+
+    if not isinstance(name, str) or name not in builtin_robots():
+        raise InputError(None, f"unknown robot {name!r}; robots: {', '.join(builtin_robots())}")
+    return load_robot(name)
+
+
+def song_path(data: Path, name) -> Path:
+    if not isinstance(name, str) or not name:
+        raise InputError(None, "choose a song first")
+    p = under(data, "songs", safe_name(name))
+    if not p.is_file():
+        bundled = _bundled().get(name)
+        if bundled is None:
+            raise InputError(None, f"song {name!r} not found")
+        return bundled
+    return p
+
+
+def _bundled() -> dict[str, Path]:
+    from importlib import resources
+
+    folder = Path(str(resources.files("melomotion").joinpath("data", "songs")))
+    return {p.name: p for p in sorted(folder.glob("*.mid"))}
+
+
+def bundled_songs() -> list[str]:
+    return sorted(_bundled())
+
+
+def _read(p: Path):
+    from ..music import read_song
+
+    score = read_song(p)
+    n = sum(len(t.notes) for t in score.tracks)
+    if n > MAX_STUDIO_NOTES:
+        raise InputError(
+            p.name,
+            f"{n:,} notes; the studio takes songs of up to {MAX_STUDIO_NOTES:,} notes "
+            "(the command line takes more)",
+        )
+    return score
+
+
+def _sha(p: Path) -> str:
+    h = hashlib.sha256()
+    with open(p, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:16]
+
+
+def check_upload(data: str, tmp: str, name: str) -> bytes:
+    """A streamed upload: a song (or a one-line error), within the studio's limits; then it
+    takes its name atomically and its analysis is cached."""
+    data_p = Path(data)
+    tmp_p = Path(tmp)
+    target = under(data_p, "songs", name)
+    try:
+        _read(tmp_p)
+    except InputError as exc:
+        raise InputError(name, str(exc).split(": ", 1)[-1]) from None
+    atomic_write(target, lambda t: t.write_bytes(tmp_p.read_bytes()))
+    return summary(data, name)
+
+
+def summary(data: str, name: str) -> bytes:
+    """The song panel's facts (analysis, tracks), cached per song content."""
+    from ..analysis import analyze
+    from ..music.tracks import track_summaries
+
+    data_p = Path(data)
+    p = song_path(data_p, name)
+    cache = under(data_p, "cache", f"{safe_name(name)}.{_sha(p)}.analysis.json")
+    if cache.is_file():
+        return cache.read_bytes()
+    score = _read(p)
+    a = analyze(score)
+    d = a.to_dict()
+    notes = [
+        [n.start_s, n.duration_s, n.pitch, n.velocity] for t in a.score.tracks for n in t.notes
+    ][:20000]
+    out = {
+        "name": name,
+        "duration_s": d["duration_s"],
+        "tempo": d["tempo"]["bpm"],
+        "key": d["key"],
+        "beats": [b["t"] for b in d["beats"]],
+        "onsets": d["onsets"],
+        "phrases": [[p_["start_s"], p_["end_s"]] for p_ in d["phrases"]],
+        "rests": [[r["start_s"], r["end_s"]] for r in d["rests"]],
+        "notes": notes,
+        "track": d["track"],
+        "tracks": {k: v for k, v in track_summaries(score).items() if k != "source"},
+    }
+    text = json.dumps(out).encode()
+    atomic_write(cache, lambda t: t.write_bytes(text))
+    return text
+
+
+def _num(body: dict, key: str, default, kind, lo, hi):
+    v = body.get(key, default)
+    if v is None:
+        return default
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise InputError(None, f"{key} must be a number, got {v!r}")
+    v = kind(v)
+    if not lo <= v <= hi:
+        raise InputError(None, f"{key} must be {lo:g}..{hi:g}, got {v:g}")
+    return v
+
+
+def generate(data: str, body: dict) -> bytes:
+    """A performance from a request: ``{robot, mode, song, preset, seed, factor, blend,
+    scenario}``; saved under ``performances/``; its preview trajectory (the commanded one, as
+    ``simulate`` gives it) in the answer."""
+    from ..analysis import analyze
+    from ..choreography import dance, improvise, scenario
+    from ..choreography.presets import PRESETS
+    from ..gestures import expand, load_library, scenario_from_dict
+    from ..motion import simulate
+
+    if not isinstance(body, dict):
+        raise InputError(None, "expected a JSON object")
+    data_p = Path(data)
+    robot = builtin_robot(body.get("robot"))
+    mode = body.get("mode", "dance")
+    if mode not in ("dance", "scenario", "improvise"):
+        raise InputError(None, f"mode must be dance, scenario or improvise, got {mode!r}")
+    preset = body.get("preset", "expressive")
+    if preset not in PRESETS:
+        raise InputError(None, f"preset must be one of {', '.join(PRESETS)}, got {preset!r}")
+    song = body.get("song")
+    a = analyze(_read(song_path(data_p, song))) if song else None
+    if mode == "dance":
+        if a is None:
+            raise InputError(None, "dance needs a song")
+        perf = dance(a, robot, preset=preset)
+    elif mode == "improvise":
+        if a is None:
+            raise InputError(None, "improvise needs a song")
+        seed = _num(body, "seed", 0, int, 0, 2**31 - 1)
+        perf = improvise(a, robot, load_library(None, robot), seed=seed, preset=preset)
+    else:
+        sc_body = body.get("scenario") or {}
+        if not isinstance(sc_body, dict):
+            raise InputError(None, "scenario must be an object: {sequence: [...]}")
+        sc = scenario_from_dict(
+            {"robot": robot.name, "sequence": sc_body.get("sequence")}, source="scenario"
+        )
+        uses = expand(sc, load_library(None, robot), robot)
+        blend = body.get("blend", "none")
+        if blend not in ("none", "sigmoid"):
+            raise InputError(None, f"blend must be none or sigmoid, got {blend!r}")
+        perf = scenario(
+            uses,
+            robot,
+            a,
+            factor=_num(body, "factor", 0.1, float, 0.0, 10.0),
+            blend=blend,
+            preset=preset,
+        )
+    pid = uuid.uuid4().hex[:12]
+    src = dict(perf.source)
+    if src.get("path"):
+        src["path"] = Path(src["path"]).name  # no server paths in what clients see
+    from ..choreography import Performance
+
+    perf = Performance(perf.robot, perf.mode, perf.preset, perf.cues, src, perf.parameters)
+    perf.save(under(data_p, "performances", f"{pid}.json"))
+    traj = simulate(perf, rate=30.0)
+    out = {
+        "id": pid,
+        "robot": robot.name,
+        "mode": perf.mode,
+        "preset": perf.preset,
+        "cues": len(perf.cues),
+        "duration_s": perf.duration_s,
+        "joints": traj.joints,
+        "t": [round(float(x), 4) for x in traj.t],
+        "q": [[round(float(v), 3) for v in row] for row in traj.q],
+        "plan": traj.plan.summary(),
+        "song": song,
+    }
+    return json.dumps(out).encode()
+
+
+def check_scenario(body: dict, fname: str) -> dict:
+    from ..gestures import expand, load_library, scenario_from_dict
+
+    if not isinstance(body, dict):
+        raise InputError(None, "the scenario must be an object: {robot, sequence}")
+    data = {"robot": body.get("robot"), "sequence": body.get("sequence")}
+    robot = builtin_robot(data["robot"])
+    sc = scenario_from_dict(data, source=fname)
+    lib = load_library(None, robot)
+    for i, use in enumerate(sc.sequence):
+        if use.gesture not in lib.gestures:
+            raise InputError(None, f"unknown gesture {use.gesture!r} (item {i})")
+    expand(sc, lib, robot)
+    return data
+
+
+def save_scenario(data: str, name: str, body: dict) -> bytes:
+    import yaml
+
+    fname = safe_name(name) + ".yaml"
+    doc = check_scenario(body, fname)
+    atomic_write_text(under(Path(data), "scenarios", fname), yaml.safe_dump(doc, sort_keys=False))
+    return json.dumps({"saved": name}).encode()
+
+
+def load_scenario_file(data: str, name: str) -> bytes:
+    """A saved scenario, read through the checked YAML loader (no aliases, size-capped)."""
+    from .._yaml import load_yaml_with_lines
+
+    p = under(Path(data), "scenarios", safe_name(name) + ".yaml")
+    if not p.is_file():
+        raise InputError(None, f"scenario {name!r} not found")
+    doc, _ = load_yaml_with_lines(p)
+    return json.dumps(doc).encode()
+
+
+def song_wav(data: str, name: str) -> str:
+    from ..render.video import _write_wav
+    from ..show.audio import song_audio
+
+    data_p = Path(data)
+    src = song_path(data_p, name)
+    out = under(data_p, "cache", f"{safe_name(name)}.{_sha(src)}.wav")
+    if not out.is_file():
+        samples, sr, _ = song_audio(src)
+        atomic_write(out, lambda t: _write_wav(t, samples, sr, len(samples) / sr))
+    return str(out)
+
+
+def perf_file(data: str, pid: str) -> Path:
+    if not isinstance(pid, str) or not re.fullmatch(r"[a-f0-9]{12}", pid):
+        raise InputError(None, f"bad performance id {pid!r}")
+    p = under(Path(data), "performances", f"{pid}.json")
+    if not p.is_file():
+        raise InputError(None, f"performance {pid} not found")
+    return p
+
+
+def perf_csv(data: str, pid: str) -> bytes:
+    from ..choreography import load_performance
+    from ..render import write_export
+
+    return write_export(load_performance(perf_file(data, pid)), None, fmt="csv").encode()
+
+
+def perf_mp4(data: str, pid: str, renderer: str) -> str:
+    from ..choreography import load_performance
+    from ..render.video import render_video
+
+    if renderer not in ("auto", "mujoco", "2d"):
+        raise InputError(None, f"renderer must be auto, mujoco or 2d, got {renderer!r}")
+    data_p = Path(data)
+    perf = load_performance(perf_file(data, pid))
+    out = under(data_p, "cache", f"{pid}.mp4")
+    if not out.is_file():
+        song = perf.source.get("path")
+        audio = None
+        if song:
+            try:
+                audio = song_path(data_p, Path(song).name)
+            except InputError:
+                audio = None
+        render_video(perf, out, audio=audio, size=(480, 368), fps=24, renderer=renderer)
+    return str(out)
+
+
+def load_show(data: str, pid: str):
+    """The performance to play (in the server process: the show runs there, in its thread)."""
+    from ..choreography import load_performance
+
+    return load_performance(perf_file(data, pid))
