@@ -1,7 +1,11 @@
 """The long fuzzing run: N mutated files per reader (default 10,000), each must give a valid
 result or a one-line InputError within 2 s. Prints a table of outcomes and the slowest case.
 
-    python fuzz/run_fuzz.py [--cases 10000] [--seed 1]
+    python fuzz/run_fuzz.py [--cases 10000] [--seed 1] [--hostile]
+
+``--hostile`` runs the hostile-file set instead (files that ask for huge work: the tiny-MIDI
+family, huge tempo values, MusE files with huge ticks, two million notes, scenario bombs), each
+read and performed in a fresh process: refused or performed within 2 s and 500 MB.
 """
 
 from __future__ import annotations
@@ -18,8 +22,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=10_000)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--hostile", action="store_true", help="run the hostile-file set")
     args = ap.parse_args()
     from melomotion import _fuzz
+
+    if args.hostile:
+        return hostile(_fuzz)
 
     readers, seeds = _fuzz.readers(), _fuzz.seeds()
     rng = random.Random(args.seed)
@@ -66,6 +74,27 @@ def main() -> int:
     for f in failures[:20]:
         print("FAILURE", f)
     return 1 if failures else 0
+
+
+def hostile(_fuzz) -> int:
+    rows, bad = [], 0
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = [("song", n, s, b) for n, (s, b) in _fuzz.hostile_songs().items()]
+        cases += [("scenario", n, ".yaml", b) for n, b in _fuzz.hostile_scenarios().items()]
+        for kind, name, suffix, blob in cases:
+            path = Path(tmp) / f"{name}{suffix}"
+            path.write_bytes(blob)
+            outcome, secs, rss = _fuzz.run_hostile(kind, path)
+            ok = secs < 2.0 and rss < 500 and not outcome.startswith("crashed")
+            bad += not ok
+            rows.append((name, len(blob), outcome, secs, rss, ok))
+    print("| hostile file | bytes | outcome | seconds | peak RSS MB | within 2 s, 500 MB |")
+    print("|---|---|---|---|---|---|")
+    for name, size, outcome, secs, rss, ok in rows:
+        print(
+            f"| {name} | {size:,} | {outcome[:70]} | {secs:.2f} | {rss:.0f} | {'yes' if ok else 'NO'} |"
+        )
+    return 1 if bad else 0
 
 
 if __name__ == "__main__":

@@ -141,3 +141,147 @@ HOSTILE = {
     ],
     "performance_json": [b"[" * 200000 + b"]" * 200000, b'{"format": NaN}'],
 }
+
+
+# ---- hostile files: small (or merely legal) files that ask for huge work -----------------------
+def _smf(tracks: list[bytes], tpb: int = 480, fmt: int = 1) -> bytes:
+    import struct
+
+    out = b"MThd" + struct.pack(">IHHH", 6, fmt, len(tracks), tpb)
+    for t in tracks:
+        out += b"MTrk" + struct.pack(">I", len(t)) + t
+    return out
+
+
+def _vlq(n: int) -> bytes:
+    out = [n & 0x7F]
+    n >>= 7
+    while n:
+        out.append(0x80 | (n & 0x7F))
+        n >>= 7
+    return bytes(reversed(out))
+
+
+def hostile_songs() -> dict[str, tuple[str, bytes]]:
+    """Name -> (suffix, bytes): the tiny-MIDI family, huge tempo values, MusE files with huge
+    ticks, and a file of two million notes. Each must be refused or performed within the
+    harness's time and memory bounds."""
+    end = b"\x00\xff\x2f\x00"
+    note_then_gap = b"\x00\x90\x3c\x64" + _vlq(0x0FFFFFFF) + b"\x80\x3c\x00"
+    songs: dict[str, tuple[str, bytes]] = {
+        # 1 tick per beat and one delta of 0x0FFFFFFF: 268 million beats in 37 bytes
+        "tiny_huge_delta": (".mid", _smf([note_then_gap + end], tpb=1)),
+        # the same in 16 tracks, and at 960 ticks per beat
+        "tiny_16_tracks": (".mid", _smf([note_then_gap + end] * 16, tpb=1)),
+        "huge_delta_960": (".mid", _smf([note_then_gap + end], tpb=960)),
+        # the slowest tempo there is (0xFFFFFF us per beat: 16.8 s a beat) over 2,000 beats
+        "slowest_tempo": (
+            ".mid",
+            _smf(
+                [
+                    b"\x00\xff\x51\x03\xff\xff\xff"
+                    + b"".join(b"\x00\x90\x3c\x64\x83\x60\x80\x3c\x00" for _ in range(2000))
+                    + end
+                ]
+            ),
+        ),
+        # the fastest tempo (1 us per beat) with a huge delta: few seconds, 268 M beats
+        "fastest_tempo": (
+            ".mid",
+            _smf([b"\x00\xff\x51\x03\x00\x00\x01" + note_then_gap + end], tpb=1),
+        ),
+        # ten thousand tempo changes, one per tick, in a short song
+        "tempo_storm": (
+            ".mid",
+            _smf(
+                [
+                    b"".join(
+                        b"\x01\xff\x51\x03" + (200_000 + 37 * k).to_bytes(3, "big")
+                        for k in range(10_000)
+                    )
+                    + b"\x00\x90\x3c\x64\x60\x80\x3c\x00"
+                    + end
+                ]
+            ),
+        ),
+        "muse_huge_tick": (
+            ".med",
+            b'<muse version="2.0"><song><tempolist fix="500000"/><miditrack><part>'
+            b'<poslen tick="0" len="10"/><event tick="21474800" len="30" a="60" b="90"/>'
+            b"</part></miditrack></song></muse>",
+        ),
+        "muse_huge_tempo": (
+            ".med",
+            b'<muse version="2.0"><song><tempolist fix="500000"><tempo at="21474837">'
+            b"<tick>0</tick><val>2147483647</val></tempo></tempolist><miditrack><part>"
+            b'<event tick="0" len="384" a="60" b="90"/><event tick="38400" len="384" a="62" '
+            b'b="90"/></part></miditrack></song></muse>',
+        ),
+        "muse_huge_offset": (
+            ".med",
+            b'<muse version="2.0"><song><miditrack><part><poslen tick="4294967295" len="1"/>'
+            b'<event tick="0" len="5" a="60" b="90"/></part></miditrack></song></muse>',
+        ),
+    }
+    # two million notes: 11 MB of running-status note pairs
+    body = bytearray(b"\x00\x90\x3c\x64")
+    pair = b"\x01\x3c\x00\x00\x3e\x64"
+    body += pair * 1_999_999 + b"\x01\x3c\x00" + end
+    songs["two_million_notes"] = (".mid", _smf([bytes(body)]))
+    return songs
+
+
+def hostile_scenarios() -> dict[str, bytes]:
+    """Scenario files of a few hundred bytes that ask for hours of motion."""
+    return {
+        "repeat_bomb": b"robot: khr1\nsequence:\n" + b"  - {gesture: box, repeat: 1000}\n" * 10,
+        "alias_bomb": b"robot: khr1\nsequence: &s [box, box, box, box]\nx: [*s, *s, *s, *s]\n",
+    }
+
+
+PERFORM = """
+import resource, sys, time
+t0 = time.perf_counter()
+from melomotion.errors import InputError
+kind, path = sys.argv[1], sys.argv[2]
+try:
+    if kind == "song":
+        from melomotion.analysis import analyze
+        from melomotion.choreography import dance
+        from melomotion.music import read_song
+        from melomotion.robots import load_robot
+        a = analyze(read_song(path))
+        for preset in ("thesis", "expressive"):
+            dance(a, load_robot("al5a"), preset=preset)
+    else:
+        from melomotion.gestures import expand, load_library, load_scenario
+        from melomotion.robots import load_robot
+        r = load_robot("khr1")
+        expand(load_scenario(path), load_library(None, r), r)
+    outcome = "performed"
+except InputError as exc:
+    outcome = "refused: " + str(exc).split(": ", 1)[-1]
+rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(f"{outcome}\\t{time.perf_counter() - t0:.3f}\\t{rss:.0f}")
+"""
+
+
+def run_hostile(kind: str, path: Path) -> tuple[str, float, float]:
+    """Read and perform a hostile file in a fresh process: (outcome, seconds, peak RSS MB)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", PERFORM, kind, str(path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    if out.returncode != 0:
+        return f"crashed: {out.stderr.strip().splitlines()[-1:]}", math_inf(), math_inf()
+    outcome, secs, rss = out.stdout.strip().rsplit("\t", 2)
+    return outcome, float(secs), float(rss)
+
+
+def math_inf() -> float:
+    return float("inf")

@@ -25,11 +25,12 @@ AUDIO_SUFFIXES = (".wav", ".flac", ".ogg", ".oga", ".mp3", ".aiff", ".aif")
 MUSE_SUFFIXES = (".med",)
 
 
-def read_song(path: str | os.PathLike) -> Score:
+def read_song(path: str | os.PathLike, *, max_notes: int | None = None) -> Score:
     """Read a song file, whatever its kind.
 
     The kind comes from the file's first bytes (``MThd``/``RIFF`` for MIDI, ``<`` for MusE XML),
-    so a misnamed file is still read; an unknown kind is an :class:`InputError`.
+    so a misnamed file is still read; an unknown kind is an :class:`InputError`. ``max_notes``
+    (default :data:`melomotion.limits.MAX_NOTES`) refuses bigger songs as soon as it is passed.
     """
     p = Path(path)
     if not p.exists():
@@ -55,13 +56,13 @@ def read_song(path: str | os.PathLike) -> Score:
 
         return read_audio_song(p)
     if head.startswith((b"MThd", b"RIFF")):
-        return read_midi(p)
+        return read_midi(p, max_notes=max_notes)
     if head.lstrip().startswith(b"<"):
-        return read_muse(p)
+        return read_muse(p, max_notes=max_notes)
     if suffix in MIDI_SUFFIXES:
-        return read_midi(p)  # reports "not a MIDI file"
+        return read_midi(p, max_notes=max_notes)  # reports "not a MIDI file"
     if suffix in MUSE_SUFFIXES:
-        return read_muse(p)
+        return read_muse(p, max_notes=max_notes)
     raise InputError(
         p, "unknown song format (expected MIDI, a MusE .med project, or WAV/FLAC/OGG/MP3)"
     )

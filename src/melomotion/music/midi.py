@@ -34,20 +34,22 @@ _META_TIME_SIGNATURE = 0x58
 _META_TRACK_NAME = 0x03
 _META_END_OF_TRACK = 0x2F
 MAX_MIDI_BYTES = 64 * 2**20
-MAX_NOTES = 2_000_000
 
 
 class _Malformed(Exception):
     pass
 
 
-def read_midi(path: str | os.PathLike) -> Score:
+def read_midi(path: str | os.PathLike, *, max_notes: int | None = None) -> Score:
     """Read a Standard MIDI File.
 
     Parameters
     ----------
     path : str or path-like
         The file.
+    max_notes : int, optional
+        Refuse a file with more notes (default :data:`melomotion.limits.MAX_NOTES`); the parse
+        stops as soon as the count passes it.
 
     Returns
     -------
@@ -76,14 +78,20 @@ def read_midi(path: str | os.PathLike) -> Score:
         raise InputError(p, "is a directory, expected a MIDI file") from None
     except OSError as exc:
         raise InputError(p, f"cannot read: {exc.strerror or exc}") from None
-    score = parse_midi_bytes(data, source=str(p))
+    score = parse_midi_bytes(data, source=str(p), max_notes=max_notes)
     if not score.tracks:
         raise InputError(p, "MIDI file contains no notes")
     return score
 
 
-def parse_midi_bytes(data: bytes, *, source: str | None = None) -> Score:
+def parse_midi_bytes(
+    data: bytes, *, source: str | None = None, max_notes: int | None = None
+) -> Score:
     """Parse the bytes of a Standard MIDI File (see :func:`read_midi`)."""
+    from ..limits import MAX_NOTES
+
+    max_notes = MAX_NOTES if max_notes is None else max_notes
+    budget = [max_notes]
     if not data:
         raise InputError(source, "file is empty")
     if data[:4] == b"RIFF" and data[8:12] == b"RMID":
@@ -137,15 +145,17 @@ def parse_midi_bytes(data: bytes, *, source: str | None = None) -> Score:
         if pos > n:
             raise InputError(source, f"truncated: track {found} is cut short")
         try:
-            _parse_track(data, body_start, pos, found, tempos, time_sigs, raw_tracks)
+            _parse_track(data, body_start, pos, found, tempos, time_sigs, raw_tracks, budget)
+        except _TooMany:
+            raise InputError(
+                source, f"more than {max_notes:,} notes; not a song melomotion can perform"
+            ) from None
         except _Malformed as exc:
             raise InputError(source, f"malformed track {found}: {exc}") from None
         except IndexError:
             raise InputError(source, f"truncated: track {found} ends inside an event") from None
         found += 1
 
-    if sum(len(t.notes) for t in raw_tracks) > MAX_NOTES:
-        raise InputError(source, f"more than {MAX_NOTES} notes; not a song melomotion can perform")
     for tick, tempo in tempos:
         if tempo == 0:
             raise InputError(source, f"tempo 0 (microseconds per beat) at tick {tick}")
@@ -167,8 +177,15 @@ def _unwrap_rmid(data: bytes, source: str | None) -> bytes:
     raise InputError(source, "RIFF MIDI file has no 'data' chunk")
 
 
-def _parse_track(data, i, end, track_index, tempos, time_sigs, raw_tracks) -> None:
-    """Parse one MTrk body, appending to the output lists. Hot loop: keep it flat."""
+class _TooMany(Exception):
+    pass
+
+
+def _parse_track(data, i, end, track_index, tempos, time_sigs, raw_tracks, budget) -> None:
+    """Parse one MTrk body, appending to the output lists. Hot loop: keep it flat.
+
+    ``budget`` is a one-element list: the notes the file may still hold; the parse stops as soon
+    as it is spent, so a huge file costs no more than the limit allows."""
     tick = 0
     status = 0
     name = ""
@@ -215,6 +232,9 @@ def _parse_track(data, i, end, track_index, tempos, time_sigs, raw_tracks) -> No
                     chan_open = open_notes[ch] = {}
                     done[ch] = []
                 if kind == 0x90 and vel:
+                    budget[0] -= 1
+                    if budget[0] < 0:
+                        raise _TooMany
                     lst = chan_open.get(pitch)
                     if lst is None:
                         chan_open[pitch] = [(tick, vel)]

@@ -46,9 +46,8 @@ from .score import (
 )
 
 MUSE_TICKS_PER_BEAT = 384
-MAX_MUSE_BYTES = 64 * 2**20
+MAX_MUSE_BYTES = 8 * 2**20  # the thesis author's largest project is 352 kB
 MAX_TICK = 21_474_836  # MusE's MAX_TICK (0x7fffffff / 100)
-MAX_NOTES = 2_000_000
 CTRL_PROGRAM = 0x40001  # MusE's program-change controller number
 NOTE_TYPE = 0  # MusE's EventType Note; every other type is not a note
 
@@ -149,7 +148,7 @@ def _signatures(song: ET.Element, src: str) -> list[TimeSignature]:
     return sorted(out, key=lambda s: s.tick)
 
 
-def read_muse(path: str | os.PathLike) -> Score:
+def read_muse(path: str | os.PathLike, *, max_notes: int | None = None) -> Score:
     """Read a MusE ``.med`` project into a :class:`Score`.
 
     Raises
@@ -159,6 +158,9 @@ def read_muse(path: str | os.PathLike) -> Score:
         a malformed event (no ``tick``, a negative length, a pitch outside 0..127), a tick beyond
         MusE's last one, or no notes.
     """
+    from ..limits import MAX_NOTES
+
+    max_notes = MAX_NOTES if max_notes is None else max_notes
     p = Path(path)
     src = str(p)
     try:
@@ -241,8 +243,8 @@ def read_muse(path: str | os.PathLike) -> Score:
                     pitch = drum_notes[pitch]
                 notes.append((tick, length, pitch, vel, rel))
         n_notes += len(notes)
-        if n_notes > MAX_NOTES:
-            raise InputError(p, f"more than {MAX_NOTES} notes; not a song melomotion can perform")
+        if n_notes > max_notes:
+            raise InputError(p, f"more than {max_notes:,} notes; not a song melomotion can perform")
         raw_tracks.append(
             RawTrack(
                 name=name,
