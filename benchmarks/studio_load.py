@@ -76,7 +76,28 @@ class Studio:
         self.proc.wait(timeout=10)
 
 
-def run(clients: int, stops: int) -> dict:
+def _dense_song(seconds: float) -> bytes:
+    """A melody of eighth notes at 240 bpm (8 a second) with a rising and falling line and
+    changing loudness: a show of about 8 commands a second, enough for percentiles."""
+    import io
+
+    import mido
+
+    mid = mido.MidiFile(ticks_per_beat=480)
+    tr = mido.MidiTrack()
+    mid.tracks.append(tr)
+    tr.append(mido.MetaMessage("set_tempo", tempo=250_000, time=0))
+    for k in range(int(seconds * 8)):
+        p = 60 + (k % 12 if (k // 12) % 2 == 0 else 11 - k % 12)
+        v = 40 + (k * 7) % 80
+        tr.append(mido.Message("note_on", note=p, velocity=v, time=0))
+        tr.append(mido.Message("note_off", note=p, velocity=64, time=240))
+    buf = io.BytesIO()
+    mid.save(file=buf)
+    return buf.getvalue()
+
+
+def run(clients: int, stops: int, show_s: float = 40.0) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         studio = Studio(Path(tmp))
         statuses: dict[int, int] = {}
@@ -118,8 +139,20 @@ def run(clients: int, stops: int) -> dict:
         try:
             c = studio.client()
             r = c.post(
+                "/api/songs",
+                params={"name": "dense.mid"},
+                content=_dense_song(show_s),
+                headers={"Content-Type": "application/octet-stream"},
+            )
+            assert r.status_code == 200, r.text
+            r = c.post(
                 "/api/performances",
-                json={"robot": "al5a", "mode": "dance", "song": "mozart_k545.mid"},
+                json={
+                    "robot": "khr1",
+                    "mode": "dance",
+                    "song": "dense.mid",
+                    "preset": "expressive",
+                },
             )
             pid = r.json()["id"]
 
@@ -128,7 +161,9 @@ def run(clients: int, stops: int) -> dict:
                 assert r.status_code == 200, r.text
                 while c.get("/api/show").json()["state"] == "playing":
                     time.sleep(0.1)
-                return c.get("/api/show").json()
+                st = c.get("/api/show").json()
+                st["commands"] = st.get("sent")
+                return st
 
             def stop_latencies():
                 out = []
@@ -174,9 +209,10 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients", type=int, default=20)
     ap.add_argument("--stops", type=int, default=20)
+    ap.add_argument("--show", type=float, default=40.0, help="seconds of the measured show")
     ap.add_argument("--check", action="store_true")
     args = ap.parse_args()
-    res = run(args.clients, args.stops)
+    res = run(args.clients, args.stops, args.show)
     print(
         f"studio under load: {args.clients} clients uploading and generating, sim driver, "
         f"{os.cpu_count()} cores\n"
@@ -193,6 +229,10 @@ def main() -> int:
             f"{show.get('p99_ms', float('nan')):.3f} ms | {show.get('max_ms', float('nan')):.3f} ms"
             f" | {peak:.0f} MB |"
         )
+    print(
+        f"\nshow: {res['idle'][0].get('commands')} commands, dispatch thread "
+        f"{res['idle'][0].get('priority')}"
+    )
     codes = res["statuses"]
     print(f"\nanswers: {dict(sorted(codes.items()))}")
     five = sum(v for k, v in codes.items() if k >= 500)

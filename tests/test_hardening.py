@@ -269,23 +269,25 @@ def test_studio_with_20_concurrent_clients(tmp_path):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    srv = uvicorn.Server(
-        uvicorn.Config(create_app(tmp_path / "d"), host="127.0.0.1", port=port, log_level="warning")
-    )
+    app = create_app(tmp_path / "d", token="t", hosts=[f"127.0.0.1:{port}"])
+    srv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
     th = threading.Thread(target=srv.run, daemon=True)
     th.start()
     while not srv.started:
         time.sleep(0.05)
     base = f"http://127.0.0.1:{port}"
     try:
-        with httpx.Client(timeout=60) as c:
+        auth = {"X-Studio-Token": "t"}
+        with httpx.Client(timeout=60, headers=auth) as c:
             c.post(
                 f"{base}/api/songs",
-                files={"file": ("b5.mid", (SONGS / "beethoven_5.mid").read_bytes())},
+                params={"name": "b5.mid"},
+                content=(SONGS / "beethoven_5.mid").read_bytes(),
+                headers={"Content-Type": "application/octet-stream"},
             )
 
         def one(k):
-            with httpx.Client(timeout=60) as c:
+            with httpx.Client(timeout=60, headers=auth) as c:
                 r = c.post(
                     f"{base}/api/performances",
                     json={
@@ -306,7 +308,7 @@ def test_studio_with_20_concurrent_clients(tmp_path):
             29
         }  # correct, not garbled
         assert elapsed < 90
-        with httpx.Client(timeout=5) as c:
+        with httpx.Client(timeout=5, headers=auth) as c:
             assert c.get(f"{base}/api/robots").status_code == 200  # still responsive
     finally:
         srv.should_exit = True

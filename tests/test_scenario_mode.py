@@ -146,7 +146,9 @@ def test_expressive_modulation_of_scenario_and_improvise(corpus_midi):
             assert [c.cause.get("marker") for c in ex.cues] == [
                 c.cause.get("marker") for c in th.cues
             ]
-            assert m_ex["safety.reached_share"] == 1.0 > m_th["safety.reached_share"]
+            # the thesis's strokes are sent to their end too (the commanded trajectory never
+            # shortens a move), so they are reached, but late: the expressive ones land on time
+            assert m_ex["safety.reached_share"] == 1.0 >= m_th["safety.reached_share"]
             assert abs(m_ex["timing.mean_asynchrony_ms"]) < 20 < m_th["timing.mean_asynchrony_ms"]
             assert m_ex["safety.limit_violations"] == m_ex["safety.speed_violations"] == 0
             assert all(

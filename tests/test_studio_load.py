@@ -14,7 +14,7 @@ import studio_load  # noqa: E402
 
 
 def test_studio_under_load_stop_answers_and_the_show_keeps_time():
-    res = studio_load.run(clients=8, stops=8)
+    res = studio_load.run(clients=8, stops=8, show_s=20.0)
     idle_show, idle_stops, idle_peak = res["idle"]
     load_show, load_stops, load_peak = res["load"]
     assert all(code < 500 for code in res["statuses"]), res["statuses"]

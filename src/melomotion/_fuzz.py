@@ -261,7 +261,10 @@ try:
     outcome = "performed"
 except InputError as exc:
     outcome = "refused: " + str(exc).split(": ", 1)[-1]
-rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+import re
+status = open("/proc/self/status").read()  # this process's own peak (ru_maxrss is inherited)
+m = re.search(r"VmHWM:\\s+(\\d+)", status)
+rss = int(m.group(1)) / 1024 if m else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(f"{outcome}\\t{time.perf_counter() - t0:.3f}\\t{rss:.0f}")
 """
 

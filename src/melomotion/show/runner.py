@@ -46,6 +46,7 @@ class ShowLog:
 
 
 RT_PRIORITY = 50
+SWITCH_INTERVAL_S = 0.0005  # during a show (Python's default is 5 ms)
 
 
 class _Realtime:
@@ -53,17 +54,32 @@ class _Realtime:
     allows it (Linux, root or CAP_SYS_NICE / an rtprio limit), so a busy machine cannot delay a
     command by a scheduler time slice; it sleeps between commands, so it takes no core from
     anything else. Restored afterwards. Where not allowed, the thread keeps normal priority and
-    the log says so."""
+    the log says so. While it dispatches, the interpreter's switch interval is 0.5 ms, so work in
+    other threads of the process (the studio's server) gives the GIL back within that, and the
+    objects alive at the start are frozen out of the garbage collector's passes (a full pass
+    over a server's objects holds the GIL for tens of milliseconds)."""
 
     def __init__(self, enabled: bool = True):
         self.enabled = enabled
         self.label = "normal"
         self._old = None
+        self._switch = None
 
     def __enter__(self):
         import os
+        import sys
 
-        if not self.enabled or not hasattr(os, "sched_setscheduler"):
+        if not self.enabled:
+            return self
+        # a thread that holds the GIL hands it over within 0.5 ms when the dispatcher wakes
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        # the cyclic garbage collector holds the GIL for a whole pass over the process's objects
+        # (tens of ms in a server): the objects alive now are frozen out of its passes
+        import gc
+
+        gc.freeze()
+        if not hasattr(os, "sched_setscheduler"):
             return self
         try:
             self._old = (os.sched_getscheduler(0), os.sched_getparam(0))
@@ -75,7 +91,13 @@ class _Realtime:
 
     def __exit__(self, *exc):
         import os
+        import sys
 
+        if self._switch is not None:
+            import gc
+
+            sys.setswitchinterval(self._switch)
+            gc.unfreeze()
         if self._old is not None:
             try:
                 os.sched_setscheduler(0, self._old[0], self._old[1])
