@@ -112,6 +112,22 @@ def thesis_mid(tmp_path) -> Path:
     return path
 
 
+STUDIO_TOKEN = "test-token"
+
+
+@pytest.fixture
+def studio_client(tmp_path):
+    """A studio app on a fresh data folder, through FastAPI's test client, with the token."""
+    from fastapi.testclient import TestClient
+
+    from melomotion.studio.app import create_app
+
+    app = create_app(tmp_path / "data", token=STUDIO_TOKEN)
+    with TestClient(app, headers={"X-Studio-Token": STUDIO_TOKEN}) as c:
+        c.data_dir = tmp_path / "data"
+        yield c
+
+
 @pytest.fixture
 def cli(capsys):
     """Run the CLI in-process: returns (exit code, stdout, stderr)."""

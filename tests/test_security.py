@@ -13,20 +13,18 @@ from importlib import resources
 from pathlib import Path
 
 import pytest
+from conftest import STUDIO_TOKEN
 from fastapi.testclient import TestClient
 
 from melomotion.studio.app import create_app
 
 SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
-TOKEN = "sec-token"
+TOKEN = STUDIO_TOKEN
 
 
 @pytest.fixture
-def client(tmp_path):
-    app = create_app(tmp_path / "data", token=TOKEN)
-    with TestClient(app, headers={"X-Studio-Token": TOKEN}) as c:
-        c.data_dir = tmp_path / "data"
-        yield c
+def client(studio_client):
+    return studio_client
 
 
 def _upload(c, name, data):

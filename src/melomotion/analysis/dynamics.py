@@ -84,49 +84,64 @@ def mean_loudness(notes: Iterable[Note], starts, ends) -> list[float]:
     the next begins is as loud as either, not as both. Pure Python (a sweep over the note-ons and
     note-offs, then a binary search per interval), so the dance needs no numpy.
     """
-    import bisect
+    return LoudnessCurve(notes).mean(starts, ends)
 
-    changes = []
-    for n in notes:
-        if n.end_s > n.start_s:
-            p = float(n.velocity) ** 2
-            changes.append((n.start_s, p))
-            changes.append((n.end_s, -p))
-    s0, e0 = [float(x) for x in starts], [float(x) for x in ends]
-    if not changes:
-        return [0.0] * len(s0)
-    changes.sort(key=lambda c: c[0])
-    times: list[float] = []
-    level: list[float] = []  # power from times[k] to times[k + 1]
-    cur = 0.0
-    for t, dp in changes:
-        cur += dp
-        if times and t == times[-1]:
-            level[-1] = max(cur, 0.0)
-        else:
-            times.append(t)
-            level.append(max(cur, 0.0))
-    area = [0.0]  # integral of the power up to times[k]
-    for k in range(1, len(times)):
-        area.append(area[-1] + level[k - 1] * (times[k] - times[k - 1]))
 
-    def integral(t: float) -> float:
-        k = bisect.bisect_right(times, t) - 1
-        return 0.0 if k < 0 else area[k] + level[k] * (t - times[k])
+class LoudnessCurve:
+    """The power of the sounding notes over time, built once (a sweep over note-ons and -offs),
+    then averaged over any number of intervals in ``O(log n)`` each (see :func:`mean_loudness`)."""
 
-    out = []
-    for a, b in zip(s0, e0, strict=True):
-        if b > a:
-            avg = (integral(b) - integral(a)) / (b - a)
-        else:
-            k = bisect.bisect_right(times, a) - 1
-            avg = level[k] if k >= 0 else 0.0
-        out.append(math.sqrt(max(avg, 0.0)))
-    return out
+    def __init__(self, notes: Iterable[Note]):
+        changes = []
+        for n in notes:
+            if n.end_s > n.start_s:
+                p = float(n.velocity) ** 2
+                changes.append((n.start_s, p))
+                changes.append((n.end_s, -p))
+        changes.sort(key=lambda c: c[0])
+        times: list[float] = []
+        level: list[float] = []  # power from times[k] to times[k + 1]
+        cur = 0.0
+        for t, dp in changes:
+            cur += dp
+            if times and t == times[-1]:
+                level[-1] = max(cur, 0.0)
+            else:
+                times.append(t)
+                level.append(max(cur, 0.0))
+        area = [0.0]  # integral of the power up to times[k]
+        for k in range(1, len(times)):
+            area.append(area[-1] + level[k - 1] * (times[k] - times[k - 1]))
+        self.times, self.level, self.area = times, level, area
+
+    def _integral(self, t: float) -> float:
+        import bisect
+
+        k = bisect.bisect_right(self.times, t) - 1
+        return 0.0 if k < 0 else self.area[k] + self.level[k] * (t - self.times[k])
+
+    def mean(self, starts, ends) -> list[float]:
+        import bisect
+
+        s0, e0 = [float(x) for x in starts], [float(x) for x in ends]
+        if not self.times:
+            return [0.0] * len(s0)
+        out = []
+        for a, b in zip(s0, e0, strict=True):
+            if b > a:
+                avg = (self._integral(b) - self._integral(a)) / (b - a)
+            else:
+                k = bisect.bisect_right(self.times, a) - 1
+                avg = self.level[k] if k >= 0 else 0.0
+            out.append(math.sqrt(max(avg, 0.0)))
+        return out
 
 
 def texture_loudness(score, starts, ends) -> list[float]:
     """:func:`mean_loudness` of the whole texture: the notes of all non-drum tracks of ``score``."""
-    return mean_loudness(
-        [n for tr in score.tracks if not tr.is_drum for n in tr.notes], starts, ends
-    )
+    return texture_curve(score).mean(starts, ends)
+
+
+def texture_curve(score) -> LoudnessCurve:
+    """The :class:`LoudnessCurve` of all non-drum tracks of ``score``."""
+    return LoudnessCurve(n for tr in score.tracks if not tr.is_drum for n in tr.notes)

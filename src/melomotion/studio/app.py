@@ -104,7 +104,7 @@ class Studio:
             (self.data / sub).mkdir(parents=True, exist_ok=True)
         self.jobs = JobRunner(workers=workers)
         self.show_thread: threading.Thread | None = None
-        self.show_stop = threading.Event()
+        self.show_stop = threading.Event()  # replaced by a process-shared event per show
         self.show_status: dict[str, Any] = {"state": "idle"}
         self.show_log = None
 
@@ -437,9 +437,11 @@ def create_app(
 
 
 def start_show(studio: Studio, pid: str, body: dict) -> dict:
-    """Start a show in its own thread: plan, open, dispatch (real-time), home. Ports are devices."""
+    """Start a show in a process of its own (its dispatch shares no thread and no GIL with the
+    server or its jobs): plan, open, dispatch under the real-time scheduler, home. Ports are
+    devices. A watcher thread copies the show's progress into ``studio.show_status``."""
     from ..drivers import check_port, get_driver
-    from ..show import ShowError, plan_show, run_show
+    from .jobs import _context
     from .work import load_show
 
     if not isinstance(body, dict):
@@ -458,9 +460,8 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
     ):
         raise InputError(None, f"baud must be a whole number 300..10000000, got {baud!r}")
     if cls.name != "sim":
-        if (
-            not isinstance(port, str)
-            or not port.startswith("/dev/")
+        if not isinstance(port, str) or (
+            not port.startswith("/dev/")
             and not (os.name == "nt" and port.upper().startswith("COM"))
         ):
             raise InputError(
@@ -469,35 +470,46 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
         check_port(port)
     else:
         port = None
-
-    def make():
-        return cls(perf.robot, port, baud=baud)
-
-    make()  # a missing calibration is a 400 now, not a failed thread later
-    studio.show_stop.clear()
+    cls(perf.robot, port, baud=baud)  # a missing calibration is a 400 now, not a failed show
+    ctx = _context()
+    stop = ctx.Event()
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(
+        target=_show_entry,
+        args=(str(studio.data), pid, name, port, baud, stop, child),
+        daemon=True,
+    )
+    studio.show_stop = stop
     studio.show_status = {"state": "playing", "performance": pid, "driver": name, "sent": 0}
+    proc.start()
+    child.close()
 
-    def progress(log, k):
-        studio.show_status["sent"] = log.sent
-
-    def run():
+    def watch():
+        final = None
         try:
-            plan = plan_show(perf, make)
-            log = run_show(perf, make, progress=progress, stop=studio.show_stop, plan=plan)
-            studio.show_log = log
+            while True:
+                try:
+                    msg = parent.recv()
+                except (EOFError, OSError):
+                    break
+                if msg.get("state") == "playing":
+                    studio.show_status.update(sent=msg.get("sent", 0))
+                else:
+                    final = msg
+        finally:
+            proc.join(timeout=10)
             studio.show_status = {
-                "state": "done",
                 "performance": pid,
-                "sent": log.sent,
-                "priority": log.priority,
-                **log.stats(),
+                "driver": name,
+                **(final or {"state": "failed", "reason": "the show process ended early"}),
             }
-        except ShowError as exc:
-            studio.show_log = exc.log
-            studio.show_status = {"state": "stopped", "performance": pid, "reason": str(exc)}
-        except Exception as exc:  # noqa: BLE001 - report, never kill the server
-            studio.show_status = {"state": "failed", "performance": pid, "reason": str(exc)}
 
-    studio.show_thread = threading.Thread(target=run, daemon=True, name="melomotion-show")
+    studio.show_thread = threading.Thread(target=watch, daemon=True, name="melomotion-show")
     studio.show_thread.start()
-    return studio.show_status
+    return dict(studio.show_status)
+
+
+def _show_entry(data, pid, name, port, baud, stop, conn) -> None:
+    from .work import play_show
+
+    play_show(data, pid, name, port, baud, stop, conn)

@@ -315,3 +315,38 @@ def load_show(data: str, pid: str):
     from ..choreography import load_performance
 
     return load_performance(perf_file(data, pid))
+
+
+def play_show(data: str, pid: str, driver: str, port, baud, stop, conn) -> None:
+    """A show in a process of its own (the studio's show process): plan, open, dispatch under
+    the real-time scheduler, home; progress and the outcome go back through ``conn``. ``stop``
+    (a process-shared event) ends it the way Ctrl-C does: the robot goes home slowly."""
+    from ..drivers import get_driver
+    from ..show import ShowError, plan_show, run_show
+
+    try:
+        perf = load_show(data, pid)
+        cls = get_driver(driver)
+
+        def make():
+            return cls(perf.robot, port, baud=baud)
+
+        plan = plan_show(perf, make)
+        last = [0.0]
+
+        def progress(log, k):
+            import time
+
+            now = time.monotonic()
+            if now - last[0] >= 0.1 or k + 1 == len(plan.dispatches):
+                last[0] = now
+                conn.send({"state": "playing", "sent": log.sent})
+
+        log = run_show(perf, make, progress=progress, stop=stop, plan=plan)
+        conn.send({"state": "done", "sent": log.sent, "priority": log.priority, **log.stats()})
+    except ShowError as exc:
+        conn.send({"state": "stopped", "reason": str(exc)})
+    except Exception as exc:  # noqa: BLE001 - reported to the studio, one line
+        conn.send({"state": "failed", "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]})
+    finally:
+        conn.close()
