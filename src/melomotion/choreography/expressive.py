@@ -43,10 +43,11 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections import Counter
 from dataclasses import asdict, dataclass
 
 from ..analysis import Analysis
-from ..analysis.dynamics import texture_loudness
+from ..analysis.dynamics import texture_curve, texture_loudness
 from ..analysis.surfaces import Rest
 from ..errors import InputError
 from ..gestures.collision import collisions
@@ -160,7 +161,7 @@ def _ranks(values: list[float], resolution: float) -> list[float]:
         return [0.5] * len(values)
     below: dict[int, float] = {}
     n, seen = len(q), 0
-    counts = {v: q.count(v) for v in order}
+    counts = Counter(q)
     for v in order:  # average rank of the tied group, scaled to 0..1
         below[v] = (seen + (counts[v] - 1) / 2) / (n - 1)
         seen += counts[v]
@@ -238,8 +239,12 @@ def expressive_cues(
         for n in tr.notes
     ]
     rests, interlude = [], set()
+    others.sort(key=lambda n: n.start_s)
+    other_starts = [n.start_s for n in others]
     for r in (s for s in analysis.segments if isinstance(s, Rest)):
-        inside = [n for n in others if r.start_s - 1e-9 <= n.start_s < r.end_s - 1e-9]
+        lo_i = bisect.bisect_left(other_starts, r.start_s - 1e-9)
+        hi_i = bisect.bisect_left(other_starts, r.end_s - 1e-9)
+        inside = others[lo_i:hi_i]
         fill = _line(inside, preset.min_ioi)
         if fill:
             interlude.update(id(n) for n in fill)
@@ -265,11 +270,10 @@ def expressive_cues(
         bounds[-1] = (bounds[-1][0], last[1])
     bounds = bounds or [(line[0].start_s, line[-1].end_s)]
 
+    bound_ends = [b for _a, b in bounds]
+
     def phrase_of(t: float) -> int:
-        for i, (_a, b) in enumerate(bounds):
-            if t <= b + 1e-9:
-                return i
-        return len(bounds) - 1
+        return min(bisect.bisect_left(bound_ends, t - 1e-9), len(bounds) - 1)
 
     ranges: dict[int, tuple[int, int]] = {}
     for n in line:
@@ -278,12 +282,11 @@ def expressive_cues(
         ranges[i] = (min(lo, n.pitch), max(hi, n.pitch))
     # the loudness of the whole texture while the motion toward each note plays, ranked in the piece
     onsets = [n.start_s for n in line]
-    before = texture_loudness(analysis.score, [line[0].start_s] + onsets[:-1], onsets)
+    curve = texture_curve(analysis.score)
+    before = curve.mean([line[0].start_s] + onsets[:-1], onsets)
     # after silence (the start, a rest) the note's own sound: its first half second
-    own = texture_loudness(
-        analysis.score,
-        onsets,
-        [t + min(n.duration_s, BEAT_S) for t, n in zip(onsets, line, strict=True)],
+    own = curve.mean(
+        onsets, [t + min(n.duration_s, BEAT_S) for t, n in zip(onsets, line, strict=True)]
     )
     loud_at = [b if b > 0 else o for b, o in zip(before, own, strict=True)]
     level_of = dict(zip((id(n) for n in line), _ranks(loud_at, LOUD_RESOLUTION), strict=True))
@@ -291,7 +294,7 @@ def expressive_cues(
 
     def _level_between(a: float, b: float) -> float:
         """The loudness from ``a`` to ``b``, placed among the notes' (0..1)."""
-        v = texture_loudness(analysis.score, [a], [b])[0]
+        v = curve.mean([a], [b])[0]
         top = ranked[-1] if ranked else 0.0
         if top <= 0 or ranked[0] == ranked[-1]:
             return 0.5
@@ -302,11 +305,16 @@ def expressive_cues(
         (beat_times[-1] - beat_times[0]) / (len(beat_times) - 1) if len(beat_times) > 1 else BEAT_S
     )
     events: list[tuple[float, str, object]] = [(n.start_s, "note", n) for n in line]
+    line_starts = [n.start_s for n in line]  # the line is sorted by start
+    end_upto: list[float] = []  # the latest note-off among the first k notes
+    for n in line:
+        end_upto.append(max(end_upto[-1], n.end_s) if end_upto else n.end_s)
     for r in rests:
-        before = [n.end_s for n in line if n.start_s < r.start_s]
-        if before:  # the rest is handled at the note-off that starts it
-            events.append((max(before), "rest", r))
+        k = bisect.bisect_left(line_starts, r.start_s)
+        if k:  # the rest is handled at the note-off that starts it
+            events.append((end_upto[k - 1], "rest", r))
     events.sort(key=lambda e: (e[0], e[1] != "rest"))
+    event_times = [e[0] for e in events]
 
     pos = dict(robot.home)
     last_t = -1.0
@@ -430,7 +438,8 @@ def expressive_cues(
         amp = max(0.15, min(1.0, (0.3 + 0.5 * loud + 0.2 * interval) * grow))
         amp *= 0.3 + 0.7 * level
         lead = groups[ph % len(groups)]
-        nxt = min((e[0] for e in events if e[0] > t + 1e-9), default=t + n.duration_s)
+        j = bisect.bisect_right(event_times, t + 1e-9)
+        nxt = event_times[j] if j < len(event_times) else t + n.duration_s
         legato = min(1.0, n.duration_s / max(nxt - t, 1e-3))
         sudden, acc = _effort(loud, legato, level)
         if prev_kind == "note":  # a held note keeps the pulse until the move toward this one

@@ -100,7 +100,15 @@ class Performance:
         }
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
+        """The file's text: the header indented, one cue per line (so a diff shows the cues that
+        changed; and encoded by the C encoder, which ``indent`` would disable)."""
+        d = self.to_dict()
+        cues = d.pop("cues")
+        head = json.dumps({**d, "cues": []}, indent=1, allow_nan=False)
+        enc = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))
+        lines = ",\n  ".join(enc.encode(c) for c in cues)
+        body = f"[\n  {lines}\n ]" if cues else "[]"
+        return head.replace('"cues": []', f'"cues": {body}', 1) + "\n"
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the performance file atomically (no partial file on failure)."""

@@ -19,7 +19,15 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from ..errors import RobotError
 
@@ -149,6 +157,7 @@ class Robot(BaseModel):
     geometry: dict[str, Any] = Field(default_factory=dict)
     show: ShowSettings = Field(default_factory=ShowSettings)
     joints: list[Joint] = Field(min_length=1)
+    _index: dict[str, Joint] | None = PrivateAttr(default=None)
 
     @model_validator(mode="after")
     def _unique(self) -> Robot:
@@ -173,10 +182,14 @@ class Robot(BaseModel):
         return [j.name for j in self.joints]
 
     def joint(self, name: str) -> Joint:
-        for j in self.joints:
-            if j.name == name:
-                return j
-        raise RobotError(None, f"robot {self.name!r} has no joint {name!r}")
+        index = self._index
+        if index is None:
+            index = {j.name: j for j in self.joints}
+            object.__setattr__(self, "_index", index)  # a cache of immutable data
+        try:
+            return index[name]
+        except KeyError:
+            raise RobotError(None, f"robot {self.name!r} has no joint {name!r}") from None
 
     @property
     def home(self) -> dict[str, float]:
