@@ -311,3 +311,27 @@ def test_the_studio_extra_installs_what_mp4_needs():
     doc = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
     studio = " ".join(doc["project"]["optional-dependencies"]["studio"])
     assert "imageio-ffmpeg" in studio and "fastapi" in studio and "uvicorn" in studio
+
+
+def test_a_job_is_stopped_when_its_client_goes_away(tmp_path):
+    """Work does not go on after the client leaves: the job's process is terminated."""
+    import asyncio
+
+    from melomotion.studio.jobs import JobError, JobRunner
+
+    class Leaving:  # a request whose client hangs up 50 ms after the job starts
+        def __init__(self):
+            self.t0 = time.monotonic()
+
+        async def is_disconnected(self):
+            return time.monotonic() - self.t0 > 0.05
+
+    runner = JobRunner(workers=1, timeout=60)
+    body = {"robot": "khr1", "mode": "dance", "song": "beethoven_5.mid", "preset": "expressive"}
+    (tmp_path / "performances").mkdir()
+    t0 = time.monotonic()
+    with pytest.raises(JobError) as exc:
+        asyncio.run(runner.run("generate", str(tmp_path), body, request=Leaving()))
+    assert "went away" in str(exc.value) and runner.killed == 1
+    assert time.monotonic() - t0 < 5
+    assert list((tmp_path / "performances").iterdir()) == []  # it never finished its work

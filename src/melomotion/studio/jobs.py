@@ -29,7 +29,17 @@ def _context():
         method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         _CTX = mp.get_context(method)
         if method == "forkserver":
-            _CTX.set_forkserver_preload(["melomotion.studio.work"])
+            # the stage modules are loaded once in the fork server: each job starts warm
+            _CTX.set_forkserver_preload(
+                [
+                    "melomotion.studio.work",
+                    "melomotion.analysis",
+                    "melomotion.choreography",
+                    "melomotion.motion",
+                    "melomotion.music.tracks",
+                    "melomotion.show",
+                ]
+            )
     return _CTX
 
 
