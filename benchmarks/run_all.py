@@ -20,6 +20,8 @@ BENCHMARKS = [
     ("audio analysis accuracy and speed vs real time", "audio_accuracy.py", []),
     ("expressive preset vs thesis preset, AL5A", "expressive_vs_thesis.py", []),
     ("expressive preset vs thesis preset, KHR-1", "expressive_vs_thesis.py", ["--robot", "khr1"]),
+    ("expressive planner scaling, 1k to 64k notes", "expressive_scaling.py", []),
+    ("studio under load: STOP, dispatch, 5xx, memory", "studio_load.py", []),
 ]
 
 

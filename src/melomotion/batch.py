@@ -16,8 +16,8 @@ from pathlib import Path
 
 from ._io import atomic_write_text
 from .errors import InputError, MelomotionError
+from .music import SONG_SUFFIXES  # one table of song file kinds, shared with the readers
 
-SONG_SUFFIXES = (".mid", ".midi", ".med", ".kar", ".rmi", ".wav", ".flac", ".ogg", ".mp3")
 MODES = ("dance", "improvise")
 
 
@@ -66,7 +66,9 @@ def run_job(job: Job) -> Result:
         if job.mode == "dance":
             perf = dance(analysis, robot, preset=job.preset)
         else:
-            perf = improvise(analysis, robot, load_library(None, robot), seed=job.seed)
+            perf = improvise(
+                analysis, robot, load_library(None, robot), seed=job.seed, preset=job.preset
+            )
         out = Path(job.out_dir) / (Path(job.song).stem + ".json")
         perf.save(out)
         m = flatten(evaluate(perf, analysis))

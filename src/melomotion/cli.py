@@ -75,7 +75,9 @@ def _score(song: Path, tempo: float | None):
     score = read_song(song)
     if tempo is not None:
         if not tempo > 0 or tempo > 2000:
-            raise InputError(None, f"--tempo must be between 0 and 2000 bpm, got {tempo:g}")
+            raise InputError(
+                None, f"--tempo must be greater than 0 and at most 2000 bpm, got {tempo:g}"
+            )
         score = score.with_tempo(tempo)
     return score
 
@@ -207,7 +209,7 @@ def _print_analysis(a, rows: int) -> None:
     summary.add_row(
         "melody track",
         f"{a.track.index} '{a.track.name}' ({len(a.track.notes)} notes, "
-        f"{len(a.score.tracks)} tracks with notes)",
+        f"{len(a.score.tracks)} track{'s' if len(a.score.tracks) != 1 else ''} with notes)",
     )
     tempo = f"{tm.bpm_at(0):.2f} bpm" + (" (set by --tempo)" if a.score.tempo_overridden else "")
     if len(tm.changes) > 1:

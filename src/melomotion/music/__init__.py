@@ -23,6 +23,7 @@ from .score import Note, Score, TempoMap, TimeSignature, Track, select_track
 MIDI_SUFFIXES = (".mid", ".midi", ".smf", ".rmi", ".kar")
 AUDIO_SUFFIXES = (".wav", ".flac", ".ogg", ".oga", ".mp3", ".aiff", ".aif")
 MUSE_SUFFIXES = (".med",)
+SONG_SUFFIXES = MIDI_SUFFIXES + MUSE_SUFFIXES + AUDIO_SUFFIXES  # every song file melomotion reads
 
 
 def read_song(path: str | os.PathLike, *, max_notes: int | None = None) -> Score:
@@ -69,6 +70,10 @@ def read_song(path: str | os.PathLike, *, max_notes: int | None = None) -> Score
 
 
 __all__ = [
+    "AUDIO_SUFFIXES",
+    "MIDI_SUFFIXES",
+    "MUSE_SUFFIXES",
+    "SONG_SUFFIXES",
     "Note",
     "Score",
     "TempoMap",

@@ -106,7 +106,9 @@ def song_audio(path: str | os.PathLike, *, prefer_fluidsynth: bool = True):
     if head == b"RIFF" and p.suffix.lower() == ".wav":
         data, sr = read_wav(p)
         return data, sr, "wav"
-    if head in (b"MThd",) or p.suffix.lower() in (".mid", ".midi", ".med"):
+    from ..music import MIDI_SUFFIXES, MUSE_SUFFIXES
+
+    if head in (b"MThd",) or p.suffix.lower() in MIDI_SUFFIXES + MUSE_SUFFIXES:
         from ..music import read_song
 
         score = read_song(p)
