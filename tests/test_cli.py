@@ -156,13 +156,13 @@ def test_bad_robot_unwritable_output_and_usage(cli, tmp_path):
     finally:
         ro.chmod(0o700)
     code, _, err = cli("dance", SONG, "--robot", "al5a", "-o", out_file, "--tempo", "0")
-    assert code == 2 and "--tempo" in err
+    assert code == 2 and "tempo must be greater than 0 and at most 2000, got 0" in err
     code, _, err = cli("dance", SONG, "-o", out_file)
     assert code == 2 and "Missing option '--robot'" in err and err.count("\n") == 1
     code, _, err = cli("dance", SONG, "--robot", "al5a", "--track", "5", "-o", out_file)
     assert code == 2 and "track 5 does not exist" in err
     code, _, err = cli("dance", SONG, "--robot", "al5a", "--preset", "wild", "-o", out_file)
-    assert code == 2 and "unknown preset 'wild'" in err
+    assert code == 2 and "preset must be one of expressive, thesis, got 'wild'" in err
     code, _, err = cli("export", tmp_path / "missing.json")
     assert code == 2 and "missing.json: file not found" in err
     code, _, err = cli("export", SONG)

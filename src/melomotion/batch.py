@@ -29,6 +29,7 @@ class Job:
     mode: str
     preset: str = "thesis"
     seed: int = 0
+    options: tuple = ()  # more of the mode's options (melomotion.choreography.modes), as pairs
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,21 +55,21 @@ def run_job(job: Job) -> Result:
 
     t0 = time.perf_counter()
     try:
-        from .analysis import analyze
-        from .choreography import dance, improvise
+        from .choreography.modes import options_for, song_analysis
         from .evaluate import evaluate, flatten
         from .gestures import load_library
-        from .music import read_song
         from .robots import load_robot
 
         robot = load_robot(job.robot)
-        analysis = analyze(read_song(job.song))
+        values = {"preset": job.preset, **dict(job.options)}
+        if job.mode == "improvise":
+            values["seed"] = job.seed
+        opts = options_for(job.mode, values)
+        analysis = song_analysis(job.song, opts)
         if job.mode == "dance":
-            perf = dance(analysis, robot, preset=job.preset)
+            perf = opts.build(analysis, robot)
         else:
-            perf = improvise(
-                analysis, robot, load_library(None, robot), seed=job.seed, preset=job.preset
-            )
+            perf = opts.build(analysis, robot, load_library(None, robot))
         out = Path(job.out_dir) / (Path(job.song).stem + ".json")
         perf.save(out)
         m = flatten(evaluate(perf, analysis))
@@ -91,12 +92,20 @@ def run_batch(
     jobs: int = 1,
     dask_address: str | None = None,
     progress: Callable[[Result, int, int], None] | None = None,
+    options: dict | None = None,
 ) -> list[Result]:
-    """Run every song in ``folder``; write ``summary.csv`` and ``failures.txt`` in ``out_dir``."""
+    """Run every song in ``folder``; write ``summary.csv`` and ``failures.txt`` in ``out_dir``.
+
+    ``options``: more of the mode's options (:mod:`melomotion.choreography.modes`), the same for
+    every song, checked once before any song is read.
+    """
+    from .choreography.modes import options_for
+
     if mode not in MODES:
-        raise InputError(None, f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+        raise InputError(None, f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     if jobs < 1:
-        raise InputError(None, f"--jobs must be at least 1, got {jobs}")
+        raise InputError(None, f"jobs must be at least 1, got {jobs}")
+    options_for(mode, {"preset": preset, **(options or {})})  # one error, not one per song
     from .robots import load_robot
 
     load_robot(robot)  # a bad robot is one error, not one per song
@@ -108,7 +117,8 @@ def run_batch(
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(out, f"cannot create the output folder: {exc.strerror or exc}") from None
-    work = [Job(str(s), str(out), robot, mode, preset) for s in songs]
+    extra = tuple(sorted((options or {}).items()))
+    work = [Job(str(s), str(out), robot, mode, preset, 0, extra) for s in songs]
     results: list[Result] = []
 
     def done(r: Result) -> None:

@@ -69,15 +69,12 @@ TempoOpt = Annotated[
 
 
 def _score(song: Path, tempo: float | None):
-    from .errors import InputError
+    from .choreography.modes import SongOptions
     from .music import read_song
 
+    SongOptions(tempo=tempo).validate()  # the one rule for a tempo, as every mode checks it
     score = read_song(song)
     if tempo is not None:
-        if not tempo > 0 or tempo > 2000:
-            raise InputError(
-                None, f"--tempo must be greater than 0 and at most 2000 bpm, got {tempo:g}"
-            )
         score = score.with_tempo(tempo)
     return score
 
@@ -374,14 +371,11 @@ def dance_cmd(
     The thesis's Free mode: melomotion dance song.mid -r al5a --preset thesis --tempo 120 -o p.json
     """
     from ._io import check_writable
-    from .choreography import dance, get_preset
+    from .choreography.modes import DanceOptions, song_analysis
     from .errors import InputError
     from .robots import load_robot
 
     check_writable(output, song)
-    get_preset(preset)
-    if idle not in ("none", "breathing"):
-        raise InputError(None, f"--idle must be breathing or none, got {idle!r}")
     roles = {}
     for part in (tracks or "").split(","):
         if not part.strip():
@@ -390,13 +384,15 @@ def dance_cmd(
         if not sep or key.strip() not in ("melody", "beat") or not val.strip().isdigit():
             raise InputError(None, f"--tracks takes melody=N,beat=M, got {tracks!r}")
         roles[key.strip()] = int(val)
+    opts = DanceOptions(
+        tempo=tempo,
+        track=roles.get("melody", track),
+        preset=preset,
+        beat_track=roles.get("beat"),
+        idle=idle,
+    ).validate()
     bot = load_robot(robot)
-    melody = roles.get("melody", track)
-    perf = dance(_analysis(song, tempo, melody), bot, preset=preset, beat_track=roles.get("beat"))
-    if idle == "breathing":
-        from .choreography.ambient import add_breathing
-
-        perf = add_breathing(perf)
+    perf = opts.build(song_analysis(song, opts), bot)
     perf.save(output)
     _console(stderr=True).print(
         f"wrote {output}: {len(perf.cues)} cues for {bot.name} ({perf.preset}), "
@@ -487,31 +483,30 @@ def scenario_cmd(
     Without SONG: the mechanical baseline, every stroke --spacing seconds apart.
     """
     from ._io import check_writable
-    from .choreography import scenario
+    from .choreography.modes import ScenarioOptions, song_analysis
     from .errors import InputError
     from .gestures import expand, load_scenario
     from .gestures.scenario import scenario_library
     from .robots import load_robot
 
     check_writable(output, scenario_file, song)
+    opts = ScenarioOptions(
+        tempo=tempo,
+        track=track,
+        preset=preset,
+        factor=factor,
+        blend=blend,
+        overlap=overlap,
+        spacing=spacing,
+    ).validate()
     sc = load_scenario(scenario_file)
     name = robot or sc.robot
     if not name:
         raise InputError(scenario_file, "names no robot; pass --robot")
     bot = load_robot(name)
     uses = expand(sc, scenario_library(sc, bot, library), bot)
-    analysis = _analysis(song, tempo, track) if song is not None else None
-    perf = scenario(
-        uses,
-        bot,
-        analysis,
-        factor=factor,
-        spacing=spacing,
-        blend=blend,
-        overlap=overlap,
-        scenario_source=str(scenario_file),
-        preset=preset,
-    )
+    analysis = song_analysis(song, opts) if song is not None else None
+    perf = opts.build(uses, bot, analysis, source=str(scenario_file))
     perf.save(output)
     _console(stderr=True).print(
         f"wrote {output}: {len(uses)} gestures, {len(perf.cues)} cues for "
@@ -546,23 +541,23 @@ def improvise(
     Example: melomotion improvise song.mid --robot khr1 --seed 3 -o perf.json
     """
     from ._io import check_writable
-    from .choreography import improvise as improvise_fn
+    from .choreography.modes import ImproviseOptions, song_analysis
     from .gestures import load_library
     from .robots import load_robot
 
     check_writable(output, song)
-    bot = load_robot(robot)
-    lib = load_library(library, bot)
-    perf = improvise_fn(
-        _analysis(song, tempo, track),
-        bot,
-        lib,
-        seed=seed,
+    opts = ImproviseOptions(
+        tempo=tempo,
+        track=track,
+        preset=preset,
         factor=factor,
         blend=blend,
         overlap=overlap,
-        preset=preset,
-    )
+        seed=seed,
+    ).validate()
+    bot = load_robot(robot)
+    lib = load_library(library, bot)
+    perf = opts.build(song_analysis(song, opts), bot, lib)
     perf.save(output)
     _console(stderr=True).print(
         f"wrote {output}: {len(perf.parameters['gestures'])} gestures, "
@@ -904,10 +899,19 @@ def batch(
     preset: Annotated[str, typer.Option("--preset", help="Mapping preset.")] = "expressive",
     jobs: Annotated[int, typer.Option("--jobs", "-j", help="Local worker processes.")] = 1,
     dask: Annotated[str | None, typer.Option("--dask", help="Dask scheduler address.")] = None,
+    option: Annotated[
+        list[str],
+        typer.Option(
+            "--option",
+            "-O",
+            help="Any of the mode's options, KEY=VALUE by their names: tempo, track, "
+            "beat_track, idle, seed, factor, blend, overlap.",
+        ),
+    ] = [],  # noqa: B006
 ) -> None:
     """Run a mode over every song in a folder; write performances, summary.csv and failures.txt.
 
-    Example: melomotion batch songs/ --robot al5a --mode dance --jobs 2 -o out/
+    Example: melomotion batch songs/ --robot al5a --mode dance --jobs 2 -O idle=breathing -o out/
     """
     from rich.progress import Progress
 
@@ -925,6 +929,7 @@ def batch(
             jobs=jobs,
             dask_address=dask,
             progress=lambda r, k, n: bar.update(task, completed=k, total=n),
+            options=_driver_options(option, "--option"),
         )
     bad = [r for r in results if not r.ok]
     for r in bad:
@@ -935,14 +940,15 @@ def batch(
     )
 
 
-def _driver_options(values: list[str]) -> dict:
+def _driver_options(values: list[str], flag: str = "--driver-option") -> dict:
+    """``KEY=VALUE`` settings: true/false, whole numbers and numbers become themselves."""
     from .errors import InputError
 
     out: dict = {}
     for item in values:
         key, sep, raw = item.partition("=")
         if not sep or not key:
-            raise InputError(None, f"--driver-option takes KEY=VALUE, got {item!r}")
+            raise InputError(None, f"{flag} takes KEY=VALUE, got {item!r}")
         low = raw.lower()
         if low in ("true", "yes", "on"):
             out[key] = True
@@ -952,7 +958,10 @@ def _driver_options(values: list[str]) -> dict:
             try:
                 out[key] = int(raw)
             except ValueError:
-                out[key] = raw
+                try:
+                    out[key] = float(raw)
+                except ValueError:
+                    out[key] = raw
     return out
 
 

@@ -137,25 +137,12 @@ def summary(data: str, name: str) -> bytes:
     return text
 
 
-def _num(body: dict, key: str, default, kind, lo, hi):
-    v = body.get(key, default)
-    if v is None:
-        return default
-    if isinstance(v, bool) or not isinstance(v, int | float):
-        raise InputError(None, f"{key} must be a number, got {v!r}")
-    v = kind(v)
-    if not lo <= v <= hi:
-        raise InputError(None, f"{key} must be {lo:g}..{hi:g}, got {v:g}")
-    return v
-
-
 def generate(data: str, body: dict) -> bytes:
-    """A performance from a request: ``{robot, mode, song, preset, seed, factor, blend,
-    scenario}``; saved under ``performances/``; its preview trajectory (the commanded one, as
-    ``simulate`` gives it) in the answer."""
-    from ..analysis import analyze
-    from ..choreography import dance, improvise, scenario
-    from ..choreography.presets import PRESETS
+    """A performance from a request: ``{robot, mode, song, scenario}`` and any of the mode's
+    options by their API names (:mod:`melomotion.choreography.modes`: preset, track, tempo,
+    beat_track, idle, seed, factor, spacing, blend, overlap); saved under ``performances/``; its
+    preview trajectory (the commanded one, as ``simulate`` gives it) in the answer."""
+    from ..choreography.modes import MODES, option_names, options_for, song_analysis
     from ..gestures import expand, load_library, scenario_from_dict
     from ..motion import simulate
 
@@ -164,22 +151,19 @@ def generate(data: str, body: dict) -> bytes:
     data_p = Path(data)
     robot = builtin_robot(body.get("robot"))
     mode = body.get("mode", "dance")
-    if mode not in ("dance", "scenario", "improvise"):
+    if mode not in MODES:
         raise InputError(None, f"mode must be dance, scenario or improvise, got {mode!r}")
-    preset = body.get("preset", "expressive")
-    if preset not in PRESETS:
-        raise InputError(None, f"preset must be one of {', '.join(PRESETS)}, got {preset!r}")
+    opts = options_for(mode, {k: body.get(k) for k in option_names(mode) if k in body})
     song = body.get("song")
-    a = analyze(_read(song_path(data_p, song))) if song else None
+    a = song_analysis(song_path(data_p, song), opts, max_notes=MAX_STUDIO_NOTES) if song else None
     if mode == "dance":
         if a is None:
             raise InputError(None, "dance needs a song")
-        perf = dance(a, robot, preset=preset)
+        perf = opts.build(a, robot)
     elif mode == "improvise":
         if a is None:
             raise InputError(None, "improvise needs a song")
-        seed = _num(body, "seed", 0, int, 0, 2**31 - 1)
-        perf = improvise(a, robot, load_library(None, robot), seed=seed, preset=preset)
+        perf = opts.build(a, robot, load_library(None, robot))
     else:
         sc_body = body.get("scenario") or {}
         if not isinstance(sc_body, dict):
@@ -188,17 +172,7 @@ def generate(data: str, body: dict) -> bytes:
             {"robot": robot.name, "sequence": sc_body.get("sequence")}, source="scenario"
         )
         uses = expand(sc, load_library(None, robot), robot)
-        blend = body.get("blend", "none")
-        if blend not in ("none", "sigmoid"):
-            raise InputError(None, f"blend must be none or sigmoid, got {blend!r}")
-        perf = scenario(
-            uses,
-            robot,
-            a,
-            factor=_num(body, "factor", 0.1, float, 0.0, 10.0),
-            blend=blend,
-            preset=preset,
-        )
+        perf = opts.build(uses, robot, a)
     pid = uuid.uuid4().hex[:12]
     src = dict(perf.source)
     if src.get("path"):
