@@ -166,7 +166,7 @@ def test_bad_robot_unwritable_output_and_usage(cli, tmp_path):
     code, _, err = cli("export", tmp_path / "missing.json")
     assert code == 2 and "missing.json: file not found" in err
     code, _, err = cli("export", SONG)
-    assert code == 2 and "not valid JSON" in err
+    assert code == 2 and "not a performance" in err  # a song given where a performance goes
     assert not out_file.exists()
 
 

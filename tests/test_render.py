@@ -37,7 +37,8 @@ def test_export_holds_joints_a_cue_does_not_move():
 def test_export_unknown_units(perf):
     with pytest.raises(
         InputError,
-        match="no rcb1 calibration for joint 'base'; units available: degrees, asc16, ssc32",
+        match=r"no rcb1 calibration for 4 of its 4 joints \(base, shoulder, elbow, head\); "
+        "units that cover every joint: degrees, asc16, ssc32",
     ):
         export_rows(perf, "rcb1")
 

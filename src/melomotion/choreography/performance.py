@@ -226,17 +226,41 @@ def performance_from_dict(data: Any, source: str | None = None) -> Performance:
         raise PerformanceError(source, exc.problem) from None
 
 
+def _song_kind(head: bytes) -> str | None:
+    """What a file is, when it is a song rather than a performance."""
+    if head.startswith((b"MThd", b"RIFF")) and head[8:12] != b"WAVE":
+        return "a MIDI file"
+    if head.lstrip().startswith(b"<muse") or head.lstrip().startswith(b"<?xml"):
+        return "a MusE project"
+    if head.startswith((b"fLaC", b"OggS", b"ID3", b"\xff\xfb")) or head[8:12] == b"WAVE":
+        return "a recording"
+    return None
+
+
 def load_performance(path: str | os.PathLike) -> Performance:
     """Read and validate a performance file."""
     p = Path(path)
     try:
         if p.stat().st_size > MAX_PERFORMANCE_BYTES:
             raise PerformanceError(p, f"file is larger than {MAX_PERFORMANCE_BYTES // 2**20} MB")
-        text = p.read_text(encoding="utf-8")
+        raw = p.read_bytes()
     except FileNotFoundError:
         raise PerformanceError(p, "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PerformanceError(p, f"cannot read: {exc}") from None
+    except IsADirectoryError:
+        raise PerformanceError(p, "is a directory, expected a performance file") from None
+    except OSError as exc:
+        raise PerformanceError(p, f"cannot read: {exc.strerror or exc}") from None
+    kind = _song_kind(raw[:64])
+    if kind:
+        raise PerformanceError(
+            p,
+            f"is {kind}, not a performance (JSON); make one first: melomotion dance {p.name} "
+            "--robot al5a -o perf.json",
+        )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise PerformanceError(p, "is not a performance file (not UTF-8 JSON)") from None
     if not text.strip():
         raise PerformanceError(p, "file is empty")
 

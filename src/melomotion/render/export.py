@@ -31,11 +31,19 @@ def export_rows(perf: Performance, units: str = "degrees") -> tuple[list[str], l
     if units != "degrees":
         missing = [j.name for j in perf.robot.joints if units not in j.controllers]
         if missing:
-            known = ", ".join(["degrees", *perf.robot.controllers])
+            covering = ["degrees"] + [
+                c
+                for c in perf.robot.controllers
+                if all(c in j.controllers for j in perf.robot.joints)
+            ]
+            shown = ", ".join(missing[:4]) + (
+                f" and {len(missing) - 4} more" if len(missing) > 4 else ""
+            )
             raise InputError(
                 None,
-                f"robot {perf.robot.name!r} has no {units} calibration for joint "
-                f"{missing[0]!r}; units available: {known}",
+                f"robot {perf.robot.name!r} has no {units} calibration for {len(missing)} of its "
+                f"{len(perf.robot.joints)} joints ({shown}); units that cover every joint: "
+                f"{', '.join(covering)}",
             )
     pose = perf.robot.home
     rows = []
