@@ -281,10 +281,6 @@ def run_hostile(kind: str, path: Path) -> tuple[str, float, float]:
         timeout=120,
     )
     if out.returncode != 0:
-        return f"crashed: {out.stderr.strip().splitlines()[-1:]}", math_inf(), math_inf()
+        return f"crashed: {out.stderr.strip().splitlines()[-1:]}", float("inf"), float("inf")
     outcome, secs, rss = out.stdout.strip().rsplit("\t", 2)
     return outcome, float(secs), float(rss)
-
-
-def math_inf() -> float:
-    return float("inf")

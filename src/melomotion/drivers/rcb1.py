@@ -17,20 +17,10 @@ from .base import Command, DriverError, ServoController
 
 RCB1 = {"set_positions": 0xFD, "get_positions": 0xFC, "ack": 0x06}
 CHANNELS = 12
-# SPD s is taken to divide the servo's own speed by (s + 1) - unconfirmed, kept in one place.
-SERVO_NO_LOAD_DPS = 430.0  # Kondo KRS-786ICS, about 0.14 s / 60 degrees at 6 V (unconfirmed)
 
 
 def checksum(data: bytes) -> int:
     return sum(data) & 0x7F
-
-
-def spd_for(speed_dps: float) -> int:
-    """The fastest SPD whose speed stays within ``speed_dps``."""
-    for s in range(8):
-        if SERVO_NO_LOAD_DPS / (s + 1) <= speed_dps:
-            return s
-    return 7
 
 
 class RCB1Driver(ServoController):

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..choreography.performance import Cue, Performance
 from ..robots.dynamics import move_time
@@ -371,16 +371,7 @@ def plan_commands(
     plans.sort(key=lambda p: p.cue)
     if caps.realize_position is not None:
         setpoints = [
-            SetPoint(
-                sp.t,
-                {n: caps.position_of(n, v) for n, v in sp.targets.items()},
-                sp.speed,
-                sp.acceleration,
-                sp.cue,
-                sp.final,
-                sp.send_t,
-                sp.duration,
-            )
+            replace(sp, targets={n: caps.position_of(n, v) for n, v in sp.targets.items()})
             for sp in setpoints
         ]
     setpoints = _on_the_wire(setpoints, caps, latency)
@@ -467,16 +458,5 @@ def _on_the_wire(setpoints: list[SetPoint], caps: Capabilities, latency: float) 
         tx = caps.tx(list(sp.targets))
         send = max(sp.t - tx - latency, wire_free)
         wire_free = send + tx
-        out.append(
-            SetPoint(
-                send + tx + latency,
-                sp.targets,
-                sp.speed,
-                sp.acceleration,
-                sp.cue,
-                sp.final,
-                send,
-                sp.duration,
-            )
-        )
+        out.append(replace(sp, t=send + tx + latency, send_t=send))
     return out

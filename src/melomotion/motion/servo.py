@@ -40,11 +40,14 @@ def command_times(perf: Performance, lead: str = "robot") -> list[float]:
     """When each cue's move departs on the commanded trajectory (the ideal controller); a cue
     merged into a later one by the bandwidth check departs with it."""
     plan = plan_commands(perf, IDEAL, lead=lead)
-    depart = {c.cue: c.depart for c in plan.cues if c.status != "merged"}
-    return [
-        depart.get(k, depart.get(next((p.merged_into for p in plan.cues if p.cue == k), k), c.t))
-        for k, c in enumerate(perf.cues)
-    ]
+    by_cue = {c.cue: c for c in plan.cues}
+    out = []
+    for k, cue in enumerate(perf.cues):
+        c = by_cue.get(k)
+        if c is not None and c.status == "merged":
+            c = by_cue.get(c.merged_into)
+        out.append(c.depart if c is not None else cue.t)
+    return out
 
 
 @dataclass(slots=True)

@@ -106,7 +106,6 @@ class Studio:
         self.show_thread: threading.Thread | None = None
         self.show_stop = threading.Event()  # replaced by a process-shared event per show
         self.show_status: dict[str, Any] = {"state": "idle"}
-        self.show_log = None
 
     def path(self, sub: str, name: str) -> Path:
         return under(self.data, sub, name)

@@ -5,13 +5,12 @@ input. Like :mod:`melomotion.cli`, this module wires the stages together.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import re
 import uuid
 from pathlib import Path
 
-from .._io import atomic_write, atomic_write_text
+from .._io import atomic_write, atomic_write_text, sha256_file
 from ..errors import InputError
 from ..limits import MAX_STUDIO_NOTES
 
@@ -82,11 +81,7 @@ def _read(p: Path):
 
 
 def _sha(p: Path) -> str:
-    h = hashlib.sha256()
-    with open(p, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()[:16]
+    return sha256_file(p)[:16]
 
 
 def check_upload(data: str, tmp: str, name: str) -> bytes:
