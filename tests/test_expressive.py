@@ -228,3 +228,57 @@ def test_held_notes_keep_the_pulse_and_louder_moves_faster():
     assert soft < 0.7 * loud
     res = flatten(evaluate(perf, a))
     assert res["safety.reached_share"] == 1.0 and res["safety.speed_violations"] == 0
+
+
+def test_every_cue_names_a_stable_rule_and_the_rules_follow_the_music():
+    """Each expressive cue carries ``cause.rule_id`` from the preset's table, and the identifier
+    says what the melody did: rising notes are ``note.rising``, falling ones ``note.falling``,
+    a long rest stops (``rest.stop``) and then goes home (``rest.home``)."""
+    from melomotion.choreography.expressive import RULES
+
+    a = _melody([60, 62, 64, 65, 67, 65, 64, 62, 62, 60], gap_after=4)
+    perf = dance(a, AL5A, preset="expressive")
+    ids = [c.cause["rule_id"] for c in perf.cues]
+    assert set(ids) <= set(RULES)
+    notes = [c for c in perf.cues if c.cause["kind"] == "note"]
+    pitches = [c.cause["pitch"] for c in notes]
+    for prev, cur, c in zip(pitches, pitches[1:], notes[1:], strict=False):
+        want = "note.rising" if cur > prev else "note.falling" if cur < prev else "note.repeated"
+        assert c.cause["rule_id"] == want
+    k = ids.index("rest.stop")
+    assert ids[k + 1] == "rest.home"
+    stop, home = perf.cues[k], perf.cues[k + 1]
+    for j in AL5A.dance_joints:  # toward home, all the way unless the step was scaled
+        assert abs(home.targets[j.name] - j.home) <= abs(stop.targets[j.name] - j.home) + 1e-9
+        if home.cause["scaled"] == 1:
+            assert home.targets[j.name] == pytest.approx(j.home)
+
+
+def test_the_preset_object_holds_the_tunables():
+    """A tunable changed in the preset object changes the dance the way its docstring says: a
+    smaller follower share shrinks the joints that do not lead; the parameters are written to
+    the performance."""
+    from dataclasses import replace
+
+    from melomotion.choreography.dance import _expressive
+    from melomotion.choreography.expressive import ExpressivePreset
+
+    a = _melody([60, 64, 67, 72, 67, 64, 60, 64, 67, 72, 67, 64] * 2)
+    base = _expressive(a, KHR1, ExpressivePreset(), None)
+    small = _expressive(a, KHR1, replace(ExpressivePreset(), follower_share=0.1), None)
+    assert small.parameters["follower_share"] == 0.1 and base.parameters["follower_share"] == 0.45
+
+    def spread(perf):  # the mean excursion from home of the joints whose group does not lead
+        out = []
+        for c in perf.cues:
+            if c.cause["kind"] != "note":
+                continue
+            lead = c.cause["rule"].split("lead ")[1].split(")")[0]
+            out += [
+                abs(c.targets[j.name] - j.home)
+                for j in KHR1.dance_joints
+                if j.group != lead and j.directions != "both" and j.name in c.targets
+            ]
+        return sum(out) / len(out)
+
+    assert spread(small) < 0.5 * spread(base)

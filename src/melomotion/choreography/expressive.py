@@ -4,7 +4,9 @@ The thesis mapping (one note per beat, |pitch - 60| with no direction, displacem
 limits, long notes accelerating harder) is kept as the ``thesis`` preset. This one follows what the
 thesis's own criteria and audience asked for (thesis 3.1, 6.2): variety, vertical motion on rising
 melodies, stops on rests, motion that fits the servo. Its rules, each named in every cue's
-``cause.rule``:
+``cause.rule`` (a sentence) and ``cause.rule_id`` (a stable identifier, :data:`RULES`); every
+tunable is a field of :class:`ExpressivePreset`, and the planner is :class:`_Planner`, one method
+per musical event, in ``O(n log n)`` time:
 
 1. **events at every melody note the servos can follow**: the melody's monophonic line, keeping a
    note when at least ``MIN_IOI`` (0.12 s) has passed since the last kept one;
@@ -53,36 +55,61 @@ from ..errors import InputError
 from ..gestures.collision import collisions
 from ..music.score import Note, Track
 from ..robots import Robot
-from ..robots.dynamics import fill_speed, move_time, reachable_distance
+from ..robots.dynamics import ACC_FULL, fill_speed, move_time, reachable_distance
 from .performance import Cue
 
-MIN_IOI = 0.12
-LONG_REST_BEATS = 2
-ACC_FULL = 50.0
-REACH_MARGIN = 0.97
-MIN_PHRASE_NOTES = 8
-BEAT_S = 0.5  # the beat when the song has no grid
-LOUD_RESOLUTION = 0.02  # loudness differences under 2 % of the piece's loudest count as equal
-FILL = 0.9  # a sustained move takes this share of its time
-ENTRY_S = 0.4  # after silence, the move toward the first note takes at most this long
-MIN_STROKE_S = 0.2
-SWAY_SPEED = 0.85  # of the joint's speed limit, at the loudest
-SWAY_REACH = 0.8  # of the smaller side of the joint's range
-SWAY_CENTRE = 0.15  # how far the contour's height moves the sway's centre
-HOME_MAX_S = 1.5
-HOME_PAUSE_S = 0.25
-HOME_SPEED = 0.5
+#: stable identifiers of the rules, written to every cue's ``cause.rule_id`` (``cause.rule`` is
+#: the sentence a person reads; tools and tests key on the identifier)
+RULES = {
+    "note.rising": "rising: up",
+    "note.falling": "falling: down",
+    "note.repeated": "repeated: hold height",
+    "pulse": "held notes keep the pulse",
+    "rest.stop": "rests stop the motion",
+    "rest.home": "long rests return home",
+    "beat": "beat track drives head and base",
+}
 
 
 @dataclass(frozen=True, slots=True)
 class ExpressivePreset:
+    """Every tunable of the expressive preset (written to the performance's ``parameters``).
+
+    Times are in seconds, shares are fractions of a joint's range or limit, accelerations are
+    cue acceleration values (ASC16 units, :data:`melomotion.robots.dynamics.ACC_FULL` = full).
+    """
+
     name: str = "expressive"
-    min_ioi: float = MIN_IOI
-    follower_share: float = 0.45
-    beat_amplitude: float = 0.35
+    min_ioi: float = 0.12  #: melody notes closer than this to the last kept one are skipped
+    follower_share: float = 0.45  #: amplitude of the groups that do not lead the phrase
+    beat_amplitude: float = 0.35  #: amplitude of the beat track's head and base strokes
+    long_rest_beats: int = 2  #: a rest this long (beats) or longer sends the robot home
+    min_phrase_notes: int = 8  #: shorter LBDM phrases join the one before
+    beat_s: float = 0.5  #: the beat when the song has no grid
+    loud_resolution: float = 0.02  #: loudness closer than this share of the loudest ties
+    fill: float = 0.9  #: a sustained move takes this share of its time
+    entry_s: float = 0.4  #: after silence, the move toward the first note takes at most this
+    min_stroke_s: float = 0.2  #: the shortest sway stroke before a rest
+    sway_speed: float = 0.85  #: sway peak speed at the loudest, share of the joint's limit
+    sway_reach: float = 0.8  #: sway reach, share of the smaller side of the joint's range
+    sway_centre: float = 0.15  #: how far the contour's height moves the sway's centre
+    home_max_s: float = 1.5  #: the longest way home in a long rest
+    home_pause_s: float = 0.25  #: the still moment before going home
+    home_speed: float = 0.5  #: the way home's speed, share of the slowest joint's limit
+    rest_acceleration: float = 20.0  #: cue acceleration of stops and the way home
+    beat_acceleration: float = 40.0  #: cue acceleration of the beat track's strokes
+    beat_min_ioi: float = 0.2  #: beat-track onsets closer than this are skipped
+    reach_margin: float = 0.97  #: a scaled step uses this share of the reachable distance
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+DEFAULT = ExpressivePreset()
+# kept for callers of the module constants
+MIN_IOI = DEFAULT.min_ioi
+BEAT_S = DEFAULT.beat_s
+LOUD_RESOLUTION = DEFAULT.loud_resolution
 
 
 def _height(pitch: int, lo: int, hi: int) -> float:
@@ -98,31 +125,57 @@ def _target(joint, height: float, amp: float) -> float:
     return joint.home - (0.5 - 0.5 * height) * amp * (joint.home - joint.min)
 
 
-def _accel(joint, acc_value: float) -> float:
-    return joint.max_accel_dps2 * min(max(acc_value, 1.0), ACC_FULL) / ACC_FULL
+def _accels(joints: dict, acc_value: float) -> dict:
+    """Each joint's ramp (deg/s^2) at the cue acceleration ``acc_value`` (as
+    :func:`melomotion.robots.dynamics.accel_dps2`)."""
+    m = min(max(acc_value, 1.0), ACC_FULL)
+    return {name: j.max_accel_dps2 * m / ACC_FULL for name, j in joints.items()}
 
 
-def _reachable(robot: Robot, prev: dict, want: dict, dt: float, speed: float, acc: float):
-    """Scale each joint's step so it completes in ``dt``; return targets and the smallest scale."""
+def _reachable(
+    joints: dict[str, float],
+    accs: dict,
+    prev: dict,
+    want: dict,
+    dt: float,
+    speed: float,
+    margin: float = DEFAULT.reach_margin,
+):
+    """Scale each joint's step so it completes in ``dt`` (``joints``: each joint's speed limit,
+    ``accs``: its ramp); return the targets and the smallest scale."""
     out, smallest = {}, 1.0
     for name, v in want.items():
-        j = robot.joint(name)
-        vmax = min(speed, j.max_speed_dps)
-        a = _accel(j, acc)
+        vmax = min(speed, joints[name])
+        a = accs[name]
         step = v - prev[name]
         if move_time(step, vmax, a) <= dt:
             out[name] = v
             continue
-        room = reachable_distance(dt, vmax, a) * REACH_MARGIN
+        room = reachable_distance(dt, vmax, a) * margin
         scale = room / abs(step) if step else 1.0
         smallest = min(smallest, scale)
         out[name] = prev[name] + step * scale
     return out, smallest
 
 
+def _speed_for(
+    joints: dict[str, float], accs: dict, prev: dict, want: dict, seconds: float, cap: float
+):
+    """The cue speed at which the slowest of its moves takes ``seconds`` (at least 1 deg/s)."""
+    need = 1.0
+    for name, v in want.items():
+        need = max(
+            need,
+            fill_speed(v - prev[name], seconds, min(cap, joints[name]), accs[name]),
+        )
+    return min(need, cap)
+
+
 def _clear(robot: Robot, prev: dict, tg: dict) -> tuple[dict, float]:
     """``tg``, or the largest part of the step from ``prev`` that keeps the arms out of the body
     (the gesture library's collision test); the previous pose is clear by construction."""
+    if not robot.geometry.get("arms"):  # no arm model: nothing can collide
+        return tg, 1.0
     full = {**prev, **tg}
     if not collisions(robot, full):
         return tg, 1.0
@@ -168,29 +221,6 @@ def _ranks(values: list[float], resolution: float) -> list[float]:
     return [below[v] for v in q]
 
 
-@dataclass(slots=True)
-class _Sway:
-    """The sideways joints' pulse: strokes from side to side, as fast as the music is loud."""
-
-    joints: list
-    side: int = 1
-
-    def stroke(self, seconds: float, level: float, height: float, acc: float) -> dict:
-        """Targets for a stroke of ``seconds`` to the other side, its peak speed
-        ``SWAY_SPEED * (0.2 + 0.8 * level)`` of each joint's limit, its centre a little toward the
-        contour's ``height``, within ``SWAY_REACH`` of the smaller side of the joint's range."""
-        self.side = -self.side
-        out = {}
-        for j in self.joints:
-            v = SWAY_SPEED * j.max_speed_dps * (0.2 + 0.8 * level)
-            reach = min(j.max - j.home, j.home - j.min)
-            centre = j.home + SWAY_CENTRE * height * reach
-            half = min(reachable_distance(seconds, v, _accel(j, acc)) / 2, reach * SWAY_REACH)
-            half = min(half, reach * (SWAY_REACH + SWAY_CENTRE) - abs(centre - j.home))
-            out[j.name] = j.clamp(centre + self.side * max(half, 0.0))
-        return out
-
-
 def _effort(loud: float, legato: float, level: float) -> tuple[float, float]:
     """Laban Time and Weight of a move: ``sudden`` (0..1) from the note's loudness and
     articulation, and the acceleration (ASC16 units), which also grows with the texture's
@@ -199,237 +229,284 @@ def _effort(loud: float, legato: float, level: float) -> tuple[float, float]:
     return sudden, ACC_FULL * (0.3 + 0.7 * max(sudden, level))
 
 
-def _speed_for(robot: Robot, prev: dict, want: dict, seconds: float, cap: float, acc: float):
-    """The cue speed at which the slowest of its moves takes ``seconds`` (at least 1 deg/s)."""
-    need = 1.0
-    for name, v in want.items():
-        j = robot.joint(name)
-        need = max(
-            need, fill_speed(v - prev[name], seconds, min(cap, j.max_speed_dps), _accel(j, acc))
-        )
-    return min(need, cap)
-
-
-def expressive_cues(
-    analysis: Analysis, robot: Robot, preset: ExpressivePreset, beat_track: Track | None = None
-) -> list[Cue]:
-    joints = robot.dance_joints
-    if not joints:
-        raise InputError(None, f"robot {robot.name!r} marks no joint for dance (set dance: true)")
-    beat_joints = (
-        [j for j in joints if j.group in ("head", "base")] if beat_track is not None else []
-    )
-    melody_joints = [j for j in joints if j not in beat_joints] or joints
-    contour_joints = [j for j in melody_joints if j.directions != "both"]
-    sway_joints = [j for j in melody_joints if j.directions == "both"]
-    if not contour_joints:  # a robot of sideways joints only: they follow the contour
-        contour_joints, sway_joints = sway_joints, []
-    sway = _Sway(sway_joints)
-    groups = list(dict.fromkeys(j.group for j in contour_joints))
-    line = _line(analysis.track.notes, preset.min_ioi)
-    if not line:
-        raise InputError(analysis.source, "the melody has no notes")
-    # a melody rest where the other parts play is an interlude: their top line leads through it
-    others = [
-        n
-        for tr in analysis.score.tracks
-        if not tr.is_drum
-        and tr.index != analysis.track.index
-        and (beat_track is None or tr.index != beat_track.index)
-        for n in tr.notes
-    ]
-    rests, interlude = [], set()
-    others.sort(key=lambda n: n.start_s)
-    other_starts = [n.start_s for n in others]
-    for r in (s for s in analysis.segments if isinstance(s, Rest)):
-        lo_i = bisect.bisect_left(other_starts, r.start_s - 1e-9)
-        hi_i = bisect.bisect_left(other_starts, r.end_s - 1e-9)
-        inside = others[lo_i:hi_i]
-        fill = _line(inside, preset.min_ioi)
-        if fill:
-            interlude.update(id(n) for n in fill)
-            line.extend(fill)
-        else:
-            rests.append(r)
-    line.sort(key=lambda n: n.start_s)
-    vels = [n.velocity for n in line]
-    vmin, vmax = min(vels), max(vels)
-    # phrases (LBDM) of at least MIN_PHRASE_NOTES notes: shorter ones join the one before
+def _phrases(analysis: Analysis, line: list[Note], min_notes: int) -> list[tuple[float, float]]:
+    """The LBDM phrases as (start, end) seconds, each of at least ``min_notes`` notes (shorter
+    ones join the one before; a short last one joins its predecessor)."""
     bounds: list[tuple[float, float]] = []
     count = 0
     for p in analysis.boundaries.phrases:
         n_notes = p.last_note - p.first_note + 1
-        if bounds and count < MIN_PHRASE_NOTES:
+        if bounds and count < min_notes:
             bounds[-1] = (bounds[-1][0], p.end_s)
             count += n_notes
         else:
             bounds.append((p.start_s, p.end_s))
             count = n_notes
-    if len(bounds) > 1 and count < MIN_PHRASE_NOTES:
+    if len(bounds) > 1 and count < min_notes:
         last = bounds.pop()
         bounds[-1] = (bounds[-1][0], last[1])
-    bounds = bounds or [(line[0].start_s, line[-1].end_s)]
+    return bounds or [(line[0].start_s, line[-1].end_s)]
 
-    bound_ends = [b for _a, b in bounds]
 
-    def phrase_of(t: float) -> int:
-        return min(bisect.bisect_left(bound_ends, t - 1e-9), len(bounds) - 1)
+class _Planner:
+    """The expressive dance, planned event by event in time order: :meth:`note` for each melody
+    (or interlude) note, :meth:`rest` at the note-off before a rest, :meth:`pulse` while a note
+    is held, :meth:`end` after the last note. Each keeps the pose reached (``pos``) and the time
+    of the last cue (``last_t``); every cue is reachable from the one before."""
 
-    ranges: dict[int, tuple[int, int]] = {}
-    for n in line:
-        i = phrase_of(n.start_s)
-        lo, hi = ranges.get(i, (n.pitch, n.pitch))
-        ranges[i] = (min(lo, n.pitch), max(hi, n.pitch))
-    # the loudness of the whole texture while the motion toward each note plays, ranked in the piece
-    onsets = [n.start_s for n in line]
-    curve = texture_curve(analysis.score)
-    before = curve.mean([line[0].start_s] + onsets[:-1], onsets)
-    # after silence (the start, a rest) the note's own sound: its first half second
-    own = curve.mean(
-        onsets, [t + min(n.duration_s, BEAT_S) for t, n in zip(onsets, line, strict=True)]
-    )
-    loud_at = [b if b > 0 else o for b, o in zip(before, own, strict=True)]
-    level_of = dict(zip((id(n) for n in line), _ranks(loud_at, LOUD_RESOLUTION), strict=True))
-    ranked = sorted(loud_at)
+    def __init__(self, analysis: Analysis, robot: Robot, preset: ExpressivePreset, beat_track):
+        p = self.p = preset
+        self.robot = robot
+        joints = robot.dance_joints
+        if not joints:
+            raise InputError(
+                None, f"robot {robot.name!r} marks no joint for dance (set dance: true)"
+            )
+        self.beat_joints = (
+            [j for j in joints if j.group in ("head", "base")] if beat_track is not None else []
+        )
+        self.melody_joints = [j for j in joints if j not in self.beat_joints] or joints
+        self.contour = [j for j in self.melody_joints if j.directions != "both"]
+        self.sway = [j for j in self.melody_joints if j.directions == "both"]
+        if not self.contour:  # a robot of sideways joints only: they follow the contour
+            self.contour, self.sway = self.sway, []
+        self.by_name = {j.name: j for j in self.melody_joints}
+        self.vlim = {j.name: j.max_speed_dps for j in self.melody_joints}
+        self.slowest = min(j.max_speed_dps for j in self.melody_joints)
+        self.groups = list(dict.fromkeys(j.group for j in self.contour))
+        self.side = 1
+        # per sway joint: name, home, limits, speed limit, reach (the smaller side of the range),
+        # the stroke's largest half, and the room for centre and half together
+        self._sway_geometry = [
+            (
+                j.name,
+                j.home,
+                j.min,
+                j.max,
+                j.max_speed_dps,
+                (r := min(j.max - j.home, j.home - j.min)),
+                r * preset.sway_reach,
+                r * (preset.sway_reach + preset.sway_centre),
+            )
+            for j in self.sway
+        ]
+        self._line_and_rests(analysis, beat_track)
+        self.bounds = _phrases(analysis, self.line, p.min_phrase_notes)
+        self.bound_ends = [b for _a, b in self.bounds]
+        self._loudness(analysis)
+        beat_times = [b.t for b in analysis.beats]
+        self.beat_s = (
+            (beat_times[-1] - beat_times[0]) / (len(beat_times) - 1)
+            if len(beat_times) > 1
+            else p.beat_s
+        )
+        self._events()
+        self.pos = dict(robot.home)
+        self.last_t = -1.0
+        self.cues: list[Cue] = []
+        self.prev_pitch: int | None = None
+        self.prev_kind = "start"
+        self.height = 0.0
+        self.recent: list[int] = []
+        self.last_note: Note | None = None
+        self.last_acc = ACC_FULL
 
-    def _level_between(a: float, b: float) -> float:
+    # --- what is danced -------------------------------------------------------------------
+    def _line_and_rests(self, analysis: Analysis, beat_track) -> None:
+        """The melody's line; a melody rest where the other parts play is an interlude whose top
+        line joins it; the other rests stay rests."""
+        line = _line(analysis.track.notes, self.p.min_ioi)
+        if not line:
+            raise InputError(analysis.source, "the melody has no notes")
+        others = [
+            n
+            for tr in analysis.score.tracks
+            if not tr.is_drum
+            and tr.index != analysis.track.index
+            and (beat_track is None or tr.index != beat_track.index)
+            for n in tr.notes
+        ]
+        others.sort(key=lambda n: n.start_s)
+        other_starts = [n.start_s for n in others]
+        self.rests, self.interlude = [], set()
+        for r in (s for s in analysis.segments if isinstance(s, Rest)):
+            lo_i = bisect.bisect_left(other_starts, r.start_s - 1e-9)
+            hi_i = bisect.bisect_left(other_starts, r.end_s - 1e-9)
+            fill = _line(others[lo_i:hi_i], self.p.min_ioi)
+            if fill:
+                self.interlude.update(id(n) for n in fill)
+                line.extend(fill)
+            else:
+                self.rests.append(r)
+        line.sort(key=lambda n: n.start_s)
+        self.line = line
+        vels = [n.velocity for n in line]
+        self.vmin, self.vmax = min(vels), max(vels)
+
+    def phrase_of(self, t: float) -> int:
+        return min(bisect.bisect_left(self.bound_ends, t - 1e-9), len(self.bounds) - 1)
+
+    def _loudness(self, analysis: Analysis) -> None:
+        """The loudness of the whole texture while the motion toward each note plays (after
+        silence: the note's own first beat), ranked among the piece's notes; each phrase's
+        pitch range."""
+        line, p = self.line, self.p
+        self.ranges: dict[int, tuple[int, int]] = {}
+        for n in line:
+            i = self.phrase_of(n.start_s)
+            lo, hi = self.ranges.get(i, (n.pitch, n.pitch))
+            self.ranges[i] = (min(lo, n.pitch), max(hi, n.pitch))
+        onsets = [n.start_s for n in line]
+        self.curve = texture_curve(analysis.score)
+        before = self.curve.mean([line[0].start_s] + onsets[:-1], onsets)
+        own = self.curve.mean(
+            onsets, [t + min(n.duration_s, p.beat_s) for t, n in zip(onsets, line, strict=True)]
+        )
+        loud_at = [b if b > 0 else o for b, o in zip(before, own, strict=True)]
+        self.level_of = dict(
+            zip((id(n) for n in line), _ranks(loud_at, p.loud_resolution), strict=True)
+        )
+        self.ranked = sorted(loud_at)
+
+    def level_between(self, a: float, b: float) -> float:
         """The loudness from ``a`` to ``b``, placed among the notes' (0..1)."""
-        v = curve.mean([a], [b])[0]
+        v = self.curve.mean([a], [b])[0]
+        ranked = self.ranked
         top = ranked[-1] if ranked else 0.0
         if top <= 0 or ranked[0] == ranked[-1]:
             return 0.5
-        return bisect.bisect_left(ranked, v * (1 + LOUD_RESOLUTION)) / len(ranked)
+        return bisect.bisect_left(ranked, v * (1 + self.p.loud_resolution)) / len(ranked)
 
-    beat_times = [b.t for b in analysis.beats]
-    beat_s = (
-        (beat_times[-1] - beat_times[0]) / (len(beat_times) - 1) if len(beat_times) > 1 else BEAT_S
-    )
-    events: list[tuple[float, str, object]] = [(n.start_s, "note", n) for n in line]
-    line_starts = [n.start_s for n in line]  # the line is sorted by start
-    end_upto: list[float] = []  # the latest note-off among the first k notes
-    for n in line:
-        end_upto.append(max(end_upto[-1], n.end_s) if end_upto else n.end_s)
-    for r in rests:
-        k = bisect.bisect_left(line_starts, r.start_s)
-        if k:  # the rest is handled at the note-off that starts it
-            events.append((end_upto[k - 1], "rest", r))
-    events.sort(key=lambda e: (e[0], e[1] != "rest"))
-    event_times = [e[0] for e in events]
+    def _events(self) -> None:
+        """Notes at their onsets, rests at the note-off that starts them, in time order (a rest
+        before a note at the same instant)."""
+        line = self.line
+        events: list[tuple[float, str, object]] = [(n.start_s, "note", n) for n in line]
+        line_starts = [n.start_s for n in line]
+        end_upto: list[float] = []  # the latest note-off among the first k notes
+        for n in line:
+            end_upto.append(max(end_upto[-1], n.end_s) if end_upto else n.end_s)
+        for r in self.rests:
+            k = bisect.bisect_left(line_starts, r.start_s)
+            if k:
+                events.append((end_upto[k - 1], "rest", r))
+        events.sort(key=lambda e: (e[0], e[1] != "rest"))
+        self.events = events
+        self.event_times = [e[0] for e in events]
 
-    pos = dict(robot.home)
-    last_t = -1.0
-    cues: list[Cue] = []
-    prev_pitch = None
-    prev_kind = "start"
-    height = 0.0
-    recent: list[int] = []
-    last_note: Note | None = None
-    last_acc = ACC_FULL
+    # --- motion helpers ---------------------------------------------------------------------
+    def _add(self, t: float, tg: dict, acc, speed, rule_id: str, **cause) -> None:
+        rule = cause.pop("rule", None) or RULES[rule_id]
+        kind = cause.pop("kind")
+        self.cues.append(
+            Cue(t, tg, acc, speed, None, {"kind": kind, "rule": rule, "rule_id": rule_id, **cause})
+        )
+        self.pos.update(tg)
+        self.last_t = t
 
-    def sway_step(seconds: float, level: float, acc: float) -> tuple[dict, float, float]:
+    def stroke(self, seconds: float, level: float, height: float, accs: dict) -> dict:
+        """Sway targets for a stroke of ``seconds`` to the other side, its peak speed
+        ``sway_speed * (0.2 + 0.8 * level)`` of each joint's limit, its centre a little toward
+        the contour's ``height``, within ``sway_reach`` of the smaller side of the range."""
+        p = self.p
+        self.side = side = -self.side
+        gain = 0.2 + 0.8 * level
+        out = {}
+        for name, home, lo, hi, vlim, reach, far, room in self._sway_geometry:
+            centre = home + p.sway_centre * height * reach
+            half = min(reachable_distance(seconds, p.sway_speed * vlim * gain, accs[name]) / 2, far)
+            half = min(half, room - abs(centre - home))
+            out[name] = min(max(centre + side * max(half, 0.0), lo), hi)
+        return out
+
+    def sway_step(self, seconds: float, level: float, acc: float) -> tuple[dict, float, float]:
         """A sustained stroke of the sideways joints from the pose reached, landing ``seconds``
         later: (targets, speed, scale)."""
-        want = sway.stroke(seconds * FILL, level, height, acc)
-        sp = _speed_for(robot, pos, want, seconds * FILL, math.inf, acc)
-        tg, scale = _reachable(robot, pos, want, seconds, sp, acc)
-        tg, _ = _clear(robot, pos, tg)
+        accs = _accels(self.by_name, acc)
+        want = self.stroke(seconds * self.p.fill, level, self.height, accs)
+        sp = _speed_for(self.vlim, accs, self.pos, want, seconds * self.p.fill, math.inf)
+        tg, scale = _reachable(self.vlim, accs, self.pos, want, seconds, sp, self.p.reach_margin)
+        tg, _ = _clear(self.robot, self.pos, tg)
         return tg, sp, scale
 
-    def pulse(t_end: float, level: float, acc: float) -> None:
+    # --- the events ---------------------------------------------------------------------
+    def pulse(self, t_end: float, level: float, acc: float) -> None:
         """While a note is held from ``last_t`` to ``t_end``, the sideways joints keep the pulse:
         strokes of about a beat, landing on equal divisions of the time."""
-        nonlocal last_t
-        span = t_end - last_t
-        k = max(1, round(span / beat_s))
-        if not sway_joints or k < 2:
+        span = t_end - self.last_t
+        k = max(1, round(span / self.beat_s))
+        if not self.sway or k < 2:
             return
         for _ in range(1, k):
-            t_k = last_t + span / k
-            tg, sp, scale = sway_step(t_k - last_t, level, acc)
-            cues.append(
-                Cue(
-                    t_k,
-                    tg,
-                    acc,
-                    sp,
-                    None,
-                    {
-                        "kind": "pulse",
-                        "rule": "held notes keep the pulse",
-                        "level": round(level, 4),
-                        "scaled": round(scale, 4),
-                    },
-                )
+            t_k = self.last_t + span / k
+            tg, sp, scale = self.sway_step(t_k - self.last_t, level, acc)
+            self._add(
+                t_k,
+                tg,
+                acc,
+                sp,
+                "pulse",
+                kind="pulse",
+                level=round(level, 4),
+                scaled=round(scale, 4),
             )
-            pos.update(tg)
-            last_t = t_k
 
-    for t, kind, item in events:
-        dt = max(t - last_t, 1e-3) if cues else max(t, 1.0)
-        if kind == "rest":
-            rest = item
-            # the note-off before the rest: the held note's pulse ends here and the motion stops
-            t_hold = max(t, last_t)
-            hold = {j.name: pos[j.name] for j in melody_joints}
-            if prev_kind == "note" and sway_joints and t_hold - last_t >= MIN_STROKE_S:
-                lv = _level_between(last_t, t_hold)
-                pulse(t_hold, lv, 20.0)
-                tg, sp_h, _ = sway_step(t_hold - last_t, lv, 20.0)
-                hold.update(tg)
-            else:
-                sp_h = None
-            cues.append(
-                Cue(
-                    t_hold,
-                    hold,
-                    20.0 if sp_h else None,
-                    sp_h,
-                    None,
-                    {"kind": "rest", "rule": "rests stop the motion", "beats": rest.n_beats},
-                )
-            )
-            pos.update(hold)
-            last_t = t_hold
-            prev_kind = "rest"
-            if rest.n_beats >= LONG_REST_BEATS:
-                # a still moment, then home over at most half the rest
-                span = min(HOME_MAX_S, rest.duration_s / 2)
-                t_home = t_hold + min(HOME_PAUSE_S, rest.duration_s / 4) + span
-                home = {j.name: j.home for j in melody_joints}
-                speed = _speed_for(
-                    robot,
-                    pos,
-                    home,
-                    span,
-                    HOME_SPEED * min(j.max_speed_dps for j in melody_joints),
-                    20.0,
-                )
-                tg, scale = _reachable(robot, pos, home, span, speed, 20.0)
-                cues.append(
-                    Cue(
-                        t_home,
-                        tg,
-                        20.0,
-                        speed,
-                        None,
-                        {
-                            "kind": "rest",
-                            "rule": "long rests return home",
-                            "beats": rest.n_beats,
-                            "scaled": round(scale, 4),
-                        },
-                    )
-                )
-                pos.update(tg)
-                last_t = t_home
-            continue
-        n: Note = item
-        level = level_of[id(n)]
-        ph = phrase_of(n.start_s)
-        lo, hi = ranges[ph]
+    def rest(self, t: float, rest: Rest) -> None:
+        """The note-off before a rest: the held note's pulse ends and the motion stops (a hold
+        cue on the pose reached); a long rest then pauses and goes home slowly."""
+        p = self.p
+        t_hold = max(t, self.last_t)
+        hold = {j.name: self.pos[j.name] for j in self.melody_joints}
+        acc_r = p.rest_acceleration
+        if self.prev_kind == "note" and self.sway and t_hold - self.last_t >= p.min_stroke_s:
+            lv = self.level_between(self.last_t, t_hold)
+            self.pulse(t_hold, lv, acc_r)
+            tg, sp_h, _ = self.sway_step(t_hold - self.last_t, lv, acc_r)
+            hold.update(tg)
+        else:
+            sp_h = None
+        self._add(
+            t_hold,
+            hold,
+            acc_r if sp_h else None,
+            sp_h,
+            "rest.stop",
+            kind="rest",
+            beats=rest.n_beats,
+        )
+        self.prev_kind = "rest"
+        if rest.n_beats < p.long_rest_beats:
+            return
+        span = min(p.home_max_s, rest.duration_s / 2)
+        t_home = t_hold + min(p.home_pause_s, rest.duration_s / 4) + span
+        home = {j.name: j.home for j in self.melody_joints}
+        accs = _accels(self.by_name, acc_r)
+        speed = _speed_for(self.vlim, accs, self.pos, home, span, p.home_speed * self.slowest)
+        tg, scale = _reachable(self.vlim, accs, self.pos, home, span, speed, p.reach_margin)
+        self._add(
+            t_home,
+            tg,
+            acc_r,
+            speed,
+            "rest.home",
+            kind="rest",
+            beats=rest.n_beats,
+            scaled=round(scale, 4),
+        )
+
+    def note(self, t: float, n: Note) -> None:
+        """A melody note: height from the contour, amplitude from interval and loudness, speed
+        and acceleration from loudness and articulation, the lead from the phrase."""
+        p = self.p
+        dt = max(t - self.last_t, 1e-3) if self.cues else max(t, 1.0)
+        level = self.level_of[id(n)]
+        ph = self.phrase_of(n.start_s)
+        lo, hi = self.ranges[ph]
+        vmin, vmax, prev_pitch = self.vmin, self.vmax, self.prev_pitch
         loud = 0.7 if vmax == vmin else (n.velocity - vmin) / (vmax - vmin)
         interval = 0.0 if prev_pitch is None else min(abs(n.pitch - prev_pitch) / 12, 1.0)
-        recent = (recent + [n.velocity])[-4:]
+        self.recent = (self.recent + [n.velocity])[-4:]
+        recent = self.recent
         trend = (recent[-1] - recent[0]) / 127 if len(recent) > 1 else 0.0
         grad = (
             max(-1.0, min(1.0, n.release_velocity - n.velocity)) / 127 if n.duration_s > 0 else 0.0
@@ -437,69 +514,86 @@ def expressive_cues(
         grow = 1 + max(-0.3, min(0.3, 2.0 * trend + grad))
         amp = max(0.15, min(1.0, (0.3 + 0.5 * loud + 0.2 * interval) * grow))
         amp *= 0.3 + 0.7 * level
+        groups = self.groups
         lead = groups[ph % len(groups)]
-        j = bisect.bisect_right(event_times, t + 1e-9)
-        nxt = event_times[j] if j < len(event_times) else t + n.duration_s
+        j = bisect.bisect_right(self.event_times, t + 1e-9)
+        nxt = self.event_times[j] if j < len(self.event_times) else t + n.duration_s
         legato = min(1.0, n.duration_s / max(nxt - t, 1e-3))
         sudden, acc = _effort(loud, legato, level)
-        if prev_kind == "note":  # a held note keeps the pulse until the move toward this one
-            pulse(t, level, acc)  # the held note's own sound: this note's level
-            dt = max(t - last_t, 1e-3)
+        if self.prev_kind == "note":  # a held note keeps the pulse until the move toward this one
+            if self.sway and round((t - self.last_t) / self.beat_s) >= 2:
+                self.pulse(t, level, acc)  # the held note's own sound: this note's level
+            dt = max(t - self.last_t, 1e-3)
         # the move fills its time (sustained) or arrives early and holds (sudden); after a rest
         # or at the start it leaves late, so the silence stays still
-        window = dt if prev_kind == "note" else min(dt, ENTRY_S)
-        window *= 1 - 0.5 * sudden if prev_kind == "note" else 1.0
-        height = _height(n.pitch, lo, hi)
+        window = dt if self.prev_kind == "note" else min(dt, p.entry_s)
+        window *= 1 - 0.5 * sudden if self.prev_kind == "note" else 1.0
+        self.height = height = _height(n.pitch, lo, hi)
+        accs = _accels(self.by_name, acc)
         want = {}
-        for j in contour_joints:
-            share = 1.0 if (j.group == lead or len(groups) == 1) else preset.follower_share
-            want[j.name] = j.clamp(_target(j, height, amp * share))
-        if sway_joints:
-            want.update(sway.stroke(window, level, height, acc))
-        cap = min(j.max_speed_dps for j in melody_joints) * (0.4 + 0.6 * max(sudden, level))
-        speed = _speed_for(robot, pos, want, window, cap, acc)
-        tg, scale = _reachable(robot, pos, want, dt, speed, acc)
-        tg, clear = _clear(robot, pos, tg)
-        rule = (
-            "rising: up"
-            if prev_pitch is not None and n.pitch > prev_pitch
-            else "falling: down"
-            if prev_pitch is not None and n.pitch < prev_pitch
-            else "repeated: hold height"
-        )
-        cues.append(
-            Cue(
-                t,
-                tg,
-                acc,
-                speed,
-                None,
-                {
-                    "kind": "note",
-                    "rule": f"expressive ({rule}; lead {lead})"
-                    + (" in an interlude" if id(n) in interlude else ""),
-                    "tick": n.start_tick,
-                    "pitch": n.pitch,
-                    "velocity": n.velocity,
-                    "height": round(height, 4),
-                    "amplitude": round(amp, 4),
-                    "level": round(level, 4),
-                    "phrase": ph,
-                    "scaled": round(scale, 4),
-                },
-            )
-        )
-        pos.update(tg)
-        last_t = t
-        prev_pitch = n.pitch
-        prev_kind = "note"
-        last_note, last_acc = n, acc
-    # the last note keeps the pulse while it sounds
-    if prev_kind == "note" and sway_joints:
-        end = last_note.end_s
-        pulse(end, _level_between(last_t, end), last_acc)
-    if beat_track is not None and beat_joints:
-        cues = _merge(cues, _beat_cues(robot, preset, beat_track, beat_joints, cues))
+        for jt in self.contour:
+            share = 1.0 if (jt.group == lead or len(groups) == 1) else p.follower_share
+            want[jt.name] = jt.clamp(_target(jt, height, amp * share))
+        if self.sway:
+            want.update(self.stroke(window, level, height, accs))
+        cap = self.slowest * (0.4 + 0.6 * max(sudden, level))
+        speed = _speed_for(self.vlim, accs, self.pos, want, window, cap)
+        tg, scale = _reachable(self.vlim, accs, self.pos, want, dt, speed, p.reach_margin)
+        tg, _ = _clear(self.robot, self.pos, tg)
+        if prev_pitch is not None and n.pitch > prev_pitch:
+            rid = "note.rising"
+        elif prev_pitch is not None and n.pitch < prev_pitch:
+            rid = "note.falling"
+        else:
+            rid = "note.repeated"
+        rule = f"expressive ({RULES[rid]}; lead {lead})"
+        if id(n) in self.interlude:
+            rule += " in an interlude"
+        cause = {
+            "kind": "note",
+            "rule": rule,
+            "rule_id": rid,
+            "tick": n.start_tick,
+            "pitch": n.pitch,
+            "velocity": n.velocity,
+            "height": round(height, 4),
+            "amplitude": round(amp, 4),
+            "level": round(level, 4),
+            "phrase": ph,
+            "scaled": round(scale, 4),
+        }
+        self.cues.append(Cue(t, tg, acc, speed, None, cause))
+        self.pos.update(tg)
+        self.last_t = t
+        self.prev_pitch = n.pitch
+        self.prev_kind = "note"
+        self.last_note, self.last_acc = n, acc
+
+    def end(self) -> None:
+        """The last note keeps the pulse while it sounds."""
+        if self.prev_kind == "note" and self.sway and self.last_note is not None:
+            end = self.last_note.end_s
+            self.pulse(end, self.level_between(self.last_t, end), self.last_acc)
+
+    def plan(self) -> list[Cue]:
+        for t, kind, item in self.events:
+            if kind == "rest":
+                self.rest(t, item)
+            else:
+                self.note(t, item)
+        self.end()
+        return self.cues
+
+
+def expressive_cues(
+    analysis: Analysis, robot: Robot, preset: ExpressivePreset, beat_track: Track | None = None
+) -> list[Cue]:
+    """The expressive preset's cues for ``analysis`` on ``robot`` (the rules above); with a
+    ``beat_track``, its onsets drive the head and base groups."""
+    planner = _Planner(analysis, robot, preset, beat_track)
+    cues = planner.plan()
+    if beat_track is not None and planner.beat_joints:
+        cues = _merge(cues, _beat_cues(robot, preset, beat_track, planner.beat_joints, cues))
     return cues
 
 
@@ -511,8 +605,12 @@ def _beat_cues(robot: Robot, preset, beat_track: Track, beat_joints: list, melod
     pos = dict(robot.home)
     body = dict(robot.home)  # the melody's pose, followed cue by cue
     times = [c.t for c in melody]
+    by_name = {j.name: j for j in beat_joints}
+    vlim = {j.name: j.max_speed_dps for j in beat_joints}
+    acc = preset.beat_acceleration
+    accs = _accels(by_name, acc)
     last_t, out, k_mel = None, [], 0
-    for k, n in enumerate(_line(beat_track.notes, max(preset.min_ioi, 0.2))):
+    for k, n in enumerate(_line(beat_track.notes, max(preset.min_ioi, preset.beat_min_ioi))):
         t = n.start_s
         while k_mel < len(melody) and times[k_mel] <= t + 1e-9:
             body.update(melody[k_mel].targets)
@@ -522,18 +620,19 @@ def _beat_cues(robot: Robot, preset, beat_track: Track, beat_joints: list, melod
         amp = preset.beat_amplitude * (0.5 + 0.5 * loud)
         want = {j.name: _target(j, 1 if k % 2 == 0 else -1, amp) for j in beat_joints}
         speed = min(j.max_speed_dps for j in beat_joints)
-        tg, scale = _reachable(robot, pos, want, dt, speed, 40.0)
+        tg, scale = _reachable(vlim, accs, pos, want, dt, speed, preset.reach_margin)
         tg, _ = _clear(robot, {**body, **pos}, tg)
         out.append(
             Cue(
                 t,
                 tg,
-                40.0,
+                acc,
                 speed,
                 None,
                 {
                     "kind": "note",
-                    "rule": "beat track drives head and base",
+                    "rule": RULES["beat"],
+                    "rule_id": "beat",
                     "tick": n.start_tick,
                     "pitch": n.pitch,
                     "velocity": n.velocity,
@@ -588,10 +687,10 @@ def modulate_gestures(
     moving = [k for k, c in enumerate(cues) if c.cause.get("kind") == "gesture" and c.targets]
     if not moving:
         return list(cues)
-    starts = [cues[k - 1].t if k else max(cues[k].t - BEAT_S, 0.0) for k in moving]
+    starts = [cues[k - 1].t if k else max(cues[k].t - DEFAULT.beat_s, 0.0) for k in moving]
     ends = [cues[k].t for k in moving]
     loud = texture_loudness(analysis.score, starts, ends)
-    levels = dict(zip(moving, _ranks(loud, LOUD_RESOLUTION), strict=True))
+    levels = dict(zip(moving, _ranks(loud, DEFAULT.loud_resolution), strict=True))
     vels = [n.velocity for n in analysis.track.notes] or [64]
     vlo, vhi = min(vels), max(vels)
     by_t = {round(e.t, 6): e for e in analysis.events}
@@ -612,14 +711,17 @@ def modulate_gestures(
             want[name] = j.clamp(j.home + (v - j.home) * gain) if j.dance else v
         ev = by_t.get(round(c.t, 6))
         loud_v = 0.7 if ev is None or vhi == vlo else (ev.note.velocity - vlo) / (vhi - vlo)
-        nxt = cues[k + 1].t if k + 1 < len(cues) else c.t + BEAT_S
+        nxt = cues[k + 1].t if k + 1 < len(cues) else c.t + DEFAULT.beat_s
         legato = 1.0 if ev is None else min(1.0, ev.note.duration_s / max(nxt - c.t, 1e-3))
         sudden, acc = _effort(loud_v, legato, level)
         dt = c.t - last_t if last_t is not None else max(c.t, 1.0)
         dt = max(dt, 1e-3)
-        cap = min(robot.joint(n).max_speed_dps for n in want)
-        speed = _speed_for(robot, pos, want, dt * (1 - 0.5 * sudden), cap, acc)
-        tg, scale = _reachable(robot, pos, want, dt, speed, acc)
+        joints = {n: robot.joint(n) for n in want}
+        accs = _accels(joints, acc)
+        vlim = {n: j.max_speed_dps for n, j in joints.items()}
+        cap = min(vlim.values())
+        speed = _speed_for(vlim, accs, pos, want, dt * (1 - 0.5 * sudden), cap)
+        tg, scale = _reachable(vlim, accs, pos, want, dt, speed)
         tg, _ = _clear(robot, pos, tg)
         out.append(
             Cue(

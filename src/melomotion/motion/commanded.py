@@ -44,20 +44,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 from ..choreography.performance import Cue, Performance
-from ..robots.dynamics import move_time
+from ..robots.dynamics import ACC_FULL, accel_dps2, move_time
 
-ACC_FULL = 50.0  # ASC16 acceleration value at which the ramp is the joint's full max_accel
 WIRE_SHARE = 0.8  # a ramp's frames may use at most this share of the wire's time
 RAMP_PERIOD = 0.02  # the fastest ramp: 50 set-points per second
 LOOK_AHEAD = 1.0  # a ramp frame names the profile one period ahead (plus feed-forward)
-
-
-def accel_dps2(joint, acc_value: float | None) -> float:
-    """The thesis's acceleration value (ASC16 units, 1..255; no visible difference above 50,
-    thesis 5.3.1.2.2) as deg/s^2: ``max_accel_dps2 * min(acc, 50) / 50``; ``None``: the limit."""
-    if acc_value is None:
-        return joint.max_accel_dps2
-    return joint.max_accel_dps2 * min(max(acc_value, 1.0), ACC_FULL) / ACC_FULL
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from ..choreography.performance import Performance
 from .commanded import IDEAL, Capabilities, CommandPlan, SetPoint, accel_dps2, plan_commands
 
-ACC_FULL = 50.0  # ASC16 acceleration value at which the ramp is the joint's full max_accel
 REACH_TOL_DEG = 0.5  # interrupted this close to its target, a move still counts as reached
 ARRIVED_DEG = 1e-3  # arrival time: when the joint is (all but) on its target
 INTERNAL_RATE = 1000

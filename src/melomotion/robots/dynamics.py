@@ -5,6 +5,18 @@ from __future__ import annotations
 
 import math
 
+ACC_FULL = 50.0
+"""The cue acceleration value (ASC16 units, 1..255) at and above which a ramp uses the joint's
+whole ``max_accel_dps2``: the thesis saw no difference above 50 (thesis 5.3.1.2.2)."""
+
+
+def accel_dps2(joint, acc_value: float | None) -> float:
+    """A cue's acceleration value as deg/s^2 for ``joint``: ``max_accel_dps2 * min(acc, 50) / 50``
+    (values under 1 count as 1); ``None``: the joint's limit."""
+    if acc_value is None:
+        return joint.max_accel_dps2
+    return joint.max_accel_dps2 * min(max(acc_value, 1.0), ACC_FULL) / ACC_FULL
+
 
 def move_time(distance: float, speed: float, accel: float) -> float:
     """Time of a rest-to-rest trapezoidal move: ``D/V + V/A``, or ``2 sqrt(D/A)`` when the move is
