@@ -333,3 +333,35 @@ def test_a_60_minute_midi_file_in_bounded_memory(tmp_path):
     tracemalloc.stop()
     assert score.duration_s > 3590 and len(perf.cues) > 5000
     assert peak < 400 * 2**20  # well under the machine's 24 GiB: bounded, linear in the notes
+
+
+@pytest.mark.parametrize(
+    "reader, what",
+    [
+        ("melomotion.music.midi:read_midi", "MIDI file"),
+        ("melomotion.music.muse:read_muse", "MusE project"),
+        ("melomotion.choreography.performance:load_performance", "performance file"),
+        ("melomotion.robots:load_robot", "YAML file"),
+    ],
+)
+def test_every_file_reader_refuses_a_fifo_a_directory_and_a_missing_file(tmp_path, reader, what):
+    """One capped read (``_io.read_capped``) behind every file the tool reads: a FIFO is refused
+    at once (a plain read would block forever), as are a directory and a missing file, each
+    naming the path."""
+    import importlib
+    import os
+
+    from melomotion.errors import InputError
+
+    mod, name = reader.split(":")
+    fn = getattr(importlib.import_module(mod), name)
+    fifo = tmp_path / "pipe.mid"
+    os.mkfifo(fifo)
+    for path, fact in (
+        (fifo, "not a regular file"),
+        (tmp_path, "is a directory"),
+        (tmp_path / "nope.yaml", "not found"),
+    ):
+        with pytest.raises(InputError) as exc:
+            fn(str(path))
+        assert fact in str(exc.value) and str(path) in str(exc.value)

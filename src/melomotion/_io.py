@@ -1,4 +1,4 @@
-"""Small file helpers shared by the stages: atomic writes and content hashes."""
+"""Small file helpers shared by the stages: capped reads, atomic writes and content hashes."""
 
 from __future__ import annotations
 
@@ -9,7 +9,43 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from .errors import OutputError
+from .errors import InputError, OutputError
+
+
+def read_capped(
+    path: str | os.PathLike,
+    limit: int,
+    what: str,
+    error: type[InputError] = InputError,
+) -> bytes:
+    """The bytes of the regular file ``path``, refused with ``error`` (naming the file) when it
+    is missing, a directory, not a regular file, unreadable, or larger than ``limit`` bytes
+    (checked before reading, and again on the bytes read, so a file that grows meanwhile is
+    refused too). ``what`` names the expected kind in messages ("a MIDI file")."""
+    p = Path(path)
+    try:
+        st = p.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise error(p, f"is a directory, expected {what}")
+        if not stat.S_ISREG(st.st_mode):
+            raise error(p, f"is not a regular file, expected {what}")
+        if st.st_size > limit:
+            raise error(p, f"file is larger than {_size(limit)}; expected {what}")
+        with open(p, "rb") as f:
+            data = f.read(limit + 1)
+    except FileNotFoundError:
+        raise error(p, "file not found") from None
+    except IsADirectoryError:
+        raise error(p, f"is a directory, expected {what}") from None
+    except OSError as exc:
+        raise error(p, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise error(p, f"file is larger than {_size(limit)}; expected {what}")
+    return data
+
+
+def _size(n: int) -> str:
+    return f"{n // 2**20} MB" if n >= 2**20 else f"{n // 1024} KiB"
 
 
 def check_writable(path: str | os.PathLike, *inputs: str | os.PathLike | None) -> Path:

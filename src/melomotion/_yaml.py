@@ -46,16 +46,13 @@ def load_yaml_with_lines(
     """
     import yaml
 
+    from ._io import read_capped
+
     p = Path(path)
+    raw = read_capped(p, MAX_YAML_BYTES, "a melomotion YAML file", error)
     try:
-        if p.stat().st_size > MAX_YAML_BYTES:
-            raise error(
-                p, f"file is larger than {MAX_YAML_BYTES // 1024} KiB; not a melomotion file"
-            )
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise error(p, "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
         raise error(p, f"cannot read: {exc}") from None
     loader = None
     try:

@@ -239,17 +239,10 @@ def _song_kind(head: bytes) -> str | None:
 
 def load_performance(path: str | os.PathLike) -> Performance:
     """Read and validate a performance file."""
+    from .._io import read_capped
+
     p = Path(path)
-    try:
-        if p.stat().st_size > MAX_PERFORMANCE_BYTES:
-            raise PerformanceError(p, f"file is larger than {MAX_PERFORMANCE_BYTES // 2**20} MB")
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise PerformanceError(p, "file not found") from None
-    except IsADirectoryError:
-        raise PerformanceError(p, "is a directory, expected a performance file") from None
-    except OSError as exc:
-        raise PerformanceError(p, f"cannot read: {exc.strerror or exc}") from None
+    raw = read_capped(p, MAX_PERFORMANCE_BYTES, "a performance file", PerformanceError)
     kind = _song_kind(raw[:64])
     if kind:
         raise PerformanceError(

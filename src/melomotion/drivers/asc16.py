@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from ..robots.model import UNIT_RANGES
 from .base import Command, ServoController
 
 # Command table (provenance: the thesis author's code; see the module docstring)
@@ -19,7 +20,18 @@ ASC16 = {
     "delay": 111,  # [111, n], n * 10 ms (not used: timing is done in software, thesis 5.5)
     "wait": 180,  # [180+ch], wait until the servo reaches its target (not used)
 }
-MAX_POSITION = 4000
+MAX_POSITION = int(UNIT_RANGES["asc16"][1])
+CHANNELS = range(1, 17)  # the board's 16 servo channels
+
+
+def code_channel(code: int) -> tuple[str, int] | None:
+    """Which command a first byte is and its channel (``("move_absolute", 3)`` for 3), or
+    ``None`` for a byte that is no per-channel command (the emulator's decoding)."""
+    for name in ("move_absolute", "move_relative", "set_acceleration", "wait"):
+        ch = code - ASC16[name]
+        if ch in CHANNELS:
+            return name, ch
+    return None
 
 
 class ASC16Driver(ServoController):

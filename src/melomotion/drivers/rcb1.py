@@ -13,10 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from ..robots.model import UNIT_RANGES
 from .base import Command, DriverError, ServoController
 
 RCB1 = {"set_positions": 0xFD, "get_positions": 0xFC, "ack": 0x06}
 CHANNELS = 12
+MAX_POSITION = int(UNIT_RANGES["rcb1_deg"][1])
 
 
 def checksum(data: bytes) -> int:
@@ -52,7 +54,7 @@ class RCB1Driver(ServoController):
             boards: dict[int, float] = {}
             for name, deg in cmd.targets.items():
                 cal = self.channel(name)
-                pos = min(max(int(self.wire_units(name, deg)), 0), 180)
+                pos = min(max(int(self.wire_units(name, deg)), 0), MAX_POSITION)
                 self._frame[cal.board][cal.channel - 1] = pos
                 boards[cal.board] = 0  # SPD 0: the servo's own speed; the ramp paces the move
             for board, spd in sorted(boards.items()):

@@ -10,9 +10,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from ..robots.model import UNIT_RANGES
 from .base import Command, DriverError, ServoController
 
-PW_RANGE = (500, 2500)
+PW_RANGE = tuple(int(v) for v in UNIT_RANGES["us"])
+MAX_CHANNEL = 31  # channels 0..31
 MAX_T_MS = 65535
 
 

@@ -67,17 +67,10 @@ def read_midi(path: str | os.PathLike, *, max_notes: int | None = None) -> Score
     >>> score.tracks[0].notes[0].start_s  # doctest: +SKIP
     0.0
     """
+    from .._io import read_capped
+
     p = Path(path)
-    try:
-        if p.stat().st_size > MAX_MIDI_BYTES:
-            raise InputError(p, f"MIDI file is larger than {MAX_MIDI_BYTES // 2**20} MB")
-        data = p.read_bytes()
-    except FileNotFoundError:
-        raise InputError(p, "file not found") from None
-    except IsADirectoryError:
-        raise InputError(p, "is a directory, expected a MIDI file") from None
-    except OSError as exc:
-        raise InputError(p, f"cannot read: {exc.strerror or exc}") from None
+    data = read_capped(p, MAX_MIDI_BYTES, "a MIDI file")
     score = parse_midi_bytes(data, source=str(p), max_notes=max_notes)
     if not score.tracks:
         raise InputError(p, "MIDI file contains no notes")

@@ -158,21 +158,13 @@ def read_muse(path: str | os.PathLike, *, max_notes: int | None = None) -> Score
         a malformed event (no ``tick``, a negative length, a pitch outside 0..127), a tick beyond
         MusE's last one, or no notes.
     """
+    from .._io import read_capped
     from ..limits import MAX_NOTES
 
     max_notes = MAX_NOTES if max_notes is None else max_notes
     p = Path(path)
     src = str(p)
-    try:
-        if p.stat().st_size > MAX_MUSE_BYTES:
-            raise InputError(p, f"MusE project is larger than {MAX_MUSE_BYTES // 2**20} MB")
-        text = p.read_bytes()
-    except FileNotFoundError:
-        raise InputError(p, "file not found") from None
-    except IsADirectoryError:
-        raise InputError(p, "is a directory, expected a MusE project") from None
-    except OSError as exc:
-        raise InputError(p, f"cannot read: {exc.strerror or exc}") from None
+    text = read_capped(p, MAX_MUSE_BYTES, "a MusE project")
     if not text.strip():
         raise InputError(p, "file is empty")
     if b"<!ENTITY" in text or b"<!DOCTYPE" in text:

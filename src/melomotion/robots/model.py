@@ -295,7 +295,7 @@ def load_robot_file(path: str | os.PathLike) -> Robot:
     from .._yaml import load_yaml_with_lines
 
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise RobotError(p, "robot file not found")
     data, _lines = load_yaml_with_lines(p, RobotError)
     if not isinstance(data, dict):

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import re
 
-from ..asc16 import ASC16, MAX_POSITION
+from ..asc16 import ASC16, MAX_POSITION, code_channel
 from ..dynamixel import ADDR, BROADCAST, HEADER, INST, crc16, packet, unstuff
 from ..maestro import MAESTRO, POLOLU_START, crc7
+from ..rcb1 import CHANNELS as RCB1_CHANNELS
+from ..rcb1 import MAX_POSITION as RCB1_MAX
 from ..rcb1 import RCB1, checksum
+from ..ssc32 import MAX_CHANNEL as SSC32_MAX_CHANNEL
+from ..ssc32 import MAX_T_MS, PW_RANGE
 from .base import Emulator
 
 
@@ -18,29 +22,31 @@ class ASC16Emulator(Emulator):
         buf = self.buffer
         while buf:
             b = buf[0]
-            if 1 <= b <= 16 or 41 <= b <= 56:
+            cmd = code_channel(b)
+            kind, ch = cmd if cmd else (None, 0)
+            if kind in ("move_absolute", "move_relative"):
                 if len(buf) < 3:
                     break
                 value = (buf[1] << 8) | buf[2]
-                if b <= 16:
+                if kind == "move_absolute":
                     if value > MAX_POSITION:
-                        self.malformed.append(f"move {b}: position {value} > {MAX_POSITION}")
+                        self.malformed.append(f"move {ch}: position {value} > {MAX_POSITION}")
                     else:
-                        self.target(b, value)
+                        self.target(ch, value)
                 del buf[:3]
-            elif 81 <= b <= 96:
+            elif kind == "set_acceleration":
                 if len(buf) < 2:
                     break
                 if not 1 <= buf[1] <= 255:
-                    self.malformed.append(f"acceleration {buf[1]} on channel {b - 80}")
-                self.settings.append(("acceleration", b - ASC16["set_acceleration"], buf[1]))
+                    self.malformed.append(f"acceleration {buf[1]} on channel {ch}")
+                self.settings.append(("acceleration", ch, buf[1]))
                 del buf[:2]
+            elif kind == "wait":
+                del buf[:1]
             elif b == ASC16["delay"]:
                 if len(buf) < 2:
                     break
                 del buf[:2]
-            elif 181 <= b <= 196:
-                del buf[:1]
             else:
                 self.malformed.append(f"unknown ASC16 code {b}")
                 del buf[:1]
@@ -76,11 +82,11 @@ class SSC32Emulator(Emulator):
                     self.malformed.append(f"bad SSC-32 line {line!r}")
                     continue
                 t = int(m.group(2)) if m.group(2) else None
-                if t is not None and t > 65535:
-                    self.malformed.append(f"T{t} > 65535")
+                if t is not None and t > MAX_T_MS:
+                    self.malformed.append(f"T{t} > {MAX_T_MS}")
                 for ch, pw, _s in _PART.findall(m.group(1)):
                     ch, pw = int(ch), int(pw)
-                    if not 0 <= ch <= 31 or not 500 <= pw <= 2500:
+                    if not 0 <= ch <= SSC32_MAX_CHANNEL or not PW_RANGE[0] <= pw <= PW_RANGE[1]:
                         self.malformed.append(f"#{ch}P{pw} out of range")
                         continue
                     self.target(ch, pw)
@@ -186,11 +192,11 @@ class RCB1Emulator(Emulator):
                     self.malformed.append(f"checksum mismatch in frame {frame.hex(' ')}")
                     continue
                 board, spd = frame[1], frame[2]
-                if spd > 7 or any(p > 180 for p in frame[3:15]):
+                if spd > 7 or any(p > RCB1_MAX for p in frame[3:15]):
                     self.malformed.append(f"speed or position out of range in {frame.hex(' ')}")
                     continue
                 self.settings.append(("spd", board, spd))
-                for ch in range(12):
+                for ch in range(RCB1_CHANNELS):
                     self.target((board, ch + 1), frame[3 + ch])
                 out += b"\x55\x55" if self.garbage else bytes([board, RCB1["ack"]])
             elif buf[0] == RCB1["get_positions"]:
