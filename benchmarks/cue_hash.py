@@ -47,8 +47,8 @@ def main() -> int:
         "--ignore", default="", help="cause keys left out (a key added on purpose), comma-separated"
     )
     args = ap.parse_args()
-    from melomotion.choreography.modes import DanceOptions, ImproviseOptions, song_analysis
     from melomotion.gestures.model import load_library
+    from melomotion.modes import DanceOptions, ImproviseOptions, song_analysis
     from melomotion.robots import load_robot
 
     total = hashlib.sha256()

@@ -24,7 +24,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--hostile", action="store_true", help="run the hostile-file set")
     args = ap.parse_args()
-    from melomotion import _fuzz
+    sys.path.insert(0, str(Path(__file__).parent))
+    import hostile as _fuzz
 
     if args.hostile:
         return hostile(_fuzz)

@@ -75,6 +75,7 @@ def rendered(tmp_path_factory, corpus_midi):
     }
 
 
+@pytest.mark.slow
 def test_accuracy_against_midi_ground_truth(rendered):
     onset_f, beat_f, _, _ = _scores(*rendered["k545"])
     assert onset_f >= 0.90 and beat_f >= 0.85  # piano, steady tempo

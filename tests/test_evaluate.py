@@ -110,6 +110,7 @@ def _shuffled(perf, seed):
     )
 
 
+@pytest.mark.slow
 def test_thesis_dance_beats_shuffled_cues_on_timing(corpus_midi, cli, tmp_path):
     better = {"thesis": 0, "expressive": 0}
     pieces = CORPUS_PIECES[:10]
@@ -152,10 +153,32 @@ def test_evaluate_cli_json_groups(cli, tmp_path):
     code, out, err = cli("evaluate", tmp_path / "p.json", "--json")
     assert code == 0, err
     d = json.loads(out)
-    assert set(d) == {"timing", "expression", "safety"}
+    assert set(d) == {"timing", "expression", "safety", "about"}
     for key in ("onset_f_measure", "mean_asynchrony_ms"):
         assert key in d["timing"]
     assert "energy_loudness_spearman" in d["expression"] and d["safety"]["limit_violations"] == 0
+    assert d["about"]["timing.mean_asynchrony_ms"]["unit"] == "ms"
+
+
+def test_every_metric_has_a_unit_and_a_meaning(cli, tmp_path):
+    """Each metric ``evaluate`` reports has an entry in ``METRICS`` (unit and one line), the table
+    shows them, and no entry is left over for a metric that no longer exists."""
+    from melomotion.evaluate import METRICS, about
+
+    song = tmp_path / "s.mid"
+    from conftest import mido_file
+
+    mido_file([[(k * 480, 240, 60 + k, 30 + 7 * k, 64) for k in range(12)]]).save(song)
+    perf = dance(analyze(read_song(song)), AL5A, preset="expressive")
+    res = evaluate(perf, analyze(read_song(song)))
+    for key in flatten(res):
+        unit, meaning = about(key)
+        assert unit and meaning, key
+    assert set(METRICS) == {f"{g}.{k}" for g in ("timing", "expression", "safety") for k in res[g]}
+    perf.save(tmp_path / "p.json")
+    code, out, err = cli("evaluate", tmp_path / "p.json", song)
+    assert code == 0, err
+    assert "unit" in out and "meaning" in out and "deg^2/s^2" in out
 
 
 def test_batch_with_a_corrupt_file_and_two_jobs(corpus_midi, tmp_path, cli):
@@ -174,6 +197,7 @@ def test_batch_with_a_corrupt_file_and_two_jobs(corpus_midi, tmp_path, cli):
     assert len(list(out.glob("*.json"))) == 5
 
 
+@pytest.mark.slow
 def test_batch_on_a_local_dask_cluster(corpus_midi, tmp_path):
     from dask.distributed import LocalCluster
 

@@ -10,9 +10,9 @@ from conftest import DYNAMIC_PIECES
 
 from melomotion.analysis import analyze
 from melomotion.choreography import dance
-from melomotion.choreography.ambient import AMP_SHARE, F_BREATH, add_breathing
 from melomotion.evaluate import evaluate, flatten
 from melomotion.motion import simulate
+from melomotion.motion.ambient import AMP_SHARE, F_BREATH, add_breathing
 from melomotion.motion.shaping import band_gains, shape
 from melomotion.music import read_song
 from melomotion.music.score import RawTrack, TempoMap, build_score
@@ -124,7 +124,7 @@ def test_breathing_bounds_and_absent_while_notes_play():
     sounding = [(n.start_s, n.end_s) for n in a.track.notes]
     assert not any(s <= c.t <= e for c in amb for s, e in sounding)
     # the sway itself: a dominant frequency of 0.25 Hz, within its amplitude
-    from melomotion.choreography.ambient import Perlin1D, breathing_offset
+    from melomotion.motion.ambient import Perlin1D, breathing_offset
 
     noise = Perlin1D(0)
     t = np.arange(0, 40, 0.1)
@@ -165,6 +165,7 @@ def test_shaping_identity_exaggerate_calm():
     assert slow.cues[-1].t == pytest.approx(perf.cues[-1].t * 2)
 
 
+@pytest.mark.slow
 def test_expressive_against_thesis_on_corpus_and_bundled(corpus_midi):
     songs = [corpus_midi[p] for p in DYNAMIC_PIECES] + [
         SONGS / "mozart_k545.mid",
@@ -260,8 +261,8 @@ def test_the_preset_object_holds_the_tunables():
     the performance."""
     from dataclasses import replace
 
-    from melomotion.choreography.dance import _expressive
     from melomotion.choreography.expressive import ExpressivePreset
+    from melomotion.choreography.free import _expressive
 
     a = _melody([60, 64, 67, 72, 67, 64, 60, 64, 67, 72, 67, 64] * 2)
     base = _expressive(a, KHR1, ExpressivePreset(), None)

@@ -10,11 +10,11 @@ import time
 from importlib import resources
 from pathlib import Path
 
+import hostile as _fuzz  # fuzz/hostile.py (pytest's pythonpath)
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from melomotion import _fuzz
 from melomotion.analysis import analyze
 from melomotion.choreography import dance, improvise, scenario
 from melomotion.drivers import Command, DriverError, get_driver
@@ -257,6 +257,7 @@ else:
 # ---- load -------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_studio_with_20_concurrent_clients(tmp_path):
     import socket
     from concurrent.futures import ThreadPoolExecutor
@@ -315,24 +316,51 @@ def test_studio_with_20_concurrent_clients(tmp_path):
         th.join(timeout=5)
 
 
-def test_a_60_minute_midi_file_in_bounded_memory(tmp_path):
-    import tracemalloc
+LONG_SONG = """
+import re, sys
+from melomotion.analysis import analyze
+from melomotion.choreography import dance
+from melomotion.music import read_song
+from melomotion.robots import load_robot
+score = read_song(sys.argv[1])
+perf = dance(analyze(score), load_robot("khr1"), preset="expressive")
+hwm = int(re.search(r"VmHWM:\\s+(\\d+)", open("/proc/self/status").read()).group(1)) * 1024
+print(score.duration_s, len(perf.cues), hwm)
+"""
 
+
+def _peak_rss(path) -> tuple[float, int, int]:
+    """(duration, cues, peak RSS bytes) of read + analyse + dance in a fresh process."""
+    out = subprocess.run(
+        [sys.executable, "-c", LONG_SONG, str(path)], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    d, c, m = out.stdout.split()
+    return float(d), int(c), int(m)
+
+
+@pytest.mark.slow
+def test_a_60_minute_midi_file_in_bounded_memory(tmp_path):
+    """Memory as the kernel counts it (peak RSS of a fresh process, not tracemalloc, which made
+    this 9x slower): a 60-minute song takes well under 400 MB, and the memory a note adds is
+    about what it adds in a 6-minute song (linear, not quadratic)."""
     from conftest import mido_file
 
-    notes = [
-        (k * 240, 200, 60 + (k * 7) % 24, 64 + k % 60, 64) for k in range(14400)
-    ]  # 60 min at 120 bpm
-    path = tmp_path / "long.mid"
-    mido_file([notes, [(k * 480, 400, 40 + k % 12, 80, 64) for k in range(7200)]]).save(path)
-    tracemalloc.start()
-    score = read_song(path)
-    a = analyze(score)
-    perf = dance(a, ROBOTS["khr1"], preset="expressive")
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    assert score.duration_s > 3590 and len(perf.cues) > 5000
-    assert peak < 400 * 2**20  # well under the machine's 24 GiB: bounded, linear in the notes
+    def song(minutes: int, name: str):
+        k_mel, k_bass = 240 * minutes, 120 * minutes  # 120 bpm
+        notes = [(k * 240, 200, 60 + (k * 7) % 24, 64 + k % 60, 64) for k in range(k_mel)]
+        bass = [(k * 480, 400, 40 + k % 12, 80, 64) for k in range(k_bass)]
+        path = tmp_path / name
+        mido_file([notes, bass]).save(path)
+        return path, k_mel + k_bass
+
+    (short, n_short), (long, n_long) = song(6, "short.mid"), song(60, "long.mid")
+    _, _, base = _peak_rss(short)
+    duration, cues, peak = _peak_rss(long)
+    assert duration > 3590 and cues > 5000
+    assert peak < 400 * 2**20
+    per_note = (peak - base) / (n_long - n_short)
+    assert per_note < 8 * 1024  # bytes of RSS per added note
 
 
 @pytest.mark.parametrize(
@@ -340,7 +368,7 @@ def test_a_60_minute_midi_file_in_bounded_memory(tmp_path):
     [
         ("melomotion.music.midi:read_midi", "MIDI file"),
         ("melomotion.music.muse:read_muse", "MusE project"),
-        ("melomotion.choreography.performance:load_performance", "performance file"),
+        ("melomotion.performance:load_performance", "performance file"),
         ("melomotion.robots:load_robot", "YAML file"),
     ],
 )

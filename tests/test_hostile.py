@@ -3,9 +3,8 @@
 
 from __future__ import annotations
 
+import hostile as _fuzz  # fuzz/hostile.py (pytest's pythonpath)
 import pytest
-
-from melomotion import _fuzz
 
 TIME_S, MEMORY_MB = 2.0, 500.0
 SONGS = _fuzz.hostile_songs()

@@ -5,7 +5,7 @@ from conftest import CORPUS_PIECES
 
 from melomotion.analysis import analyze
 from melomotion.choreography import improvise, load_performance
-from melomotion.choreography.improvise import classify
+from melomotion.choreography.gesture_mode import classify
 from melomotion.gestures import load_library
 from melomotion.music import read_song
 from melomotion.music.score import RawTrack, TempoMap, build_score

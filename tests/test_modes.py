@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import pytest
 
-from melomotion.choreography.modes import (
+from melomotion.errors import InputError
+from melomotion.modes import (
     DanceOptions,
     ImproviseOptions,
     ScenarioOptions,
     option_names,
     options_for,
 )
-from melomotion.errors import InputError
 
 CLI_COMMANDS = {"dance": "dance", "scenario": "scenario", "improvise": "improvise"}
 # how the command line spells an option where its name differs from the API's

@@ -94,6 +94,7 @@ def test_land_lead_makes_reachable_poses_arrive_on_the_note():
 # ---- physics ------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_every_builtin_gesture_runs_in_physics_without_warnings_or_collisions():
     from melomotion.sim import run_physics
 
@@ -178,6 +179,7 @@ def _frames_at(path, times, fps):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("renderer", ["2d", "mujoco"])
 def test_video_with_audio(renderer, tmp_path):
     from melomotion.render.video import gl_available, render_video
@@ -211,6 +213,7 @@ def test_scenario_figures_and_simulated_overlay(tmp_path):
     assert plot_performance(perf, tmp_path / "sim.png", simulated=True).stat().st_size > 20_000
 
 
+@pytest.mark.slow
 def test_cli_simulate_render_and_plots(cli, tmp_path):
     perf = tmp_path / "p.json"
     code, _, err = cli("dance", SONGS / "beethoven_5.mid", "--robot", "khr1", "-o", perf)

@@ -29,3 +29,26 @@ def test_lint_is_clean():
         text=True,
     )
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_the_public_api_type_checks():
+    """mypy over the public API (the files listed under ``[tool.mypy]``): every stage's entry
+    module, the contracts and the mode API. The cache goes nowhere, so the test writes nothing."""
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy", "--cache-dir", "/dev/null"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_the_metrics_doc_lists_every_metric_with_its_unit():
+    from melomotion.evaluate import METRICS
+
+    doc = (ROOT / "docs" / "metrics.md").read_text()
+    for key, (unit, _meaning) in METRICS.items():
+        assert f"| `{key}` | {unit} |" in doc, key

@@ -7,7 +7,7 @@ import pytest
 
 from melomotion.analysis import analyze
 from melomotion.choreography import load_performance, scenario
-from melomotion.choreography.scenario import flatten
+from melomotion.choreography.scene import flatten
 from melomotion.gestures import expand, load_library, load_scenario, scenario_from_dict
 from melomotion.music import read_song
 from melomotion.music.score import RawTrack, TempoMap, build_score
@@ -125,6 +125,7 @@ def test_blend_is_a_sigmoid_from_one_pose_to_the_next():
     assert blends[0].t == pytest.approx(3.0 - 0.5 + 0.01)
 
 
+@pytest.mark.slow
 def test_expressive_modulation_of_scenario_and_improvise(corpus_midi):
     import numpy as np
 

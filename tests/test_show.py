@@ -13,9 +13,10 @@ from melomotion.drivers import get_driver
 from melomotion.drivers.emulators import EMULATORS, PtyLink
 from melomotion.gestures import expand, load_library, load_scenario
 from melomotion.music import read_song
+from melomotion.music.synth import song_audio, synthesize
 from melomotion.robots import load_robot, load_robot_file
 from melomotion.show import MonotonicClock, ShowError, SimulatedClock, plan_show, run_show
-from melomotion.show.audio import FakeSink, Player, song_audio, synthesize
+from melomotion.show.audio import FakeSink, Player
 
 SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
 AL5A, KHR1 = load_robot("al5a"), load_robot("khr1")
@@ -248,7 +249,7 @@ def test_audio_synthesis_and_the_audio_clock(tmp_path):
 def test_midi_rendering_uses_fluidsynth_when_installed_and_the_synth_otherwise():
     import shutil
 
-    from melomotion.show.audio import find_soundfont
+    from melomotion.music.synth import find_soundfont
 
     data, sr, how = song_audio(SONGS / "beethoven_5.mid")
     if shutil.which("fluidsynth") and find_soundfont():

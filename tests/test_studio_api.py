@@ -98,6 +98,7 @@ def test_song_upload_analysis_audio_and_bad_uploads(client):
     assert client.get("/api/songs/missing.mid/analysis").status_code == 404
 
 
+@pytest.mark.slow
 def test_generate_download_and_perform(client):
     _upload(client)
     for mode in ("dance", "improvise", "scenario"):

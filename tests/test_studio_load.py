@@ -8,9 +8,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import pytest
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import studio_load  # noqa: E402
+
+pytestmark = pytest.mark.slow
 
 
 def test_studio_under_load_stop_answers_and_the_show_keeps_time():

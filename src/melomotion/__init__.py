@@ -4,10 +4,17 @@ The pipeline runs one way, each stage a pure function over immutable data::
 
     song --read--> Score --analyze--> Analysis --choreograph--> Performance --> play/plot/export
 
-Stages (one sub-package each): :mod:`melomotion.music` (Score, readers),
-:mod:`melomotion.analysis` (beat grid, time markers, timed events, surfaces, LBDM),
-:mod:`melomotion.robots` (robot models from YAML), :mod:`melomotion.choreography` (dance mode
-and the Performance file), :mod:`melomotion.render` (plots and exports).
+Stages (one sub-package each, each importing only the stages to its left and the contracts):
+:mod:`melomotion.music` (Score, readers, synthesis), :mod:`melomotion.analysis` (beat grid, time
+markers, timed events, surfaces, LBDM, dynamics), :mod:`melomotion.choreography` (the presets and
+the three modes), :mod:`melomotion.motion` (the commanded trajectory, the servo model, shaping,
+idle motion), :mod:`melomotion.drivers` and :mod:`melomotion.show` (controllers and the show),
+:mod:`melomotion.sim`, :mod:`melomotion.render`, :mod:`melomotion.evaluate`.
+
+Contracts every stage may import: :mod:`melomotion.music.score` (Score), :mod:`melomotion.robots`
+(Robot), :mod:`melomotion.performance` (Performance, the central artefact). :mod:`melomotion.modes`
+is the one API of the modes (typed options that build a performance), shared by the command line,
+the studio and batch, the places that wire stages together.
 
 Vocabulary used throughout the code and the files
 -------------------------------------------------

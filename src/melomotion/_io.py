@@ -99,7 +99,7 @@ def check_writable(path: str | os.PathLike, *inputs: str | os.PathLike | None) -
     return target
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
+def atomic_write(path: str | os.PathLike, write: Callable[[Path], object]) -> Path:
     """Write a file so that it either appears complete or not at all.
 
     ``write`` is called with a temporary path in the same directory; on success the file is

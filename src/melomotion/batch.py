@@ -29,7 +29,7 @@ class Job:
     mode: str
     preset: str = "thesis"
     seed: int = 0
-    options: tuple = ()  # more of the mode's options (melomotion.choreography.modes), as pairs
+    options: tuple = ()  # more of the mode's options (melomotion.modes), as pairs
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,9 +55,9 @@ def run_job(job: Job) -> Result:
 
     t0 = time.perf_counter()
     try:
-        from .choreography.modes import options_for, song_analysis
         from .evaluate import evaluate, flatten
         from .gestures import load_library
+        from .modes import options_for, song_analysis
         from .robots import load_robot
 
         robot = load_robot(job.robot)
@@ -96,10 +96,10 @@ def run_batch(
 ) -> list[Result]:
     """Run every song in ``folder``; write ``summary.csv`` and ``failures.txt`` in ``out_dir``.
 
-    ``options``: more of the mode's options (:mod:`melomotion.choreography.modes`), the same for
+    ``options``: more of the mode's options (:mod:`melomotion.modes`), the same for
     every song, checked once before any song is read.
     """
-    from .choreography.modes import options_for
+    from .modes import options_for
 
     if mode not in MODES:
         raise InputError(None, f"mode must be one of {', '.join(MODES)}, got {mode!r}")

@@ -24,6 +24,32 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
+# the value each option takes, as --help shows it (typer prints Python types: <bool>, <list[str]>)
+_HELP_TYPES = {"str": "TEXT", "int": "INTEGER", "float": "NUMBER", "Path": "PATH"}
+
+
+def _help_type(self, ctx) -> str | None:
+    if getattr(self, "is_flag", False):
+        return None  # a switch takes no value
+    if self.metavar:
+        return self.metavar
+    label = _typer_display_type(self, ctx) or ""
+    inner = label.strip("<>")
+    if inner.startswith("list[") and inner.endswith("]"):
+        item = inner[5:-1]
+        return f"{_HELP_TYPES.get(item, item.upper())} ..."
+    return _HELP_TYPES.get(inner, inner.upper() if inner.isidentifier() else inner)
+
+
+try:  # typer >= 0.20 (its own click); older typers print click's types already
+    from typer.core import TyperArgument, TyperOption
+
+    _typer_display_type = TyperOption.display_type_rich
+    TyperOption.display_type_rich = _help_type  # type: ignore[method-assign]
+    TyperArgument.display_type_rich = _help_type  # type: ignore[method-assign]
+except (ImportError, AttributeError):  # pragma: no cover
+    pass
+
 
 def _version(value: bool) -> None:
     if value:
@@ -69,7 +95,7 @@ TempoOpt = Annotated[
 
 
 def _score(song: Path, tempo: float | None):
-    from .choreography.modes import SongOptions
+    from .modes import SongOptions
     from .music import read_song
 
     SongOptions(tempo=tempo).validate()  # the one rule for a tempo, as every mode checks it
@@ -371,8 +397,8 @@ def dance_cmd(
     The thesis's Free mode: melomotion dance song.mid -r al5a --preset thesis --tempo 120 -o p.json
     """
     from ._io import check_writable
-    from .choreography.modes import DanceOptions, song_analysis
     from .errors import InputError
+    from .modes import DanceOptions, song_analysis
     from .robots import load_robot
 
     check_writable(output, song)
@@ -483,10 +509,10 @@ def scenario_cmd(
     Without SONG: the mechanical baseline, every stroke --spacing seconds apart.
     """
     from ._io import check_writable
-    from .choreography.modes import ScenarioOptions, song_analysis
     from .errors import InputError
     from .gestures import expand, load_scenario
     from .gestures.scenario import scenario_library
+    from .modes import ScenarioOptions, song_analysis
     from .robots import load_robot
 
     check_writable(output, scenario_file, song)
@@ -541,8 +567,8 @@ def improvise(
     Example: melomotion improvise song.mid --robot khr1 --seed 3 -o perf.json
     """
     from ._io import check_writable
-    from .choreography.modes import ImproviseOptions, song_analysis
     from .gestures import load_library
+    from .modes import ImproviseOptions, song_analysis
     from .robots import load_robot
 
     check_writable(output, song)
@@ -587,8 +613,8 @@ def export(
     Example: melomotion export perf.json --format csv --units asc16 -o perf.csv
     """
     from ._io import check_writable
-    from .choreography import load_performance
     from .errors import InputError
+    from .performance import load_performance
     from .render import write_export
 
     if fmt not in ("csv", "json"):
@@ -625,7 +651,7 @@ def plot(
     Example: melomotion plot perf.json -o perf.png --simulated
     """
     from ._io import check_writable
-    from .choreography import load_performance
+    from .performance import load_performance
     from .render import plot_performance, plot_scenario
 
     check_writable(output, performance)
@@ -673,9 +699,9 @@ def simulate(
     Example: melomotion simulate perf.json --driver asc16 --report -o trajectory.csv
     """
     from ._io import atomic_write_text, check_writable
-    from .choreography import load_performance
     from .errors import InputError
     from .motion import simulate as run
+    from .performance import load_performance
 
     if output is not None:
         check_writable(output, performance)
@@ -761,8 +787,8 @@ def render(
     Example: melomotion render perf.json -o show.mp4 --size 640x480 --fps 30
     """
     from ._io import check_writable
-    from .choreography import load_performance
     from .errors import InputError
+    from .performance import load_performance
     from .render.video import render_video
 
     check_writable(output, performance, audio)
@@ -797,10 +823,10 @@ def render(
 
 def _metrics_for(performance: Path, song: Path | None, track: int | None):
     from .analysis import analyze
-    from .choreography import load_performance
     from .errors import InputError
     from .evaluate import evaluate
     from .music import read_song
+    from .performance import load_performance
 
     perf = load_performance(performance)
     src = song or (Path(perf.source["path"]) if perf.source.get("path") else None)
@@ -816,17 +842,20 @@ def _metrics_for(performance: Path, song: Path | None, track: int | None):
 def _print_metrics(columns: list[tuple[str, dict]]) -> None:
     from rich.table import Table
 
-    from .evaluate import GROUPS, flatten
+    from .evaluate import GROUPS, about, flatten
 
     flat = [(name, flatten(res)) for name, res in columns]
     t = Table(title="Metrics", title_justify="left")
     t.add_column("metric")
+    t.add_column("unit")
     for name, _ in flat:
         t.add_column(name, justify="right")
+    t.add_column("meaning")
     for group in GROUPS:
         keys = [k for k in flat[0][1] if k.startswith(group + ".")]
         for k in keys:
-            t.add_row(k, *[_fmt_metric(f.get(k)) for _, f in flat])
+            unit, meaning = about(k)
+            t.add_row(k, unit, *[_fmt_metric(f.get(k)) for _, f in flat], meaning)
     _console().print(t)
 
 
@@ -857,7 +886,10 @@ def evaluate_cmd(
     if json_out:
         import json
 
-        sys.stdout.write(json.dumps(res, indent=1) + "\n")
+        from .evaluate import METRICS
+
+        about = {k: {"unit": u, "meaning": m} for k, (u, m) in METRICS.items()}
+        sys.stdout.write(json.dumps({**res, "about": about}, indent=1) + "\n")
         return
     _print_metrics([(performance.name, res)])
 
@@ -987,9 +1019,9 @@ def shape(
     Example: melomotion shape perf.json --exaggerate 1.3 --smooth tcb=0,0,0 -o shaped.json
     """
     from ._io import check_writable
-    from .choreography import load_performance
     from .errors import InputError
     from .motion.shaping import shape as run
+    from .performance import load_performance
 
     check_writable(output, performance)
     tcb = None
@@ -1112,9 +1144,9 @@ def play(
 
     Example: melomotion play perf.json --driver ssc32 --port /dev/ttyUSB0 --baud 115200
     """
-    from .choreography import load_performance
     from .drivers import check_port, get_driver
     from .errors import InputError
+    from .performance import load_performance
     from .show import ShowError, plan_show, run_show
 
     perf = load_performance(performance)
@@ -1178,7 +1210,8 @@ def play(
         return
     player = None
     if not no_audio:
-        from .show.audio import FakeSink, Player, SoundDeviceSink, song_audio
+        from .music.synth import song_audio
+        from .show.audio import FakeSink, Player, SoundDeviceSink
 
         src = audio or (Path(perf.source["path"]) if perf.source.get("path") else None)
         if src is None:

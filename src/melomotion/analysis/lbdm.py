@@ -103,7 +103,7 @@ def lbdm(notes: Sequence[Note], *, threshold: float = THRESHOLD, weights=WEIGHTS
             continue
         if (k == 0 or v > strengths[k - 1]) and (k == n - 1 or v >= strengths[k + 1]):
             bounds.append(k)
-    phrases = []
+    phrases: list[Phrase] = []
     first = 0
     for k in [*bounds, len(line) - 1]:
         seg = line[first : k + 1]

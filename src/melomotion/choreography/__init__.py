@@ -8,11 +8,11 @@
 =======================  ==========================================================
 """
 
-from .dance import dance
-from .improvise import improvise
-from .performance import Cue, Performance, load_performance, performance_from_dict
+from ..performance import Cue, Performance, load_performance, performance_from_dict
+from .free import dance
+from .gesture_mode import improvise
 from .presets import PRESETS, get_preset
-from .scenario import scenario
+from .scene import scenario
 
 __all__ = [
     "PRESETS",

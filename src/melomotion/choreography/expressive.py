@@ -54,9 +54,9 @@ from ..analysis.surfaces import Rest
 from ..errors import InputError
 from ..gestures.collision import collisions
 from ..music.score import Note, Track
+from ..performance import Cue
 from ..robots import Robot
 from ..robots.dynamics import ACC_FULL, fill_speed, move_time, reachable_distance
-from .performance import Cue
 
 #: stable identifiers of the rules, written to every cue's ``cause.rule_id`` (``cause.rule`` is
 #: the sentence a person reads; tools and tests key on the identifier)
@@ -328,7 +328,8 @@ class _Planner:
         ]
         others.sort(key=lambda n: n.start_s)
         other_starts = [n.start_s for n in others]
-        self.rests, self.interlude = [], set()
+        self.rests: list[Rest] = []
+        self.interlude: set[int] = set()
         for r in (s for s in analysis.segments if isinstance(s, Rest)):
             lo_i = bisect.bisect_left(other_starts, r.start_s - 1e-9)
             hi_i = bisect.bisect_left(other_starts, r.end_s - 1e-9)
@@ -576,10 +577,10 @@ class _Planner:
             self.pulse(end, self.level_between(self.last_t, end), self.last_acc)
 
     def plan(self) -> list[Cue]:
-        for t, kind, item in self.events:
-            if kind == "rest":
+        for t, _kind, item in self.events:
+            if isinstance(item, Rest):
                 self.rest(t, item)
-            else:
+            elif isinstance(item, Note):
                 self.note(t, item)
         self.end()
         return self.cues

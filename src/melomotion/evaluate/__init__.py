@@ -37,11 +37,60 @@ import math
 
 from ..analysis import Analysis
 from ..analysis.dynamics import texture_loudness
-from ..choreography.performance import Performance
 from ..motion.servo import Trajectory, simulate
+from ..performance import Performance
 from . import metrics
 
 GROUPS = ("timing", "expression", "safety")
+
+#: every metric's unit and one-line meaning (the ``evaluate`` table, ``--json``'s ``about`` block
+#: and the docs); per-joint metrics are listed once by their prefix
+METRICS: dict[str, tuple[str, str]] = {
+    "timing.events": ("count", "melody notes that could be danced to"),
+    "timing.mean_asynchrony_ms": ("ms", "mean landing minus note time (+ late, - early)"),
+    "timing.sd_asynchrony_ms": ("ms", "spread of the asynchrony"),
+    "timing.p95_abs_asynchrony_ms": ("ms", "95 % of landings are this close to their note"),
+    "timing.onset_f_measure": ("0..1", "landings matched to note onsets within 70 ms (F)"),
+    "timing.beat_f_measure": ("0..1", "landings matched to the beats within 70 ms (F)"),
+    "timing.motion_beats": ("count", "local minima of the overall joint speed"),
+    "timing.beat_align_music_to_motion": ("0..1", "music beats near a motion beat (BAS)"),
+    "timing.beat_align_motion_to_music": ("0..1", "motion beats near a music beat (BAS)"),
+    "timing.beat_align_chance_music_to_motion": ("0..1", "the same for random motion beats"),
+    "timing.beat_align_chance_motion_to_music": ("0..1", "the same for random music beats"),
+    "expression.energy_loudness_spearman": (
+        "-1..1",
+        "motion energy follows the notes' loudness (1 s windows; None: no dynamics)",
+    ),
+    "expression.energy_loudness_lag_s": ("s", "lag of the best energy-loudness correlation"),
+    "expression.energy_loudness_spearman_at_lag": ("-1..1", "the correlation at that lag"),
+    "expression.energy_loudness_spearman_100ms": ("-1..1", "the same on raw 100 ms frames"),
+    "expression.laban_weight": ("deg^2/s^2", "Laban Weight: peak squared joint speed"),
+    "expression.laban_time": ("deg/s^2", "Laban Time: mean joint acceleration (sudden: high)"),
+    "expression.laban_space": ("ratio >= 1", "Laban Space: path over net displacement"),
+    "expression.laban_flow": ("deg/s^3", "Laban Flow: mean jerk (free: high, bound: low)"),
+    "expression.phrases": ("count", "LBDM phrases the Laban efforts are averaged over"),
+    "expression.range_of_motion_deg": ("deg", "each joint's range used"),
+    "expression.range_of_motion_share": ("0..1", "each joint's range used, share of its limits"),
+    "expression.mean_range_of_motion_share": ("0..1", "mean share over the joints that move"),
+    "expression.distinct_poses": ("count", "different poses on a 5 degree grid"),
+    "expression.distinct_gestures": ("count", "different gestures performed"),
+    "expression.longest_repetition": ("cues", "longest run of one pose"),
+    "safety.limit_violations": ("samples", "trajectory samples outside a joint's limits (0)"),
+    "safety.speed_violations": ("samples", "samples faster than a joint's speed limit (0)"),
+    "safety.reached_share": ("0..1", "joint moves that reached their target"),
+    "safety.worst_lateness_ms": ("ms", "the latest landing after its note"),
+    "safety.cues": ("count", "cues in the performance"),
+}
+
+
+def about(key: str) -> tuple[str, str]:
+    """(unit, meaning) of a flattened metric name; per-joint names use their prefix's entry."""
+    if key in METRICS:
+        return METRICS[key]
+    head = key.rsplit(".", 1)[0]
+    return METRICS.get(head, ("", ""))
+
+
 FRAME_S = 0.1
 WINDOW_S = 1.0  # energy and loudness are compared as 1 s moving averages
 # loudness within MIN_CHANGE of its median in all but MIN_SHARE of the windows: no dynamics
@@ -187,10 +236,10 @@ def _reached_share(perf: Performance, traj: Trajectory) -> float:
     return sum(r.reached for r in goals) / len(goals) if goals else 1.0
 
 
-def flatten(result: dict) -> dict[str, float]:
+def flatten(result: dict) -> dict[str, float | None]:
     """``{"timing.onset_f_measure": 0.8, ...}`` with the per-joint maps left out (a metric that
     is not defined for the song stays, as ``None``)."""
-    out = {}
+    out: dict[str, float | None] = {}
     for group, values in result.items():
         for k, v in values.items():
             if v is None or isinstance(v, int | float):

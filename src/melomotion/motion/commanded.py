@@ -43,7 +43,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
-from ..choreography.performance import Cue, Performance
+from ..performance import Cue, Performance
 from ..robots.dynamics import ACC_FULL, accel_dps2, move_time
 
 WIRE_SHARE = 0.8  # a ramp's frames may use at most this share of the wire's time

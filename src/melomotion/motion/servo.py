@@ -23,8 +23,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from ..choreography.performance import Performance
+from ..performance import Performance
+
+if TYPE_CHECKING:  # numpy is imported where it is used, so the CLI starts fast
+    import numpy as np
 from .commanded import IDEAL, Capabilities, CommandPlan, SetPoint, accel_dps2, plan_commands
 
 REACH_TOL_DEG = 0.5  # interrupted this close to its target, a move still counts as reached
@@ -43,7 +47,7 @@ def command_times(perf: Performance, lead: str = "robot") -> list[float]:
     out = []
     for k, cue in enumerate(perf.cues):
         c = by_cue.get(k)
-        if c is not None and c.status == "merged":
+        if c is not None and c.status == "merged" and c.merged_into is not None:
             c = by_cue.get(c.merged_into)
         out.append(c.depart if c is not None else cue.t)
     return out
@@ -86,9 +90,9 @@ class Trajectory:
     """Joint angles (degrees) at ``rate`` Hz: ``t`` (n_frames,), ``q`` (n_frames, n_joints)."""
 
     joints: list[str]
-    t: object  # numpy array
-    q: object  # numpy array
-    qd: object  # velocities, deg/s
+    t: np.ndarray  # seconds, (n_frames,)
+    q: np.ndarray  # degrees, (n_frames, n_joints)
+    qd: np.ndarray  # velocities, deg/s, (n_frames, n_joints)
     rate: float
     report: ServoReport
     plan: CommandPlan | None = None  # the commanded trajectory it follows, when simulated

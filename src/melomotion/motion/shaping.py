@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import math
 
-from ..choreography.performance import Cue, Performance
 from ..errors import InputError
+from ..performance import Cue, Performance
 
 KERNEL = (1 / 16, 4 / 16, 6 / 16, 4 / 16, 1 / 16)
 SMOOTH_RATE = 20.0

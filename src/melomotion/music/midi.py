@@ -174,7 +174,7 @@ class _TooMany(Exception):
     pass
 
 
-def _parse_track(data, i, end, track_index, tempos, time_sigs, raw_tracks, budget) -> None:
+def _parse_track(data, i, end, track_index, tempos, time_sigs, raw_tracks, budget) -> None:  # noqa: C901 - one state machine over the SMF event kinds
     """Parse one MTrk body, appending to the output lists. Hot loop: keep it flat.
 
     ``budget`` is a one-element list: the notes the file may still hold; the parse stops as soon

@@ -82,12 +82,12 @@ class TempoMap:
 
     __slots__ = ("ticks_per_beat", "changes", "_ticks", "_secs", "_spt")
 
-    def __init__(self, ticks_per_beat: int, changes: Iterable[tuple[int, int]] = ()):
+    def __init__(self, ticks_per_beat: int, changes: Iterable[tuple[int, float]] = ()):
         if not isinstance(ticks_per_beat, int) or ticks_per_beat <= 0:
             raise InputError(
                 None, f"ticks per beat must be a positive integer, got {ticks_per_beat!r}"
             )
-        merged: dict[int, int] = {}
+        merged: dict[int, float] = {}
         for tick, tempo in sorted(changes, key=lambda c: c[0]):
             if tempo <= 0 or not math.isfinite(tempo):
                 raise InputError(
@@ -105,7 +105,7 @@ class TempoMap:
             if tempo != kept[-1][1]:
                 kept.append((tick, tempo))
         self.ticks_per_beat = ticks_per_beat
-        self.changes: tuple[tuple[int, int], ...] = tuple(kept)
+        self.changes: tuple[tuple[int, float], ...] = tuple(kept)
         self._ticks = [t for t, _ in kept]
         self._spt = [tempo / 1e6 / ticks_per_beat for _, tempo in kept]  # seconds per tick
         secs = [0.0]
@@ -135,7 +135,7 @@ class TempoMap:
             i = 0
         return self._ticks[i] + (t - self._secs[i]) / self._spt[i]
 
-    def tempo_at(self, tick: float) -> int:
+    def tempo_at(self, tick: float) -> float:
         """Microseconds per beat in force at ``tick``."""
         i = max(bisect_right(self._ticks, tick) - 1, 0)
         return self.changes[i][1]
@@ -266,7 +266,7 @@ def build_score(
         raise InputError(
             source, f"lasts {t2s(end) / 3600:.1f} hours; longer than {MAX_SONG_S // 3600} hours"
         )
-    tracks = []
+    tracks: list[Track] = []
     for raw in raw_tracks:
         if not raw.notes:
             continue

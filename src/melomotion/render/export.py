@@ -16,8 +16,8 @@ import os
 from pathlib import Path
 
 from .._io import atomic_write_text
-from ..choreography.performance import Performance
 from ..errors import InputError
+from ..performance import Performance
 
 
 def _fmt(v: float) -> str:

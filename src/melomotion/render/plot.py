@@ -11,8 +11,8 @@ import os
 from pathlib import Path
 
 from .._io import atomic_write
-from ..choreography.performance import Performance
 from ..errors import InputError
+from ..performance import Performance
 
 PLOT_FORMATS = ("png", "svg", "pdf")
 

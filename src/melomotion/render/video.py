@@ -17,9 +17,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .._io import atomic_write
-from ..choreography.performance import Performance
 from ..errors import InputError
 from ..motion.servo import Trajectory, simulate
+from ..performance import Performance
 
 
 def _frames_mujoco(perf: Performance, traj: Trajectory, times, width: int, height: int):
@@ -140,7 +140,7 @@ def render_video(
     width, height = size
     if width % 16 or height % 16 or not (64 <= width <= 3840 and 64 <= height <= 2160):
         raise InputError(
-            None, f"--size must be a multiple of 16 in 64..3840 x 64..2160, got {width}x{height}"
+            None, f"size must be a multiple of 16 in 64..3840 x 64..2160, got {width}x{height}"
         )
     if not 1 <= fps <= 120:
         raise InputError(None, f"--fps must be 1..120, got {fps:g}")
@@ -156,7 +156,7 @@ def render_video(
     frames = (_frames_mujoco if use == "mujoco" else _frames_2d)(perf, traj, times, width, height)
     samples = None
     if audio is not None:
-        from ..show.audio import song_audio
+        from ..music.synth import song_audio
 
         samples, sr, _how = song_audio(audio)
 

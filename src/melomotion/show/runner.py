@@ -12,9 +12,9 @@ import statistics
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from ..choreography.performance import Performance
 from ..drivers.base import DriverError, ServoController
 from ..errors import MelomotionError
+from ..performance import Performance
 from .clock import AudioClock, Clock, MonotonicClock, SimulatedClock
 from .scheduler import Plan, plan_show
 

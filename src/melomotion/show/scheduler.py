@@ -19,9 +19,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from ..choreography.performance import Performance
 from ..drivers.base import Command, ServoController
 from ..motion.commanded import CommandPlan, CuePlan, Passage, plan_commands
+from ..performance import Performance
 
 
 @dataclass(frozen=True, slots=True)

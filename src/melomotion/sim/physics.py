@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from ..choreography.performance import Performance
 from ..errors import InputError
 from ..motion.servo import Trajectory, command_times, simulate
+from ..performance import Performance
 
 LIMIT_TOLERANCE_DEG = 0.5  # physics overshoot past a limit smaller than this is not reported
 

@@ -165,7 +165,7 @@ class HTTPProblem(Exception):
         self.message = message
 
 
-def create_app(
+def create_app(  # noqa: C901 - the routes are closures over the app state; each is small
     data_dir: str | Path,
     *,
     token: str | None = None,

@@ -134,11 +134,11 @@ def summary(data: str, name: str) -> bytes:
 
 def generate(data: str, body: dict) -> bytes:
     """A performance from a request: ``{robot, mode, song, scenario}`` and any of the mode's
-    options by their API names (:mod:`melomotion.choreography.modes`: preset, track, tempo,
+    options by their API names (:mod:`melomotion.modes`: preset, track, tempo,
     beat_track, idle, seed, factor, spacing, blend, overlap); saved under ``performances/``; its
     preview trajectory (the commanded one, as ``simulate`` gives it) in the answer."""
-    from ..choreography.modes import MODES, option_names, options_for, song_analysis
     from ..gestures import expand, load_library, scenario_from_dict
+    from ..modes import MODES, option_names, options_for, song_analysis
     from ..motion import simulate
 
     if not isinstance(body, dict):
@@ -172,7 +172,7 @@ def generate(data: str, body: dict) -> bytes:
     src = dict(perf.source)
     if src.get("path"):
         src["path"] = Path(src["path"]).name  # no server paths in what clients see
-    from ..choreography import Performance
+    from ..performance import Performance
 
     perf = Performance(perf.robot, perf.mode, perf.preset, perf.cues, src, perf.parameters)
     perf.save(under(data_p, "performances", f"{pid}.json"))
@@ -230,8 +230,8 @@ def load_scenario_file(data: str, name: str) -> bytes:
 
 
 def song_wav(data: str, name: str) -> str:
+    from ..music.synth import song_audio
     from ..render.video import _write_wav
-    from ..show.audio import song_audio
 
     data_p = Path(data)
     src = song_path(data_p, name)
@@ -252,14 +252,14 @@ def perf_file(data: str, pid: str) -> Path:
 
 
 def perf_csv(data: str, pid: str) -> bytes:
-    from ..choreography import load_performance
+    from ..performance import load_performance
     from ..render import write_export
 
     return write_export(load_performance(perf_file(data, pid)), None, fmt="csv").encode()
 
 
 def perf_mp4(data: str, pid: str, renderer: str) -> str:
-    from ..choreography import load_performance
+    from ..performance import load_performance
     from ..render.video import render_video
 
     if renderer not in ("auto", "mujoco", "2d"):
@@ -281,7 +281,7 @@ def perf_mp4(data: str, pid: str, renderer: str) -> str:
 
 def load_show(data: str, pid: str):
     """The performance to play (in the server process: the show runs there, in its thread)."""
-    from ..choreography import load_performance
+    from ..performance import load_performance
 
     return load_performance(perf_file(data, pid))
 

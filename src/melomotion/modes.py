@@ -24,8 +24,8 @@ import os
 from dataclasses import dataclass, fields
 from typing import Any
 
-from ..errors import InputError
-from .presets import PRESETS
+from .choreography.presets import PRESETS
+from .errors import InputError
 
 MODES = ("dance", "scenario", "improvise")
 BLENDS = ("none", "sigmoid")
@@ -82,12 +82,12 @@ class DanceOptions(SongOptions):
         return self
 
     def build(self, analysis, robot):
-        from .dance import dance
+        from .choreography.free import dance
 
         self.validate()
         perf = dance(analysis, robot, preset=self.preset, beat_track=self.beat_track)
         if self.idle == "breathing":
-            from .ambient import add_breathing
+            from .motion.ambient import add_breathing
 
             perf = add_breathing(perf)
         return perf
@@ -122,7 +122,7 @@ class ScenarioOptions(_GestureOptions):
         return self
 
     def build(self, uses, robot, analysis=None, *, source: str | None = None):
-        from .scenario import scenario
+        from .choreography.scene import scenario
 
         self.validate()
         return scenario(
@@ -150,7 +150,7 @@ class ImproviseOptions(_GestureOptions):
         return self
 
     def build(self, analysis, robot, library):
-        from .improvise import improvise
+        from .choreography.gesture_mode import improvise
 
         self.validate()
         return improvise(
@@ -194,8 +194,8 @@ def options_for(mode: str, values: dict[str, Any] | None = None):
 
 def song_analysis(path: str | os.PathLike, opts: SongOptions, *, max_notes: int | None = None):
     """Read and analyse a song as ``opts`` say: its tempo (or ``opts.tempo``) and melody track."""
-    from ..analysis import analyze
-    from ..music import read_song
+    from .analysis import analyze
+    from .music import read_song
 
     opts.validate()
     score = read_song(path, max_notes=max_notes)

@@ -19,8 +19,8 @@ import os
 from .._io import sha256_file
 from ..analysis import Analysis
 from ..errors import InputError
+from ..performance import Cue, Performance
 from ..robots import Robot
-from .performance import Cue, Performance
 from .presets import get_preset
 
 _SIGN = {"positive": 1, "negative": -1}

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import random
 
-from .performance import Cue, Performance
+from ..performance import Cue, Performance
 
 F_BREATH = 0.25
 F_NOISE = 0.4

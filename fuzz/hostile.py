@@ -1,6 +1,6 @@
 """Mutation fuzzing of every reader, shared by the test suite (a few hundred cases) and
 ``fuzz/run_fuzz.py`` (10,000+ per reader). Only two outcomes are allowed: a valid result, or an
-:class:`~melomotion.errors.InputError` with a one-line message - within ``TIME_LIMIT_S``.
+:class:`~melomotion.errors.InputError` with a one-line message - within ``TIME_LIMIT_S`` of CPU.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from .errors import InputError
+from melomotion.errors import InputError
 
 TIME_LIMIT_S = 2.0
 
@@ -37,8 +37,9 @@ def mutate(seed: bytes, ops: list[tuple[str, int, int]]) -> bytes:
 
 
 def check(reader: Callable[[Path], object], path: Path) -> str:
-    """Run ``reader`` on ``path``; return "ok" or "error"; raise AssertionError otherwise."""
-    t0 = time.perf_counter()
+    """Run ``reader`` on ``path``; return "ok" or "error"; raise AssertionError otherwise. The
+    time limit is on this process's CPU time, so a loaded machine does not fail it."""
+    t0 = time.process_time()
     try:
         reader(path)
         outcome = "ok"
@@ -46,18 +47,18 @@ def check(reader: Callable[[Path], object], path: Path) -> str:
         msg = str(exc)
         assert msg and "\n" not in msg, f"not a one-line message: {msg!r}"
         outcome = "error"
-    elapsed = time.perf_counter() - t0
-    assert elapsed < TIME_LIMIT_S, f"took {elapsed:.2f} s"
+    elapsed = time.process_time() - t0
+    assert elapsed < TIME_LIMIT_S, f"took {elapsed:.2f} s of CPU"
     return outcome
 
 
 def readers() -> dict[str, tuple[Callable[[Path], object], str]]:
     """Reader name -> (reader, file suffix)."""
-    from .choreography import load_performance
-    from .gestures import load_library, load_scenario
-    from .music import read_song
-    from .music.audio import read_audio
-    from .robots import load_robot, load_robot_file
+    from melomotion.choreography import load_performance
+    from melomotion.gestures import load_library, load_scenario
+    from melomotion.music import read_song
+    from melomotion.music.audio import read_audio
+    from melomotion.robots import load_robot, load_robot_file
 
     khr1 = load_robot("khr1")
     return {
@@ -77,10 +78,10 @@ def seeds() -> dict[str, list[bytes]]:
 
     import numpy as np
 
-    from .analysis import analyze
-    from .choreography import dance
-    from .music import read_song
-    from .robots import load_robot
+    from melomotion.analysis import analyze
+    from melomotion.choreography import dance
+    from melomotion.music import read_song
+    from melomotion.robots import load_robot
 
     root = Path(str(resources.files("melomotion")))
     songs = root / "data" / "songs"

@@ -33,9 +33,9 @@ from ..errors import InputError
 from ..gestures.model import HOME
 from ..gestures.scenario import GestureUse
 from ..gestures.transitions import blend as blend_poses
+from ..performance import Cue, Performance
 from ..robots import Robot
-from .dance import source_info
-from .performance import Cue, Performance
+from .free import source_info
 
 MAXRANGE_DEG = 60.0
 BLEND_DT = 0.01
@@ -259,7 +259,7 @@ def scenario(
     if preset not in ("thesis", "expressive"):
         raise InputError(None, f"unknown preset {preset!r}; available: expressive, thesis")
     if not 0 <= factor <= 10:
-        raise InputError(None, f"--factor must be between 0 and 10, got {factor:g}")
+        raise InputError(None, f"factor must be at least 0 and at most 10, got {factor:g}")
     slots = flatten(uses)
     if analysis is None:
         timings = spaced_timings(len(slots), spacing)
@@ -281,7 +281,7 @@ def scenario(
         blend=blend,
         overlap=overlap,
     )
-    if expressive:
+    if expressive and analysis is not None:
         from .expressive import modulate_gestures
 
         cues = modulate_gestures(cues, analysis, robot, factor=factor)

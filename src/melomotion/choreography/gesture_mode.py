@@ -33,10 +33,10 @@ from ..analysis.surfaces import Rest, Surface
 from ..errors import InputError
 from ..gestures.model import HOME, Gesture, GestureLibrary
 from ..gestures.scenario import GestureUse
+from ..performance import Cue, Performance
 from ..robots import Robot
-from .dance import source_info
-from .performance import Cue, Performance
-from .scenario import MAXRANGE_DEG, Timing, flatten, perform
+from .free import source_info
+from .scene import MAXRANGE_DEG, Timing, flatten, perform
 
 WINDOW = 4
 LONG_REST_BEATS = 2

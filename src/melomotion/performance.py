@@ -31,9 +31,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._io import atomic_write_text
-from ..errors import PerformanceError, RobotError
-from ..robots import Robot, robot_from_dict
+from ._io import atomic_write_text
+from .errors import PerformanceError, RobotError
+from .robots import Robot, robot_from_dict
 
 FORMAT = "melomotion-performance"
 MAX_PERFORMANCE_BYTES = 256 * 2**20
@@ -239,7 +239,7 @@ def _song_kind(head: bytes) -> str | None:
 
 def load_performance(path: str | os.PathLike) -> Performance:
     """Read and validate a performance file."""
-    from .._io import read_capped
+    from ._io import read_capped
 
     p = Path(path)
     raw = read_capped(p, MAX_PERFORMANCE_BYTES, "a performance file", PerformanceError)
