@@ -3,7 +3,8 @@
 Each song (music21 corpus pieces converted to MIDI by music21, plus the bundled songs) is analysed
 once and danced with both presets; both performances are measured with
 :func:`melomotion.evaluate.evaluate` (the servo model's trajectory at 100 Hz). The table gives,
-per song and preset: share of cues reached, energy-loudness Spearman rho, mean timing
+per song and preset: share of cues reached, energy against the notes' loudness (Spearman rho;
+the measure by ear, against the sound, is ``benchmarks/expression_by_ear.py``), mean timing
 asynchrony, limit and speed violations, distinct poses.
 
     python benchmarks/expressive_vs_thesis.py [--robot al5a] [--pieces N] [--json OUT]
@@ -42,8 +43,8 @@ PIECES = [
 ]
 KEYS = (
     ("safety.reached_share", "reached", "{:.0%}"),
-    ("expression.energy_loudness_spearman", "rho 1 s", "{:.2f}"),
-    ("expression.energy_loudness_spearman_100ms", "rho 100 ms", "{:.2f}"),
+    ("expression.energy_note_loudness_spearman", "rho notes 1 s", "{:.2f}"),
+    ("expression.energy_note_loudness_spearman_100ms", "rho notes 100 ms", "{:.2f}"),
     ("timing.mean_asynchrony_ms", "async ms", "{:.1f}"),
     ("safety.limit_violations", "limit", "{:d}"),
     ("safety.speed_violations", "speed", "{:d}"),

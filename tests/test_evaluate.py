@@ -157,6 +157,7 @@ def test_evaluate_cli_json_groups(cli, tmp_path):
     for key in ("onset_f_measure", "mean_asynchrony_ms"):
         assert key in d["timing"]
     assert "energy_loudness_spearman" in d["expression"] and d["safety"]["limit_violations"] == 0
+    assert d["expression"]["energy_loudness_twin_p95"] is not None  # measured by ear
     assert d["about"]["timing.mean_asynchrony_ms"]["unit"] == "ms"
 
 

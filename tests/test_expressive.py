@@ -22,7 +22,7 @@ AL5A, KHR1 = load_robot("al5a"), load_robot("khr1")
 SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
 
 
-def _melody(pitches, vel=None, step=480, dur=400, gap_after=None):
+def _melody(pitches, vel=None, step=480, dur=400, gap_after=None, program=None):
     notes, t = [], 0
     for k, p in enumerate(pitches):
         v = vel[k] if vel else 90
@@ -30,7 +30,7 @@ def _melody(pitches, vel=None, step=480, dur=400, gap_after=None):
         t += step
         if gap_after is not None and k == gap_after:
             t += 4 * 480
-    return analyze(build_score([RawTrack("m", notes, 0, False, 0)], TempoMap(480)))
+    return analyze(build_score([RawTrack("m", notes, 0, False, 0, program)], TempoMap(480)))
 
 
 def _base_angles(perf):
@@ -60,7 +60,8 @@ def test_rising_scale_moves_up_and_falling_moves_down():
     k_up = dance(_melody([60, 62, 64, 65, 67, 69, 71, 72]), KHR1, preset="expressive")
     for joint in ("l_shoulder_pitch", "r_shoulder_pitch"):
         angles = _note_angles(k_up, joint)
-        assert np.all(np.diff(angles) >= -1e-9) and angles[-1] > angles[0] + 20
+        # (how far: in proportion to how loud the song sounds, a steady mezzo-forte here)
+        assert np.all(np.diff(angles) >= -1e-9) and angles[-1] > angles[0] + 12
 
 
 def test_a_rest_stops_the_motion_within_one_servo_update():
@@ -167,6 +168,12 @@ def test_shaping_identity_exaggerate_calm():
 
 @pytest.mark.slow
 def test_expressive_against_thesis_on_corpus_and_bundled(corpus_midi):
+    """Judged by ear: each song rendered as the show plays it (FluidSynth; CI's TimGM6mb font,
+    not the FluidR3 the preset's loudness model was measured on), the motion energy of the
+    simulated trajectory against the RMS level of that audio. The expressive preset follows the
+    sound, beats its shuffled twin and the thesis preset, and still lands every cue on time."""
+    from melomotion.music.synth import song_audio
+
     songs = [corpus_midi[p] for p in DYNAMIC_PIECES] + [
         SONGS / "mozart_k545.mid",
         SONGS / "beethoven_5.mid",
@@ -174,27 +181,32 @@ def test_expressive_against_thesis_on_corpus_and_bundled(corpus_midi):
     rows = []
     for song in songs:
         a = analyze(read_song(song))
-        th = flatten(evaluate(dance(a, AL5A, preset="thesis"), a))
-        ex = flatten(evaluate(dance(a, AL5A, preset="expressive"), a))
+        samples, sr, how = song_audio(song)
+        assert how.startswith("fluidsynth")
+        th = flatten(evaluate(dance(a, AL5A, preset="thesis"), a, audio=(samples, sr)))
+        ex = flatten(evaluate(dance(a, AL5A, preset="expressive"), a, audio=(samples, sr)))
         rows.append((th, ex))
         assert ex["safety.reached_share"] == 1.0
-        assert abs(ex["timing.mean_asynchrony_ms"]) < 20
+        assert abs(ex["timing.mean_asynchrony_ms"]) < 10
         assert ex["safety.limit_violations"] == 0 and ex["safety.speed_violations"] == 0
         assert ex["expression.distinct_poses"] > th["expression.distinct_poses"]
     assert np.mean([th["safety.reached_share"] for th, _ in rows]) < 1.0  # the thesis preset is not
-    ex_corr = np.mean([ex["expression.energy_loudness_spearman"] for _, ex in rows])
-    th_corr = np.mean([th["expression.energy_loudness_spearman"] for th, _ in rows])
-    assert ex_corr >= 0.5 and ex_corr > th_corr + 0.2
-    assert np.mean([ex["expression.energy_loudness_spearman_100ms"] for _, ex in rows]) > np.mean(
-        [th["expression.energy_loudness_spearman_100ms"] for th, _ in rows]
-    )
+    ex_rho = [ex["expression.energy_loudness_spearman"] for _, ex in rows]
+    th_rho = [th["expression.energy_loudness_spearman"] for th, _ in rows]
+    assert np.mean(ex_rho) >= 0.45 and np.mean(ex_rho) > np.mean(th_rho) + 0.25
+    above = [
+        ex["expression.energy_loudness_spearman"] > ex["expression.energy_loudness_twin_p95"]
+        for _, ex in rows
+    ]
+    assert sum(above) >= 0.8 * len(rows)
 
 
 def test_a_chorale_at_one_velocity_has_no_loudness_to_follow(corpus_midi):
     a = analyze(read_song(corpus_midi["bach/bwv66.6"]))
     res = evaluate(dance(a, AL5A, preset="expressive"), a)
-    assert res["expression"]["energy_loudness_spearman"] is None
-    assert res["expression"]["energy_loudness_spearman_100ms"] is not None
+    assert res["expression"]["energy_note_loudness_spearman"] is None
+    assert res["expression"]["energy_note_loudness_spearman_100ms"] is not None
+    assert res["expression"]["energy_loudness_spearman"] is None  # no audio given
 
 
 def test_a_melody_rest_over_a_playing_accompaniment_is_an_interlude():
@@ -217,8 +229,11 @@ def test_a_melody_rest_over_a_playing_accompaniment_is_an_interlude():
 
 
 def test_held_notes_keep_the_pulse_and_louder_moves_faster():
-    # two held notes of four beats each, soft then loud, over the same interval
-    a = _melody([60, 67, 60, 67], vel=[40, 40, 120, 120], step=4 * 480, dur=4 * 480 - 10)
+    # two held notes of four beats each, soft then loud, over the same interval, on an
+    # instrument that holds its level (strings: a piano's held note fades, and so would the motion)
+    a = _melody(
+        [60, 67, 60, 67], vel=[40, 40, 120, 120], step=4 * 480, dur=4 * 480 - 10, program=48
+    )
     perf = dance(a, AL5A, preset="expressive")
     pulses = [c for c in perf.cues if c.cause.get("kind") == "pulse"]
     assert len(pulses) >= 6 and all(set(c.targets) == {"base", "head"} for c in pulses)
@@ -283,3 +298,21 @@ def test_the_preset_object_holds_the_tunables():
         return sum(out) / len(out)
 
     assert spread(small) < 0.5 * spread(base)
+
+
+def test_the_dance_follows_what_a_listener_hears():
+    """By ear, on the bundled K. 545 opening rendered as the show plays it: the expressive
+    preset's motion energy follows the sound's level, above its shuffled twin and the thesis
+    preset's, and the old note-loudness figure is kept under its own name."""
+    from melomotion.music.synth import song_audio
+
+    song = SONGS / "mozart_k545.mid"
+    a = analyze(read_song(song))
+    x, sr, _how = song_audio(song)
+    ex = flatten(evaluate(dance(a, AL5A, preset="expressive"), a, audio=(x, sr)))
+    th = flatten(evaluate(dance(a, AL5A, preset="thesis"), a, audio=(x, sr)))
+    assert ex["expression.energy_loudness_spearman"] > ex["expression.energy_loudness_twin_p95"]
+    assert (
+        ex["expression.energy_loudness_spearman"] > th["expression.energy_loudness_spearman"] + 0.2
+    )
+    assert "expression.energy_note_loudness_spearman" in ex

@@ -821,7 +821,7 @@ def render(
     )
 
 
-def _metrics_for(performance: Path, song: Path | None, track: int | None):
+def _metrics_for(performance: Path, song: Path | None, track: int | None, by_ear: bool = True):
     from .analysis import analyze
     from .errors import InputError
     from .evaluate import evaluate
@@ -833,10 +833,19 @@ def _metrics_for(performance: Path, song: Path | None, track: int | None):
     if src is None:
         raise InputError(performance, "names no song; pass SONG")
     score = read_song(src)
+    audio = None
     if perf.source.get("tempo_bpm"):
         score = score.with_tempo(perf.source["tempo_bpm"])
+    if by_ear:  # the song as it sounds in the show: what the motion is measured against
+        from .music.synth import score_audio, song_audio
+
+        if perf.source.get("tempo_bpm") and score.audio is None:
+            samples, sr, _how = score_audio(score)
+        else:
+            samples, sr, _how = song_audio(src)
+        audio = (samples, sr)
     t = track if track is not None else perf.source.get("track")
-    return perf, evaluate(perf, analyze(score, track=t))
+    return perf, evaluate(perf, analyze(score, track=t), audio=audio)
 
 
 def _print_metrics(columns: list[tuple[str, dict]]) -> None:
@@ -877,12 +886,21 @@ def evaluate_cmd(
         bool, typer.Option("--json", help="Print JSON grouped by question.")
     ] = False,
     track: TrackOpt = None,
+    no_audio: Annotated[
+        bool,
+        typer.Option(
+            "--no-audio", help="Skip the measure by ear (it synthesises the song's sound)."
+        ),
+    ] = False,
 ) -> None:
     """Measure a performance: timing, expression, safety (on the simulated trajectory).
 
+    The expression by ear compares the motion's energy with the sound a listener hears: the
+    song synthesised as the show plays it, or the recording.
+
     Example: melomotion evaluate perf.json song.mid --json
     """
-    perf, res = _metrics_for(performance, song, track)
+    perf, res = _metrics_for(performance, song, track, by_ear=not no_audio)
     if json_out:
         import json
 
@@ -901,6 +919,7 @@ def compare(
     ],
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
     track: TrackOpt = None,
+    no_audio: Annotated[bool, typer.Option("--no-audio", help="Skip the measure by ear.")] = False,
 ) -> None:
     """Compare performances of one song side by side.
 
@@ -911,7 +930,7 @@ def compare(
     if len(files) < 3:
         raise InputError(None, "compare needs at least two performances and the song")
     *perfs, song = files
-    results = [(p.name, _metrics_for(p, song, track)[1]) for p in perfs]
+    results = [(p.name, _metrics_for(p, song, track, by_ear=not no_audio)[1]) for p in perfs]
     if json_out:
         import json
 

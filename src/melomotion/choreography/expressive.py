@@ -15,15 +15,21 @@ per musical event, in ``O(n log n)`` time:
    the up-and-down joints (``positive``: further out; ``negative``, whose home is their upper end:
    nearer home) go high on high notes, so a rising melody moves up and a falling one down;
 3. **the sideways joints sway** (``directions: both``): each note sends them to the other side,
-   their centre a little toward the contour's height, their peak speed ``0.85 * (0.2 + 0.8 *
-   level)`` of the joint's limit, where ``level`` (0..1) is the loudness of the whole texture
-   (:func:`melomotion.analysis.dynamics.mean_loudness`, every non-drum track) while the move
-   plays, ranked among the piece's notes; a note held longer than a beat keeps the pulse with
-   strokes of about a beat (cause ``pulse``), so the motion is as lively as the music is loud;
+   their centre a little toward the contour's height, their peak speed ``sway_speed * (q + (1 -
+   q) * level ** gamma)`` of the joint's limit (``q`` = ``quiet_share`` 0.1, ``gamma`` =
+   ``loudness_gamma`` 1.5), where ``level`` (0..1) is how loud the song *sounds* while the move
+   plays: the perceptual model of the synthesised sound
+   (:class:`melomotion.analysis.loudness.PerceivedLoudness`: FluidSynth's velocity curve,
+   decaying pianos, channels; a recording's own K-weighted level) over at least
+   ``loudness_window_s`` (1 s) around the move, placed in the piece's own range (its 5th to 95th
+   percentile), so a soft passage looks soft and a loud one lively; a note held longer than a
+   beat keeps the pulse with strokes of about a beat (cause ``pulse``);
 4. **amplitude from interval and loudness**: ``(0.3 + 0.5 * velocity (normalised over the piece) +
-   0.2 * interval / octave) * (0.3 + 0.7 * level)``, grown or shrunk by up to 30 % by the dynamics
-   trend of the last notes and the note's own amplitude gradient (thesis eq. 5.12): a crescendo
-   grows;
+   0.2 * interval / octave) * (q + (1 - q) * level ** gamma)``, grown or shrunk by up to 30 % by
+   the dynamics trend of the last notes and the note's own amplitude gradient (thesis eq. 5.12):
+   a crescendo grows. Judged by ear (:mod:`melomotion.evaluate.by_ear`,
+   ``benchmarks/expression_by_ear.py``), the motion energy follows the sound's level with a mean
+   Spearman rho of 0.60 (AL5A) and 0.54 (KHR-1) on 13 corpus songs, the thesis preset 0.11;
 5. **speed and acceleration from loudness and articulation** (Laban Time and Weight): short loud
    notes sudden (high acceleration, the move arrives early and holds), long soft notes sustained
    (the move fills its time); acceleration grows with ``level`` too; **rests stop the motion** at
@@ -45,11 +51,9 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections import Counter
 from dataclasses import asdict, dataclass
 
 from ..analysis import Analysis
-from ..analysis.dynamics import texture_curve, texture_loudness
 from ..analysis.surfaces import Rest
 from ..errors import InputError
 from ..gestures.collision import collisions
@@ -86,7 +90,6 @@ class ExpressivePreset:
     long_rest_beats: int = 2  #: a rest this long (beats) or longer sends the robot home
     min_phrase_notes: int = 8  #: shorter LBDM phrases join the one before
     beat_s: float = 0.5  #: the beat when the song has no grid
-    loud_resolution: float = 0.02  #: loudness closer than this share of the loudest ties
     fill: float = 0.9  #: a sustained move takes this share of its time
     entry_s: float = 0.4  #: after silence, the move toward the first note takes at most this
     min_stroke_s: float = 0.2  #: the shortest sway stroke before a rest
@@ -100,6 +103,9 @@ class ExpressivePreset:
     beat_acceleration: float = 40.0  #: cue acceleration of the beat track's strokes
     beat_min_ioi: float = 0.2  #: beat-track onsets closer than this are skipped
     reach_margin: float = 0.97  #: a scaled step uses this share of the reachable distance
+    loudness_window_s: float = 1.0  #: loudness is followed over at least this long a window
+    quiet_share: float = 0.1  #: amplitude and sway speed at the quietest, share of the loudest
+    loudness_gamma: float = 1.5  #: amplitude and sway speed grow as ``level ** gamma``
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -109,7 +115,6 @@ DEFAULT = ExpressivePreset()
 # kept for callers of the module constants
 MIN_IOI = DEFAULT.min_ioi
 BEAT_S = DEFAULT.beat_s
-LOUD_RESOLUTION = DEFAULT.loud_resolution
 
 
 def _height(pitch: int, lo: int, hi: int) -> float:
@@ -200,25 +205,6 @@ def _line(notes, min_ioi: float) -> list[Note]:
             continue
         out.append(n)
     return out
-
-
-def _ranks(values: list[float], resolution: float) -> list[float]:
-    """Each value's place in the piece, 0..1 (ties share it; values closer than ``resolution``
-    of the largest count as equal); 0.5 for all when they are all equal."""
-    top = max(values, default=0.0)
-    if top <= 0:
-        return [0.5] * len(values)
-    q = [round(v / (resolution * top)) for v in values]
-    order = sorted(set(q))
-    if len(order) == 1:
-        return [0.5] * len(values)
-    below: dict[int, float] = {}
-    n, seen = len(q), 0
-    counts = Counter(q)
-    for v in order:  # average rank of the tied group, scaled to 0..1
-        below[v] = (seen + (counts[v] - 1) / 2) / (n - 1)
-        seen += counts[v]
-    return [below[v] for v in q]
 
 
 def _effort(loud: float, legato: float, level: float) -> tuple[float, float]:
@@ -348,35 +334,38 @@ class _Planner:
         return min(bisect.bisect_left(self.bound_ends, t - 1e-9), len(self.bounds) - 1)
 
     def _loudness(self, analysis: Analysis) -> None:
-        """The loudness of the whole texture while the motion toward each note plays (after
-        silence: the note's own first beat), ranked among the piece's notes; each phrase's
-        pitch range."""
-        line, p = self.line, self.p
+        """Each phrase's pitch range, and the loudness (the perceptual model of the sound,
+        :class:`melomotion.analysis.loudness.PerceivedLoudness`) while the motion toward each
+        note plays, in the piece's own range (0..1)."""
+        from ..analysis.loudness import PerceivedLoudness
+
+        line = self.line
         self.ranges: dict[int, tuple[int, int]] = {}
         for n in line:
             i = self.phrase_of(n.start_s)
             lo, hi = self.ranges.get(i, (n.pitch, n.pitch))
             self.ranges[i] = (min(lo, n.pitch), max(hi, n.pitch))
-        onsets = [n.start_s for n in line]
-        self.curve = texture_curve(analysis.score)
-        before = self.curve.mean([line[0].start_s] + onsets[:-1], onsets)
-        own = self.curve.mean(
-            onsets, [t + min(n.duration_s, p.beat_s) for t, n in zip(onsets, line, strict=True)]
-        )
-        loud_at = [b if b > 0 else o for b, o in zip(before, own, strict=True)]
-        self.level_of = dict(
-            zip((id(n) for n in line), _ranks(loud_at, p.loud_resolution), strict=True)
-        )
-        self.ranked = sorted(loud_at)
+        self.loud = PerceivedLoudness(analysis.score)
+        self.level_of = {}
+        prev = None
+        w = self.p.loudness_window_s
+        sounding_until = -math.inf
+        for n in line:
+            if prev is not None and n.start_s - sounding_until < self.p.beat_s:
+                self.level_of[id(n)] = self.level_between(prev, n.start_s)
+            else:  # after silence (the start, a rest): the note's own sound
+                self.level_of[id(n)] = self.loud.level_between(n.start_s, n.start_s + w)
+            prev = n.start_s
+            sounding_until = max(sounding_until, n.end_s)
 
     def level_between(self, a: float, b: float) -> float:
-        """The loudness from ``a`` to ``b``, placed among the notes' (0..1)."""
-        v = self.curve.mean([a], [b])[0]
-        ranked = self.ranked
-        top = ranked[-1] if ranked else 0.0
-        if top <= 0 or ranked[0] == ranked[-1]:
-            return 0.5
-        return bisect.bisect_left(ranked, v * (1 + self.p.loud_resolution)) / len(ranked)
+        """The loudness of the sound while a move from ``a`` to ``b`` plays, 0..1 in the piece's
+        range: over at least ``loudness_window_s`` around the move (the scale at which people
+        follow loudness), so a single note's attack does not jolt the motion."""
+        w = self.p.loudness_window_s
+        mid = (a + b) / 2
+        half = max((b - a) / 2, w / 2)
+        return self.loud.level_between(mid - half, mid + half)
 
     def _events(self) -> None:
         """Notes at their onsets, rests at the note-off that starts them, in time order (a rest
@@ -411,7 +400,7 @@ class _Planner:
         the contour's ``height``, within ``sway_reach`` of the smaller side of the range."""
         p = self.p
         self.side = side = -self.side
-        gain = 0.2 + 0.8 * level
+        gain = p.quiet_share + (1 - p.quiet_share) * level**p.loudness_gamma
         out = {}
         for name, home, lo, hi, vlim, reach, far, room in self._sway_geometry:
             centre = home + p.sway_centre * height * reach
@@ -514,7 +503,7 @@ class _Planner:
         )
         grow = 1 + max(-0.3, min(0.3, 2.0 * trend + grad))
         amp = max(0.15, min(1.0, (0.3 + 0.5 * loud + 0.2 * interval) * grow))
-        amp *= 0.3 + 0.7 * level
+        amp *= p.quiet_share + (1 - p.quiet_share) * level**p.loudness_gamma
         groups = self.groups
         lead = groups[ph % len(groups)]
         j = bisect.bisect_right(self.event_times, t + 1e-9)
@@ -532,9 +521,18 @@ class _Planner:
         self.height = height = _height(n.pitch, lo, hi)
         accs = _accels(self.by_name, acc)
         want = {}
+        step = 0 if prev_pitch is None else (n.pitch > prev_pitch) - (n.pitch < prev_pitch)
         for jt in self.contour:
             share = 1.0 if (jt.group == lead or len(groups) == 1) else p.follower_share
-            want[jt.name] = jt.clamp(_target(jt, height, amp * share))
+            v = jt.clamp(_target(jt, height, amp * share))
+            # a rising note never moves a contour joint down, a falling one never up (higher
+            # notes are larger angles): a change of loudness shrinks or grows the motion, it
+            # does not turn it round
+            if step > 0:
+                v = max(v, self.pos[jt.name])
+            elif step < 0:
+                v = min(v, self.pos[jt.name])
+            want[jt.name] = v
         if self.sway:
             want.update(self.stroke(window, level, height, accs))
         cap = self.slowest * (0.4 + 0.6 * max(sudden, level))
@@ -677,8 +675,9 @@ def modulate_gestures(
 
     - **amplitude from loudness**: each moving stroke's excursion from home (dance joints only) is
       scaled by ``1 + 5 * factor * (level - 0.5)`` (0.75..1.25 at the default ``factor`` 0.1),
-      ``level`` the loudness of the whole texture while the stroke moves, placed among the
-      strokes' (0..1), so a crescendo grows the gesture;
+      ``level`` how loud the song sounds while the stroke moves (at least 1 s around it), in the
+      piece's own range (0..1, :class:`melomotion.analysis.loudness.PerceivedLoudness`), so a
+      crescendo grows the gesture;
     - **speed and acceleration from loudness and articulation** (Laban Time and Weight): short
       loud notes sudden (high acceleration, the stroke arrives early and holds), long soft notes
       sustained (the stroke fills its time);
@@ -690,8 +689,14 @@ def modulate_gestures(
         return list(cues)
     starts = [cues[k - 1].t if k else max(cues[k].t - DEFAULT.beat_s, 0.0) for k in moving]
     ends = [cues[k].t for k in moving]
-    loud = texture_loudness(analysis.score, starts, ends)
-    levels = dict(zip(moving, _ranks(loud, DEFAULT.loud_resolution), strict=True))
+    from ..analysis.loudness import PerceivedLoudness
+
+    heard = PerceivedLoudness(analysis.score)
+    w = DEFAULT.loudness_window_s
+    levels = {
+        k: heard.level_between(min(a, (a + b - w) / 2), max(b, (a + b + w) / 2))
+        for k, a, b in zip(moving, starts, ends, strict=True)
+    }
     vels = [n.velocity for n in analysis.track.notes] or [64]
     vlo, vhi = min(vels), max(vels)
     by_t = {round(e.t, 6): e for e in analysis.events}

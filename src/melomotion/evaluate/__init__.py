@@ -13,14 +13,17 @@ mir_eval's beat F-measure (70 ms) against the melody's note onsets and against t
 the Beat Align Score relates the motion beats (local minima of overall joint speed) to the music's
 beats, both ways, next to its chance level.
 
-Expression (question 2): Spearman correlation of motion energy (sum of squared joint speeds) with
-loudness (:func:`melomotion.analysis.dynamics.mean_loudness`: the root of the summed squared
-velocities of the sounding notes, time-averaged), both in 100 ms frames and then averaged over 1 s
+Expression (question 2), by ear: Spearman correlation of the motion energy (summed joint speed)
+with the RMS level of the song's audio in 1 s windows, next to its shuffled twin
+(:mod:`.by_ear`; needs the audio). Against the notes: Spearman correlation of motion energy
+(sum of squared joint speeds) with the notes' loudness
+(:func:`melomotion.analysis.dynamics.mean_loudness`: the root of the summed squared velocities
+of the sounding notes, time-averaged), both in 100 ms frames and then averaged over 1 s
 windows, over the music's span (first onset to last note-off), with the lag of the best
 cross-correlation. The 1 s window is deliberate: the motion lands on the notes, so its speed is
 lowest exactly where a new note makes the sound loudest, and a dance follows loudness over a
 gesture or two, not within one; the correlation of the raw 100 ms frames is reported as
-``energy_loudness_spearman_100ms``. A song whose loudness does not vary (within 10 % of its
+``energy_note_loudness_spearman_100ms``. A song whose loudness does not vary (within 10 % of its
 median in 90 % of the windows, e.g. a chorale or fiddle tune at one velocity) has nothing to
 follow: the correlation is ``None``. Also: Laban Weight, Time, Space and Flow per phrase (LBDM);
 range of motion per joint; variety (distinct poses at 5 degrees, distinct gestures, longest run
@@ -59,11 +62,19 @@ METRICS: dict[str, tuple[str, str]] = {
     "timing.beat_align_chance_motion_to_music": ("0..1", "the same for random music beats"),
     "expression.energy_loudness_spearman": (
         "-1..1",
+        "motion energy follows the sound's RMS level, 1 s windows (by ear; None: no audio)",
+    ),
+    "expression.energy_loudness_twin_p95": (
+        "-1..1",
+        "the same with the motion shifted in time (95th percentile): chance level",
+    ),
+    "expression.energy_note_loudness_spearman": (
+        "-1..1",
         "motion energy follows the notes' loudness (1 s windows; None: no dynamics)",
     ),
-    "expression.energy_loudness_lag_s": ("s", "lag of the best energy-loudness correlation"),
-    "expression.energy_loudness_spearman_at_lag": ("-1..1", "the correlation at that lag"),
-    "expression.energy_loudness_spearman_100ms": ("-1..1", "the same on raw 100 ms frames"),
+    "expression.energy_note_loudness_lag_s": ("s", "lag of the best energy-note loudness fit"),
+    "expression.energy_note_loudness_spearman_at_lag": ("-1..1", "the correlation at that lag"),
+    "expression.energy_note_loudness_spearman_100ms": ("-1..1", "the same on 100 ms frames"),
     "expression.laban_weight": ("deg^2/s^2", "Laban Weight: peak squared joint speed"),
     "expression.laban_time": ("deg/s^2", "Laban Time: mean joint acceleration (sudden: high)"),
     "expression.laban_space": ("ratio >= 1", "Laban Space: path over net displacement"),
@@ -114,9 +125,19 @@ def _landings(perf: Performance, traj: Trajectory) -> tuple[list[float], list[fl
 
 
 def evaluate(
-    perf: Performance, analysis: Analysis, *, trajectory: Trajectory | None = None
+    perf: Performance,
+    analysis: Analysis,
+    *,
+    trajectory: Trajectory | None = None,
+    audio: tuple | None = None,
 ) -> dict:
-    """All metrics, grouped by question: ``{"timing": ..., "expression": ..., "safety": ...}``."""
+    """All metrics, grouped by question: ``{"timing": ..., "expression": ..., "safety": ...}``.
+
+    ``audio``: the song as it sounds, ``(samples, sample_rate)``
+    (:func:`melomotion.music.synth.song_audio`, or the recording); with it,
+    ``energy_loudness_spearman`` says how closely the motion follows what a listener hears
+    (:mod:`.by_ear`), next to its shuffled twin. Without it those two are ``None``; the
+    correlation with the notes' loudness is ``energy_note_loudness_spearman`` either way."""
     import numpy as np
 
     traj = trajectory or simulate(perf, rate=100.0)
@@ -195,11 +216,19 @@ def evaluate(
         run = run + 1 if a == b else 1
         longest = max(longest, run)
     gestures = [c.cause.get("gesture") for c in perf.cues if c.cause.get("kind") == "gesture"]
+    ear = None
+    if audio is not None:
+        from .by_ear import by_ear, music_span
+
+        heard = (0.0, analysis.duration_s) if analysis.score.audio else music_span(analysis.score)
+        ear = by_ear(perf, audio[0], audio[1], heard, trajectory=traj)
     expression = {
-        "energy_loudness_spearman": corr["rho"],
-        "energy_loudness_lag_s": corr["lag_s"],
-        "energy_loudness_spearman_at_lag": corr["rho_at_lag"],
-        "energy_loudness_spearman_100ms": raw["rho"],
+        "energy_loudness_spearman": ear.rho if ear else None,
+        "energy_loudness_twin_p95": ear.twin_p95 if ear else None,
+        "energy_note_loudness_spearman": corr["rho"],
+        "energy_note_loudness_lag_s": corr["lag_s"],
+        "energy_note_loudness_spearman_at_lag": corr["rho_at_lag"],
+        "energy_note_loudness_spearman_100ms": raw["rho"],
         **{f"laban_{k}": v for k, v in laban.items()},
         "phrases": len(phrases),
         "range_of_motion_deg": rom,

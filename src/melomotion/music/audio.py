@@ -308,4 +308,9 @@ def read_audio_song(path: str | os.PathLike) -> Score:
     score, details = transcribe(y, sr, source=str(path))
     from dataclasses import replace
 
+    from .level import k_weighted_power
+
+    # the recording's own loudness (K-weighted power per 50 ms), which the choreography follows
+    power, rate = k_weighted_power(y, sr, hop_s=0.05)
+    details = {**details, "power": power.astype("float32"), "power_rate": rate}
     return replace(score, audio={**details, **info})

@@ -89,6 +89,79 @@ def synthesize(score, sample_rate: int = 22050):
     return (out / peak * 0.9).reshape(-1, 1), sample_rate
 
 
+TAIL_S = 2.0  # the sound after the last note-off that is kept (release, reverb)
+
+
+def _render(exe: str, font: str, midi: Path, out: Path, seconds: float) -> bool:
+    """Render ``midi`` to the WAV file ``out`` with FluidSynth, stopped once it holds ``seconds``
+    of sound: a voice left sounding (an overlapping note whose note-off went to its twin, a
+    looped sample) keeps FluidSynth rendering for ever otherwise (a 517 s corpus piece reached
+    4,900 s in 20 s). False if FluidSynth fails."""
+    import time
+
+    limit = 44 + int(seconds * SAMPLE_RATE) * 4  # 16-bit stereo after the header
+    proc = subprocess.Popen(
+        [exe, "-ni", "-q", "-r", str(SAMPLE_RATE), "-F", str(out), font, str(midi)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60 + seconds  # far beyond FluidSynth's ~200x real time
+    try:
+        while proc.poll() is None:
+            if (out.is_file() and out.stat().st_size >= limit) or time.monotonic() > deadline:
+                proc.kill()
+                proc.wait()
+                return out.is_file() and out.stat().st_size > 44 and _fix_wav_header(out)
+            time.sleep(0.05)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return proc.returncode == 0 and out.is_file()
+
+
+def _fix_wav_header(path: Path) -> bool:
+    """Make the sizes in a WAV header cut short by a killed writer match the data written."""
+    import struct
+
+    size = path.stat().st_size
+    with open(path, "r+b") as f:
+        head = f.read(44)
+        if len(head) < 44 or head[:4] != b"RIFF" or head[36:40] != b"data":
+            return False
+        data = size - 44
+        data -= data % 4
+        f.truncate(44 + data)
+        f.seek(4)
+        f.write(struct.pack("<I", 36 + data))
+        f.seek(40)
+        f.write(struct.pack("<I", data))
+    return True
+
+
+def score_audio(score, *, prefer_fluidsynth: bool = True):
+    """Samples ``(array (n, ch) float32, sample_rate, how)`` of a Score as the show would play it
+    (e.g. one played at another tempo): FluidSynth on its notes written as MIDI, else the
+    built-in synthesiser."""
+    font = find_soundfont() if prefer_fluidsynth else None
+    exe = shutil.which("fluidsynth") if prefer_fluidsynth else None
+    if font and exe:
+        from .midi import write_midi
+
+        with tempfile.TemporaryDirectory() as tmp:
+            src = write_midi(score, Path(tmp) / "song.mid")
+            out = Path(tmp) / "song.wav"
+            if _render(exe, font, src, out, score.duration_s + TAIL_S):
+                data, sr = read_wav(out)
+                return (
+                    data[: int((score.duration_s + TAIL_S) * sr)],
+                    sr,
+                    f"fluidsynth ({Path(font).name})",
+                )
+    data, sr = synthesize(score)
+    return data, sr, "built-in synthesiser"
+
+
 def song_audio(path: str | os.PathLike, *, prefer_fluidsynth: bool = True):
     """Samples ``(array (n, ch) float32, sample_rate, how)`` for a song file."""
     p = Path(path)
@@ -106,17 +179,17 @@ def song_audio(path: str | os.PathLike, *, prefer_fluidsynth: bool = True):
         score = read_song(p)
         font = find_soundfont() if prefer_fluidsynth else None
         exe = shutil.which("fluidsynth") if prefer_fluidsynth else None
-        if font and exe and head == b"MThd":
+        if font and exe:
             with tempfile.TemporaryDirectory() as tmp:
+                src = p
+                if head != b"MThd":  # a MusE project: its notes as a MIDI file
+                    from .midi import write_midi
+
+                    src = write_midi(score, Path(tmp) / "song.mid")
                 out = Path(tmp) / "song.wav"
-                r = subprocess.run(
-                    [exe, "-ni", "-q", "-r", str(SAMPLE_RATE), "-F", str(out), font, str(p)],
-                    capture_output=True,
-                    text=True,
-                    timeout=600,
-                )
-                if r.returncode == 0 and out.is_file():
+                if _render(exe, font, src, out, score.duration_s + TAIL_S):
                     data, sr = read_wav(out)
+                    data = data[: int((score.duration_s + TAIL_S) * sr)]
                     return data, sr, f"fluidsynth ({Path(font).name})"
         data, sr = synthesize(score)
         return data, sr, "built-in synthesiser"
