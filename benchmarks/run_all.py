@@ -21,6 +21,7 @@ BENCHMARKS = [
     ("expressive preset vs thesis preset, AL5A", "expressive_vs_thesis.py", []),
     ("expressive preset vs thesis preset, KHR-1", "expressive_vs_thesis.py", ["--robot", "khr1"]),
     ("expressive planner scaling, 1k to 64k notes", "expressive_scaling.py", []),
+    ("expression by ear: motion energy against the sound", "expression_by_ear.py", ["--real"]),
     ("studio under load: STOP, dispatch, 5xx, memory", "studio_load.py", []),
 ]
 
@@ -32,10 +33,13 @@ def main() -> int:
         args = list(extra)
         if quick and script == "batch_throughput.py":
             args += ["--songs", "12"]
+        if quick and script == "expression_by_ear.py":
+            args += ["--songs", "3"]
         if quick and script == "audio_accuracy.py":
             args += ["--pieces", "3"]
         print(f"\n## {title}\n", flush=True)
-        check = [] if script == "audio_accuracy.py" else ["--check"]  # it reports, the table judges
+        # these report, the table judges
+        check = [] if script in ("audio_accuracy.py", "expression_by_ear.py") else ["--check"]
         r = subprocess.run([sys.executable, str(HERE / script), *check, *args])
         if r.returncode:
             failed.append(script)

@@ -256,3 +256,42 @@ def test_cli_simulate_render_and_plots(cli, tmp_path):
     collide.save(bad)
     code, out, _ = cli("simulate", bad, "--physics")
     assert code == 1 and "collision at" in out and "l_forearm / torso (cue 0" in out
+
+
+def test_the_video_sound_track_is_at_web_loudness(tmp_path):
+    """The MP4's sound, decoded back by ffmpeg and measured with BS.1770 gating, is within 2 LU of
+    -16 LUFS (the synthesised song alone is near -40), and no sample clips."""
+    import imageio_ffmpeg
+
+    from melomotion.music.level import integrated_loudness
+    from melomotion.music.synth import song_audio
+    from melomotion.render.video import render_video
+
+    song = SONGS / "mozart_k545.mid"
+    perf = dance(analyze(read_song(song)), AL5A)
+    out = tmp_path / "loud.mp4"
+    info = render_video(perf, out, audio=song, size=(160, 128), fps=12, renderer="2d")
+    raw = subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-v",
+            "error",
+            "-i",
+            str(out),
+            "-vn",
+            "-ac",
+            "2",
+            "-ar",
+            "48000",
+            "-f",
+            "s16le",
+            "-",
+        ],
+        capture_output=True,
+        check=True,
+    ).stdout
+    pcm = np.frombuffer(raw, "<i2").astype(np.float64).reshape(-1, 2) / 32768
+    assert integrated_loudness(pcm, 48000) == pytest.approx(-16.0, abs=2.0)
+    assert np.abs(pcm).max() < 0.999
+    before, sr, _ = song_audio(song)
+    assert integrated_loudness(before, sr) < -25 and info["audio_gain_db"] > 9

@@ -817,7 +817,12 @@ def render(
         )
     _console(stderr=True).print(
         f"wrote {output}: {info['frames']} frames, {info['seconds']:.2f} s, "
-        f"{info['renderer']} renderer, audio {'yes' if info['audio'] else 'no'}"
+        f"{info['renderer']} renderer, "
+        + (
+            f"sound brought to -16 LUFS ({info['audio_gain_db']:+.1f} dB)"
+            if info["audio"]
+            else "no sound"
+        )
     )
 
 

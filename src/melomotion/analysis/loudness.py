@@ -217,11 +217,13 @@ class PerceivedLoudness:
                 items.append((n.start_s, end, 10 ** (velocity_db(n.velocity) / 10), g, rate))
             self._env = _Envelope(items)
         lo, hi = self.span
-        levels, a = [], lo
-        while a + 1.0 <= hi + 1e-9:  # the piece's range: its 1 s levels, every half second
-            levels.append(self.db_between(a, a + 1.0))
-            a += 0.5
-        levels = sorted(levels) or [FLOOR_DB]
+        # the piece's range: its 1 s levels, every half second (each grid point integrated once)
+        grid = [self._env.integral(lo + 0.5 * k) for k in range(int((hi - lo) / 0.5) + 1)]
+        floor = 10 ** (FLOOR_DB / 10)
+        levels = sorted(
+            10 * math.log10(p) if p > floor else FLOOR_DB
+            for p in (max(b - a, 0.0) for a, b in zip(grid, grid[2:], strict=False))
+        ) or [FLOOR_DB]
         self.low, self.high = (_percentile(levels, q) for q in PERCENTILES)
 
     def power_between(self, a: float, b: float) -> float:

@@ -4,7 +4,10 @@ Frames come from the servo model's trajectory (what the servos do, not the raw c
 the robot's MuJoCo model and rendered offscreen (``MUJOCO_GL=egl``, no display needed). Where
 MuJoCo or GL is not available, or the robot has no MuJoCo model, a 2D stick figure drawn with
 matplotlib takes its place, with the same command. The video lasts the performance plus ``tail``
-seconds; the song, when given, is the audio track, cut to the same length.
+seconds; the song, when given, is the audio track, cut to the same length and brought to
+``loudness`` LUFS (ITU-R BS.1770 integrated loudness; -16 LUFS, the level web video and streaming
+platforms play at, by default), its peaks kept under -1 dBFS by a soft limiter; the FluidSynth
+render of a MIDI song alone sits near -40 LUFS, too quiet to hear next to other videos.
 """
 
 from __future__ import annotations
@@ -123,18 +126,46 @@ def _write_wav(path: Path, samples, sr: int, seconds: float) -> None:
         w.writeframes(pcm.tobytes())
 
 
+LOUDNESS_LUFS = -16.0
+PEAK_CEILING = 10 ** (-1 / 20)  # -1 dBFS
+
+
+def normalise_loudness(samples, sr: int, target_lufs: float = LOUDNESS_LUFS):
+    """``samples`` brought to ``target_lufs`` integrated loudness, peaks softly limited under
+    -1 dBFS; ``(samples, gain_db)``. Silence is returned unchanged."""
+    import numpy as np
+
+    from ..music.level import integrated_loudness
+
+    x = np.asarray(samples, np.float64)
+    now = integrated_loudness(x, sr)
+    if not np.isfinite(now):
+        return samples, 0.0
+    gain_db = target_lufs - now
+    y = x * 10 ** (gain_db / 20)
+    knee = 0.7 * PEAK_CEILING
+    over = np.abs(y) > knee
+    if over.any():  # soft limiter above the knee: tanh toward the ceiling
+        room = PEAK_CEILING - knee
+        y[over] = np.sign(y[over]) * (knee + room * np.tanh((np.abs(y[over]) - knee) / room))
+    return y.astype(np.float32), float(gain_db)
+
+
 def render_video(
     perf: Performance,
     path: str | os.PathLike,
     *,
     audio: str | os.PathLike | None = None,
+    loudness: float | None = LOUDNESS_LUFS,
     size: tuple[int, int] = (640, 480),
     fps: float = 30.0,
     tail: float = 1.0,
     renderer: str = "auto",
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
-    """Render ``perf`` to an MP4 file; return what was done (renderer, frames, seconds)."""
+    """Render ``perf`` to an MP4 file; return what was done (renderer, frames, seconds, the
+    sound track's gain). ``loudness``: the sound track's integrated loudness in LUFS (``None``:
+    as the song is)."""
     import imageio_ffmpeg
 
     width, height = size
@@ -154,11 +185,14 @@ def render_video(
     if use == "auto":
         use = "mujoco" if gl_available(perf.robot.name) else "2d"
     frames = (_frames_mujoco if use == "mujoco" else _frames_2d)(perf, traj, times, width, height)
-    samples = None
+    samples, gain_db = None, 0.0
     if audio is not None:
         from ..music.synth import song_audio
 
         samples, sr, _how = song_audio(audio)
+        samples = samples[: int(round(n / fps * sr))]
+        if loudness is not None:
+            samples, gain_db = normalise_loudness(samples, sr, loudness)
 
     def write(tmp: Path) -> None:
         with tempfile.TemporaryDirectory() as td:
@@ -185,4 +219,10 @@ def render_video(
             writer.close()
 
     atomic_write(path, write)
-    return {"renderer": use, "frames": n, "seconds": n / fps, "audio": samples is not None}
+    return {
+        "renderer": use,
+        "frames": n,
+        "seconds": n / fps,
+        "audio": samples is not None,
+        "audio_gain_db": gain_db,
+    }
