@@ -502,6 +502,13 @@ def scenario_cmd(
     preset: GesturePresetOpt = "expressive",
     tempo: TempoOpt = None,
     track: TrackOpt = None,
+    fit: Annotated[
+        bool,
+        typer.Option(
+            "--fit",
+            help="End the scene with the song: leave out the gestures that would start after it.",
+        ),
+    ] = False,
 ) -> None:
     """Perform a scenario of gestures with a song's timing and dynamics (thesis Scenario mode).
 
@@ -533,6 +540,23 @@ def scenario_cmd(
     uses = expand(sc, scenario_library(sc, bot, library), bot)
     analysis = song_analysis(song, opts) if song is not None else None
     perf = opts.build(uses, bot, analysis, source=str(scenario_file))
+    if analysis is not None:
+        end = analysis.duration_s
+        late = [c for c in perf.cues if c.t > end + 1e-6]
+        first_late = min((c.cause["use"] for c in late if "use" in c.cause), default=None)
+        if late and fit and first_late is not None:
+            if first_late == 0:
+                raise InputError(
+                    song, f"lasts {end:.1f} s: too short for the scene's first gesture"
+                )
+            uses = uses[:first_late]
+            perf = opts.build(uses, bot, analysis, source=str(scenario_file))
+        elif late:
+            _console(stderr=True).print(
+                f"[yellow]note:[/] the scene lasts {perf.duration_s:.1f} s and the song "
+                f"{end:.1f} s: {len(late)} of {len(perf.cues)} cues come after the song ends "
+                "(--fit ends the scene with the song)"
+            )
     perf.save(output)
     _console(stderr=True).print(
         f"wrote {output}: {len(uses)} gestures, {len(perf.cues)} cues for "
@@ -663,6 +687,10 @@ def plot(
     _console(stderr=True).print(f"wrote {output}")
 
 
+WORST_ROWS = 10  # rows of `simulate --report` without --all
+UNPACED = 1.5  # an audio sink taking samples faster than this (x real time) is not paced
+
+
 @app.command()
 def simulate(
     performance: PerfArg,
@@ -673,7 +701,11 @@ def simulate(
         Path | None, typer.Option("--output", "-o", help="Trajectory CSV to write.")
     ] = None,
     report: Annotated[
-        bool, typer.Option("--report", help="Per-cue table: reached, arrival.")
+        bool,
+        typer.Option("--report", help="The worst joint moves: not reached first, then the latest."),
+    ] = False,
+    all_rows: Annotated[
+        bool, typer.Option("--all", help="With --report: every joint move, in cue order.")
     ] = False,
     physics: Annotated[
         bool,
@@ -721,13 +753,29 @@ def simulate(
         ]
         atomic_write_text(output, "\n".join(lines) + "\n")
         out.print(f"wrote {output}: {len(traj.t)} samples at {rate:g} Hz")
-    if report:
+    if report or all_rows:
         from rich.table import Table
 
-        t = Table(title="Cues", title_justify="left")
+        rows = list(rep.reaches)
+        if not all_rows:  # the worst first: moves that never arrived, then the latest arrivals
+            rows.sort(key=lambda r: (r.reached, -(r.arrival if r.arrival is not None else 0.0)))
+            rows = rows[:WORST_ROWS]
+        title = (
+            "Joint moves"
+            if all_rows
+            else f"The {len(rows)} worst of {len(rep.reaches)} joint moves"
+        )
+        t = Table(
+            title=title,
+            title_justify="left",
+            caption="arrival: when the joint is on its target, from the cue's time "
+            "(+ late, - early; the show sends each move ahead so that it lands on time)"
+            + ("" if all_rows else "; --all lists every move"),
+            caption_justify="left",
+        )
         for col in ("cue", "t (s)", "joint", "target", "reached", "arrival (ms)", "short by (deg)"):
             t.add_column(col, justify="right")
-        for r in rep.reaches:
+        for r in rows:
             t.add_row(
                 str(r.cue),
                 f"{r.t:.3f}",
@@ -935,7 +983,21 @@ def compare(
     if len(files) < 3:
         raise InputError(None, "compare needs at least two performances and the song")
     *perfs, song = files
-    results = [(p.name, _metrics_for(p, song, track, by_ear=not no_audio)[1]) for p in perfs]
+    loaded = [(p.name, *_metrics_for(p, song, track, by_ear=not no_audio)) for p in perfs]
+    results = [(name, res) for name, _perf, res in loaded]
+    robots = {perf.robot.name for _n, perf, _r in loaded}
+    if len(robots) > 1:
+        who = ", ".join(f"{n}: {perf.robot.name}" for n, perf, _r in loaded)
+        _console(stderr=True).print(
+            f"[yellow]note:[/] the performances are for different robots ({who}); the "
+            "figures compare how each robot follows the song, not one dance against another"
+        )
+    songs = {perf.source.get("sha256") for _n, perf, _r in loaded} - {None}
+    if len(songs) > 1:
+        _console(stderr=True).print(
+            "[yellow]note:[/] the performances were made from different songs; all are measured "
+            f"against {song.name}"
+        )
     if json_out:
         import json
 
@@ -1253,6 +1315,15 @@ def play(
     if err.is_terminal:
         err.print()
     st = log.stats()
+    pace = player.pace() if player is not None else None
+    if pace is not None and pace > UNPACED:
+        err.print(
+            f"done: {log.sent} commands. The audio output is not paced: it took the song at "
+            f"{pace:.0f}x real time (a null sound device?), so the show ran on a clock that is "
+            "not the music's and its dispatch timing is not meaningful; use a sound card, or "
+            "--sink fake to rehearse on a simulated audio clock"
+        )
+        return
     err.print(
         f"done: {log.sent} commands, dispatch error p50 {st['p50_ms']:.2f} ms, "
         f"p99 {st['p99_ms']:.2f} ms, max {st['max_ms']:.2f} ms; {summary['late']} cues landed "

@@ -93,7 +93,7 @@ def marker_timings(analysis: Analysis, n: int) -> list[Timing]:
 
 def spaced_timings(n: int, spacing: float) -> list[Timing]:
     if not spacing > 0:
-        raise InputError(None, f"--spacing must be a positive number of seconds, got {spacing:g}")
+        raise InputError(None, f"spacing must be a positive number of seconds, got {spacing:g}")
     return [Timing(k * spacing, None, 0.0, None, spacing) for k in range(n)]
 
 
@@ -129,9 +129,9 @@ def perform(
 ) -> list[Cue]:
     """The cues of a planned scene: one per moving stroke, plus blends if asked."""
     if blend not in ("none", "sigmoid"):
-        raise InputError(None, f"--blend must be none or sigmoid, got {blend!r}")
+        raise InputError(None, f"blend must be none or sigmoid, got {blend!r}")
     if not overlap >= 0:
-        raise InputError(None, f"--overlap must be >= 0 seconds, got {overlap:g}")
+        raise InputError(None, f"overlap must be at least 0 seconds, got {overlap:g}")
     scale = MAXRANGE_DEG / maxrange
     cues: list[Cue | None] = []
     targets: list[dict[str, float] | None] = []

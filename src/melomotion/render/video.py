@@ -174,7 +174,7 @@ def render_video(
             None, f"size must be a multiple of 16 in 64..3840 x 64..2160, got {width}x{height}"
         )
     if not 1 <= fps <= 120:
-        raise InputError(None, f"--fps must be 1..120, got {fps:g}")
+        raise InputError(None, f"fps must be 1..120, got {fps:g}")
     if renderer not in ("auto", "mujoco", "2d"):
         raise InputError(None, f"renderer must be auto, mujoco or 2d, got {renderer!r}")
     duration = perf.duration_s + tail

@@ -73,6 +73,14 @@ class SoundDeviceSink:
                 f"no audio output: {exc} (install libportaudio2 and sounddevice, or use --no-audio)"
             ) from None
 
+        try:
+            sd.query_devices(self.device, kind="output")
+        except Exception:  # noqa: BLE001 - PortAudio: no default output device
+            raise AudioError(
+                "there is no audio output device on this machine (no sound card): play without "
+                "sound with --no-audio, or on a simulated audio clock with --sink fake"
+            ) from None
+
         def cb(outdata, frames, time_info, status):
             delay = max(0.0, time_info.outputBufferDacTime - time_info.currentTime)
             block = callback(frames, delay, outdata)
@@ -134,7 +142,18 @@ class Player:
         return True
 
     def start(self) -> None:
+        self._wall0 = time.perf_counter()
         self.sink.start(self._callback, self.sr, self.samples.shape[1])
+
+    def pace(self) -> float | None:
+        """How fast the sink consumed samples against the wall clock (1.0: real time). A null
+        sound device takes samples as fast as they come (a pace of 10 or more): its clock is not
+        the music's, and timing figures measured against it mean nothing."""
+        start = getattr(self, "_wall0", None)
+        with self._lock:
+            heard = self._frames / self.sr
+        wall = time.perf_counter() - start if start is not None else 0.0
+        return heard / wall if wall > 0.5 else None
 
     def stop(self) -> None:
         self.sink.stop()
