@@ -163,17 +163,51 @@ def _reachable(
     return out, smallest
 
 
-def _speed_for(
-    joints: dict[str, float], accs: dict, prev: dict, want: dict, seconds: float, cap: float
-):
-    """The cue speed at which the slowest of its moves takes ``seconds`` (at least 1 deg/s)."""
+def _step(
+    vlim: dict[str, float],
+    accs: dict,
+    prev: dict,
+    want: dict,
+    window: float,
+    dt: float,
+    cap: float,
+    margin: float = DEFAULT.reach_margin,
+) -> tuple[dict, float, float]:
+    """One move of several joints: the cue speed at which the slowest of them takes ``window``
+    (at least 1 deg/s, at most ``cap``), and each joint's target, its step scaled down where it
+    cannot complete in ``dt`` within the joint's speed (``vlim``) and ramp (``accs``) limits;
+    ``(targets, speed, smallest scale)``. A joint whose move fits ``window`` at its own fill
+    speed fits ``dt >= window`` at any faster speed, so only the others are checked."""
     need = 1.0
+    fits = set()
     for name, v in want.items():
-        need = max(
-            need,
-            fill_speed(v - prev[name], seconds, min(cap, joints[name]), accs[name]),
-        )
-    return min(need, cap)
+        vl = vlim[name]
+        c = cap if cap < vl else vl
+        f = fill_speed(v - prev[name], window, c, accs[name])
+        if f < c:
+            fits.add(name)
+        if f > need:
+            need = f
+    speed = need if need < cap else cap
+    check = window > dt
+    out, smallest = {}, 1.0
+    for name, v in want.items():
+        if name in fits and not check:
+            out[name] = v
+            continue
+        vl = vlim[name]
+        vmax = speed if speed < vl else vl
+        a = accs[name]
+        step = v - prev[name]
+        if move_time(step, vmax, a) <= dt:
+            out[name] = v
+            continue
+        room = reachable_distance(dt, vmax, a) * margin
+        scale = room / abs(step) if step else 1.0
+        if scale < smallest:
+            smallest = scale
+        out[name] = prev[name] + step * scale
+    return out, speed, smallest
 
 
 def _clear(robot: Robot, prev: dict, tg: dict) -> tuple[dict, float]:
@@ -414,8 +448,16 @@ class _Planner:
         later: (targets, speed, scale)."""
         accs = _accels(self.by_name, acc)
         want = self.stroke(seconds * self.p.fill, level, self.height, accs)
-        sp = _speed_for(self.vlim, accs, self.pos, want, seconds * self.p.fill, math.inf)
-        tg, scale = _reachable(self.vlim, accs, self.pos, want, seconds, sp, self.p.reach_margin)
+        tg, sp, scale = _step(
+            self.vlim,
+            accs,
+            self.pos,
+            want,
+            seconds * self.p.fill,
+            seconds,
+            math.inf,
+            self.p.reach_margin,
+        )
         tg, _ = _clear(self.robot, self.pos, tg)
         return tg, sp, scale
 
@@ -471,8 +513,9 @@ class _Planner:
         t_home = t_hold + min(p.home_pause_s, rest.duration_s / 4) + span
         home = {j.name: j.home for j in self.melody_joints}
         accs = _accels(self.by_name, acc_r)
-        speed = _speed_for(self.vlim, accs, self.pos, home, span, p.home_speed * self.slowest)
-        tg, scale = _reachable(self.vlim, accs, self.pos, home, span, speed, p.reach_margin)
+        tg, speed, scale = _step(
+            self.vlim, accs, self.pos, home, span, span, p.home_speed * self.slowest, p.reach_margin
+        )
         self._add(
             t_home,
             tg,
@@ -536,8 +579,7 @@ class _Planner:
         if self.sway:
             want.update(self.stroke(window, level, height, accs))
         cap = self.slowest * (0.4 + 0.6 * max(sudden, level))
-        speed = _speed_for(self.vlim, accs, self.pos, want, window, cap)
-        tg, scale = _reachable(self.vlim, accs, self.pos, want, dt, speed, p.reach_margin)
+        tg, speed, scale = _step(self.vlim, accs, self.pos, want, window, dt, cap, p.reach_margin)
         tg, _ = _clear(self.robot, self.pos, tg)
         if prev_pitch is not None and n.pitch > prev_pitch:
             rid = "note.rising"
@@ -726,8 +768,7 @@ def modulate_gestures(
         accs = _accels(joints, acc)
         vlim = {n: j.max_speed_dps for n, j in joints.items()}
         cap = min(vlim.values())
-        speed = _speed_for(vlim, accs, pos, want, dt * (1 - 0.5 * sudden), cap)
-        tg, scale = _reachable(vlim, accs, pos, want, dt, speed)
+        tg, speed, scale = _step(vlim, accs, pos, want, dt * (1 - 0.5 * sudden), dt, cap)
         tg, _ = _clear(robot, pos, tg)
         out.append(
             Cue(
