@@ -1,0 +1,194 @@
+"""The audio path on real recordings with human annotations (issue 18's development set).
+
+The shared set (``../shared/reference/real_audio/``, README there: sources, licences, scoring):
+a short music excerpt with onsets and beats, a piano excerpt with notes, and solo singing with
+notes by two annotators. Per clip, in the same run, melomotion's analysis of recordings
+(:func:`melomotion.music.audio.transcribe`) next to librosa's defaults (``onset_detect`` and
+``beat_track`` as they come):
+
+- onset F at 50 ms (mir_eval; onsets closer than 30 ms merged; estimates cropped to the
+  annotated span), against each annotator where there are two;
+- beat F at 70 ms where beats are annotated;
+- note F for the melody where notes are annotated (mir_eval transcription: onset within 50 ms,
+  pitch within 50 cents, offsets ignored);
+- the real-time factor of melomotion's analysis after the first import.
+
+    python benchmarks/real_audio.py [--set DIR]
+
+The files are read from the shared folder and never copied into the project.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+SET = Path(__file__).resolve().parents[2] / "shared" / "reference" / "real_audio"
+
+
+def _merge(times, gap=0.03):
+    out = []
+    for t in sorted(times):
+        if not out or t - out[-1] >= gap:
+            out.append(t)
+    return out
+
+
+def _crop(est, ref, margin=0.05):
+    if not len(ref):
+        return est
+    return [t for t in est if ref[0] - margin <= t <= ref[-1] + margin]
+
+
+def onset_f(ref, est) -> float:
+    import mir_eval
+    import numpy as np
+
+    ref = np.array(_merge(ref))
+    est = np.array(_merge(_crop(est, ref)))
+    return float(mir_eval.onset.f_measure(ref, est, window=0.05)[0])
+
+
+def beat_f(ref, est) -> float:
+    import mir_eval
+    import numpy as np
+
+    ref = np.array(ref)
+    est = np.array(_crop(est, ref, 0.07))
+    return float(mir_eval.beat.f_measure(ref, est, f_measure_threshold=0.07))
+
+
+def note_f(ref_notes, est_notes) -> float:
+    """mir_eval transcription F (onset 50 ms, pitch 50 cents, no offsets); notes as (onset s,
+    duration s, frequency Hz)."""
+    import mir_eval
+    import numpy as np
+
+    def arr(notes):
+        iv = np.array([[a, a + max(d, 0.01)] for a, d, _f in notes]).reshape(-1, 2)
+        return iv, np.array([f for _a, _d, f in notes])
+
+    ri, rp = arr(ref_notes)
+    ei, ep = arr(est_notes)
+    if not len(ei):
+        return 0.0
+    p, r, f, _ = mir_eval.transcription.precision_recall_f1_overlap(
+        ri, rp, ei, ep, onset_tolerance=0.05, pitch_tolerance=50.0, offset_ratio=None
+    )
+    return float(f)
+
+
+def _hz(midi: float) -> float:
+    return 440.0 * 2 ** ((midi - 69) / 12)
+
+
+def load_set(root: Path):
+    """(name, audio path, onsets per annotator, beats or None, notes per annotator or None)."""
+    import csv
+
+    def numbers(path, cols):
+        rows = []
+        for line in path.read_text().splitlines():
+            if line.startswith("#") or not line.strip():
+                continue
+            parts = line.replace(",", " ").split()
+            rows.append([float(parts[c]) for c in cols])
+        return rows
+
+    mm = root / "madmom"
+    notes = [(a, d, _hz(p)) for a, p, d, _v in numbers(mm / "stereo_sample.notes", (0, 1, 2, 3))]
+    voc = []
+    for who in ("A1", "A2"):
+        with open(root / "vocadito" / f"vocadito_1_notes{who}.csv") as f:
+            voc.append([(float(a), float(d), float(hz)) for a, hz, d in csv.reader(f)])
+    return [
+        (
+            "sample (music excerpt)",
+            mm / "sample.wav",
+            [[r[0] for r in numbers(mm / "sample.onsets", (0,))]],
+            [r[0] for r in numbers(mm / "sample.beats", (0,))],
+            None,
+        ),
+        (
+            "stereo_sample (piano)",
+            mm / "stereo_sample.flac",
+            [sorted({a for a, _d, _f in notes})],
+            None,
+            [notes],
+        ),
+        (
+            "vocadito_1 (singing)",
+            root / "vocadito" / "vocadito_1.wav",
+            [[a for a, _d, _f in v] for v in voc],
+            None,
+            voc,
+        ),
+    ]
+
+
+def librosa_defaults(y, sr):
+    import librosa
+
+    onsets = librosa.onset.onset_detect(y=y, sr=sr, units="time")
+    _tempo, beats = librosa.beat.beat_track(y=y, sr=sr, units="time")
+    return list(onsets), list(beats)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--set", type=Path, default=SET)
+    args = ap.parse_args(argv)
+    if not args.set.is_dir():
+        print(f"no annotated set at {args.set}", file=sys.stderr)
+        return 2
+    from melomotion.music.audio import read_audio, transcribe
+
+    rows = []
+    warm = None
+    for name, path, onset_refs, beat_ref, note_refs in load_set(args.set):
+        y, sr, _info = read_audio(path)
+        if warm is None:  # the first import and numba compile are not the analysis
+            transcribe(y[: sr * 2], sr)
+            warm = True
+        t0 = time.perf_counter()
+        score, details = transcribe(y, sr)
+        secs = time.perf_counter() - t0
+        lo, lb = librosa_defaults(y, sr)
+        est_notes = (
+            [(n.start_s, n.duration_s, _hz(n.pitch)) for n in score.tracks[0].notes]
+            if score.tracks
+            else []
+        )
+        row = {
+            "clip": name,
+            "onset": [(onset_f(r, details["onsets"]), onset_f(r, lo)) for r in onset_refs],
+            "beat": None
+            if beat_ref is None
+            else (beat_f(beat_ref, details["beats"]), beat_f(beat_ref, lb)),
+            "note": None if note_refs is None else [note_f(r, est_notes) for r in note_refs],
+            "rtf": (len(y) / sr) / secs,
+            "n_onsets": (len(details["onsets"]), len(lo), [len(r) for r in onset_refs]),
+        }
+        rows.append(row)
+
+    def pair(v):
+        return " / ".join(f"{a:.3f}" for a in v)
+
+    print(
+        "| clip | onset F melomotion | onset F librosa | beat F melomotion / librosa | note F melomotion | onsets found (mm, librosa, people) | x real time |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        beat = "-" if r["beat"] is None else pair(r["beat"])
+        note = "-" if r["note"] is None else pair(r["note"])
+        print(
+            f"| {r['clip']} | {pair(a for a, _ in r['onset'])} | {pair(b for _, b in r['onset'])} | "
+            f"{beat} | {note} | {r['n_onsets']} | {r['rtf']:.0f} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
