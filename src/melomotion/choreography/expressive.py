@@ -145,11 +145,16 @@ def _reachable(
     dt: float,
     speed: float,
     margin: float = DEFAULT.reach_margin,
+    fits: set | frozenset = frozenset(),
 ):
     """Scale each joint's step so it completes in ``dt`` (``joints``: each joint's speed limit,
-    ``accs``: its ramp); return the targets and the smallest scale."""
+    ``accs``: its ramp; the joints in ``fits`` are known to); return the targets and the
+    smallest scale."""
     out, smallest = {}, 1.0
     for name, v in want.items():
+        if name in fits:
+            out[name] = v
+            continue
         vmax = min(speed, joints[name])
         a = accs[name]
         step = v - prev[name]
@@ -189,24 +194,9 @@ def _step(
         if f > need:
             need = f
     speed = need if need < cap else cap
-    check = window > dt
-    out, smallest = {}, 1.0
-    for name, v in want.items():
-        if name in fits and not check:
-            out[name] = v
-            continue
-        vl = vlim[name]
-        vmax = speed if speed < vl else vl
-        a = accs[name]
-        step = v - prev[name]
-        if move_time(step, vmax, a) <= dt:
-            out[name] = v
-            continue
-        room = reachable_distance(dt, vmax, a) * margin
-        scale = room / abs(step) if step else 1.0
-        if scale < smallest:
-            smallest = scale
-        out[name] = prev[name] + step * scale
+    out, smallest = _reachable(
+        vlim, accs, prev, want, dt, speed, margin, fits if window <= dt else frozenset()
+    )
     return out, speed, smallest
 
 

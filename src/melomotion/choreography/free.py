@@ -79,14 +79,12 @@ def dance(
                 },
             )
         )
-    return Performance(
-        robot=robot,
-        mode="dance",
-        preset=p.name,
-        cues=tuple(cues),
-        source=source_info(analysis),
-        parameters={
-            **p.to_dict(),
+    return _danced(
+        analysis,
+        robot,
+        p,
+        cues,
+        {
             "basenote": analysis.basenote,
             "maxrange": analysis.maxrange,
             "max_acc": analysis.max_acc,
@@ -125,13 +123,18 @@ def _expressive(analysis: Analysis, robot: Robot, p, beat_track: int | None) -> 
     if beat is not None and beat.index == analysis.track.index:
         beat = None
     cues = expressive_cues(analysis, robot, p, beat)
+    return _danced(analysis, robot, p, cues, {"beat_track": None if beat is None else beat.index})
+
+
+def _danced(analysis: Analysis, robot: Robot, p, cues, extra: dict) -> Performance:
+    """The dance-mode Performance of ``cues``, its parameters the preset's and ``extra``."""
     return Performance(
         robot=robot,
         mode="dance",
         preset=p.name,
         cues=tuple(cues),
         source=source_info(analysis),
-        parameters={**p.to_dict(), "beat_track": None if beat is None else beat.index},
+        parameters={**p.to_dict(), **extra},
     )
 
 
