@@ -295,3 +295,53 @@ def test_the_video_sound_track_is_at_web_loudness(tmp_path):
     assert np.abs(pcm).max() < 0.999
     before, sr, _ = song_audio(song)
     assert integrated_loudness(before, sr) < -25 and info["audio_gain_db"] > 9
+
+
+@pytest.mark.parametrize("robot", [AL5A, KHR1], ids=["al5a", "khr1"])
+def test_the_camera_keeps_the_whole_robot_in_the_picture(robot):
+    """Rendered with MuJoCo's segmentation (which geom each pixel shows), at home, at every
+    joint's limits and at random extreme poses: no pixel on the picture's edge shows the robot
+    (the AL5A's raised head was cut off), and the robot fills a fair part of the picture."""
+    import math as m
+    import random
+
+    mujoco = pytest.importorskip("mujoco")
+    from melomotion.render.video import frame_camera, gl_available
+    from melomotion.sim.physics import load_model
+
+    if not gl_available(robot.name):
+        pytest.skip("no GL on this machine")
+    model, data = load_model(robot.name)
+    w, h = 320, 240
+    cam = frame_camera(model, data, robot, w, h)
+    r = mujoco.Renderer(model, h, w)
+    r.enable_segmentation_rendering()
+    adr = {
+        j.name: model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j.name)]
+        for j in robot.joints
+    }
+    rng = random.Random(7)
+    poses = [dict(robot.home)] + [
+        {**robot.home, j.name: v} for j in robot.joints for v in (j.min, j.max)
+    ]
+    poses += [
+        {j.name: rng.choice((j.min, j.max)) if j.dance else j.home for j in robot.joints}
+        for _ in range(20)
+    ]
+    robot_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] != 0}
+    try:
+        for pose in poses:
+            for n, a in adr.items():
+                data.qpos[a] = m.radians(pose[n])
+            mujoco.mj_forward(model, data)
+            r.update_scene(data, camera=cam)
+            seg = r.render()
+            ids = seg[..., 0]
+            is_robot = np.isin(ids, list(robot_geoms)) & (
+                seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+            )
+            edge = np.concatenate([is_robot[0], is_robot[-1], is_robot[:, 0], is_robot[:, -1]])
+            assert not edge.any(), pose
+            assert is_robot.mean() > 0.02
+    finally:
+        r.close()

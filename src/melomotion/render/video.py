@@ -24,6 +24,73 @@ from ..errors import InputError
 from ..motion.servo import Trajectory, simulate
 from ..performance import Performance
 
+AZIMUTH = {"al5a": 135.0, "khr1": -65.0}  # the side each robot is seen from
+ELEVATION = -15.0
+
+
+def reach_sphere(model, data, robot, samples: int = 96, seed: int = 0):
+    """The centre and radius (m) of a sphere holding every robot geom (not the floor) over the
+    robot's reach: home, each joint alone at its limits, and random poses within the limits of
+    the joints that dance."""
+    import random
+
+    import mujoco
+    import numpy as np
+
+    names = [j.name for j in robot.joints]
+    adr = {}
+    for n in names:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)
+        if jid >= 0:
+            adr[n] = model.jnt_qposadr[jid]
+    limits = {j.name: (j.min, j.max) for j in robot.joints if j.name in adr}
+    poses = [dict(robot.home)]
+    for n, (lo, hi) in limits.items():
+        poses += [{**robot.home, n: lo}, {**robot.home, n: hi}]
+    rng = random.Random(seed)
+    dancers = [j.name for j in robot.joints if j.dance and j.name in adr]
+    for _ in range(samples):
+        pose = dict(robot.home)
+        for n in dancers:
+            lo, hi = limits[n]
+            pose[n] = rng.choice((lo, hi, rng.uniform(lo, hi)))
+        poses.append(pose)
+    body_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
+    pts = []
+    for pose in poses:
+        for n, a in adr.items():
+            data.qpos[a] = math.radians(pose.get(n, 0.0))
+        mujoco.mj_forward(model, data)
+        for g in body_geoms:
+            pts.append((data.geom_xpos[g].copy(), model.geom_rbound[g]))
+    for n, a in adr.items():  # leave the model at home
+        data.qpos[a] = math.radians(robot.home.get(n, 0.0))
+    mujoco.mj_forward(model, data)
+    centres = np.array([p for p, _r in pts])
+    lo = (centres - np.array([[r] for _p, r in pts])).min(axis=0)
+    hi = (centres + np.array([[r] for _p, r in pts])).max(axis=0)
+    centre = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(p - centre)) + r for p, r in pts)
+    return centre, radius
+
+
+def frame_camera(model, data, robot, width: int, height: int, margin: float = 1.08):
+    """A free camera that keeps the robot's whole reach in the picture (:func:`reach_sphere`
+    seen through the narrower of the two fields of view, with ``margin``)."""
+    import mujoco
+
+    centre, radius = reach_sphere(model, data, robot)
+    fovy = math.radians(model.vis.global_.fovy)
+    fovx = 2 * math.atan(math.tan(fovy / 2) * width / height)
+    half = min(fovy, fovx) / 2
+    cam = mujoco.MjvCamera()
+    mujoco.mjv_defaultFreeCamera(model, cam)
+    cam.lookat[:] = centre
+    cam.distance = margin * radius / math.sin(half)
+    cam.azimuth = AZIMUTH.get(robot.name, 130.0)
+    cam.elevation = ELEVATION
+    return cam
+
 
 def _frames_mujoco(perf: Performance, traj: Trajectory, times, width: int, height: int):
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -36,12 +103,7 @@ def _frames_mujoco(perf: Performance, traj: Trajectory, times, width: int, heigh
     renderer = mujoco.Renderer(model, height, width)
     jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in traj.joints]
     qadr = [model.jnt_qposadr[j] for j in jid]
-    cam = mujoco.MjvCamera()
-    mujoco.mjv_defaultFreeCamera(model, cam)
-    extent = {"al5a": (0.42, (0.0, 0.0, 0.12), 135), "khr1": (0.75, (0.0, 0.0, 0.25), -65)}
-    dist, look, azimuth = extent.get(perf.robot.name, (0.6, (0, 0, 0.15), 130))
-    cam.distance, cam.azimuth, cam.elevation = dist, azimuth, -15
-    cam.lookat[:] = look
+    cam = frame_camera(model, data, perf.robot, width, height)
     opt = mujoco.MjvOption()
     try:
         for t in times:
