@@ -1,5 +1,7 @@
 import csv
 import io
+from importlib import resources
+from pathlib import Path
 
 import pytest
 from conftest import THESIS_MED
@@ -51,3 +53,29 @@ def test_plot_writes_a_picture(perf, tmp_path):
     assert "<svg" in svg and "base" in svg
     with pytest.raises(InputError, match="plot format 'txt' not supported"):
         plot_performance(perf, tmp_path / "p.txt")
+
+
+def test_plot_legends_name_the_limits_and_cover_no_data():
+    """Each panel's legend lists every joint and the joint limits, and sits outside its axes (it
+    covered the KHR-1's data at upper right); the limits are lines, not overlapping bands."""
+    import matplotlib.pyplot as plt
+
+    from melomotion.analysis import analyze
+    from melomotion.choreography import dance
+    from melomotion.music import read_song
+    from melomotion.render.plot import performance_figure
+    from melomotion.robots import load_robot
+
+    song = Path(str(resources.files("melomotion").joinpath("data", "songs", "beethoven_5.mid")))
+    perf = dance(analyze(read_song(song)), load_robot("khr1"))
+    fig = performance_figure(perf, simulated=True)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        labels = [t.get_text() for t in legend.get_texts()]
+        assert "joint limits" in labels and any("(servo model)" in lb for lb in labels)
+        box, area = legend.get_window_extent(renderer), ax.get_window_extent(renderer)
+        assert box.x0 >= area.x1  # entirely to the right of the data
+        assert not ax.patches  # no shaded limit bands
+    plt.close(fig)

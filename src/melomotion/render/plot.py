@@ -40,6 +40,16 @@ def plot_performance(
         raise InputError(
             path, f"plot format {fmt or '(none)'!r} not supported; use {', '.join(PLOT_FORMATS)}"
         )
+    fig = performance_figure(perf, t_max=t_max, title=title, simulated=simulated)
+    return _save(fig, path, fmt, dpi)
+
+
+def performance_figure(
+    perf: Performance, *, t_max: float | None = None, title: str | None = None, simulated=False
+):
+    """The matplotlib figure :func:`plot_performance` saves: one panel per joint group, the
+    commanded targets as steps, each joint's limits as dashed lines of its colour, the servo
+    model's trajectory when ``simulated``, and each panel's legend outside it, on the right."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib
 
@@ -93,9 +103,26 @@ def plot_performance(
                     color=color,
                     label=f"{j.name} (servo model)",
                 )
-            ax.axhspan(j.min, j.max, color=color, alpha=0.04, zorder=0)
+            # the joint's limits as thin dashed lines of its colour: readable where the limits of
+            # several joints overlap (shaded bands of each joint did not stay apart)
+            for lim in (j.min, j.max):
+                ax.axhline(lim, color=color, lw=0.7, ls=(0, (4, 3)), alpha=0.8, zorder=1)
         ax.set_ylabel(f"{group}\n(degrees)")
-        ax.legend(loc="upper right", fontsize=8, ncol=min(len(js), 5), frameon=False)
+        from matplotlib.lines import Line2D
+
+        handles, labels = ax.get_legend_handles_labels()
+        handles.append(Line2D([], [], color="0.4", lw=0.7, ls=(0, (4, 3))))
+        labels.append("joint limits")
+        # outside the plot, to its right, so it covers no data
+        ax.legend(
+            handles,
+            labels,
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            fontsize=7,
+            frameon=False,
+            borderaxespad=0.0,
+        )
         ax.grid(axis="y", color="0.9", lw=0.5)
     axes[-1, 0].set_xlabel(
         "time (s)  -  commanded targets; grey lines: the time markers that cued them"
@@ -104,7 +131,7 @@ def plot_performance(
     src = Path(perf.source.get("path") or "").name or "performance"
     fig.suptitle(title or f"{src}: {perf.mode} ({perf.preset}) on {robot.name}", fontsize=11)
     fig.tight_layout()
-    return _save(fig, path, fmt, dpi)
+    return fig
 
 
 def plot_scenario(
