@@ -79,3 +79,54 @@ def test_plot_legends_name_the_limits_and_cover_no_data():
         assert box.x0 >= area.x1  # entirely to the right of the data
         assert not ax.patches  # no shaded limit bands
     plt.close(fig)
+
+
+@pytest.mark.parametrize("robot_name", ["al5a", "khr1"])
+def test_the_2d_drawing_is_the_robot_from_its_geometry(robot_name):
+    """The 2D renderer draws the robot's links from its geometry: the elbow (the KHR-1's, from the
+    arm model the collision test uses; the AL5A's, from its link lengths) is drawn where the pose
+    puts it, in the arm's colour, and moves when the pose changes."""
+    import math
+
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from melomotion.gestures.collision import arm_points
+    from melomotion.render.video import draw_pose
+
+    robot = load_robot(robot_name)
+    poses = (
+        [{}, {"shoulder": -40.0, "elbow": -50.0}]
+        if robot_name == "al5a"
+        else [{}, {"l_shoulder_pitch": 150.0, "l_elbow": 60.0}]
+    )
+
+    def hand(pose):  # the elbow: the arm's colour is drawn there in every pose
+        full = {**robot.home, **pose}
+        if robot_name == "khr1":
+            _s, e, _h = arm_points(robot.geometry["arms"]["left"], full)
+            return e[0], e[2]
+        links = robot.geometry["links_mm"]
+        a1 = math.radians(full["shoulder"])
+        up = links["upper_arm"]
+        return -up * math.sin(a1), links["base_height"] + up * math.cos(a1)
+
+    spots = []
+    for pose in poses:
+        fig = plt.figure(figsize=(4, 3), dpi=100)
+        ax = fig.add_axes([0, 0, 1, 1])
+        ax.set_axis_off()
+        draw_pose(ax, robot, pose)
+        fig.canvas.draw()
+        img = np.asarray(fig.canvas.buffer_rgba())[:, :, :3].astype(int)
+        px, py = ax.transData.transform(hand(pose))
+        row, col = int(round(img.shape[0] - py)), int(round(px))
+        patch = img[max(row - 3, 0) : row + 4, max(col - 3, 0) : col + 4].reshape(-1, 3)
+        red = (patch[:, 0] > 150) & (patch[:, 1] < 100) & (patch[:, 2] < 100)
+        assert red.any(), (robot_name, pose)
+        spots.append((row, col))
+        plt.close(fig)
+    assert abs(spots[0][0] - spots[1][0]) + abs(spots[0][1] - spots[1][1]) > 20

@@ -118,38 +118,141 @@ def _frames_mujoco(perf: Performance, traj: Trajectory, times, width: int, heigh
         renderer.close()
 
 
+ARM_COLOUR, BODY_COLOUR, HEAD_COLOUR = "#c0392b", "#34495e", "#7f8c8d"
+
+
+def _draw_humanoid(ax, robot, pose: dict) -> None:
+    """Front view (x right, z up, mm) of a robot with an arm model (the KHR-1): torso and hips
+    from its body boxes, the arms from :func:`melomotion.gestures.collision.arm_points`, the head
+    tilting and panning, the legs still (they do not dance)."""
+    from matplotlib.patches import Circle, Rectangle
+
+    from ..gestures.collision import arm_points
+
+    geo = robot.geometry
+    for box in geo.get("body_boxes_mm", {}).values():
+        (x0, x1), (z0, z1) = box["x"], box["z"]
+        ax.add_patch(Rectangle((x0, z0), x1 - x0, z1 - z0, color=BODY_COLOUR, zorder=2))
+    hips = geo.get("body_boxes_mm", {}).get("hips", {"x": [-40, 40], "z": [-30, 0]})
+    for x in (hips["x"][0] / 2, hips["x"][1] / 2):
+        ax.plot([x, x], [hips["z"][0], hips["z"][0] - 100], "-", lw=6, color="#95a5a6", zorder=1)
+    top = max((b["z"][1] for b in geo.get("body_boxes_mm", {}).values()), default=100)
+    tilt = math.radians(pose.get("head_tilt", 0.0))
+    pan = math.radians(pose.get("head_pan", 0.0))
+    ax.add_patch(Circle((0, top + 28), 24, color=HEAD_COLOUR, zorder=2))
+    ax.plot(
+        [16 * math.sin(pan)], [top + 28 + 12 * math.sin(tilt)], "s", ms=5, color="#2980b9", zorder=3
+    )
+    width = 2 * float(geo.get("link_radius_mm", 10))
+    for arm in geo.get("arms", {}).values():
+        s, e, h = arm_points(arm, pose)
+        ax.plot(
+            [s[0], e[0], h[0]],
+            [s[2], e[2], h[2]],
+            "-o",
+            lw=width / 2,
+            ms=width / 3,
+            color=ARM_COLOUR,
+            solid_capstyle="round",
+            zorder=4,
+        )
+    ax.set_xlim(-220, 220)
+    ax.set_ylim(-150, 230)
+
+
+def _draw_arm(ax, robot, pose: dict) -> None:
+    """Side view (mm) of an arm robot with link lengths (the AL5A): the base, the upper arm
+    turned by the shoulder (0: straight up), the forearm by the elbow, the gripper turned by the
+    head's roll; a dial at the top right shows the base's pan."""
+    from matplotlib.patches import Circle, Rectangle
+
+    links = robot.geometry["links_mm"]
+    base_h, upper, fore = (float(links[k]) for k in ("base_height", "upper_arm", "forearm"))
+    ax.add_patch(Rectangle((-35, 0), 70, base_h, color=BODY_COLOUR, zorder=2))
+    a1 = math.radians(pose.get("shoulder", 0.0))
+    a2 = a1 + math.radians(pose.get("elbow", 0.0))
+    sx, sz = 0.0, base_h
+    ex, ez = sx - upper * math.sin(a1), sz + upper * math.cos(a1)
+    hx, hz = ex - fore * math.sin(a2), ez + fore * math.cos(a2)
+    ax.plot(
+        [sx, ex, hx],
+        [sz, ez, hz],
+        "-o",
+        lw=7,
+        ms=6,
+        color=ARM_COLOUR,
+        solid_capstyle="round",
+        zorder=4,
+    )
+    roll = math.radians(pose.get("head", 0.0))
+    gx, gz = 18 * math.cos(roll), 18 * math.sin(roll)
+    ax.plot([hx - gx, hx + gx], [hz - gz, hz + gz], "-", lw=5, color=HEAD_COLOUR, zorder=5)
+    reach = base_h + upper + fore
+    r = 0.12 * reach
+    cx, cz = 1.05 * (upper + fore) - 1.3 * r, 0.85 * reach
+    ax.add_patch(Circle((cx, cz), r, fill=False, color=BODY_COLOUR, lw=1.5))
+    pan = math.radians(pose.get("base", 0.0))
+    ax.plot(
+        [cx, cx + r * math.sin(pan)], [cz, cz + r * math.cos(pan)], "-", lw=2.5, color=ARM_COLOUR
+    )
+    ax.text(cx, cz - 1.35 * r, "base pan", ha="center", fontsize=8)
+    ax.set_xlim(-1.05 * (upper + fore), 1.05 * (upper + fore))
+    ax.set_ylim(-0.05 * reach, 1.05 * reach)
+
+
+def _draw_groups(ax, robot, pose: dict, names: list[str]) -> None:
+    """A robot without geometry: a chain per joint group, each joint a link turned by its angle."""
+    groups: dict[str, list[str]] = {}
+    for n in names:
+        groups.setdefault(robot.joint(n).group, []).append(n)
+    for g, (name, js) in enumerate(groups.items()):
+        x, y, heading = g * 2.4, -1.0, math.pi / 2
+        xs, ys = [x], [y]
+        for n in js:
+            heading += math.radians(pose.get(n, 0.0))
+            x += math.cos(heading) * 1.8 / len(js)
+            y += math.sin(heading) * 1.8 / len(js)
+            xs.append(x)
+            ys.append(y)
+        ax.plot(xs, ys, "-o", lw=4, ms=7, color=f"C{g % 10}")
+        ax.text(g * 2.4, -1.3, name, ha="center", fontsize=9)
+    ax.set_xlim(-1.2, len(groups) * 2.4 - 1.2)
+    ax.set_ylim(-1.4, 1.4)
+
+
+def draw_pose(ax, robot, pose: dict, names: list[str] | None = None) -> None:
+    """Draw ``robot`` in ``pose`` (degrees) on matplotlib axes, from its geometry: a humanoid
+    from the front, an arm from the side, anything else as chains of its joint groups."""
+    ax.set_aspect("equal" if robot.geometry.get("arms") or "links_mm" in robot.geometry else "auto")
+    full = {**robot.home, **pose}
+    if robot.geometry.get("arms"):
+        _draw_humanoid(ax, robot, full)
+    elif "links_mm" in robot.geometry:
+        _draw_arm(ax, robot, full)
+    else:
+        _draw_groups(ax, robot, full, names or robot.joint_names)
+
+
 def _frames_2d(perf: Performance, traj: Trajectory, times, width: int, height: int):
-    """A stick figure per joint group: each joint a link turned by its angle, drawn with Agg."""
+    """The robot drawn from its geometry (:func:`draw_pose`) in each frame, with Agg."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
     import numpy as np
 
-    groups: dict[str, list[int]] = {}
-    for i, n in enumerate(traj.joints):
-        groups.setdefault(perf.robot.joint(n).group, []).append(i)
     dpi = 100
     fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
     ax = fig.add_axes([0, 0, 1, 1])
     try:
         for t in times:
             ax.clear()
-            ax.set_xlim(-1.2, len(groups) * 2.4 - 1.2)
-            ax.set_ylim(-1.4, 1.4)
             ax.set_axis_off()
-            for g, (name, idx) in enumerate(groups.items()):
-                x, y, heading = g * 2.4, -1.0, math.pi / 2
-                xs, ys = [x], [y]
-                for i in idx:
-                    heading += math.radians(float(np.interp(t, traj.t, traj.q[:, i])))
-                    x += math.cos(heading) * 1.8 / len(idx)
-                    y += math.sin(heading) * 1.8 / len(idx)
-                    xs.append(x)
-                    ys.append(y)
-                ax.plot(xs, ys, "-o", lw=4, ms=7, color=f"C{g % 10}")
-                ax.text(g * 2.4, -1.3, name, ha="center", fontsize=9)
-            ax.text(-1.1, 1.25, f"{perf.robot.name}  {t:6.2f} s", fontsize=10)
+            pose = {n: float(np.interp(t, traj.t, traj.q[:, i])) for i, n in enumerate(traj.joints)}
+            draw_pose(ax, perf.robot, pose, traj.joints)
+            ax.text(
+                0.02, 0.95, f"{perf.robot.name}  {t:6.2f} s", fontsize=10, transform=ax.transAxes
+            )
             fig.canvas.draw()
             buf = np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
             yield np.ascontiguousarray(buf)
