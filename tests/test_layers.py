@@ -22,7 +22,7 @@ ALLOWED = {
     "drivers": {"motion"},
     "sim": {"motion"},
     "evaluate": {"music", "analysis", "motion"},
-    "render": {"music", "motion", "sim"},
+    "render": {"music", "motion", "sim", "gestures"},  # gestures: the arm model the 2D view draws
     "show": {"music", "motion", "drivers"},
     # the wiring: the mode API, batch, the studio and the command line
     "modes": {"music", "analysis", "choreography", "motion"},
