@@ -45,7 +45,6 @@ FRAME_S = 0.01
 DECAY_C4_DB_S = 11.0
 DRUM_DECAY_DB_S = 30.0
 RELEASE_DB_S = 60.0
-RELEASE_S = 0.3
 FLOOR_DB = -90.0
 PERCENTILES = (5, 95)
 MIN_RANGE_DB = 3.0  # under this, a piece is steady: its level stays near the middle

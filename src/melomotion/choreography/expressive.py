@@ -9,7 +9,7 @@ tunable is a field of :class:`ExpressivePreset`, and the planner is :class:`_Pla
 per musical event, in ``O(n log n)`` time:
 
 1. **events at every melody note the servos can follow**: the melody's monophonic line, keeping a
-   note when at least ``MIN_IOI`` (0.12 s) has passed since the last kept one;
+   note when at least ``min_ioi`` (0.12 s) has passed since the last kept one;
 2. **direction from the contour**: within its phrase (LBDM; phrases under 8 notes join the one
    before), a note's height is its place between the phrase's lowest and highest pitch, -1..1;
    the up-and-down joints (``positive``: further out; ``negative``, whose home is their upper end:
@@ -112,9 +112,6 @@ class ExpressivePreset:
 
 
 DEFAULT = ExpressivePreset()
-# kept for callers of the module constants
-MIN_IOI = DEFAULT.min_ioi
-BEAT_S = DEFAULT.beat_s
 
 
 def _height(pitch: int, lo: int, hi: int) -> float:

@@ -139,19 +139,21 @@ def _fix_wav_header(path: Path) -> bool:
     return True
 
 
-def score_audio(score, *, prefer_fluidsynth: bool = True):
-    """Samples ``(array (n, ch) float32, sample_rate, how)`` of a Score as the show would play it
-    (e.g. one played at another tempo): FluidSynth on its notes written as MIDI, else the
-    built-in synthesiser."""
+def score_audio(score, *, midi: Path | None = None, prefer_fluidsynth: bool = True):
+    """Samples ``(array (n, ch) float32, sample_rate, how)`` of a Score as the show would play it:
+    FluidSynth on ``midi`` (the song's own MIDI file, controllers and all) or else on the Score's
+    notes written as MIDI (a MusE project, a song played at another tempo); the built-in
+    synthesiser without FluidSynth."""
     font = find_soundfont() if prefer_fluidsynth else None
     exe = shutil.which("fluidsynth") if prefer_fluidsynth else None
     if font and exe:
-        from .midi import write_midi
-
         with tempfile.TemporaryDirectory() as tmp:
-            src = write_midi(score, Path(tmp) / "song.mid")
+            if midi is None:
+                from .midi import write_midi
+
+                midi = write_midi(score, Path(tmp) / "song.mid")
             out = Path(tmp) / "song.wav"
-            if _render(exe, font, src, out, score.duration_s + TAIL_S):
+            if _render(exe, font, midi, out, score.duration_s + TAIL_S):
                 data, sr = read_wav(out)
                 return (
                     data[: int((score.duration_s + TAIL_S) * sr)],
@@ -176,23 +178,9 @@ def song_audio(path: str | os.PathLike, *, prefer_fluidsynth: bool = True):
     if head in (b"MThd",) or p.suffix.lower() in MIDI_SUFFIXES + MUSE_SUFFIXES:
         from . import read_song
 
-        score = read_song(p)
-        font = find_soundfont() if prefer_fluidsynth else None
-        exe = shutil.which("fluidsynth") if prefer_fluidsynth else None
-        if font and exe:
-            with tempfile.TemporaryDirectory() as tmp:
-                src = p
-                if head != b"MThd":  # a MusE project: its notes as a MIDI file
-                    from .midi import write_midi
-
-                    src = write_midi(score, Path(tmp) / "song.mid")
-                out = Path(tmp) / "song.wav"
-                if _render(exe, font, src, out, score.duration_s + TAIL_S):
-                    data, sr = read_wav(out)
-                    data = data[: int((score.duration_s + TAIL_S) * sr)]
-                    return data, sr, f"fluidsynth ({Path(font).name})"
-        data, sr = synthesize(score)
-        return data, sr, "built-in synthesiser"
+        return score_audio(
+            read_song(p), midi=p if head == b"MThd" else None, prefer_fluidsynth=prefer_fluidsynth
+        )
     try:
         import soundfile as sf
     except ImportError:

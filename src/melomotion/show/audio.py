@@ -16,9 +16,8 @@ import threading
 import time
 
 from ..errors import MelomotionError
-from ..music.synth import SAMPLE_RATE, song_audio
 
-__all__ = ["SAMPLE_RATE", "AudioError", "FakeSink", "Player", "SoundDeviceSink", "song_audio"]
+__all__ = ["AudioError", "FakeSink", "Player", "SoundDeviceSink"]
 
 
 class AudioError(MelomotionError):
