@@ -33,11 +33,11 @@ def _render(mid: Path, out: Path) -> Path:
     return wav
 
 
-def _scores(mid: Path, wav: Path):
+def _scores(mid: Path, wav: Path, analyzer: str | None = None):
     import mir_eval
 
     ref = read_song(mid)
-    song = read_song(wav)
+    song = read_song(wav, analyzer=analyzer)
     onsets = np.unique(np.round([n.start_s for t in ref.tracks for n in t.notes], 3))
     beats = np.array(
         [
@@ -76,12 +76,15 @@ def rendered(tmp_path_factory, corpus_midi):
 
 
 @pytest.mark.slow
-def test_accuracy_against_midi_ground_truth(rendered):
-    onset_f, beat_f, _, _ = _scores(*rendered["k545"])
+@pytest.mark.parametrize("analyzer", ["neural", "dsp"])
+def test_accuracy_against_midi_ground_truth(rendered, analyzer):
+    """Renders are a regression check for both analyzers (their settings come from real
+    recordings, benchmarks/real_audio.py, not from these)."""
+    onset_f, beat_f, _, _ = _scores(*rendered["k545"], analyzer)
     assert onset_f >= 0.90 and beat_f >= 0.85  # piano, steady tempo
-    onset_f, beat_f, pitch, _ = _scores(*rendered["reel"])
+    onset_f, beat_f, pitch, _ = _scores(*rendered["reel"], analyzer)
     assert onset_f >= 0.85 and pitch >= PITCH_TARGET  # monophonic folk melody
-    onset_f, beat_f, _, _ = _scores(*rendered["chorale"])
+    onset_f, beat_f, _, _ = _scores(*rendered["chorale"], analyzer)
     assert onset_f >= 0.85 and beat_f >= 0.85
 
 
@@ -219,3 +222,127 @@ def test_tracked_beats_sit_on_the_attacks_and_keep_their_notes(rendered):
     late = onsets[::2] + 0.046 + np.random.default_rng(0).normal(0, 0.005, 10)
     assert np.allclose(align_beats(late, onsets), onsets[::2])
     assert list(align_beats([0.045, 0.05, 1.046], [0.0, 1.0])) == [0.0, 1.0]
+
+
+# --- the neural analyzer: weights read without their frameworks, the decoder, the faces ---
+
+
+def test_beatnet_weights_read_without_torch_fit_the_network():
+    """The state dict is read from the BeatNet package's own file; its shapes are the CRNN's, and
+    the filterbank built from the feature description gives the 136 bands its input needs."""
+    from melomotion.music import beat_model
+    from melomotion.music.weights import package_file, read_state_dict
+
+    w = read_state_dict(package_file("BeatNet", "models/model_1_weights.pt"))
+    assert w["conv1.weight"].shape == (2, 1, 10) and w["linear.weight"].shape == (3, 150)
+    assert w["lstm.weight_ih_l0"].shape == (600, 150) and w["lstm.weight_hh_l1"].shape == (600, 150)
+    bands = beat_model.filterbank().shape[1]
+    assert bands == 136
+    # 2 bands x 136 -> conv of 10 -> pooled by 2, times 2 kernels = the dense layer's input
+    assert w["linear0.weight"].shape == (150, 2 * ((2 * bands - 10 + 1) // 2))
+    assert np.isfinite(w["linear0.weight"]).all() and 0.01 < np.abs(w["linear0.weight"]).mean() < 1
+
+
+def test_weights_reader_refuses_a_pickle_that_runs_code(tmp_path):
+    import pickle
+    import zipfile
+
+    from melomotion.music.weights import WeightsError, read_state_dict
+
+    marker = tmp_path / "ran"
+
+    class Evil:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    bad = tmp_path / "evil.pt"
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("archive/data.pkl", pickle.dumps({"w": Evil()}))
+    with pytest.raises(WeightsError, match="refusing"):
+        read_state_dict(bad)
+    assert not marker.exists()
+    (tmp_path / "junk.pt").write_bytes(b"not a zip")
+    with pytest.raises(WeightsError, match="not a PyTorch zip"):
+        read_state_dict(tmp_path / "junk.pt")
+
+
+@pytest.mark.parametrize("meter,bpm", [(3, 100.0), (4, 150.0), (4, 72.0)])
+def test_bar_pointer_decoder_finds_tempo_meter_and_downbeats(meter, bpm):
+    from melomotion.music.beat_model import FPS, decode
+
+    rng = np.random.default_rng(meter)
+    n = int(30 * FPS)
+    act = np.zeros((n, 3))
+    act[:, 0] = rng.uniform(0, 0.05, n)
+    beats = np.arange(0.5, 29.5, 60 / bpm)
+    for i, t in enumerate(beats):
+        f = int(round(t * FPS))
+        act[f, 1 if i % meter == 0 else 0] = rng.uniform(0.5, 0.9)
+    act[:, 2] = 1 - act[:, 0] - act[:, 1]
+    got = decode(act)
+    assert got.meter == meter
+    assert abs(got.tempo_bpm - bpm) / bpm < 0.02 and got.octave_confidence > 0.8
+    found = np.array(got.beats)
+    near = np.abs(found[:, None] - beats[None, :]).min(1)
+    assert len(found) >= len(beats) - 1 and np.all(near <= 1.5 / FPS)
+    downs = beats[::meter]
+    assert all(np.abs(downs - d).min() <= 1.5 / FPS for d in got.downbeats)
+    assert len(got.downbeats) >= len(downs) - 1
+
+
+def test_neural_analyzer_on_a_rendered_chorale(rendered):
+    """bwv66.6 (4/4, 96 bpm): the tracked beats, the tempo within 4 % (no octave error), four
+    beats a bar, and the notes of all voices against the MIDI file."""
+    import mir_eval
+
+    mid, wav = rendered["chorale"]
+    ref, song = read_song(mid), read_song(wav, analyzer="neural")
+    rec = song.audio
+    assert rec["analyzer"] == "neural" and rec["meter"] == 4
+    tpb = ref.ticks_per_beat
+    beats = np.array([ref.tempo_map.tick_to_seconds(b * tpb) for b in range(ref.end_tick // tpb)])
+    assert abs(rec["tempo_bpm"] - 96.0) / 96.0 < 0.04
+    assert mir_eval.beat.f_measure(beats, np.array(rec["beats"]), 0.07) >= 0.9
+    assert set(rec["downbeats"]) <= set(rec["beats"])
+    assert len(rec["downbeats"]) >= 0.2 * len(rec["beats"])
+    assert rec["tempo_alternatives"] == [rec["tempo_bpm"] / 2, rec["tempo_bpm"] * 2]
+    every = [t for t in song.tracks if t.name.startswith("audio notes")][0]
+    ri = np.array([[n.start_s, n.start_s + n.duration_s] for t in ref.tracks for n in t.notes])
+    rp = np.array([440 * 2 ** ((n.pitch - 69) / 12) for t in ref.tracks for n in t.notes])
+    ei = np.array([[n.start_s, n.start_s + n.duration_s] for n in every.notes])
+    ep = np.array([440 * 2 ** ((n.pitch - 69) / 12) for n in every.notes])
+    _p, _r, f, _o = mir_eval.transcription.precision_recall_f1_overlap(
+        ri, rp, ei, ep, onset_tolerance=0.05, offset_ratio=None
+    )
+    assert f >= 0.6, f
+
+
+def test_analyzer_option_on_every_face(rendered, cli, tmp_path):
+    """--analyzer on analyze and the modes; the JSON carries the tracked beats themselves; the
+    performance records the analyzer and evaluate reads the recording the same way; a bad name
+    is a one-line error with exit code 2; the option API refuses it too."""
+    from melomotion.modes import option_names, options_for
+
+    wav = rendered["k545"][1]
+    code, out, _err = cli("analyze", str(wav), "--json", "--analyzer", "neural")
+    assert code == 0
+    rec = json.loads(out)["recording"]
+    song = read_song(wav, analyzer="neural")
+    assert rec["beats"] == pytest.approx(song.audio["beats"]) and rec["beats"][0] > 0.0
+    assert rec["meter"] in (3, 4) and rec["tempo"]["octave_confidence"] is not None
+    code, out, _err = cli("analyze", str(wav), "--json", "--analyzer", "dsp")
+    assert code == 0 and json.loads(out)["recording"]["analyzer"] == "dsp"
+    perf = tmp_path / "p.json"
+    code, _out, _err = cli("dance", str(wav), "-r", "al5a", "-o", str(perf), "--analyzer", "dsp")
+    assert code == 0 and json.loads(perf.read_text())["source"]["analyzer"] == "dsp"
+    code, out, _err = cli("evaluate", str(perf), "--json", "--no-audio")
+    assert code == 0
+    bad = tmp_path / "q.json"
+    code, _out, err = cli("dance", str(wav), "-r", "al5a", "-o", str(bad), "--analyzer", "madmom")
+    assert code == 2 and "analyzer must be one of neural, dsp" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "q.json").exists()
+    for mode in ("dance", "scenario", "improvise"):
+        assert "analyzer" in option_names(mode)
+    with pytest.raises(InputError, match="analyzer must be one of"):
+        options_for("dance", {"analyzer": "bogus"})

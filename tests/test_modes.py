@@ -36,6 +36,21 @@ def test_every_option_exists_on_the_command_line(mode):
         assert CLI_SPELLING.get(name, name) in params, (mode, name, sorted(params))
 
 
+def _tones(path):
+    """A recording of plucked tones (a rising and falling line, 2 per second, 12 s)."""
+    import numpy as np
+    import soundfile as sf
+
+    sr = 22050
+    y = np.zeros(12 * sr, np.float32)
+    t = np.arange(int(0.5 * sr)) / sr
+    for i, midi in enumerate([60, 62, 64, 65, 67, 69, 71, 72] * 3):
+        f = 440 * 2 ** ((midi - 69) / 12)
+        tone = sum(np.sin(2 * np.pi * h * f * t) / h for h in (1, 2, 3)) * np.exp(-5 * t)
+        y[i * len(t) : (i + 1) * len(t)] += 0.3 * tone.astype(np.float32)
+    sf.write(path, y, sr)
+
+
 @pytest.mark.parametrize("mode", ["dance", "scenario", "improvise"])
 def test_every_option_reaches_the_studio(studio_client, mode):
     # each option given to the studio with a non-default value changes what it builds, or is
@@ -49,16 +64,24 @@ def test_every_option_reaches_the_studio(studio_client, mode):
     values = {
         "tempo": 60.0, "track": 1, "preset": "thesis", "beat_track": 1, "idle": "breathing",
         "factor": 0.3, "blend": "sigmoid", "overlap": 0.1, "spacing": 0.7, "seed": 5,
+        "analyzer": "dsp",
     }  # fmt: skip
     bad = {
         "tempo": 0, "track": -1, "preset": "wild", "beat_track": "x", "idle": "dream",
         "factor": "x", "blend": "swirl", "overlap": -1, "spacing": 0, "seed": "abc",
+        "analyzer": "wild",
     }  # fmt: skip
+    _tones(studio_client.data_dir / "songs" / "tones.wav")
     plain = studio_client.post("/api/performances", json=base)
     assert plain.status_code == 200, plain.text
     for name in option_names(mode):
         # overlap shapes the blend; spacing times a scene without a song
-        ctx = {"overlap": {"blend": "sigmoid"}, "spacing": {"song": None}}.get(name, {})
+        # the analyzer transcribes a recording (the reference: the default analyzer on it)
+        ctx = {
+            "overlap": {"blend": "sigmoid"},
+            "spacing": {"song": None},
+            "analyzer": {"song": "tones.wav"},
+        }.get(name, {})
         ref = studio_client.post("/api/performances", json={**base, **ctx}) if ctx else plain
         r = studio_client.post("/api/performances", json={**base, **ctx, name: values[name]})
         assert r.status_code == 200, (name, r.text)

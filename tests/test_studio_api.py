@@ -128,6 +128,16 @@ def test_generate_download_and_perform(client):
     assert (
         client.post("/api/performances", json={"robot": "khr1", "mode": "fly"}).status_code == 400
     )
+    bad = client.post(
+        "/api/performances",
+        json={"robot": "khr1", "mode": "dance", "song": "mozart_k545.mid", "analyzer": "x"},
+    )
+    assert bad.status_code == 400 and "analyzer must be one of neural, dsp" in bad.text
+    ok = client.post(
+        "/api/performances",
+        json={"robot": "al5a", "mode": "dance", "song": "mozart_k545.mid", "analyzer": "dsp"},
+    )
+    assert ok.status_code == 200, ok.text  # a MIDI song ignores the analyzer
     short = client.post(
         "/api/performances",
         json={"robot": "al5a", "mode": "scenario", "scenario": {"sequence": ["home", "box"]}},

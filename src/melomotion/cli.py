@@ -92,23 +92,32 @@ GesturePresetOpt = Annotated[
 TempoOpt = Annotated[
     float | None, typer.Option("--tempo", help="Play at this tempo (bpm) instead of the file's.")
 ]
+AnalyzerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--analyzer",
+        help="How a recording is transcribed: neural (default when installed: Basic Pitch, "
+        "Apache-2.0; BeatNet weights, CC BY 4.0) or dsp (librosa). MIDI and MusE ignore it.",
+    ),
+]
 
 
-def _score(song: Path, tempo: float | None):
+def _score(song: Path, tempo: float | None, analyzer: str | None = None):
     from .modes import SongOptions
     from .music import read_song
 
-    SongOptions(tempo=tempo).validate()  # the one rule for a tempo, as every mode checks it
-    score = read_song(song)
+    # the one rule for a tempo and an analyzer, as every mode checks them
+    SongOptions(tempo=tempo, analyzer=analyzer).validate()
+    score = read_song(song, analyzer=analyzer)
     if tempo is not None:
         score = score.with_tempo(tempo)
     return score
 
 
-def _analysis(song: Path, tempo: float | None, track: int | None):
+def _analysis(song: Path, tempo: float | None, track: int | None, analyzer: str | None = None):
     from .analysis import analyze
 
-    return analyze(_score(song, tempo), track=track)
+    return analyze(_score(song, tempo, analyzer), track=track)
 
 
 def _console(stderr: bool = False):
@@ -163,6 +172,7 @@ def analyze(
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
     track: TrackOpt = None,
     tempo: TempoOpt = None,
+    analyzer: AnalyzerOpt = None,
     rows: Annotated[
         int, typer.Option("--rows", help="Table rows to show per section (0: all).")
     ] = 12,
@@ -171,7 +181,7 @@ def analyze(
 
     Example: melomotion analyze song.mid --json > analysis.json
     """
-    a = _analysis(song, tempo, track)
+    a = _analysis(song, tempo, track, analyzer)
     if json_out:
         import json
 
@@ -242,6 +252,18 @@ def _print_analysis(a, rows: int) -> None:
     summary.add_row("duration", f"{a.duration_s:.2f} s")
     summary.add_row("beats", f"{len(a.beats)} ({n_event_beats} with notes)")
     summary.add_row("key", a.key.name if a.key else "-")
+    rec = a.score.audio
+    if rec:
+        conf = rec.get("tempo_confidence")
+        line = f"{rec.get('analyzer', '?')}: {len(rec.get('beats', []))} beats tracked, " + (
+            f"{rec.get('tempo_bpm', 0):.1f} bpm"
+        )
+        if conf is not None:
+            half, double = rec["tempo_alternatives"]
+            line += f" (octave confidence {conf:.2f}; else {half:.0f} or {double:.0f} bpm)"
+        if rec.get("meter"):
+            line += f", {rec['meter']} beats a bar, {len(rec.get('downbeats', []))} downbeats"
+        summary.add_row("recording", line)
     out.print(summary)
 
     def limit(seq):
@@ -379,6 +401,7 @@ def dance_cmd(
     ] = "expressive",
     tempo: TempoOpt = None,
     track: TrackOpt = None,
+    analyzer: AnalyzerOpt = None,
     tracks: Annotated[
         str | None,
         typer.Option(
@@ -412,6 +435,7 @@ def dance_cmd(
         roles[key.strip()] = int(val)
     opts = DanceOptions(
         tempo=tempo,
+        analyzer=analyzer,
         track=roles.get("melody", track),
         preset=preset,
         beat_track=roles.get("beat"),
@@ -502,6 +526,7 @@ def scenario_cmd(
     preset: GesturePresetOpt = "expressive",
     tempo: TempoOpt = None,
     track: TrackOpt = None,
+    analyzer: AnalyzerOpt = None,
     fit: Annotated[
         bool,
         typer.Option(
@@ -526,6 +551,7 @@ def scenario_cmd(
     opts = ScenarioOptions(
         tempo=tempo,
         track=track,
+        analyzer=analyzer,
         preset=preset,
         factor=factor,
         blend=blend,
@@ -585,6 +611,7 @@ def improvise(
     preset: GesturePresetOpt = "expressive",
     tempo: TempoOpt = None,
     track: TrackOpt = None,
+    analyzer: AnalyzerOpt = None,
 ) -> None:
     """Let the robot choose gestures from the melody (thesis Gesture mode).
 
@@ -599,6 +626,7 @@ def improvise(
     opts = ImproviseOptions(
         tempo=tempo,
         track=track,
+        analyzer=analyzer,
         preset=preset,
         factor=factor,
         blend=blend,
@@ -885,7 +913,8 @@ def _metrics_for(performance: Path, song: Path | None, track: int | None, by_ear
     src = song or (Path(perf.source["path"]) if perf.source.get("path") else None)
     if src is None:
         raise InputError(performance, "names no song; pass SONG")
-    score = read_song(src)
+    # a recording is transcribed as it was for the dance (the analyzer is in the performance)
+    score = read_song(src, analyzer=perf.source.get("analyzer"))
     audio = None
     if perf.source.get("tempo_bpm"):
         score = score.with_tempo(perf.source["tempo_bpm"])

@@ -51,12 +51,19 @@ def _choice(name: str, v, allowed: tuple[str, ...]) -> str:
 
 @dataclass(frozen=True)
 class SongOptions:
-    """How the song is read: ``tempo`` (bpm, instead of the file's) and the melody ``track``."""
+    """How the song is read: ``tempo`` (bpm, instead of the file's), the melody ``track``, and
+    the ``analyzer`` that transcribes a recording (:data:`melomotion.music.analyzers.NAMES`;
+    ``None``: the default, ``neural`` when installed)."""
 
     tempo: float | None = None
     track: int | None = None
+    analyzer: str | None = None
 
     def validate(self) -> SongOptions:
+        if self.analyzer is not None:
+            from .music.analyzers import NAMES
+
+            _choice("analyzer", self.analyzer, NAMES)
         if self.tempo is not None:
             _number("tempo", self.tempo, 0, 2000, open_lo=True)
         if self.track is not None:
@@ -198,7 +205,7 @@ def song_analysis(path: str | os.PathLike, opts: SongOptions, *, max_notes: int 
     from .music import read_song
 
     opts.validate()
-    score = read_song(path, max_notes=max_notes)
+    score = read_song(path, max_notes=max_notes, analyzer=opts.analyzer)
     if opts.tempo is not None:
         score = score.with_tempo(opts.tempo)
     return analyze(score, track=opts.track)

@@ -92,6 +92,7 @@ class Analysis:
                 {"index": b.index, "tick": b.tick, "t": b.t, "notes": len(b.notes)}
                 for b in self.beats
             ],
+            "recording": _recording(self.score.audio),
             "markers": self.markers,
             "events": [
                 {
@@ -215,3 +216,22 @@ __all__ = [
     "time_markers",
     "timed_events",
 ]
+
+
+def _recording(audio: dict | None) -> dict | None:
+    """What the analyzer found in a recording: the tracked beats themselves (not the beat grid
+    of the tempo map), downbeats, the meter, and the tempo with its octave's confidence."""
+    if not audio:
+        return None
+    return {
+        "analyzer": audio.get("analyzer"),
+        "beats": [float(t) for t in audio.get("beats", [])],
+        "downbeats": [float(t) for t in audio.get("downbeats", [])],
+        "meter": audio.get("meter"),
+        "tempo": {
+            "bpm": audio.get("tempo_bpm"),
+            "octave_confidence": audio.get("tempo_confidence"),
+            "alternatives_bpm": audio.get("tempo_alternatives"),
+        },
+        "seconds": audio.get("seconds"),
+    }

@@ -139,10 +139,14 @@ def _danced(analysis: Analysis, robot: Robot, p, cues, extra: dict) -> Performan
 
 
 def source_info(analysis: Analysis) -> dict:
-    """The ``source`` block of a performance: which song, which track, how long, which tempo."""
+    """The ``source`` block of a performance: which song, which track, how long, which tempo
+    (and, for a recording, which analyzer transcribed it)."""
     path = analysis.source
     sha = sha256_file(path) if path and os.path.isfile(path) else None
+    audio = analysis.score.audio
+    extra = {"analyzer": audio["analyzer"]} if audio and audio.get("analyzer") else {}
     return {
+        **extra,
         "path": path,
         "sha256": sha,
         "track": analysis.track.index,

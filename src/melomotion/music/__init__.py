@@ -26,12 +26,16 @@ MUSE_SUFFIXES = (".med",)
 SONG_SUFFIXES = MIDI_SUFFIXES + MUSE_SUFFIXES + AUDIO_SUFFIXES  # every song file melomotion reads
 
 
-def read_song(path: str | os.PathLike, *, max_notes: int | None = None) -> Score:
+def read_song(
+    path: str | os.PathLike, *, max_notes: int | None = None, analyzer: str | None = None
+) -> Score:
     """Read a song file, whatever its kind.
 
     The kind comes from the file's first bytes (``MThd``/``RIFF`` for MIDI, ``<`` for MusE XML),
     so a misnamed file is still read; an unknown kind is an :class:`InputError`. ``max_notes``
     (default :data:`melomotion.limits.MAX_NOTES`) refuses bigger songs as soon as it is passed.
+    ``analyzer`` names how a recording is transcribed (:mod:`.analyzers`; MIDI and MusE files
+    ignore it).
     """
     p = Path(path)
     if not p.exists():
@@ -55,7 +59,7 @@ def read_song(path: str | os.PathLike, *, max_notes: int | None = None) -> Score
     ):
         from .audio import read_audio_song
 
-        return read_audio_song(p)
+        return read_audio_song(p, analyzer)
     if head.startswith((b"MThd", b"RIFF")):
         return read_midi(p, max_notes=max_notes)
     if head.lstrip().startswith(b"<"):

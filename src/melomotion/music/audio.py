@@ -74,6 +74,19 @@ def _numba_cache() -> None:
     os.environ["NUMBA_CACHE_DIR"] = str(cache)
 
 
+def _compiled_before() -> bool:
+    """Whether numba has cached librosa's compiled code here (``*.nbi`` index files)."""
+    import importlib.util
+
+    places = []
+    if "NUMBA_CACHE_DIR" in os.environ:
+        places.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    spec = importlib.util.find_spec("librosa")
+    if spec and spec.origin:
+        places.append(Path(spec.origin).parent)
+    return any(next(p.rglob("*.nbi"), None) is not None for p in places if p.is_dir())
+
+
 def read_audio(path: str | os.PathLike, sr: int = SR):
     """Decode ``path`` to mono float32 at ``sr`` Hz; ``(y, sr, info)``.
 
@@ -214,6 +227,18 @@ def align_beats(beats, onsets, *, tol: float = SNAP_S):
 def transcribe(y, sr: int, *, source: str | None = None) -> tuple[Score, dict]:
     """Notes, beats and tempo of a recording (see the module docstring); ``(score, details)``."""
     _numba_cache()
+    import sys
+    import time
+
+    first = not _compiled_before()
+    t0 = time.perf_counter()
+    if first:
+        print(
+            "compiling librosa's audio code (first run only, 20-50 s; cached in "
+            f"{os.environ.get('NUMBA_CACHE_DIR', 'site-packages')}) ...",
+            file=sys.stderr,
+            flush=True,
+        )
     import librosa
     import numpy as np
 
@@ -246,6 +271,8 @@ def transcribe(y, sr: int, *, source: str | None = None) -> tuple[Score, dict]:
     if not len(onset_frames) or peak_db < -60:
         raise InputError(source, "no note events found: the recording is silent or has no onsets")
     _tempo, beat_frames = librosa.beat.beat_track(onset_envelope=env, sr=sr, hop_length=HOP)
+    if first:
+        print(f"compiled in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     onsets = librosa.frames_to_time(onset_frames, sr=sr, hop_length=HOP)
     beats = align_beats(librosa.frames_to_time(beat_frames, sr=sr, hop_length=HOP), onsets)
     # pitch: harmonic-summed constant-Q salience just after each onset
@@ -302,10 +329,15 @@ def transcribe(y, sr: int, *, source: str | None = None) -> tuple[Score, dict]:
     return score, details
 
 
-def read_audio_song(path: str | os.PathLike) -> Score:
-    """An audio file as a :class:`Score` (see the module docstring)."""
+def read_audio_song(path: str | os.PathLike, analyzer: str | None = None) -> Score:
+    """An audio file as a :class:`Score`, transcribed by ``analyzer`` (a name in
+    :data:`melomotion.music.analyzers.ANALYZERS`; ``None``: the default)."""
+    from .analyzers import check_analyzer
+    from .analyzers import transcribe as analyze_recording
+
+    name = check_analyzer(analyzer)  # before decoding: a missing model is reported at once
     y, sr, info = read_audio(path)
-    score, details = transcribe(y, sr, source=str(path))
+    score, details = analyze_recording(y, sr, analyzer=name, source=str(path))
     from dataclasses import replace
 
     from .level import k_weighted_power

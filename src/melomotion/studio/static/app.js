@@ -326,6 +326,7 @@ async function generate() {
   status("generating ...");
   try {
     const body = { robot: state.robot, mode: $("mode").value, preset: $("preset").value, song: state.song, scenario: scenarioBody() };
+    if ($("analyzer").value) body.analyzer = $("analyzer").value;
     state.perf = await api("/api/performances", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const id = state.perf.id;
     $("dl-json").href = `/api/performances/${id}`; $("dl-csv").href = `/api/performances/${id}/csv`; $("dl-mp4").href = `/api/performances/${id}/mp4`;
