@@ -2,18 +2,19 @@
 
 The shared set (``../shared/reference/real_audio/``, README there: sources, licences, scoring):
 a short music excerpt with onsets and beats, a piano excerpt with notes, and solo singing with
-notes by two annotators. Per clip, in the same run, melomotion's analysis of recordings
-(:func:`melomotion.music.audio.transcribe`) next to librosa's defaults (``onset_detect`` and
-``beat_track`` as they come):
+notes by two annotators. Per clip, in the same run, every analyzer melomotion ships
+(:data:`melomotion.music.analyzers.ANALYZERS`: ``neural`` and ``dsp``) next to librosa's defaults
+(``onset_detect`` and ``beat_track`` as they come):
 
 - onset F at 50 ms (mir_eval; onsets closer than 30 ms merged; estimates cropped to the
   annotated span), against each annotator where there are two;
 - beat F at 70 ms where beats are annotated;
 - note F for the melody where notes are annotated (mir_eval transcription: onset within 50 ms,
   pitch within 50 cents, offsets ignored);
-- the real-time factor of melomotion's analysis after the first import.
+- the tempo (median beat interval) of the beats found against the annotated beats';
+- the real-time factor of each analyzer after its first import (whose time is reported).
 
-    python benchmarks/real_audio.py [--set DIR]
+    python benchmarks/real_audio.py [--set DIR] [--analyzers neural,dsp]
 
 The files are read from the shared folder and never copied into the project.
 """
@@ -136,57 +137,110 @@ def librosa_defaults(y, sr):
     return list(onsets), list(beats)
 
 
+def _tempo(beats):
+    import numpy as np
+
+    return float(60 / np.median(np.diff(beats))) if len(beats) > 1 else 0.0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", type=Path, default=SET)
+    ap.add_argument(
+        "--analyzers", default=None, help="comma-separated (default: every one installed)"
+    )
     args = ap.parse_args(argv)
     if not args.set.is_dir():
         print(f"no annotated set at {args.set}", file=sys.stderr)
         return 2
-    from melomotion.music.audio import read_audio, transcribe
+    from melomotion.music.analyzers import ANALYZERS, transcribe
+    from melomotion.music.audio import read_audio
 
-    rows = []
-    warm = None
-    for name, path, onset_refs, beat_ref, note_refs in load_set(args.set):
-        y, sr, _info = read_audio(path)
-        if warm is None:  # the first import and numba compile are not the analysis
-            transcribe(y[: sr * 2], sr)
-            warm = True
+    names = (
+        args.analyzers.split(",")
+        if args.analyzers
+        else [n for n, a in ANALYZERS.items() if a.available()]
+    )
+    clips = load_set(args.set)
+    loads = {}
+    y0, sr0, _ = read_audio(clips[0][1])
+    for name in names:  # the first import, compile or model load is not the analysis
         t0 = time.perf_counter()
-        score, details = transcribe(y, sr)
-        secs = time.perf_counter() - t0
+        transcribe(y0[: sr0 * 2], sr0, analyzer=name)
+        loads[name] = time.perf_counter() - t0
+    rows = []
+    for clip, path, onset_refs, beat_ref, note_refs in clips:
+        y, sr, _info = read_audio(path)
+        secs = len(y) / sr
         lo, lb = librosa_defaults(y, sr)
-        est_notes = (
-            [(n.start_s, n.duration_s, _hz(n.pitch)) for n in score.tracks[0].notes]
-            if score.tracks
-            else []
-        )
-        row = {
-            "clip": name,
-            "onset": [(onset_f(r, details["onsets"]), onset_f(r, lo)) for r in onset_refs],
-            "beat": None
-            if beat_ref is None
-            else (beat_f(beat_ref, details["beats"]), beat_f(beat_ref, lb)),
-            "note": None if note_refs is None else [note_f(r, est_notes) for r in note_refs],
-            "rtf": (len(y) / sr) / secs,
-            "n_onsets": (len(details["onsets"]), len(lo), [len(r) for r in onset_refs]),
-        }
-        rows.append(row)
+        est = {"librosa defaults": {"onsets": lo, "beats": lb, "notes": None, "melody": None}}
+        rtf = {}
+        for name in names:
+            t0 = time.perf_counter()
+            score, details = transcribe(y, sr, analyzer=name)
+            rtf[name] = secs / (time.perf_counter() - t0)
+            tracks = {t.name: t for t in score.tracks}
+            mel = score.tracks[0].notes if score.tracks else ()
+            every = tracks.get(
+                "audio notes (all voices)", score.tracks[0] if score.tracks else None
+            )
+            est[name] = {
+                "onsets": details["onsets"],
+                "beats": details["beats"],
+                "melody": [(n.start_s, n.duration_s, _hz(n.pitch)) for n in mel],
+                "notes": [(n.start_s, n.duration_s, _hz(n.pitch)) for n in every.notes]
+                if every
+                else [],
+            }
+        for who, e in est.items():
+            rows.append(
+                {
+                    "clip": clip,
+                    "analyzer": who,
+                    "onset": [onset_f(r, e["onsets"]) for r in onset_refs],
+                    "beat": None if beat_ref is None else beat_f(beat_ref, e["beats"]),
+                    "tempo": None
+                    if beat_ref is None
+                    else (_tempo(_crop(e["beats"], beat_ref, 0.07)), _tempo(beat_ref)),
+                    "notes": None
+                    if note_refs is None or e["notes"] is None
+                    else [note_f(r, e["notes"]) for r in note_refs],
+                    "melody": None
+                    if note_refs is None or e["melody"] is None
+                    else [note_f(r, e["melody"]) for r in note_refs],
+                    "n_onsets": (len(e["onsets"]), [len(r) for r in onset_refs]),
+                    "rtf": rtf.get(who),
+                }
+            )
 
     def pair(v):
-        return " / ".join(f"{a:.3f}" for a in v)
+        return "-" if v is None else " / ".join(f"{a:.3f}" for a in v)
 
     print(
-        "| clip | onset F melomotion | onset F librosa | beat F melomotion / librosa | note F melomotion | onsets found (mm, librosa, people) | x real time |"
+        "| clip | analyzer | onset F | beat F | tempo (found / annotated) | note F, all notes | note F, melody | onsets (found / people) | x real time |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        beat = "-" if r["beat"] is None else pair(r["beat"])
-        note = "-" if r["note"] is None else pair(r["note"])
+        beat = "-" if r["beat"] is None else f"{r['beat']:.3f}"
+        tempo = "-" if r["tempo"] is None else f"{r['tempo'][0]:.1f} / {r['tempo'][1]:.1f}"
+        rt = "-" if r["rtf"] is None else f"{r['rtf']:.0f}"
         print(
-            f"| {r['clip']} | {pair(a for a, _ in r['onset'])} | {pair(b for _, b in r['onset'])} | "
-            f"{beat} | {note} | {r['n_onsets']} | {r['rtf']:.0f} |"
+            f"| {r['clip']} | {r['analyzer']} | {pair(r['onset'])} | {beat} | {tempo} | "
+            f"{pair(r['notes'])} | {pair(r['melody'])} | {r['n_onsets'][0]} / "
+            f"{'/'.join(map(str, r['n_onsets'][1]))} | {rt} |"
         )
+    print()
+    print("| analyzer | mean onset F (clip means) | mean beat F | first load (s) |")
+    print("|---|---|---|---|")
+    import statistics
+
+    for who in ["librosa defaults", *names]:
+        mine = [r for r in rows if r["analyzer"] == who]
+        on = statistics.mean(statistics.mean(r["onset"]) for r in mine)
+        beats = [r["beat"] for r in mine if r["beat"] is not None]
+        bf = f"{statistics.mean(beats):.3f}" if beats else "-"
+        ld = f"{loads[who]:.1f}" if who in loads else "-"
+        print(f"| {who} | {on:.3f} | {bf} | {ld} |")
     return 0
 
 
