@@ -179,7 +179,6 @@ def _log_filterbank(n_fft: int, sr: int):
     from .beat_model import FREF
 
     nb = n_fft // 2 + 1
-    binf = np.arange(nb) * sr / n_fft
     lo = np.floor(np.log2(30.0 / FREF) * 24)
     hi = np.ceil(np.log2(min(16000.0, sr / 2) / FREF) * 24)
     f = FREF * 2.0 ** (np.arange(lo, hi + 1) / 24)
@@ -190,7 +189,6 @@ def _log_filterbank(n_fft: int, sr: int):
         fb[a : c + 1, b] = np.linspace(0, 1, c - a + 1) if c > a else 1.0
         fb[c : e + 1, b] = np.maximum(fb[c : e + 1, b], np.linspace(1, 0, e - c + 1))
         fb[:, b] /= fb[:, b].sum()
-    del binf
     return fb
 
 
