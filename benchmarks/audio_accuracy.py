@@ -14,7 +14,7 @@ audio with FluidSynth, read back with melomotion's audio reader, and scored with
 Baseline, in the same run: ``librosa.onset.onset_detect(y, sr)`` and ``librosa.beat.beat_track``
 with their defaults.
 
-    python benchmarks/audio_accuracy.py [--font PATH] [--pieces N] [--json OUT]
+    python benchmarks/audio_accuracy.py [--font PATH] [--pieces N] [--json OUT] [--analyzer NAME]
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ def meter_beats(ref) -> list[float]:
     return [t for t in out if t <= ref.duration_s]
 
 
-def score_piece(mid: Path, wav: Path) -> dict:
+def score_piece(mid: Path, wav: Path, analyzer: str | None = None) -> dict:
     import librosa
     import mir_eval
     import numpy as np
@@ -99,7 +99,7 @@ def score_piece(mid: Path, wav: Path) -> dict:
     )
     beats_ref = beats_ref[beats_ref <= end]
     t0 = time.perf_counter()
-    song = read_song(wav)
+    song = read_song(wav, analyzer=analyzer)
     a = analyze(song)
     elapsed = time.perf_counter() - t0
     est_onsets = np.array(song.audio["onsets"])
@@ -144,6 +144,9 @@ def main() -> int:
     ap.add_argument("--font", default=next((f for f in FONTS if Path(f).is_file()), None))
     ap.add_argument("--pieces", type=int, default=len(PIECES))
     ap.add_argument("--json", type=Path)
+    ap.add_argument(
+        "--analyzer", default=None, help="neural or dsp (default: the default analyzer)"
+    )
     args = ap.parse_args()
     if not args.font:
         print("no soundfont found (apt-get install fluid-soundfont-gm)")
@@ -161,14 +164,16 @@ def main() -> int:
         for name, kind in PIECES[: args.pieces]:
             mid = to_midi(name, out)
             wav = render(mid, args.font, out)
-            r = score_piece(mid, wav)
+            r = score_piece(mid, wav, args.analyzer)
             rows.append({"piece": name.split(":")[-1], "kind": kind, **r})
             print(
                 f"  {name}: onset F {r['onset_f']:.3f}, beat F {r['beat_f']:.3f}, pitch {r['pitch']:.2f}",
                 file=sys.stderr,
                 flush=True,
             )
-    print(f"soundfont: {Path(args.font).name}\n")
+    from melomotion.music.analyzers import default_analyzer
+
+    print(f"soundfont: {Path(args.font).name}; analyzer: {args.analyzer or default_analyzer()}\n")
     print(
         "| piece | kind | onset F (librosa default) | beat F (librosa default) | beat F, the meter's beat | pitch within a semitone | x real time |"
     )

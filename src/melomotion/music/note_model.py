@@ -20,12 +20,14 @@ where the next melody note starts.
 **Onsets.** A tonal model misses attacks without pitch (drums, strums), and a spectral detector
 finds too many in singing. Onsets are the spectral-flux onsets (SuperFlux, Boeck and Widmer,
 "Maximum filter vibrato suppression for onset detection", DAFx 2013: a log-magnitude filterbank
-spectrum of 24 bands per octave, 5 ms hop, the positive difference to the frame two back after a
-maximum filter of 3 bands across frequency; peaks the largest within 30 ms, ``FLUX_DELTA`` over
-the mean of the 100 ms before and 30 ms after, 30 ms apart), joined by the starts of the
-model's notes that no flux onset lies within 50 ms of and whose onset probability is at least
-``JOIN_THRESHOLD``. The three thresholds were chosen on the shared development set of real
-recordings (``benchmarks/real_audio.py``), never on renders.
+spectrum of 24 bands per octave, a 46 ms window (the paper's 2048 samples at 44.1 kHz; a
+93 ms one fired ~20 ms before the attacks people mark), 5 ms hop, the positive difference to
+the frame two back after a maximum filter of 3 bands across frequency; peaks the largest within
+30 ms, ``FLUX_DELTA`` over the mean of the 100 ms before and 30 ms after, 30 ms apart), joined
+by the starts of the model's notes that no flux onset lies within 50 ms of and whose onset
+probability is at least ``JOIN_THRESHOLD``. The window, ``FLUX_DELTA`` and ``JOIN_THRESHOLD``
+were chosen on the shared development set of real recordings (``benchmarks/real_audio.py``;
+each sits inside a plateau of its neighbours' scores), never on renders.
 """
 
 from __future__ import annotations
@@ -44,11 +46,11 @@ GAP_FRAMES = 11
 LOWEST_KEY = 21
 BATCH = 8  # model windows per run (16 s of audio)
 FLUX_HOP = 110  # 5 ms at 22,050 Hz
-FLUX_FRAME = 2048
+FLUX_FRAME = 1024  # 46 ms, the SuperFlux paper's window (2048 samples at 44.1 kHz)
 FLUX_LAG = 2
 FLUX_DELTA = 0.15  # over the mean, on the onset function scaled to its 99th percentile
 NEAR_S = 0.05
-JOIN_THRESHOLD = 0.7  # a note start joins the flux onsets when its onset probability is this high
+JOIN_THRESHOLD = 0.8  # a note start joins the flux onsets when its onset probability is this high
 LICENCE = "Basic Pitch model: Apache-2.0, Spotify (github.com/spotify/basic-pitch)"
 
 
