@@ -4,8 +4,9 @@ Each piece (music21 corpus, converted to MIDI by music21, plus the bundled songs
 audio with FluidSynth, read back with melomotion's audio reader, and scored with mir_eval:
 
 - onset F-measure (50 ms window) of the detected onsets against every note-on of the MIDI file;
-- beat F-measure (70 ms) of the tracked beats against the MIDI file's beat grid (quarter notes),
-  and against the beats its time signatures name (an eighth in 3/8, a half in 2/2: a quarter-note
+- beat F-measure (70 ms) of the tracked beats against the MIDI file's beat grid (quarter notes,
+  counted from the first bar's missing downbeat where the piece starts with a pickup: music21
+  writes a pickup's notes from tick 0), and against the beats its time signatures name (an eighth in 3/8, a half in 2/2: a quarter-note
   grid is no metrical level of a 3/8 piece);
 - pitch: the share of timed events (one per beat) whose pitch is within a semitone of a note of the
   MIDI melody track starting within 70 ms of it, over the events that have such a note;
@@ -55,9 +56,29 @@ def render(mid: Path, font: str, out: Path) -> Path:
     return wav
 
 
-def meter_beats(ref) -> list[float]:
+def pickup(name: str) -> float:
+    """The anacrusis of a corpus piece in quarter notes (0 for a bundled song): music21 writes a
+    pickup bar's notes from tick 0, so the MIDI file's beat grid starts that far off the meter."""
+    if name.startswith("bundled:"):
+        return 0.0
+    import warnings
+
+    from music21 import corpus, stream
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = corpus.parse(name)
+        if isinstance(s, stream.Opus):
+            s = s.scores[0]
+        first = s.parts[0].getElementsByClass("Measure")[0]
+        return float(first.paddingLeft)
+
+
+def meter_beats(ref, pad: float = 0.0) -> list[float]:
     """The beats the time signatures name: the denominator's note (a half in 2/2, an eighth in
-    3/8), a dotted quarter in 6/8, 9/8 and 12/8; signatures from the last note on are ignored."""
+    3/8), a dotted quarter in 6/8, 9/8 and 12/8; signatures from the last note on are ignored.
+    ``pad``: the pickup (quarters) the first bar lacks; the grid counts from the missing
+    downbeat."""
     last = max(n.start_tick for t in ref.tracks for n in t.notes)
     sigs = [  # a 1/32 "bar" is an export's stub for a short last measure, no meter
         ts
@@ -74,11 +95,14 @@ def meter_beats(ref) -> list[float]:
         if ts.denominator == 8 and ts.numerator in (6, 9, 12):
             unit *= 3
         stop = sigs[i + 1].tick if i + 1 < len(sigs) else ref.end_tick + 1
-        out += [ref.tempo_map.tick_to_seconds(k) for k in range(ts.tick, stop, max(unit, 1))]
+        start = ts.tick
+        if i == 0 and pad:
+            start += int(round((-pad * ref.ticks_per_beat) % unit))
+        out += [ref.tempo_map.tick_to_seconds(k) for k in range(start, stop, max(unit, 1))]
     return [t for t in out if t <= ref.duration_s]
 
 
-def score_piece(mid: Path, wav: Path, analyzer: str | None = None) -> dict:
+def score_piece(mid: Path, wav: Path, analyzer: str | None = None, pad: float = 0.0) -> dict:
     import librosa
     import mir_eval
     import numpy as np
@@ -91,10 +115,12 @@ def score_piece(mid: Path, wav: Path, analyzer: str | None = None) -> dict:
         np.round([n.start_s for t in ref.tracks if not t.is_drum for n in t.notes], 3)
     )
     end = ref.duration_s
+    tpb = ref.ticks_per_beat
+    shift = int(round((-pad * tpb) % tpb))  # a pickup's grid counts from its missing downbeat
     beats_ref = np.array(
         [
-            b * 0 + ref.tempo_map.tick_to_seconds(b * ref.ticks_per_beat)
-            for b in range(int(ref.end_tick / ref.ticks_per_beat) + 1)
+            ref.tempo_map.tick_to_seconds(shift + b * tpb)
+            for b in range(int((ref.end_tick - shift) / tpb) + 1)
         ]
     )
     beats_ref = beats_ref[beats_ref <= end]
@@ -109,7 +135,7 @@ def score_piece(mid: Path, wav: Path, analyzer: str | None = None) -> dict:
         onset_f = mir_eval.onset.f_measure(onsets_ref, est_onsets, window=0.05)[0]
         beat_f = mir_eval.beat.f_measure(beats_ref, est_beats, f_measure_threshold=0.07)
         meter_f = mir_eval.beat.f_measure(
-            np.array(meter_beats(ref)), est_beats, f_measure_threshold=0.07
+            np.array(meter_beats(ref, pad)), est_beats, f_measure_threshold=0.07
         )
         y, sr = librosa.load(str(wav), sr=22050)
         base_on = librosa.onset.onset_detect(y=y, sr=sr, units="time")
@@ -164,7 +190,7 @@ def main() -> int:
         for name, kind in PIECES[: args.pieces]:
             mid = to_midi(name, out)
             wav = render(mid, args.font, out)
-            r = score_piece(mid, wav, args.analyzer)
+            r = score_piece(mid, wav, args.analyzer, pickup(name))
             rows.append({"piece": name.split(":")[-1], "kind": kind, **r})
             print(
                 f"  {name}: onset F {r['onset_f']:.3f}, beat F {r['beat_f']:.3f}, pitch {r['pitch']:.2f}",

@@ -16,6 +16,8 @@ never with the numbers written in a file.
 ``MAX_UPLOAD_BYTES``     20 MiB       a song uploaded to the studio (streamed, stopped there)
 ``MAX_JSON_BYTES``       1 MiB        a JSON request body in the studio
 ``MAX_JSON_DEPTH``       32           nesting of a JSON request body
+``MAX_EDIT_BYTES``       32 MiB       an edited performance sent back by the studio's editor
+                                      (a 10-minute dance is 1-3 MiB)
 ``MAX_STUDIO_NOTES``     100,000      notes of a song the studio accepts (generation is
                                       interactive there)
 ``JOB_TIMEOUT_S``        120 s        one studio job (analysis, generation, rendering)
@@ -31,6 +33,7 @@ MAX_SCENARIO_USES = 2_000
 MAX_SCENARIO_S = 3 * 3600
 MAX_UPLOAD_BYTES = 20 * 2**20
 MAX_JSON_BYTES = 2**20
+MAX_EDIT_BYTES = 32 * 2**20
 MAX_JSON_DEPTH = 32
 MAX_STUDIO_NOTES = 100_000
 JOB_TIMEOUT_S = 120.0

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError, MelomotionError
-from ..limits import MAX_JSON_BYTES, MAX_JSON_DEPTH, MAX_UPLOAD_BYTES
+from ..limits import MAX_EDIT_BYTES, MAX_JSON_BYTES, MAX_JSON_DEPTH, MAX_UPLOAD_BYTES
 from .work import builtin_robot, safe_name, under
 
 MAX_UPLOAD = MAX_UPLOAD_BYTES
@@ -106,6 +106,10 @@ class Studio:
         self.show_thread: threading.Thread | None = None
         self.show_stop = threading.Event()  # replaced by a process-shared event per show
         self.show_status: dict[str, Any] = {"state": "idle"}
+        self.drive = None  # the live-drive session (.drive.DriveSession), when one is open
+
+    def driving(self) -> bool:
+        return self.drive is not None and not self.drive.closed
 
     def path(self, sub: str, name: str) -> Path:
         return under(self.data, sub, name)
@@ -141,12 +145,12 @@ async def read_limited(request, limit: int) -> bytes:
     return bytes(body)
 
 
-async def read_json(request) -> Any:
+async def read_json(request, limit: int = MAX_JSON_BYTES) -> Any:
     """A JSON request body: ``application/json`` only, size- and depth-limited, or a 4xx."""
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
     if ctype != "application/json":
         raise HTTPProblem(415, "send JSON with Content-Type: application/json")
-    raw = await read_limited(request, MAX_JSON_BYTES)
+    raw = await read_limited(request, limit)
     try:
         doc = json.loads(raw)
     except (json.JSONDecodeError, UnicodeDecodeError):
@@ -397,6 +401,56 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
         out = await job("perf_mp4", data, pid, renderer, request=request)
         return FileResponse(out, media_type="video/mp4", filename=f"{pid}.mp4")
 
+    @app.get("/api/performances/{pid}/preview")
+    async def get_preview(pid: str, request: Request):
+        return json_bytes(await job("perf_preview", data, pid, request=request))
+
+    @app.put("/api/performances/{pid}")
+    async def put_perf(pid: str, request: Request):
+        body = await read_json(request, MAX_EDIT_BYTES)
+        work.perf_file(data, pid)
+        return json_bytes(await job("save_edit", data, pid, body, request=request))
+
+    @app.post("/api/performances/{pid}/regenerate")
+    async def regenerate(pid: str, request: Request):
+        body = await read_json(request, MAX_EDIT_BYTES)
+        work.perf_file(data, pid)
+        return json_bytes(await job("regenerate", data, pid, body, request=request))
+
+    @app.get("/api/options")
+    async def options():
+        return json_bytes(work.options())
+
+    @app.get("/api/songs/{name}/waveform")
+    async def waveform(name: str, request: Request, buckets: int = 4000):
+        return json_bytes(await job("waveform", data, name, buckets, request=request))
+
+    # ---- live drive ---------------------------------------------------------------------------
+    @app.post("/api/drive")
+    async def drive_start(request: Request):
+        body = await read_json(request)
+        return await asyncio.to_thread(start_drive, studio, body)
+
+    @app.post("/api/drive/pose")
+    async def drive_pose(request: Request):
+        body = await read_json(request)
+        if not studio.driving():
+            raise HTTPProblem(409, "no drive session: connect first")
+        pose = body.get("pose") if isinstance(body, dict) else None
+        return await asyncio.to_thread(studio.drive.move, pose)
+
+    @app.get("/api/drive")
+    async def drive_status():
+        if studio.drive is None:
+            return {"state": "idle"}
+        return await asyncio.to_thread(studio.drive.report)
+
+    @app.post("/api/drive/stop")
+    async def drive_stop():
+        if studio.drive is None:
+            return {"state": "idle"}
+        return await asyncio.to_thread(studio.drive.close)
+
     # ---- perform ------------------------------------------------------------------------------
     @app.post("/api/performances/{pid}/play")
     async def play(pid: str, request: Request):
@@ -408,6 +462,8 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
         # STOP never waits: it sets the event the show thread checks between commands (every
         # 50 ms at most); the thread homes the robot and closes the port
         studio.show_stop.set()
+        if studio.drive is not None:  # STOP ends live drive too: home slowly, close
+            threading.Thread(target=studio.drive.close, daemon=True).start()
         st = dict(studio.show_status)
         if st.get("state") == "playing":
             st["state"] = "stopping"
@@ -439,7 +495,6 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
     """Start a show in a process of its own (its dispatch shares no thread and no GIL with the
     server or its jobs): plan, open, dispatch under the real-time scheduler, home. Ports are
     devices. A watcher thread copies the show's progress into ``studio.show_status``."""
-    from ..drivers import check_port, get_driver
     from .jobs import _context
     from .work import load_show
 
@@ -447,28 +502,11 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
         raise InputError(None, "expected a JSON object: {driver, port, baud}")
     if studio.show_thread is not None and studio.show_thread.is_alive():
         raise InputError(None, "a show is already running; stop it first")
+    if studio.driving():
+        raise InputError(None, "live drive is on; disconnect it before a show")
     perf = load_show(str(studio.data), pid)
-    name = body.get("driver", "sim")
-    if not isinstance(name, str):
-        raise InputError(None, f"driver must be a name, got {name!r}")
-    cls = get_driver(name)
-    port = body.get("port") or None
-    baud = body.get("baud") or None
-    if baud is not None and (
-        isinstance(baud, bool) or not isinstance(baud, int) or not 300 <= baud <= 10_000_000
-    ):
-        raise InputError(None, f"baud must be a whole number 300..10000000, got {baud!r}")
-    if cls.name != "sim":
-        if not isinstance(port, str) or (
-            not port.startswith("/dev/")
-            and not (os.name == "nt" and port.upper().startswith("COM"))
-        ):
-            raise InputError(
-                None, "port must be a serial device such as /dev/ttyUSB0 (see the list of ports)"
-            )
-        check_port(port)
-    else:
-        port = None
+    cls, port, baud = _driver_and_port(body, perf.robot)
+    name = cls.name
     cls(perf.robot, port, baud=baud)  # a missing calibration is a 400 now, not a failed show
     ctx = _context()
     stop = ctx.Event()
@@ -506,6 +544,50 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
     studio.show_thread = threading.Thread(target=watch, daemon=True, name="melomotion-show")
     studio.show_thread.start()
     return dict(studio.show_status)
+
+
+def _driver_and_port(body: dict, robot):
+    """The driver class, port and baud a request names, checked (shows and live drive)."""
+    from ..drivers import check_port, get_driver
+
+    name = body.get("driver", "sim")
+    if not isinstance(name, str):
+        raise InputError(None, f"driver must be a name, got {name!r}")
+    cls = get_driver(name)
+    port = body.get("port") or None
+    baud = body.get("baud") or None
+    if baud is not None and (
+        isinstance(baud, bool) or not isinstance(baud, int) or not 300 <= baud <= 10_000_000
+    ):
+        raise InputError(None, f"baud must be a whole number 300..10000000, got {baud!r}")
+    if cls.name != "sim":
+        if not isinstance(port, str) or (
+            not port.startswith("/dev/")
+            and not (os.name == "nt" and port.upper().startswith("COM"))
+        ):
+            raise InputError(
+                None, "port must be a serial device such as /dev/ttyUSB0 (see the list of ports)"
+            )
+        check_port(port)
+    else:
+        port = None
+    return cls, port, baud
+
+
+def start_drive(studio: Studio, body: dict) -> dict:
+    """Open a live-drive session (:mod:`.drive`) on the robot and controller the body names."""
+    from .drive import DriveSession
+
+    if not isinstance(body, dict):
+        raise InputError(None, "expected a JSON object: {robot, driver, port, baud}")
+    if studio.show_thread is not None and studio.show_thread.is_alive():
+        raise InputError(None, "a show is playing; stop it before driving live")
+    robot = builtin_robot(body.get("robot"))
+    cls, port, baud = _driver_and_port(body, robot)
+    if studio.drive is not None:
+        studio.drive.close()
+    studio.drive = DriveSession(robot, cls, port, baud)
+    return studio.drive.report()
 
 
 def _show_entry(data, pid, name, port, baud, stop, conn) -> None:

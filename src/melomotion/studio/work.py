@@ -6,6 +6,7 @@ input. Like :mod:`melomotion.cli`, this module wires the stages together.
 from __future__ import annotations
 
 import json
+import math
 import re
 import uuid
 from pathlib import Path
@@ -13,6 +14,8 @@ from pathlib import Path
 from .._io import atomic_write, atomic_write_text, sha256_file
 from ..errors import InputError
 from ..limits import MAX_STUDIO_NOTES
+
+MAX_EDIT_CUES = 200_000
 
 NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_. -]{0,80}$")
 
@@ -139,7 +142,6 @@ def generate(data: str, body: dict) -> bytes:
     preview trajectory (the commanded one, as ``simulate`` gives it) in the answer."""
     from ..gestures import expand, load_library, scenario_from_dict
     from ..modes import MODES, option_names, options_for, song_analysis
-    from ..motion import simulate
 
     if not isinstance(body, dict):
         raise InputError(None, "expected a JSON object")
@@ -174,22 +176,199 @@ def generate(data: str, body: dict) -> bytes:
         src["path"] = Path(src["path"]).name  # no server paths in what clients see
     from ..performance import Performance
 
-    perf = Performance(perf.robot, perf.mode, perf.preset, perf.cues, src, perf.parameters)
+    params = {**perf.parameters, "studio": {"song": song, "request": _request_of(body, mode)}}
+    perf = Performance(perf.robot, perf.mode, perf.preset, perf.cues, src, params)
     perf.save(under(data_p, "performances", f"{pid}.json"))
+    return json.dumps(preview(perf, pid)).encode()
+
+
+def _request_of(body: dict, mode: str) -> dict:
+    """What a regeneration needs of the request that made a performance (no server paths)."""
+    from ..modes import option_names
+
+    keep = {k: body[k] for k in ("robot", "mode", "song", "scenario") if k in body}
+    keep.update({k: body[k] for k in option_names(mode) if body.get(k) is not None})
+    return keep
+
+
+def preview(perf, pid: str) -> dict:
+    """What the studio shows of a performance: its cues, and the commanded trajectory (as
+    ``simulate`` gives it, 30 frames a second) with each cue's landing (late ones flagged)."""
+    from ..motion import simulate
+
     traj = simulate(perf, rate=30.0)
-    out = {
+    studio = perf.parameters.get("studio") or {}
+    late = [
+        {
+            "cue": c.cue,
+            "lateness_ms": None if c.lateness is None else round(c.lateness * 1e3, 1),
+            "status": c.status,
+        }
+        for c in traj.plan.cues
+        if c.status in ("late", "merged")
+    ]
+    return {
         "id": pid,
-        "robot": robot.name,
+        "robot": perf.robot.name,
         "mode": perf.mode,
         "preset": perf.preset,
         "cues": len(perf.cues),
+        "cue_list": [c.to_dict() for c in perf.cues],
         "duration_s": perf.duration_s,
         "joints": traj.joints,
         "t": [round(float(x), 4) for x in traj.t],
         "q": [[round(float(v), 3) for v in row] for row in traj.q],
         "plan": traj.plan.summary(),
-        "song": song,
+        "late": late,
+        "song": studio.get("song"),
+        "edited": bool(perf.parameters.get("edited")),
+        "locks": perf.parameters.get("locks") or [],
     }
+
+
+def perf_preview(data: str, pid: str) -> bytes:
+    """The preview of a saved performance (the editor reopens it after a reload)."""
+    from ..performance import load_performance
+
+    return json.dumps(preview(load_performance(perf_file(data, pid)), pid)).encode()
+
+
+def _locks(value) -> list[list[float]]:
+    if value is None:
+        return []
+    if not isinstance(value, list) or len(value) > 1000:
+        raise InputError(None, "locks must be a list of [start, end] pairs (seconds)")
+    out = []
+    for i, pair in enumerate(value):
+        if (
+            not isinstance(pair, list | tuple)
+            or len(pair) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in pair)
+            or not all(math.isfinite(v) for v in pair)
+            or not 0 <= pair[0] < pair[1]
+        ):
+            raise InputError(None, f"lock {i}: expected [start, end] seconds with start < end")
+        out.append([float(pair[0]), float(pair[1])])
+    return out
+
+
+def _edited(data: str, pid: str, cues, locks=None):
+    """The saved performance ``pid`` with these cues (validated: joints, limits, order)."""
+    from ..performance import load_performance, performance_from_dict
+
+    old = load_performance(perf_file(data, pid))
+    if not isinstance(cues, list):
+        raise InputError(None, "expected {cues: [...]}, the performance's cues")
+    if len(cues) > MAX_EDIT_CUES:
+        raise InputError(None, f"{len(cues):,} cues; the studio edits up to {MAX_EDIT_CUES:,}")
+    doc = old.to_dict()
+    doc["cues"] = cues
+    params = dict(doc["parameters"])
+    params["edited"] = params.get("edited") or any(
+        isinstance(c, dict) and (c.get("cause") or {}).get("kind") == "edited" for c in cues
+    )
+    if locks is not None:
+        params["locks"] = locks
+    doc["parameters"] = params
+    return performance_from_dict(doc, source=f"performance {pid}")
+
+
+def save_edit(data: str, pid: str, body: dict) -> bytes:
+    """Save the editor's cues over performance ``pid``; its new preview in the answer."""
+    if not isinstance(body, dict):
+        raise InputError(None, "expected a JSON object: {cues: [...]}")
+    perf = _edited(data, pid, body.get("cues"), _locks(body.get("locks")))
+    perf.save(perf_file(data, pid))
+    return json.dumps(preview(perf, pid)).encode()
+
+
+def regenerate(data: str, pid: str, body: dict) -> bytes:
+    """Generate again with the options given (the studio's current ones), keeping the cues of
+    performance ``pid`` that lie inside the locked regions (``locks``: [[start, end], ...] s)
+    exactly as they are; saved over ``pid``."""
+    from ..performance import Performance
+
+    if not isinstance(body, dict):
+        raise InputError(None, "expected a JSON object: {locks, cues, options...}")
+    locks = _locks(body.get("locks"))
+    cur = _edited(data, pid, body["cues"], locks) if "cues" in body else None
+    if cur is None:
+        from ..performance import load_performance
+
+        cur = load_performance(perf_file(data, pid))
+    req = {k: v for k, v in body.items() if k not in ("locks", "cues")}
+    fresh = json.loads(generate(data, req))
+    new = load_performance_file(data, fresh["id"])
+    perf_file(data, fresh["id"]).unlink()
+    if new.robot.name != cur.robot.name:
+        raise InputError(None, "regenerate with the same robot (the locked cues are its poses)")
+
+    def locked(t: float) -> bool:
+        return any(a <= t <= b for a, b in locks)
+
+    cues = sorted(
+        [c for c in new.cues if not locked(c.t)] + [c for c in cur.cues if locked(c.t)],
+        key=lambda c: c.t,
+    )
+    params = {**new.parameters, "locks": locks, "edited": bool(cur.parameters.get("edited"))}
+    perf = Performance(new.robot, new.mode, new.preset, tuple(cues), new.source, params)
+    perf.save(perf_file(data, pid))
+    return json.dumps(preview(perf, pid)).encode()
+
+
+def load_performance_file(data: str, pid: str):
+    from ..performance import load_performance
+
+    return load_performance(perf_file(data, pid))
+
+
+def waveform(data: str, name: str, buckets: int) -> bytes:
+    """The song's waveform for the editor's music lane: ``buckets`` (min, max) pairs over the
+    audio a listener hears (the recording, or the MIDI/MusE song as synthesised)."""
+    import numpy as np
+    import soundfile as sf
+
+    if isinstance(buckets, bool) or not isinstance(buckets, int) or not 10 <= buckets <= 40000:
+        raise InputError(None, f"buckets must be a whole number 10..40000, got {buckets!r}")
+    data_p = Path(data)
+    src = song_path(data_p, name)
+    cache = under(data_p, "cache", f"{safe_name(name)}.{_sha(src)}.wave{buckets}.json")
+    if cache.is_file():
+        return cache.read_bytes()
+    wav = song_wav(data, name)
+    y, sr = sf.read(wav, dtype="float32", always_2d=True)
+    y = y.mean(axis=1)
+    n = len(y)
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    lo = np.zeros(buckets, np.float32)
+    hi = np.zeros(buckets, np.float32)
+    for i in range(buckets):
+        seg = y[edges[i] : max(edges[i + 1], edges[i] + 1)]
+        if len(seg):
+            lo[i], hi[i] = float(seg.min()), float(seg.max())
+    peak = float(max(np.abs(lo).max(initial=0), np.abs(hi).max(initial=0))) or 1.0
+    out = {
+        "name": name,
+        "duration_s": n / sr,
+        "buckets": buckets,
+        "min": [round(float(v) / peak, 3) for v in lo],
+        "max": [round(float(v) / peak, 3) for v in hi],
+    }
+    text = json.dumps(out).encode()
+    atomic_write(cache, lambda t: t.write_bytes(text))
+    return text
+
+
+def options() -> bytes:
+    """Every mode's generation options by their API names, with their defaults (the studio's
+    option fields, the same names and defaults as the command line's)."""
+    from dataclasses import MISSING, fields
+
+    from ..modes import OPTIONS
+
+    out = {}
+    for mode, cls in OPTIONS.items():
+        out[mode] = {f.name: (None if f.default is MISSING else f.default) for f in fields(cls)}
     return json.dumps(out).encode()
 
 

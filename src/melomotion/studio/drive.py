@@ -1,0 +1,97 @@
+"""Live drive: the editor's joint sliders move a controller in real time.
+
+A drive session holds one open driver (``sim``, or a serial controller on a device port). Each
+pose the page sends passes the driver's safety gate like any show command: targets clamped to the
+joint limits, speeds capped at the joint's speed limit, and on protocols without speed control the
+step cut to what the limit allows since the last command. Poses go out at most every
+:data:`MIN_PERIOD_S` (a faster one waits its turn); a session that hears nothing for
+:data:`IDLE_S` goes home and closes. STOP ends it the same way, and a show cannot start while a
+session is open (nor a session while a show plays).
+
+The reported pose is the controller's: for ``sim`` the simulated servo angles at this moment
+(each move runs at its commanded speed), for a serial controller the last commanded targets.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+from ..errors import InputError
+
+MIN_PERIOD_S = 0.02  # 50 poses a second at most
+IDLE_S = 120.0
+
+
+class DriveSession:
+    def __init__(self, robot, driver_cls, port: str | None, baud: int | None):
+        self.robot = robot
+        self.lock = threading.Lock()
+        self.driver = driver_cls(robot, port, baud=baud)
+        self.driver.open()
+        self.t0 = time.monotonic()
+        self.last = 0.0
+        self.sent = 0
+        self.closed = False
+
+    def now(self) -> float:
+        return time.monotonic() - self.t0
+
+    def move(self, pose) -> dict:
+        """Send ``pose`` ({joint: degrees}) now; the reported pose comes back."""
+        from ..drivers.base import Command
+
+        if not isinstance(pose, dict) or not pose or len(pose) > 64:
+            raise InputError(None, "pose must be an object {joint: degrees}")
+        names = set(self.robot.joint_names)
+        for name, v in pose.items():
+            if name not in names:
+                raise InputError(None, f"robot {self.robot.name!r} has no joint {name!r}")
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise InputError(None, f"{name}: {v!r} is not a finite number of degrees")
+        with self.lock:
+            if self.closed:
+                raise InputError(None, "the drive session is closed; connect again")
+            wait = MIN_PERIOD_S - (self.now() - self.last)
+            if wait > 0:
+                time.sleep(wait)
+            t = self.now()
+            targets = {k: float(v) for k, v in pose.items() if k in self.driver.driven}
+            if targets:
+                self.driver.send(Command(t, targets))
+                self.sent += 1
+            self.last = t
+            return self.report_locked()
+
+    def report_locked(self) -> dict:
+        t = self.now()
+        if hasattr(self.driver, "position"):
+            pose = {j: round(self.driver.position(j, t), 3) for j in self.robot.joint_names}
+        else:
+            pose = {j: round(v, 3) for j, v in self.driver.gate.position.items()}
+        return {
+            "state": "closed" if self.closed else "driving",
+            "driver": self.driver.name,
+            "t": round(t, 3),
+            "pose": pose,
+            "sent": self.sent,
+            "clamped": self.driver.gate.report.clamped,
+            "step_limited": self.driver.gate.report.step_limited,
+        }
+
+    def report(self) -> dict:
+        with self.lock:
+            if not self.closed and self.now() - self.last > IDLE_S:
+                self._close_locked()
+            return self.report_locked()
+
+    def _close_locked(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.driver.close(home=True)
+
+    def close(self) -> dict:
+        with self.lock:
+            self._close_locked()
+            return self.report_locked()
