@@ -182,7 +182,7 @@ def test_tiny_midi_with_a_huge_delta_is_refused_fast_and_not_saved(client):
 
 def test_analysis_is_cached_per_song(client):
     assert _upload(client, "k.mid", (SONGS / "mozart_k545.mid").read_bytes()).status_code == 200
-    cached = list((client.data_dir / "cache").glob("k.mid.*.analysis.json"))
+    cached = list((client.data_dir / "cache").glob("k.mid.*.analysis2.json"))
     assert len(cached) == 1
     before = cached[0].stat().st_mtime_ns
     assert client.get("/api/songs/k.mid/analysis").status_code == 200

@@ -214,3 +214,108 @@ work.save_scenario({str(data)!r}, "keep", {{"robot": "khr1", "sequence": ["home"
     os.kill(proc.pid, 9)
     proc.wait()
     assert (data / "scenarios" / "keep.yaml").read_text() == original
+
+
+def test_edit_regenerate_waveform_options_and_bad_edits(client):
+    opts = client.get("/api/options").json()
+    assert opts["improvise"]["seed"] == 0 and opts["dance"]["idle"] == "none"
+    assert opts["scenario"]["factor"] == 0.1 and opts["scenario"]["blend"] == "none"
+    summary = client.get("/api/songs/mozart_k545.mid/analysis").json()
+    assert summary["downbeats"][:2] == [0.0, pytest.approx(4 * 60 / 132, abs=0.01)]
+    assert len(summary["melody"]) == summary["tracks"]["tracks"][0]["notes"]
+    wave = client.get("/api/songs/mozart_k545.mid/waveform", params={"buckets": 500}).json()
+    assert len(wave["min"]) == len(wave["max"]) == 500
+    assert max(wave["max"]) == pytest.approx(1.0, abs=1e-3) or min(wave["min"]) == -1.0
+    # the synthesised song, with its last notes' release
+    assert summary["duration_s"] <= wave["duration_s"] <= summary["duration_s"] + 3
+    bad = client.get("/api/songs/mozart_k545.mid/waveform", params={"buckets": 5})
+    assert bad.status_code == 400 and "buckets" in bad.json()["error"]
+
+    gen = client.post(
+        "/api/performances", json={"robot": "khr1", "mode": "dance", "song": "mozart_k545.mid"}
+    ).json()
+    pid, cues = gen["id"], gen["cue_list"]
+    assert len(cues) == gen["cues"] and gen["edited"] is False
+    k = next(i for i, c in enumerate(cues) if "head_pan" in c["targets"])
+    cues[k]["targets"]["head_pan"] = 33.0
+    cues[k]["cause"] = {"kind": "edited", "action": "moved", "was": cues[k]["cause"]}
+    r = client.put(f"/api/performances/{pid}", json={"cues": cues, "locks": [[0.5, 4.0]]})
+    assert r.status_code == 200, r.text
+    assert r.json()["edited"] is True and r.json()["locks"] == [[0.5, 4.0]]
+    saved = client.get(f"/api/performances/{pid}").json()
+    assert saved["cues"][k]["targets"]["head_pan"] == 33.0 and len(saved["cues"]) == len(cues)
+    assert client.get(f"/api/performances/{pid}/preview").json()["cue_list"] == saved["cues"]
+
+    # a target outside its limits, a cue out of order, an unknown joint, bad locks: 400, unsaved
+    for bad_cues, locks, needle in (
+        ([{**cues[k], "targets": {"head_pan": 500.0}}], None, "outside its limits"),
+        ([cues[1], cues[0]], None, "comes before"),
+        ([{**cues[0], "targets": {"tail": 1.0}}], None, "no joint 'tail'"),
+        (cues, [[3.0, 1.0]], "lock 0"),
+        (cues, "everything", "locks must be"),
+    ):
+        r = client.put(f"/api/performances/{pid}", json={"cues": bad_cues, "locks": locks})
+        assert r.status_code == 400 and needle in r.json()["error"], r.text
+    assert client.get(f"/api/performances/{pid}").json() == saved
+    assert client.put("/api/performances/0123456789ab", json={"cues": []}).status_code == 404
+
+    # regenerate with the thesis preset: the locked cues stay exactly as they were
+    locked = [c for c in saved["cues"] if 0.5 <= c["t"] <= 4.0]
+    r = client.post(
+        f"/api/performances/{pid}/regenerate",
+        json={
+            "robot": "khr1",
+            "mode": "dance",
+            "song": "mozart_k545.mid",
+            "preset": "thesis",
+            "cues": saved["cues"],
+            "locks": [[0.5, 4.0]],
+        },
+    )
+    assert r.status_code == 200, r.text
+    again = client.get(f"/api/performances/{pid}").json()
+    assert again["preset"] == "thesis"
+    assert [c for c in again["cues"] if 0.5 <= c["t"] <= 4.0] == locked
+    assert [c for c in again["cues"] if c["t"] > 4.0] != [c for c in saved["cues"] if c["t"] > 4.0]
+    assert sorted(p.name for p in (client.data_dir / "performances").iterdir()) == [f"{pid}.json"]
+
+
+def test_live_drive_gate_and_stop(client):
+    assert client.get("/api/drive").json() == {"state": "idle"}
+    assert client.post("/api/drive/pose", json={"pose": {"head_pan": 1}}).status_code == 409
+    r = client.post("/api/drive", json={"robot": "khr1", "driver": "sim"})
+    assert r.status_code == 200 and r.json()["state"] == "driving"
+    r = client.post("/api/drive/pose", json={"pose": {"head_pan": 500.0}})  # past the limit
+    assert r.status_code == 200 and r.json()["clamped"] == 1
+    import time
+
+    time.sleep(0.4)
+    assert client.get("/api/drive").json()["pose"]["head_pan"] == pytest.approx(80.0)  # the max
+    for bad, needle in (
+        ({"pose": {"tail": 1}}, "no joint 'tail'"),
+        ({"pose": {"head_pan": "up"}}, "not a finite number"),
+        ({"pose": []}, "pose must be"),
+    ):
+        r = client.post("/api/drive/pose", json=bad)
+        assert r.status_code == 400 and needle in r.json()["error"]
+    # no show while driving live; a serial driver needs a device
+    gen = client.post(
+        "/api/performances", json={"robot": "khr1", "mode": "dance", "song": "mozart_k545.mid"}
+    ).json()
+    r = client.post(f"/api/performances/{gen['id']}/play", json={"driver": "sim"})
+    assert r.status_code == 400 and "live drive is on" in r.json()["error"]
+    r = client.post("/api/drive", json={"robot": "khr1", "driver": "ssc32", "port": "loop://"})
+    assert r.status_code == 400 and "serial device" in r.json()["error"]
+    # STOP ends live drive: the robot goes home, the session closes
+    client.post("/api/drive", json={"robot": "khr1", "driver": "sim"})
+    client.post("/api/drive/pose", json={"pose": {"head_pan": 20.0}})
+    client.post("/api/show/stop")
+    for _ in range(50):
+        st = client.get("/api/drive").json()
+        if st["state"] == "closed":
+            break
+        time.sleep(0.02)
+    assert st["state"] == "closed"
+    time.sleep(0.4)
+    assert client.get("/api/drive").json()["pose"]["head_pan"] == pytest.approx(0.0, abs=0.5)
+    assert client.post("/api/drive/pose", json={"pose": {"head_pan": 1}}).status_code == 409

@@ -296,6 +296,7 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
                             "min": j.min,
                             "max": j.max,
                             "home": j.home,
+                            "max_speed_dps": j.max_speed_dps,
                         }
                         for j in r.joints
                     ],

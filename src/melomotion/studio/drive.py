@@ -31,7 +31,7 @@ class DriveSession:
         self.driver = driver_cls(robot, port, baud=baud)
         self.driver.open()
         self.t0 = time.monotonic()
-        self.last = 0.0
+        self.last = -MIN_PERIOD_S
         self.sent = 0
         self.closed = False
 

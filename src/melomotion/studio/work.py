@@ -108,7 +108,7 @@ def summary(data: str, name: str) -> bytes:
 
     data_p = Path(data)
     p = song_path(data_p, name)
-    cache = under(data_p, "cache", f"{safe_name(name)}.{_sha(p)}.analysis.json")
+    cache = under(data_p, "cache", f"{safe_name(name)}.{_sha(p)}.analysis2.json")
     if cache.is_file():
         return cache.read_bytes()
     score = _read(p)
@@ -127,12 +127,36 @@ def summary(data: str, name: str) -> bytes:
         "phrases": [[p_["start_s"], p_["end_s"]] for p_ in d["phrases"]],
         "rests": [[r["start_s"], r["end_s"]] for r in d["rests"]],
         "notes": notes,
+        "melody": [[n.start_s, n.duration_s, n.pitch, n.velocity] for n in a.track.notes][:20000],
+        "downbeats": downbeats(score, d),
         "track": d["track"],
         "tracks": {k: v for k, v in track_summaries(score).items() if k != "source"},
     }
     text = json.dumps(out).encode()
     atomic_write(cache, lambda t: t.write_bytes(text))
     return text
+
+
+def downbeats(score, d: dict) -> list[float]:
+    """Bar starts (s): the recording's tracked downbeats, or the score's time signatures (4/4
+    from tick 0 when it has none), up to the end of the song."""
+    rec = d.get("recording") or {}
+    if rec.get("downbeats"):
+        return [float(t) for t in rec["downbeats"]]
+    from ..music import TimeSignature
+
+    sigs = [ts for ts in score.time_signatures if ts.numerator > 0 and ts.denominator > 0]
+    if not sigs or sigs[0].tick > 0:
+        sigs = [TimeSignature(0, 4, 4), *sigs]
+    end = max((n.start_tick for t in score.tracks for n in t.notes), default=0)
+    out: list[float] = []
+    for i, ts in enumerate(sigs):
+        bar = max(1, score.ticks_per_beat * 4 * ts.numerator // ts.denominator)
+        stop = sigs[i + 1].tick if i + 1 < len(sigs) else end + 1
+        out += [score.tempo_map.tick_to_seconds(k) for k in range(ts.tick, stop, bar)]
+        if len(out) > 50_000:
+            break
+    return [round(t, 4) for t in out[:50_000]]
 
 
 def generate(data: str, body: dict) -> bytes:
