@@ -103,11 +103,11 @@ def test_upload_generate_play(server, browser, tmp_path):
         "document.getElementById('status').textContent.startsWith('performance')", timeout=30000
     )
     pose0 = page.get_attribute("#pose", "data-pose")
-    head0 = float(page.get_attribute("#timeline", "data-playhead"))
+    head0 = float(page.get_attribute("#editor", "data-playhead"))
     page.check("#mute")
     page.click("#play")
     page.wait_for_function(
-        f"parseFloat(document.getElementById('timeline').dataset.playhead) > {head0 + 1.0}",
+        f"parseFloat(document.getElementById('editor').dataset.playhead) > {head0 + 1.0}",
         timeout=20000,
     )
     pose1 = page.get_attribute("#pose", "data-pose")

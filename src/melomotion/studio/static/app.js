@@ -1,6 +1,9 @@
 // melomotion studio front end: library, scenario editor, song timeline, 3D watch view, perform.
 // Plain ES modules, no build step; three.js (MIT) is vendored under vendor/three.
+import { Editor } from "/static/editor.js";
+
 const $ = (id) => document.getElementById(id);
+const SAVED = "melomotion.editor";
 // The studio's token comes in the printed URL; the server keeps it as a SameSite=Strict cookie,
 // so API calls, audio and download links carry it without it appearing in the page.
 if (new URLSearchParams(location.search).has("token")) history.replaceState(null, "", "/");
@@ -13,7 +16,8 @@ const api = async (path, opts = {}) => {
   if (!r.ok) throw Object.assign(new Error(body.error || body.detail || r.statusText), { body, status: r.status });
   return body;
 };
-const state = { robots: [], robot: null, gestures: [], scenario: [], song: null, analysis: null, perf: null, model: null };
+const state = { robots: [], robot: null, gestures: [], scenario: [], song: null, analysis: null, perf: null, model: null, options: {}, drive: null, drivePose: {}, liveUntil: 0 };
+let editor = null;
 const status = (msg, bad = false) => { $("status").textContent = msg; $("status").style.color = bad ? "#ff7b6b" : "#9c9"; };
 
 // ---- library -------------------------------------------------------------------------------
@@ -122,17 +126,22 @@ async function listSongs(select) {
   const names = await api("/api/songs");
   $("song").innerHTML = '<option value="">(none)</option>' + names.map((n) => `<option>${n}</option>`).join("");
   if (select) $("song").value = select;
+  return names;
 }
 
 async function chooseSong(name) {
   state.song = name || null; state.analysis = null;
+  let wave = null;
   if (name) {
     state.analysis = await api(`/api/songs/${encodeURIComponent(name)}/analysis`);
     $("audio").src = `/api/songs/${encodeURIComponent(name)}/audio`;
     status(`${name}: ${state.analysis.duration_s.toFixed(1)} s, ${state.analysis.tempo.toFixed(0)} bpm`);
+    const buckets = Math.min(40000, Math.max(2000, Math.round(state.analysis.duration_s * 100)));
+    try { wave = await api(`/api/songs/${encodeURIComponent(name)}/waveform?buckets=${buckets}`); } catch (e) { wave = null; }
   } else $("audio").removeAttribute("src");
+  if ($("song").value !== (name || "")) $("song").value = name || "";
   showTracks(state.analysis);
-  drawTimeline();
+  editor.setAnalysis(state.analysis, wave);
 }
 
 function showTracks(a) {
@@ -159,62 +168,34 @@ async function upload(file) {
   } catch (e) { status(e.message, true); }
 }
 
-function duration() {
-  return Math.max(state.analysis ? state.analysis.duration_s : 0, state.perf ? state.perf.duration_s : 0, 1);
-}
-
-function drawTimeline() {
-  const cv = $("timeline"), ctx = cv.getContext("2d");
-  const W = cv.width, H = cv.height, T = duration();
-  const x = (t) => (t / T) * W;
-  ctx.fillStyle = "#15171c"; ctx.fillRect(0, 0, W, H);
-  const a = state.analysis;
-  if (a) {
-    ctx.fillStyle = "rgba(120,160,220,.08)";
-    a.phrases.forEach(([s, e], i) => { if (i % 2 === 0) ctx.fillRect(x(s), 0, x(e) - x(s), H); });
-    ctx.fillStyle = "rgba(200,80,80,.15)";
-    a.rests.forEach(([s, e]) => ctx.fillRect(x(s), 0, x(e) - x(s), H));
-    ctx.strokeStyle = "rgba(255,255,255,.08)";
-    a.beats.forEach((b) => { ctx.beginPath(); ctx.moveTo(x(b), 0); ctx.lineTo(x(b), H); ctx.stroke(); });
-    ctx.fillStyle = "#6c8ebf";
-    for (const [s, d, p, v] of a.notes) ctx.fillRect(x(s), H - ((p - 21) / 88) * H * 0.5 - 2, Math.max(1, x(s + d) - x(s)), 2);
-  }
-  const perf = state.perf;
-  if (perf) {
-    const colors = ["#e8a33d", "#5fb878", "#e05d5d", "#b48ce6", "#4cc3d9", "#f2d45c", "#ee8fc7", "#9bd"];
-    perf.joints.forEach((j, k) => {
-      ctx.strokeStyle = colors[k % colors.length]; ctx.lineWidth = 1.2; ctx.beginPath();
-      perf.t.forEach((t, i) => { const y = H * 0.28 - (perf.q[i][k] / 180) * H * 0.25; i ? ctx.lineTo(x(t), y) : ctx.moveTo(x(t), y); });
-      ctx.stroke();
-    });
-  }
-  const t = currentTime();
-  ctx.strokeStyle = "#fff"; ctx.lineWidth = 2; ctx.beginPath(); ctx.moveTo(x(t), 0); ctx.lineTo(x(t), H); ctx.stroke();
-  cv.dataset.playhead = t.toFixed(3);
-}
+function duration() { return editor ? editor.duration() : 1; }
 
 // ---- playback ------------------------------------------------------------------------------
 let clock = { playing: false, start: 0, offset: 0 };
+const rate = () => parseFloat($("rate").value) || 1;
 function currentTime() {
   const audio = $("audio");
   if (state.song && audio.src && !isNaN(audio.duration)) return audio.currentTime;
-  return clock.playing ? clock.offset + (performance.now() - clock.start) / 1000 : clock.offset;
+  return clock.playing ? clock.offset + ((performance.now() - clock.start) / 1000) * rate() : clock.offset;
 }
 function play() {
   const audio = $("audio");
+  audio.playbackRate = rate();
   if (state.song && audio.src) { audio.play().catch(() => {}); }
   clock = { playing: true, start: performance.now(), offset: clock.offset };
+  recording = false;
 }
 function pause() {
   $("audio").pause();
   clock = { playing: false, start: 0, offset: currentTime() };
 }
-function seek(frac) {
-  const t = frac * duration();
+function seekTo(t) {
   const audio = $("audio");
   if (state.song && audio.src && !isNaN(audio.duration)) audio.currentTime = t;
   clock = { playing: clock.playing, start: performance.now(), offset: t };
+  if (editor) editor.dirty = true;
 }
+function seek(frac) { seekTo(frac * duration()); }
 
 function poseAt(t) {
   const p = state.perf;
@@ -244,6 +225,7 @@ async function buildView() {
     camera.position.set(big ? 0.55 : 0.35, big ? 0.45 : 0.3, big ? -0.55 : -0.35);  // in front (MuJoCo +y)
     const controls = new OrbitControls(camera, renderer.domElement);
     controls.target.set(0, big ? 0.25 : 0.1, 0); controls.update();
+    controls.addEventListener("change", () => { if (view) view.stale = true; });
     scene.add(new THREE.HemisphereLight(0xffffff, 0x333344, 2.2));
     const grid = new THREE.GridHelper(1, 20, 0x445, 0x333); scene.add(grid);
     const root = new THREE.Group(); root.rotation.x = -Math.PI / 2; scene.add(root);  // MuJoCo is z-up
@@ -304,35 +286,218 @@ async function buildView() {
       },
     };
   }
+  view.stale = true;
   $("view").dataset.renderer = view.kind;
 }
 
+function homePose() {
+  return Object.fromEntries((state.robots.find((r) => r.name === state.robot)?.joints || []).map((j) => [j.name, j.home]));
+}
+let lastPoseKey = "";
 function frame() {
-  const t = currentTime();
+  let t = currentTime();
+  if (editor.loop && editor.region && clock.playing && t >= editor.region[1]) { seekTo(editor.region[0]); t = editor.region[0]; }
   $("time").textContent = `${t.toFixed(2)} s`;
   const T = duration();
   if (document.activeElement !== $("seek")) $("seek").value = Math.round((t / T) * 1000);
-  const pose = poseAt(t) || Object.fromEntries((state.robots.find((r) => r.name === state.robot)?.joints || []).map((j) => [j.name, j.home]));
-  if (view) { view.set(pose); view.render(); }
+  const live = performance.now() < state.liveUntil;
+  const reported = state.drive && state.drive.pose;
+  const pose = live ? { ...homePose(), ...(reported || {}), ...state.drivePose } : poseAt(t) || homePose();
+  const poseKey = JSON.stringify(pose);
+  if (view && (poseKey !== lastPoseKey || view.stale)) { view.set(pose); view.render(); view.stale = false; lastPoseKey = poseKey; }
   const moved = Object.entries(pose).filter(([, v]) => Math.abs(v) > 0.05).slice(0, 6);
   $("pose").textContent = moved.map(([n, v]) => `${n} ${v.toFixed(1)}°`).join("  ") || "home";
-  $("pose").dataset.pose = JSON.stringify(pose);
-  drawTimeline();
+  $("pose").dataset.pose = poseKey;
+  if (clock.playing || editor.dirty || editor.drag) editor.draw();
   requestAnimationFrame(frame);
 }
 
 // ---- generate, perform ---------------------------------------------------------------------
+function optionValues() {
+  const out = {};
+  for (const el of document.querySelectorAll("#options [data-option]")) {
+    const v = el.value.trim();
+    if (v === "") continue;
+    out[el.dataset.option] = el.dataset.kind === "number" ? Number(v) : v;
+  }
+  return out;
+}
+
+function requestBody() {
+  const body = { robot: state.robot, mode: $("mode").value, preset: $("preset").value, song: state.song, scenario: scenarioBody(), ...optionValues() };
+  if ($("analyzer").value) body.analyzer = $("analyzer").value;
+  return body;
+}
+
+function showPerformance(preview, opts = {}) {
+  state.perf = preview;
+  const id = preview.id;
+  $("dl-json").href = `/api/performances/${id}`; $("dl-csv").href = `/api/performances/${id}/csv`; $("dl-mp4").href = `/api/performances/${id}/mp4`;
+  editor.setPerformance(preview, opts);
+  localStorage.setItem(SAVED, JSON.stringify({ pid: id, song: state.song, robot: state.robot }));
+  $("editor").dataset.pid = id;
+}
+
 async function generate() {
   status("generating ...");
   try {
-    const body = { robot: state.robot, mode: $("mode").value, preset: $("preset").value, song: state.song, scenario: scenarioBody() };
-    if ($("analyzer").value) body.analyzer = $("analyzer").value;
-    state.perf = await api("/api/performances", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
-    const id = state.perf.id;
-    $("dl-json").href = `/api/performances/${id}`; $("dl-csv").href = `/api/performances/${id}/csv`; $("dl-mp4").href = `/api/performances/${id}/mp4`;
-    status(`performance ${id}: ${state.perf.cues} cues, ${state.perf.duration_s.toFixed(1)} s`);
+    const preview = await api("/api/performances", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(requestBody()) });
+    showPerformance(preview);
+    status(`performance ${preview.id}: ${preview.cues} cues, ${preview.duration_s.toFixed(1)} s`);
     seek(0);
   } catch (e) { status(e.message, true); }
+}
+
+// ---- editing: autosave, save, regenerate ----------------------------------------------------
+let saveTimer = null, saving = null, edits = 0, savedEdits = 0;
+const editStatus = (msg, bad = false) => { $("edit-status").textContent = msg; $("edit-status").style.color = bad ? "#ff7b6b" : "#9c9"; };
+function edited(reason) {
+  edits++;
+  editor.dirty = true;
+  $("editor").dataset.edits = String(edits);
+  editStatus(`${reason}: unsaved`);
+  clearTimeout(saveTimer);
+  saveTimer = setTimeout(save, 700);
+}
+async function save() {
+  clearTimeout(saveTimer);
+  if (!state.perf) return;
+  if (saving) { await saving; if (savedEdits === edits) return; }
+  const mark = edits;
+  const body = JSON.stringify({ cues: editor.cues, locks: editor.locks });
+  saving = (async () => {
+    try {
+      const preview = await api(`/api/performances/${state.perf.id}`, { method: "PUT", headers: { "Content-Type": "application/json" }, body });
+      savedEdits = mark;
+      state.perf = { ...preview, cue_list: undefined };
+      editor.perf = preview;
+      if (mark === edits) editor.lateCues = new Set((preview.late || []).map((l) => l.cue));
+      editor.dirty = true;
+      const late = (preview.late || []).length;
+      editStatus(`saved${late ? ` · ${late} cue${late > 1 ? "s" : ""} the servos cannot make in time (red rings)` : ""}`, late > 0);
+      $("editor").dataset.saved = String(mark);
+    } catch (e) { editStatus(e.message, true); }
+  })();
+  await saving;
+  saving = null;
+  if (savedEdits !== edits) saveTimer = setTimeout(save, 200);
+}
+async function regenerate() {
+  if (!state.perf) return editStatus("generate a performance first", true);
+  try {
+    editStatus("regenerating ...");
+    const before = editor.snapshot();
+    const body = { ...requestBody(), cues: editor.cues, locks: editor.locks };
+    const preview = await api(`/api/performances/${state.perf.id}/regenerate`, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+    editor.undoStack.push(before); editor.redoStack = [];
+    showPerformance(preview, { keepHistory: true });
+    edits++; savedEdits = edits; $("editor").dataset.saved = String(edits); $("editor").dataset.edits = String(edits);
+    editStatus(`regenerated: ${preview.cues} cues, ${editor.locks.length} locked region(s) kept`);
+  } catch (e) { editStatus(e.message, true); }
+}
+
+// ---- options --------------------------------------------------------------------------------
+const OPTION_HELP = {
+  tempo: "--tempo BPM", track: "--track N / --tracks melody=N", beat_track: "--tracks beat=M", idle: "--idle",
+  seed: "--seed", factor: "--factor", blend: "--blend", overlap: "--overlap", spacing: "--spacing",
+};
+const OPTION_CHOICES = { idle: ["none", "breathing"], blend: ["none", "sigmoid"] };
+function renderOptions() {
+  const host = $("options");
+  const kept = optionValues();
+  host.replaceChildren();
+  const opts = state.options[$("mode").value] || {};
+  for (const [name, def] of Object.entries(opts)) {
+    if (name === "preset" || name === "analyzer") continue; // in the header
+    const label = document.createElement("label");
+    label.title = `${name} (${OPTION_HELP[name] || name}); default ${def ?? "from the song"}`;
+    label.append(`${name} `);
+    let el;
+    if (OPTION_CHOICES[name]) {
+      el = document.createElement("select");
+      for (const c of OPTION_CHOICES[name]) { const o = document.createElement("option"); o.textContent = c; el.appendChild(o); }
+      el.value = kept[name] ?? def;
+    } else {
+      el = document.createElement("input");
+      el.type = "number"; el.step = "any"; el.dataset.kind = "number";
+      el.placeholder = def === null ? "song's" : String(def);
+      if (kept[name] !== undefined) el.value = kept[name];
+    }
+    el.dataset.option = name; el.id = `opt-${name}`;
+    label.appendChild(el);
+    const small = document.createElement("small"); small.textContent = OPTION_HELP[name] || ""; label.appendChild(small);
+    host.appendChild(label);
+  }
+}
+
+// ---- live drive -----------------------------------------------------------------------------
+let recording = false, drivePending = null, driveBusy = false, drivePoll = null;
+function renderSliders() {
+  const host = $("sliders");
+  host.replaceChildren();
+  const robot = state.robots.find((r) => r.name === state.robot);
+  if (!robot) return;
+  let group = null;
+  for (const j of robot.joints) {
+    if (j.group !== group) { group = j.group; const h = document.createElement("h3"); h.textContent = group || "joints"; host.appendChild(h); }
+    const label = document.createElement("label");
+    const name = document.createElement("span"); name.textContent = j.name;
+    const input = document.createElement("input");
+    Object.assign(input, { type: "range", min: j.min, max: j.max, step: 0.5, value: j.home });
+    input.dataset.joint = j.name;
+    const out = document.createElement("output"); out.textContent = `${j.home.toFixed(1)}°`;
+    input.addEventListener("input", () => {
+      const v = parseFloat(input.value);
+      out.textContent = `${v.toFixed(1)}°`;
+      state.drivePose[j.name] = v;
+      state.liveUntil = performance.now() + 3000;
+      if (state.drive && state.drive.state === "driving") sendDrive();
+      if ($("drive-record").checked && clock.playing && editor.perf) {
+        if (!recording) { editor.remember(); recording = true; }
+        editor.setKey(j.name, currentTime(), v);
+        edited("recorded");
+      }
+    });
+    label.append(name, input, out);
+    host.appendChild(label);
+  }
+}
+async function sendDrive() {
+  drivePending = { ...state.drivePose };
+  if (driveBusy) return;
+  driveBusy = true;
+  try {
+    while (drivePending) {
+      const pose = drivePending; drivePending = null;
+      state.drive = await api("/api/drive/pose", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ pose }) });
+      showDrive();
+    }
+  } catch (e) { $("drive-status").textContent = e.message; }
+  driveBusy = false;
+}
+function showDrive() {
+  const d = state.drive || { state: "idle" };
+  $("drive-status").textContent = d.state === "driving" ? `driving ${d.driver}: ${d.sent} poses sent${d.clamped ? `, ${d.clamped} clamped to limits` : ""}` : "not connected";
+  $("drive-status").dataset.state = d.state;
+  if (d.pose) $("drive-status").dataset.pose = JSON.stringify(d.pose);
+}
+async function connectDrive() {
+  try {
+    state.drive = await api("/api/drive", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ robot: state.robot, driver: $("driver").value, port: $("port").value || null }) });
+    showDrive();
+    clearInterval(drivePoll);
+    let tick = 0;
+    drivePoll = setInterval(async () => {
+      // every 10 ms while the sliders move, every 250 ms otherwise
+      if (driveBusy || (performance.now() > state.liveUntil && tick++ % 25)) return;
+      try { state.drive = await api("/api/drive"); showDrive(); if (state.drive.state !== "driving") clearInterval(drivePoll); } catch (e) { clearInterval(drivePoll); }
+    }, 10);
+  } catch (e) { $("drive-status").textContent = e.message; }
+}
+async function disconnectDrive() {
+  clearInterval(drivePoll);
+  try { state.drive = await api("/api/drive/stop", { method: "POST" }); } catch (e) { /* already closed */ }
+  state.drive = null; showDrive();
 }
 
 async function perform() {
@@ -343,24 +508,65 @@ async function perform() {
   } catch (e) { $("show-status").textContent = e.message; }
 }
 async function stopShow() {
+  clearInterval(drivePoll); state.drive = null; showDrive();
   const s = await api("/api/show/stop", { method: "POST" });
   $("show-status").textContent = `show: ${s.state}${s.reason ? " - " + s.reason : ""}`;
 }
 
 async function chooseRobot(name) {
   state.robot = name;
+  if ($("robot").value !== name) $("robot").value = name;
   state.gestures = await api(`/api/robots/${name}/gestures`);
-  renderLibrary(); await buildView();
+  state.drivePose = {};
+  editor.setRobot(state.robots.find((r) => r.name === name));
+  renderLibrary(); renderSliders(); await buildView();
+}
+
+async function restore() {
+  // the last performance edited in this browser, as saved on the server
+  let last = null;
+  try { last = JSON.parse(localStorage.getItem(SAVED) || "null"); } catch (e) { last = null; }
+  if (!last || !last.pid) return false;
+  try {
+    const preview = await api(`/api/performances/${last.pid}/preview`);
+    if (preview.robot !== state.robot) await chooseRobot(preview.robot);
+    if (last.song) await chooseSong(last.song);
+    showPerformance(preview);
+    status(`reopened performance ${preview.id}${preview.edited ? " (edited)" : ""}: ${preview.cues} cues`);
+    return true;
+  } catch (e) { localStorage.removeItem(SAVED); return false; }
+}
+
+function keys(e) {
+  const tag = (document.activeElement && document.activeElement.tagName) || "";
+  if (["INPUT", "SELECT", "TEXTAREA"].includes(tag) && document.activeElement.type !== "range") return;
+  const mod = e.ctrlKey || e.metaKey;
+  if (mod && e.key.toLowerCase() === "z") { e.preventDefault(); e.shiftKey ? editor.redo() : editor.undo(); }
+  else if (mod && e.key.toLowerCase() === "y") { e.preventDefault(); editor.redo(); }
+  else if (e.key === "Delete" || e.key === "Backspace") { if (editor.selected.size) { e.preventDefault(); editor.deleteSelected(); } }
+  else if (e.key === "+" || e.key === "=") editor.zoom(1.5);
+  else if (e.key === "-") editor.zoom(1 / 1.5);
+  else if (e.key === " ") { e.preventDefault(); clock.playing ? pause() : play(); }
 }
 
 async function init() {
+  editor = new Editor($("editor"), {
+    now: currentTime,
+    seek: seekTo,
+    changed: edited,
+    status: editStatus,
+  });
+  window.melomotionEditor = editor; // for the browser tests and the console
   state.robots = await api("/api/robots");
+  state.options = await api("/api/options");
   $("robot").innerHTML = state.robots.map((r) => `<option>${r.name}</option>`).join("");
   $("robot").value = "khr1";
   await chooseRobot("khr1");
-  await listSongs(); await listScenarios();
+  const songs = await listSongs(); await listScenarios();
+  renderOptions();
   $("robot").addEventListener("change", (e) => chooseRobot(e.target.value));
   $("song").addEventListener("change", (e) => chooseSong(e.target.value));
+  $("mode").addEventListener("change", renderOptions);
   $("song-file").addEventListener("change", (e) => e.target.files[0] && upload(e.target.files[0]));
   $("generate").addEventListener("click", generate);
   $("save-scenario").addEventListener("click", saveScenario);
@@ -369,9 +575,31 @@ async function init() {
   $("pause").addEventListener("click", pause);
   $("seek").addEventListener("input", (e) => seek(e.target.value / 1000));
   $("mute").addEventListener("change", (e) => { $("audio").muted = e.target.checked; });
+  $("rate").addEventListener("change", () => { $("audio").playbackRate = rate(); clock = { ...clock, start: performance.now(), offset: currentTime() }; });
   $("perform").addEventListener("click", perform);
   $("stop").addEventListener("click", stopShow);
-  status("ready");
+  $("undo").addEventListener("click", () => editor.undo());
+  $("redo").addEventListener("click", () => editor.redo());
+  $("delete-keys").addEventListener("click", () => editor.deleteSelected());
+  $("snap").addEventListener("change", (e) => { editor.snap = e.target.value; });
+  $("interp").addEventListener("change", (e) => { if (!editor.setInterpolation(e.target.value)) editStatus("select keyframes first (click, or Shift-drag a box)", true); });
+  $("zoom-in").addEventListener("click", () => editor.zoom(1.5));
+  $("zoom-out").addEventListener("click", () => editor.zoom(1 / 1.5));
+  $("zoom-fit").addEventListener("click", () => { editor.fit(); editor.dirty = true; });
+  $("loop").addEventListener("change", (e) => { editor.loop = e.target.checked; editor.dirty = true; });
+  $("lock").addEventListener("click", () => { if (!editor.lockRegion()) editStatus("drag on the music lane to select a region first", true); });
+  $("unlock").addEventListener("click", () => editor.clearLocks());
+  $("regenerate").addEventListener("click", regenerate);
+  $("save").addEventListener("click", save);
+  $("drive-connect").addEventListener("click", connectDrive);
+  $("drive-disconnect").addEventListener("click", disconnectDrive);
+  document.addEventListener("keydown", keys);
+  window.addEventListener("resize", () => editor.layout());
+  const reopened = await restore();
+  if (!reopened && songs.length) {
+    try { await chooseSong(songs.includes("mozart_k545.mid") ? "mozart_k545.mid" : songs[0]); } catch (e) { status(e.message, true); }
+  }
+  if (!reopened) status(`ready: ${state.song ? state.song + " is loaded; press Generate" : "choose or upload a song"}`);
   document.body.dataset.ready = "1";
   requestAnimationFrame(frame);
 }

@@ -1,0 +1,403 @@
+"""The studio's editor in a real browser (Playwright, Debian's Chromium, headless): seek, drag a
+keyframe, undo/redo, lock and regenerate, live drive on the sim driver, save and reload; and a
+keyframe drag on a 10-minute song, timed in the browser."""
+
+import json
+import statistics
+
+import pytest
+from test_studio_browser import SONGS, browser, server  # noqa: F401 - the shared fixtures
+
+pytestmark = pytest.mark.browser
+
+KEY_XY = """([i, j]) => {
+  const e = window.melomotionEditor, lane = e.lanes.find((l) => l.joint.name === j);
+  const c = e.cues[i], r = e.cv.getBoundingClientRect();
+  const sx = r.width / e.cv.width, sy = r.height / e.cv.height;
+  return [r.left + e.x(c.t) * sx, r.top + e.vy(lane, c.targets[j]) * sy];
+}"""
+T_XY = """([t, y]) => {
+  const e = window.melomotionEditor, r = e.cv.getBoundingClientRect();
+  return [r.left + e.x(t) * (r.width / e.cv.width), r.top + y * (r.height / e.cv.height)];
+}"""
+
+
+def _open(browser, server, height=1500):  # noqa: F811
+    page = browser.new_page(viewport={"width": 1400, "height": height}, bypass_csp=True)
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(server)
+    page.wait_for_selector("body[data-ready='1']", timeout=60000)
+    return page, errors
+
+
+def _generate(page, timeout=60000):
+    page.click("#generate")
+    page.wait_for_function(
+        "document.getElementById('status').textContent.startsWith('performance')",
+        timeout=timeout,
+    )
+    page.locator("#editor").scroll_into_view_if_needed()
+    return page.evaluate("window.melomotionEditor.perf.id")
+
+
+def _saved(page, timeout=30000):
+    page.wait_for_function(
+        "(() => { const d = document.getElementById('editor').dataset;"
+        " return d.edits && d.saved === d.edits; })()",
+        timeout=timeout,
+    )
+
+
+def _download(page, base, pid):
+    r = page.request.get(f"{base}/api/performances/{pid}")
+    assert r.ok, r.text()
+    return json.loads(r.text())
+
+
+def _pick(page, joint):
+    """A keyframe of ``joint`` well inside the view with room to move up."""
+    return page.evaluate(
+        """(j) => { const e = window.melomotionEditor, lane = e.lanes.find((l) => l.joint.name === j);
+          const span = lane.joint.max - lane.joint.min;
+          for (let i = 2; i < e.cues.length; i++) { const c = e.cues[i];
+            if (j in c.targets && c.targets[j] < lane.joint.max - 0.3 * span && c.t > 1) return i; }
+          return -1; }""",
+        joint,
+    )
+
+
+def test_edit_seek_drag_undo_lock_regenerate_drive_reload(server, browser):  # noqa: F811
+    base = server.split("/?")[0]
+    page, errors = _open(browser, server)
+    # a fresh studio lists the bundled songs and has one loaded
+    options = page.locator("#song option").all_inner_texts()
+    assert "mozart_k545.mid" in options and "beethoven_5.mid" in options
+    page.select_option("#song", "mozart_k545.mid")
+    page.wait_for_function("window.melomotionEditor.analysis && window.melomotionEditor.wave")
+    pid = _generate(page)
+    n_cues = page.evaluate("window.melomotionEditor.cues.length")
+    assert n_cues > 10
+
+    # seek: click the music lane at 5 s
+    x, y = page.evaluate(T_XY, [5.0, 40])
+    page.mouse.click(x, y)
+    page.wait_for_function(
+        "Math.abs(parseFloat(document.getElementById('editor').dataset.playhead) - 5) < 0.15"
+    )
+
+    # drag a keyframe of head_pan upwards: a new value, the same time and cue count
+    joint = "head_pan"
+    i = _pick(page, joint)
+    assert i >= 0
+    before = page.evaluate("(i) => structuredClone(window.melomotionEditor.cues[i])", i)
+    x, y = page.evaluate(KEY_XY, [i, joint])
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x, y - 6, steps=2)
+    page.mouse.move(x, y - 14, steps=6)
+    page.mouse.up()
+    after = page.evaluate("(i) => structuredClone(window.melomotionEditor.cues[i])", i)
+    assert after["t"] == before["t"]
+    assert after["targets"][joint] > before["targets"][joint] + 1.0
+    assert after["cause"]["kind"] == "edited" and after["cause"]["was"] == before["cause"]
+    _saved(page)
+    doc = _download(page, base, pid)
+    assert len(doc["cues"]) == n_cues
+    assert doc["cues"][i]["targets"][joint] == pytest.approx(after["targets"][joint], abs=1e-3)
+    assert doc["cues"][i]["cause"]["kind"] == "edited"
+    assert doc["parameters"]["edited"] is True
+
+    # undo and redo (buttons and keys)
+    page.click("#undo")
+    v = page.evaluate("(i) => window.melomotionEditor.cues[i].targets['head_pan']", i)
+    assert v == pytest.approx(before["targets"][joint])
+    page.keyboard.press("Control+Shift+Z")
+    v = page.evaluate("(i) => window.melomotionEditor.cues[i].targets['head_pan']", i)
+    assert v == pytest.approx(after["targets"][joint])
+    _saved(page)
+
+    # lock 3 s either side of the edit (drag on the music lane), regenerate with the thesis preset
+    lo, hi = max(0.2, after["t"] - 3), after["t"] + 3
+    x0, y0 = page.evaluate(T_XY, [lo, 50])
+    x1, _ = page.evaluate(T_XY, [hi, 50])
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    page.mouse.move(x1, y0, steps=8)
+    page.mouse.up()
+    page.click("#lock")
+    locks = page.evaluate("window.melomotionEditor.locks")
+    assert len(locks) == 1 and locks[0][0] == pytest.approx(lo, abs=0.1)
+    _saved(page)
+    locked_before = [
+        c for c in _download(page, base, pid)["cues"] if locks[0][0] <= c["t"] <= locks[0][1]
+    ]
+    outside_before = [
+        c for c in _download(page, base, pid)["cues"] if not locks[0][0] <= c["t"] <= locks[0][1]
+    ]
+    assert locked_before and any(c["cause"].get("kind") == "edited" for c in locked_before)
+    page.select_option("#preset", "thesis")
+    page.click("#regenerate")
+    page.wait_for_function(
+        "document.getElementById('edit-status').textContent.startsWith('regenerated')",
+        timeout=60000,
+    )
+    doc = _download(page, base, pid)
+    locked_after = [c for c in doc["cues"] if locks[0][0] <= c["t"] <= locks[0][1]]
+    outside_after = [c for c in doc["cues"] if not locks[0][0] <= c["t"] <= locks[0][1]]
+    assert locked_after == locked_before  # the locked cues, edit included, unchanged
+    assert outside_after != outside_before  # the rest is the thesis preset's now
+    assert doc["preset"] == "thesis"
+
+    # live drive on the sim driver: the reported pose follows a slider within 100 ms
+    page.select_option("#driver", "sim")
+    page.click("#drive-connect")
+    page.wait_for_selector("#drive-status[data-state='driving']")
+    ms = page.evaluate(
+        """async () => {
+          const el = document.querySelector('#sliders input[data-joint="head_pan"]');
+          const target = 4, t0 = performance.now();
+          el.value = target; el.dispatchEvent(new Event('input'));
+          while (performance.now() - t0 < 3000) {
+            const p = JSON.parse(document.getElementById('drive-status').dataset.pose || '{}');
+            if (Math.abs((p.head_pan ?? 1e9) - target) < 0.51) return performance.now() - t0;
+            await new Promise((r) => setTimeout(r, 2));
+          }
+          return null; }"""
+    )
+    print(f"live drive: the sim pose followed in {ms:.0f} ms")
+    assert ms is not None and ms <= 100, ms
+    assert json.loads(page.get_attribute("#pose", "data-pose"))["head_pan"] == pytest.approx(4)
+    st = json.loads(page.request.get(f"{base}/api/drive").text())
+    assert st["state"] == "driving" and st["pose"]["head_pan"] == pytest.approx(4, abs=0.5)
+    page.click("#stop")  # STOP ends live drive: home, closed
+    page.wait_for_function("document.getElementById('drive-status').dataset.state !== 'driving'")
+    st = json.loads(page.request.get(f"{base}/api/drive").text())
+    assert st["state"] == "closed"
+
+    # save, reload: the edit is there
+    edited_t = after["t"]
+    page.click("#save")
+    _saved(page)
+    page.reload()
+    page.wait_for_selector("body[data-ready='1']", timeout=60000)
+    page.wait_for_function(
+        "window.melomotionEditor.perf && window.melomotionEditor.cues.length > 0"
+    )
+    assert page.evaluate("window.melomotionEditor.perf.id") == pid
+    cues = page.evaluate("window.melomotionEditor.cues")
+    mine = [c for c in cues if c["t"] == edited_t and joint in c["targets"]]
+    assert mine and mine[0]["targets"][joint] == pytest.approx(after["targets"][joint], abs=1e-3)
+    assert page.evaluate("window.melomotionEditor.locks") == locks
+    assert not errors, errors
+    page.close()
+
+
+def _ten_minute_song(path):
+    import mido
+
+    src = mido.MidiFile(str(SONGS / "mozart_k545.mid"))
+    out = mido.MidiFile(ticks_per_beat=src.ticks_per_beat)
+    length = src.length
+    reps = int(600 // length) + 1
+    for track in src.tracks:
+        t = mido.MidiTrack()
+        events = [m for m in track if not m.is_meta or m.type in ("set_tempo", "time_signature")]
+        body = [m for m in events if m.type != "end_of_track"]
+        for _ in range(reps):
+            t.extend(m.copy() for m in body)
+            t.append(mido.Message("note_off", note=60, velocity=0, time=src.ticks_per_beat))
+        t.append(mido.MetaMessage("end_of_track", time=0))
+        out.tracks.append(t)
+    out.save(str(path))
+    return reps * length
+
+
+def test_drag_stays_responsive_on_a_ten_minute_song(server, browser, tmp_path):  # noqa: F811
+    song = tmp_path / "ten_minutes.mid"
+    seconds = _ten_minute_song(song)
+    assert seconds >= 600
+    page, errors = _open(browser, server)
+    page.set_input_files("#song-file", str(song))
+    page.wait_for_function(
+        "document.getElementById('status').textContent.includes('ten_minutes.mid')", timeout=120000
+    )
+    _generate(page, timeout=120000)
+    assert page.evaluate("window.melomotionEditor.duration()") >= 600
+    assert page.evaluate("window.melomotionEditor.cues.length") > 1000
+    joint = "head_pan"
+    i = _pick(page, joint)
+    x, y = page.evaluate(KEY_XY, [i, joint])
+    page.evaluate("window.melomotionEditor.stats.dragDraws = []")
+    # the drag's pointer events come once a frame from inside the page (as a hand's would), so
+    # the figure is the editor's redraw rate, not the test driver's round trips
+    page.evaluate(
+        """async ([x, y]) => {
+          const cv = document.getElementById('editor');
+          const ev = (type, dx, dy) => cv.dispatchEvent(new PointerEvent(type, { clientX: x + dx,
+            clientY: y + dy, pointerId: 1, bubbles: true, isPrimary: true, buttons: 1 }));
+          ev('pointerdown', 0, 0);
+          for (let k = 1; k <= 120; k++) {
+            await new Promise((r) => requestAnimationFrame(r));
+            ev('pointermove', k % 7, -k * 0.15);
+          }
+          await new Promise((r) => requestAnimationFrame(r));
+          ev('pointerup', 120 % 7, -18);
+        }""",
+        [x, y],
+    )
+    draws = page.evaluate("window.melomotionEditor.stats.dragDraws")
+    assert len(draws) >= 10
+    span_s = (draws[-1]["at"] - draws[0]["at"]) / 1000
+    fps = (len(draws) - 1) / span_s
+    median_ms = statistics.median(d["ms"] for d in draws)
+    print(f"10-minute song: drag redraws at {fps:.0f} fps, median draw {median_ms:.1f} ms")
+    assert fps >= 30, (fps, median_ms)
+    assert median_ms < 1000 / 30
+    assert not errors, errors
+    page.close()
+
+
+def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, tmp_path):  # noqa: F811
+    import subprocess
+    import sys
+
+    base = server.split("/?")[0]
+    page, errors = _open(browser, server)
+    page.select_option("#song", "mozart_k545.mid")
+    page.wait_for_function("window.melomotionEditor.analysis")
+    pid = _generate(page)
+    page.evaluate("document.getElementById('editor').scrollIntoView({block: 'start'})")
+    ed = "window.melomotionEditor"
+    n0 = page.evaluate(f"{ed}.cues.length")
+
+    # box-select two neighbouring head_pan keyframes, drag one: both move by the same amount
+    keys = page.evaluate(
+        f"""(() => {{ const e = {ed}; const out = [];
+          e.cues.forEach((c, i) => {{ if ('head_pan' in c.targets && c.t > 2 && c.targets.head_pan < 20
+            && c.targets.head_pan > -60) out.push(i); }});
+          return out; }})()"""
+    )
+    a, b = keys[0], next(k for k in keys[1:] if k > keys[0])
+    xa, ya = page.evaluate(KEY_XY, [a, "head_pan"])
+    xb, yb = page.evaluate(KEY_XY, [b, "head_pan"])
+    lane = page.evaluate(
+        f"(() => {{ const e = {ed}, l = e.lanes.find((l) => l.joint.name === 'head_pan');"
+        " const r = e.cv.getBoundingClientRect(), s = r.height / e.cv.height;"
+        " return [r.top + l.y * s + 2, r.top + (l.y + l.h) * s - 2]; })()"
+    )
+    page.keyboard.down("Shift")
+    page.mouse.move(min(xa, xb) - 4, lane[0])
+    page.mouse.down()
+    page.mouse.move(max(xa, xb) + 4, lane[1], steps=5)
+    page.mouse.up()
+    page.keyboard.up("Shift")
+    sel = page.evaluate(f"[...{ed}.selected]")
+    assert f"{a}:head_pan" in sel and f"{b}:head_pan" in sel
+    va0, vb0 = (page.evaluate(f"(i) => {ed}.cues[i].targets.head_pan", k) for k in (a, b))
+    page.mouse.move(xa, ya)
+    page.mouse.down()
+    page.mouse.move(xa, ya - 10, steps=5)
+    page.mouse.up()
+    va1, vb1 = (page.evaluate(f"(i) => {ed}.cues[i].targets.head_pan", k) for k in (a, b))
+    assert va1 - va0 > 1 and (vb1 - vb0) == pytest.approx(va1 - va0, abs=0.01)
+    assert page.evaluate(f"{ed}.cues.length") == n0
+
+    # double-click an empty lane adds a keyframe there (selected); Delete removes it
+    x, _ = page.evaluate(T_XY, [9.37, 0])
+    knee = page.evaluate(
+        f"(() => {{ const e = {ed}, l = e.lanes.find((l) => l.joint.name === 'l_knee');"
+        " const r = e.cv.getBoundingClientRect(), s = r.height / e.cv.height;"
+        " return r.top + (l.y + l.h / 2) * s; })()"
+    )
+    page.mouse.dblclick(x, knee)
+    # a new cue, or the l_knee target joins a cue within 4 px that lacks it
+    assert page.evaluate(f"{ed}.cues.length") in (n0, n0 + 1)
+    added = page.evaluate(f"{ed}.cues.find((c) => 'l_knee' in c.targets)")
+    assert added["cause"]["kind"] == "edited" and 0 <= added["targets"]["l_knee"] <= 130
+    page.keyboard.press("Delete")
+    assert page.evaluate(f"{ed}.cues.length") == n0
+    assert page.evaluate(f"{ed}.cues.some((c) => 'l_knee' in c.targets)") is False
+
+    # a sigmoid segment into a keyframe: in-between cues from the previous keyframe, monotone
+    page.mouse.click(xb, page.evaluate(KEY_XY, [b, "head_pan"])[1])
+    assert page.evaluate(f"[...{ed}.selected]") == [f"{b}:head_pan"]
+    page.select_option("#interp", "sigmoid")
+    n1 = page.evaluate(f"{ed}.cues.length")
+    assert n1 > n0
+    seg = page.evaluate(
+        f"""(() => {{ const e = {ed};
+          const keys = e.cues.filter((c) => 'head_pan' in c.targets && c.cause.kind !== 'interpolated');
+          const k = keys.findIndex((c) => c.cause.interpolation && c.cause.interpolation.head_pan === 'sigmoid');
+          const p = keys[k - 1], q = keys[k];
+          const mid = e.cues.filter((c) => c.cause.kind === 'interpolated' && c.t > p.t && c.t < q.t);
+          return [p.targets.head_pan, q.targets.head_pan, mid.map((c) => c.targets.head_pan)]; }})()"""
+    )
+    v0, v1, mid = seg
+    assert len(mid) >= 3
+    steps = [y - x for x, y in zip([v0, *mid], [*mid, v1], strict=True)]
+    assert all(s * (v1 - v0) >= -1e-6 for s in steps)  # never turns back
+    assert abs(steps[0]) < abs(steps[len(steps) // 2])  # eases in: a sigmoid, not a line
+    _saved(page)
+    doc = _download(page, base, pid)
+    assert len(doc["cues"]) == n1
+    assert any(c["cause"].get("kind") == "interpolated" for c in doc["cues"])
+    perf = tmp_path / "edited.json"
+    perf.write_text(json.dumps(doc))
+    out = subprocess.run(
+        [sys.executable, "-m", "melomotion", "simulate", str(perf), "--report"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    page.select_option("#interp", "step")
+    assert page.evaluate(f"{ed}.cues.length") == n0
+
+    # 120 edits, then 120 undos: back to where they started (the undo stack keeps 200)
+    start = page.evaluate(f"JSON.stringify({ed}.cues)")
+    page.evaluate(
+        f"""(() => {{ const e = {ed};
+          for (let k = 0; k < 120; k++) {{ e.remember(); e.cues[{a}].targets.head_pan -= 0.1; }}
+          e.hooks.changed('test'); }})()"""
+    )
+    assert page.evaluate(f"{ed}.cues[{a}].targets.head_pan") == pytest.approx(va1 - 12, abs=1e-6)
+    for _ in range(3):
+        page.click("#undo")
+    page.evaluate(f"(() => {{ for (let k = 0; k < 117; k++) {ed}.undo(); }})()")
+    assert page.evaluate(f"JSON.stringify({ed}.cues)") == start
+
+    # loop a region at half speed: the play head wraps inside it
+    x0, y0 = page.evaluate(T_XY, [2.0, 50])
+    x1, _ = page.evaluate(T_XY, [3.0, 50])
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    page.mouse.move(x1, y0, steps=6)
+    page.mouse.up()
+    region = page.evaluate(f"{ed}.region")
+    page.check("#loop")
+    page.select_option("#rate", "0.5")
+    page.check("#mute")
+    page.evaluate("document.getElementById('editor').scrollIntoView({block: 'start'})")
+    page.mouse.click(*page.evaluate(T_XY, [region[0] + 0.05, 40]))
+    assert page.evaluate(f"{ed}.region") == region  # a click inside the region keeps it
+    page.click("#play")
+    heads = page.evaluate(
+        """async () => { const out = [];
+          for (let k = 0; k < 60; k++) { out.push([performance.now(),
+            parseFloat(document.getElementById('editor').dataset.playhead)]);
+            await new Promise((r) => setTimeout(r, 50)); }
+          return out; }"""
+    )
+    page.click("#pause")
+    ts = [h for _, h in heads]
+    assert min(ts) >= region[0] - 0.05 and max(ts) <= region[1] + 0.1
+    assert any(b < a for a, b in zip(ts, ts[1:], strict=False))  # it wrapped
+    assert page.evaluate("document.getElementById('audio').playbackRate") == 0.5
+    run = [
+        (t1 - t0) / 1000 for (t0, h0), (t1, h1) in zip(heads, heads[1:], strict=False) if h1 > h0
+    ]
+    gained = [h1 - h0 for (_, h0), (_, h1) in zip(heads, heads[1:], strict=False) if h1 > h0]
+    assert sum(gained) / sum(run) == pytest.approx(0.5, abs=0.15)
+    assert not errors, errors
+    page.close()
