@@ -399,5 +399,29 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
     ]
     gained = [h1 - h0 for (_, h0), (_, h1) in zip(heads, heads[1:], strict=False) if h1 > h0]
     assert sum(gained) / sum(run) == pytest.approx(0.5, abs=0.15)
+
+    # record slider moves into keyframes while the song plays
+    page.uncheck("#loop")
+    page.select_option("#rate", "1")
+    page.check("#drive-record")
+    n2 = page.evaluate(f"{ed}.cues.length")
+    page.click("#play")
+    played = page.evaluate(
+        """async () => { const el = document.querySelector('#sliders input[data-joint="l_knee"]');
+          const times = [];
+          for (const v of [10, 25, 40, 55, 70]) {
+            el.value = v; el.dispatchEvent(new Event('input'));
+            times.push(parseFloat(document.getElementById('editor').dataset.playhead));
+            await new Promise((r) => setTimeout(r, 150)); }
+          return times; }"""
+    )
+    page.click("#pause")
+    rec = page.evaluate(f"{ed}.cues.filter((c) => 'l_knee' in c.targets)")
+    assert [c["targets"]["l_knee"] for c in rec] == [10, 25, 40, 55, 70]
+    assert all(c["cause"]["action"] == "recorded" for c in rec)
+    assert rec[0]["t"] == pytest.approx(played[0], abs=0.1) and rec[-1]["t"] > rec[0]["t"] + 0.4
+    assert page.evaluate(f"{ed}.cues.length") <= n2 + 5
+    page.click("#undo")  # one undo takes the whole take back
+    assert page.evaluate(f"{ed}.cues.filter((c) => 'l_knee' in c.targets).length") == 0
     assert not errors, errors
     page.close()
