@@ -24,6 +24,8 @@ ALLOWED = {
     "evaluate": {"music", "analysis", "motion"},
     "render": {"music", "motion", "sim", "gestures"},  # gestures: the arm model the 2D view draws
     "show": {"music", "motion", "drivers"},
+    # live performance: the thesis's rules on a live stream (choreography), shows (show)
+    "live": {"music", "choreography", "motion", "drivers", "show"},
     # the wiring: the mode API, batch, the studio and the command line
     "modes": {"music", "analysis", "choreography", "motion"},
 }

@@ -1426,6 +1426,226 @@ def _show_progress(console, *, pose: bool = False):
     return update
 
 
+def _listen_checks(midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, port_url, driver):
+    """``listen``'s arguments checked before anything opens: (driver class, OSC address)."""
+    from .drivers import check_port, get_driver
+    from .errors import InputError
+
+    sources = [x for x in (midi_in, midi_file, cues) if x is not None]
+    if len(sources) != 1:
+        raise InputError(None, "give one of --midi-in PORT, --midi-file FILE or --cues FILE")
+    if (osc or msc_in) and cues is None:
+        raise InputError(None, "--osc and --msc-in fire cues: give --cues FILE too")
+    if cues is not None and not (osc or msc_in):
+        raise InputError(None, "--cues needs --osc HOST:PORT or --msc-in PORT to hear the desk")
+    if seconds is not None and not 0 < seconds <= 24 * 3600:
+        raise InputError(None, f"--seconds must be > 0 and at most a day, got {seconds:g}")
+    if baud is not None and not 300 <= baud <= 10_000_000:
+        raise InputError(None, f"--baud must be 300..10000000, got {baud}")
+    if port and port_url:
+        raise InputError(None, "give --port (a device) or --port-url, not both")
+    cls = get_driver(driver)
+    if cls.name != "sim" and not (port or port_url):
+        raise InputError(None, f"driver {driver} needs --port (see 'melomotion drivers --ports')")
+    if port:
+        check_port(port)
+    osc_addr = None
+    if osc is not None:
+        host, sep, num = osc.rpartition(":")
+        if not sep or not host or not num.isdigit() or not 0 < int(num) < 65536:
+            raise InputError(None, f"--osc takes HOST:PORT, e.g. 127.0.0.1:9000, got {osc!r}")
+        osc_addr = (host, int(num))
+    return cls, osc_addr
+
+
+@app.command()
+def listen(
+    robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")],
+    driver: Annotated[
+        str, typer.Option("--driver", "-d", help="sim, asc16, ssc32, maestro, rcb1 or dynamixel.")
+    ] = "sim",
+    port: Annotated[
+        str | None, typer.Option("--port", "-p", help="Serial device, e.g. /dev/ttyUSB0.")
+    ] = None,
+    port_url: Annotated[
+        str | None, typer.Option("--port-url", help="A pyserial URL instead of a device.")
+    ] = None,
+    baud: Annotated[
+        int | None, typer.Option("--baud", help="Baud rate (default: the driver's).")
+    ] = None,
+    midi_in: Annotated[
+        str | None,
+        typer.Option("--midi-in", help="MIDI input port (mido/rtmidi): notes drive the robot."),
+    ] = None,
+    midi_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--midi-file",
+            help="Rehearse: stream a MIDI file's notes at real-time pace, as --midi-in would.",
+        ),
+    ] = None,
+    cues: Annotated[
+        Path | None,
+        typer.Option("--cues", help="Cue list (YAML: cues: [{number, performance}]) to fire."),
+    ] = None,
+    osc: Annotated[
+        str | None,
+        typer.Option("--osc", help="With --cues: listen for OSC on HOST:PORT (/melomotion/go N)."),
+    ] = None,
+    msc_in: Annotated[
+        str | None,
+        typer.Option("--msc-in", help="With --cues: MIDI input port for MIDI Show Control."),
+    ] = None,
+    msc_device: Annotated[
+        int, typer.Option("--msc-device", help="MSC device ID to answer (127: every message).")
+    ] = 127,
+    log_file: Annotated[
+        Path | None,
+        typer.Option("--log", help="JSON lines: the clock, every note heard and command sent."),
+    ] = None,
+    seconds: Annotated[
+        float | None, typer.Option("--seconds", help="Stop after this long (default: Ctrl-C).")
+    ] = None,
+) -> None:
+    """Perform live: notes from a MIDI input move the robot as they are played, or a show-control
+    desk (OSC, MIDI Show Control) fires prepared performances from a cue list.
+
+    Examples: melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --midi-in "KeyStep"
+    melomotion listen --robot khr1 --cues show.yaml --osc 127.0.0.1:9000 --log show.jsonl
+    Ctrl-C (or /melomotion/stop, MSC STOP) homes the robot slowly.
+    """
+    import threading
+    import time
+
+    from ._io import check_writable
+    from .errors import InputError
+    from .live import CueList, LiveLog, QueuePort, ShowControl, run_midi
+    from .robots import load_robot
+
+    cls, osc_addr = _listen_checks(
+        midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, port_url, driver
+    )
+    if log_file is not None:
+        check_writable(log_file)
+    cue_list = CueList.load(cues) if cues is not None else None
+    bot = cue_list.performances[next(iter(cue_list.performances))].robot if cue_list else None
+    bot = bot or load_robot(robot)
+    if cue_list is not None and bot.name != load_robot(robot).name:
+        raise InputError(cues, f"its performances are for robot {bot.name!r}, not {robot!r}")
+
+    def make():
+        return cls(bot, port_url or port, baud=baud, allow_url=bool(port_url))
+
+    midi_port = None
+    if midi_in is not None or msc_in is not None:
+        name = midi_in or msc_in
+        try:
+            import mido
+
+            midi_port = mido.open_input(name)
+        except ImportError:
+            raise InputError(
+                None, "live MIDI needs mido and python-rtmidi: pip install 'melomotion[live]'"
+            ) from None
+        except Exception as exc:  # noqa: BLE001 - rtmidi raises its own kinds; one line
+            raise InputError(
+                None, f"cannot open MIDI input {name!r}: {str(exc).splitlines()[0]}"
+            ) from None
+    err = _console(stderr=True)
+    log = LiveLog(log_file, keep=False)
+    stop = threading.Event()
+    workers: list[threading.Thread] = []
+    control = None
+    server = None
+    try:
+        if cue_list is not None:
+            control = ShowControl(cue_list, make, log=log)
+            err.print(
+                f"cue list: {len(cue_list.performances)} cues "
+                f"({', '.join(cue_list.performances)}), planned"
+            )
+            if osc_addr is not None:
+                from .live.show_control import serve_osc
+
+                try:
+                    server = serve_osc(control, *osc_addr)
+                except OSError as exc:
+                    raise InputError(
+                        None, f"cannot listen for OSC on {osc}: {exc.strerror or exc}"
+                    ) from None
+                workers.append(threading.Thread(target=server.serve_forever, daemon=True))
+                err.print(
+                    "OSC: /melomotion/go N, /stop, /resume N, /home on "
+                    f"{server.server_address[0]}:{server.server_address[1]}"
+                )
+            if midi_port is not None:
+                from .live.show_control import run_msc
+
+                workers.append(
+                    threading.Thread(
+                        target=run_msc,
+                        args=(control, midi_port),
+                        kwargs={"device": msc_device, "stop": stop},
+                        daemon=True,
+                    )
+                )
+                err.print(f"MSC: device {msc_device} on {msc_in}")
+        else:
+            drv = make()
+            drv.open()
+            if midi_file is not None:
+                port_ = QueuePort()
+
+                def feed():
+                    import mido
+
+                    try:
+                        for msg in mido.MidiFile(str(midi_file)).play():
+                            if stop.is_set():
+                                break
+                            port_.send(msg)
+                    finally:
+                        port_.close()
+
+                from .music import read_song
+
+                read_song(midi_file)  # a bad file is a one-line error before anything moves
+                workers.append(threading.Thread(target=feed, daemon=True))
+                source = port_
+            else:
+                source = midi_port
+
+            def drive():
+                try:
+                    run_midi(source, drv, log=log, stop=stop)
+                finally:
+                    stop.set()
+
+            workers.append(threading.Thread(target=drive, daemon=True))
+            err.print(f"listening: {midi_in or midi_file} -> {drv.name}; Ctrl-C homes the robot")
+        for w in workers:
+            w.start()
+        deadline = time.monotonic() + seconds if seconds is not None else None
+        while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        err.print("interrupted (Ctrl-C): the robot goes home")
+    finally:
+        stop.set()
+        if server is not None:
+            server.shutdown()
+        for w in workers:
+            w.join(timeout=5)
+        if control is not None:
+            control.close()
+        elif cue_list is None and "drv" in locals():
+            drv.close(home=True)
+        log.close()
+        if midi_port is not None:
+            midi_port.close()
+    err.print("done: the robot is home")
+
+
 @app.command()
 def studio(
     port: Annotated[int, typer.Option("--port", help="TCP port (0: any free one).")] = 8765,

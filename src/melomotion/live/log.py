@@ -1,0 +1,48 @@
+"""The live log: JSON lines on one clock, so anyone can check what was heard against what was sent.
+
+The first line states the clock: ``{"kind": "clock", "t0_unix": ..., "clock": "monotonic"}``, the
+Unix time of the log's zero (the moment the input's first sample or message was taken in). Every
+later line has ``t``, seconds on that clock, and a ``kind``: ``note`` (a MIDI note heard),
+``command`` (targets sent to the controller, with the bytes' count), ``cue`` (a show-control cue
+fired), ``stop``, ``home``, ``error``.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from pathlib import Path
+
+
+class LiveLog:
+    """A thread-safe JSON-lines writer; ``path=None`` keeps the records in memory only."""
+
+    def __init__(self, path: str | Path | None = None, *, keep: bool = True):
+        self.t0 = time.monotonic()
+        self.t0_unix = time.time()
+        self.lock = threading.Lock()
+        self.records: list[dict] = []
+        self.keep = keep
+        self.file = open(path, "w", encoding="utf-8") if path is not None else None  # noqa: SIM115
+        self.write({"kind": "clock", "t0_unix": self.t0_unix, "clock": "monotonic"}, stamp=False)
+
+    def now(self) -> float:
+        return time.monotonic() - self.t0
+
+    def write(self, record: dict, *, stamp: bool = True) -> dict:
+        if stamp and "t" not in record:
+            record = {"t": round(self.now(), 6), **record}
+        with self.lock:
+            if self.keep:
+                self.records.append(record)
+            if self.file is not None:
+                self.file.write(json.dumps(record) + "\n")
+                self.file.flush()
+        return record
+
+    def close(self) -> None:
+        with self.lock:
+            if self.file is not None:
+                self.file.close()
+                self.file = None

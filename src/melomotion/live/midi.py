@@ -1,0 +1,150 @@
+"""Live MIDI in: notes from a keyboard or a DAW move the robot as they are played.
+
+The thesis's Free mode (section 5.3.3) on the live note stream, the lowest-latency path: each
+note-on becomes one command the moment it arrives. Its displacement is the thesis's eq. 5.14 with
+what has been heard: ``Pos = |pitch - basenote| / (|highest - basenote| + 1) * maxrange`` where
+``highest`` is the pitch farthest from the base note among the notes of the last ``window_s``
+(the thesis takes the beat's notes; a live stream has no beat grid yet); the joints the robot
+marks for dance move by it away from home in their allowed direction, ``both`` joints alternating
+(the first note adds), clamped to the limits as in :func:`melomotion.choreography.free.dance`.
+The acceleration, which the thesis takes from the note's duration (unknown at note-on), comes from
+the velocity: ``velocity / 127 * max_acc``. Notes closer than ``min_gap_s`` to the last command
+are folded into the next one (a chord is one move; the wire is not flooded).
+
+Deviation from the thesis, stated: the event is the note-on, not the earliest note of a beat, and
+``Acc`` comes from the velocity, because neither the beat nor the duration is known yet when a
+live note starts.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from dataclasses import dataclass, field
+
+BASENOTE = 60
+MAX_ACC = 30.0  # the thesis's max_acc (ASC16 units)
+
+
+class QueuePort:
+    """An in-process MIDI input port (``mido`` messages through a queue), for rehearsal and tests;
+    :meth:`send` stamps each message with ``time.perf_counter()`` as it goes in."""
+
+    name = "in-process"
+
+    def __init__(self):
+        self.q: queue.Queue = queue.Queue()
+        self.closed = False
+
+    def send(self, msg) -> None:
+        self.q.put((time.perf_counter(), msg))
+
+    def receive(self, timeout: float | None = None):
+        try:
+            return self.q.get(timeout=timeout)
+        except queue.Empty:
+            return None
+
+    def close(self) -> None:
+        self.closed = True
+
+
+@dataclass
+class LiveNotes:
+    """The thesis's Free-mode rules on a live note stream (module docstring)."""
+
+    robot: object
+    maxrange_deg: float = 60.0
+    window_s: float = 0.5
+    min_gap_s: float = 0.06
+    recent: list = field(default_factory=list)  # (t, pitch)
+    count: int = 0
+    last_t: float = -1e9
+
+    def __post_init__(self):
+        from ..choreography.free import _SIGN, _thesis_target
+        from ..drivers.base import Command
+
+        self._sign, self._target, self._command = _SIGN, _thesis_target, Command
+        self.joints = list(self.robot.dance_joints)
+        if not self.joints:
+            from ..errors import InputError
+
+            raise InputError(None, f"robot {self.robot.name!r} marks no joint for dance")
+
+    def note_on(self, t: float, pitch: int, velocity: int):
+        """The command for a note-on at ``t`` (s), or ``None`` when it folds into the last one."""
+        self.recent = [(a, p) for a, p in self.recent if t - a <= self.window_s]
+        self.recent.append((t, pitch))
+        if t - self.last_t < self.min_gap_s:
+            return None
+        far = max(abs(p - BASENOTE) for _, p in self.recent)
+        pos = abs(pitch - BASENOTE) / (far + 1) * self.maxrange_deg
+        both = 1 if self.count % 2 == 0 else -1
+        targets = {
+            j.name: self._target(j, j.home + self._sign.get(j.directions, both) * pos)
+            for j in self.joints
+        }
+        self.count += 1
+        self.last_t = t
+        acc = max(1.0, velocity / 127 * MAX_ACC)
+        return self._command(t, targets, None, acc)
+
+
+def run_midi(
+    port, driver, *, log=None, stop: threading.Event | None = None, rules=None, ready=None
+):
+    """Drive ``driver`` (open) from ``port`` until ``stop`` is set or the port closes.
+
+    ``port``: a ``mido`` input port or a :class:`QueuePort`. Returns the per-note latencies (s) from
+    the message's arrival (its stamp for a :class:`QueuePort`, else the moment it was read) to the
+    return of the serial write of its command. ``ready`` (an event) is set once it listens.
+    """
+    rules = rules or LiveNotes(driver.robot)
+    latencies: list[float] = []
+    t0 = time.perf_counter()
+    if ready is not None:
+        ready.set()
+    while stop is None or not stop.is_set():
+        got = _receive(port)
+        if got is None:
+            if getattr(port, "closed", False):
+                break
+            continue
+        stamp, msg = got
+        if msg.type != "note_on" or msg.velocity == 0:
+            continue
+        t = stamp - t0
+        cmd = rules.note_on(t, msg.note, msg.velocity)
+        if log is not None:
+            log.write({"kind": "note", "pitch": msg.note, "velocity": msg.velocity})
+        if cmd is None:
+            continue
+        n = driver.bytes_sent
+        driver.send(cmd)
+        done = time.perf_counter()
+        latencies.append(done - stamp)
+        if log is not None:
+            log.write(
+                {
+                    "kind": "command",
+                    "targets": {
+                        k: round(v, 3) for k, v in driver.gate.position.items() if k in cmd.targets
+                    },
+                    "bytes": driver.bytes_sent - n,
+                    "latency_ms": round((done - stamp) * 1e3, 3),
+                }
+            )
+    return latencies
+
+
+def _receive(port):
+    """(arrival stamp, message) from a port, waiting at most 50 ms, or ``None``."""
+    if isinstance(port, QueuePort):
+        return port.receive(timeout=0.05)
+    msg = port.poll()
+    if msg is None:
+        time.sleep(0.0005)
+        return None
+    return time.perf_counter(), msg

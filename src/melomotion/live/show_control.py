@@ -1,0 +1,288 @@
+"""Show control: a cue list of prepared performances fired by a theatre desk.
+
+**Cue list** (YAML)::
+
+    cues:
+      - {number: "1", performance: intro.json}
+      - {number: "2.5", performance: dance.json, name: the waltz}
+
+Paths are relative to the cue list. Every performance is loaded (and so validated against its
+robot's limits) and planned for the controller when the list is opened, so a GO only starts the
+clock: the first command leaves within milliseconds.
+
+**MIDI Show Control** (MMA/USITT RP-002, MIDI Show Control 1.1): a universal real-time System
+Exclusive message ``F0 7F <device> 02 <command format> <command> <data> F7``. Commands used:
+``01`` GO, ``02`` STOP, ``03`` RESUME, ``0A`` RESET (taken as home); the data starts with the cue
+number in ASCII (digits and ``.``), ended by ``00`` or the message's end. Messages for another
+device ID (not ours, not ``7F`` all-call) are ignored.
+
+**OSC** (python-osc): ``/melomotion/go <cue>``, ``/melomotion/stop``, ``/melomotion/resume
+<cue>``, ``/melomotion/home``.
+
+STOP ends the running cue the way Ctrl-C ends ``play``: the robot goes home slowly, the port
+closes. RESUME plays the stopped cue on from where it stopped. HOME stops and homes. A GO while a
+cue runs stops it first. Every command passes the driver's safety gate.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError
+
+MSC_COMMANDS = {0x01: "go", 0x02: "stop", 0x03: "resume", 0x0A: "home"}
+
+
+def parse_msc(data, device: int = 0x7F):
+    """``(command, cue)`` of a MIDI Show Control message, or ``None`` when it is not one for us.
+
+    ``data``: the System Exclusive bytes, with or without the ``F0``/``F7`` framing (``mido``'s
+    ``sysex`` messages carry them without). ``cue`` is the cue number as text, or ``None``.
+    """
+    b = bytes(data)
+    if b[:1] == b"\xf0":
+        b = b[1:]
+    if b[-1:] == b"\xf7":
+        b = b[:-1]
+    if len(b) < 5 or b[0] != 0x7F or b[2] != 0x02:
+        return None
+    if b[1] not in (device, 0x7F) and device != 0x7F:
+        return None
+    command = MSC_COMMANDS.get(b[4])
+    if command is None:
+        return None
+    cue_bytes = b[5:].split(b"\x00", 1)[0]
+    cue = cue_bytes.decode("ascii", "replace") if cue_bytes else None
+    if cue is not None and not all(c.isdigit() or c == "." for c in cue):
+        return None
+    return command, cue
+
+
+def msc_message(command: str, cue: str | None = None, device: int = 0x7F, fmt: int = 0x7F):
+    """The System Exclusive data (without ``F0``/``F7``) of an MSC command, for tests and tools."""
+    code = {v: k for k, v in MSC_COMMANDS.items()}[command]
+    data = [0x7F, device, 0x02, fmt, code]
+    if cue is not None:
+        data += list(cue.encode("ascii"))
+    return tuple(data)
+
+
+@dataclass
+class CueList:
+    path: Path
+    performances: dict[str, object]  # cue number -> Performance
+    names: dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, path) -> CueList:
+        from .._yaml import load_yaml_with_lines
+        from ..performance import load_performance
+
+        p = Path(path)
+        doc, _ = load_yaml_with_lines(p)
+        cues = doc.get("cues") if isinstance(doc, dict) else None
+        if not isinstance(cues, list) or not cues:
+            raise InputError(str(p), "expected 'cues:' with a list of {number, performance}")
+        perfs: dict[str, object] = {}
+        names: dict[str, str] = {}
+        robot = None
+        for i, c in enumerate(cues):
+            if not isinstance(c, dict) or "number" not in c or "performance" not in c:
+                raise InputError(str(p), f"cue {i}: needs 'number' and 'performance'")
+            num = str(c["number"]).strip()
+            if not num or not all(ch.isdigit() or ch == "." for ch in num):
+                raise InputError(str(p), f"cue {i}: number {num!r} must be digits and dots")
+            if num in perfs:
+                raise InputError(str(p), f"cue {num} is listed twice")
+            perf = load_performance(p.parent / str(c["performance"]))
+            if robot is not None and perf.robot.name != robot:
+                raise InputError(
+                    str(p), f"cue {num} is for robot {perf.robot.name!r}, the others {robot!r}"
+                )
+            robot = perf.robot.name
+            perfs[num] = perf
+            names[num] = str(c.get("name") or c["performance"])
+        return cls(p, perfs, names)
+
+
+class ShowControl:
+    """Fire the cue list's performances on a controller (module docstring)."""
+
+    def __init__(self, cues: CueList, make_driver, *, log=None, realtime: bool = True):
+        self.cues = cues
+        self.make_driver = make_driver
+        self.log = log
+        self.realtime = realtime
+        self.lock = threading.RLock()
+        self.thread: threading.Thread | None = None
+        self.stop_event = threading.Event()
+        self.current: str | None = None
+        self.started_at: float | None = None  # perf_counter of the running cue's show start
+        self.stopped_at: dict[str, float] = {}  # cue -> show time it was stopped at
+        self.first_write: dict[str, float] = {}  # cue -> perf_counter of its first bytes
+        self.received: dict[str, float] = {}
+        self.results: dict[str, str] = {}
+        self.plans: dict[str, object] = {}
+        for num in cues.performances:
+            self._plan(num)
+
+    def _plan(self, num: str, perf=None):
+        from ..show import plan_show
+
+        perf = perf or self.cues.performances[num]
+        self.plans[num] = plan_show(perf, self.make_driver)
+
+    def running(self) -> bool:
+        return self.thread is not None and self.thread.is_alive()
+
+    def handle(self, command: str, cue: str | None, received: float | None = None) -> str:
+        """Carry out a desk's command; returns a one-line answer (also logged)."""
+        received = received if received is not None else time.perf_counter()
+        if command == "go":
+            return self.go(cue, received)
+        if command == "resume":
+            return self.go(cue, received, resume=True)
+        if command == "stop":
+            return self.stop()
+        if command == "home":
+            return self.home()
+        return f"unknown command {command!r}"
+
+    def go(self, cue: str | None, received: float, *, resume: bool = False) -> str:
+        with self.lock:
+            if cue is None or cue not in self.cues.performances:
+                return self._say("error", f"no cue {cue!r} in the cue list")
+            if self.running():
+                self._stop_and_wait()
+            perf = self.cues.performances[cue]
+            offset = self.stopped_at.pop(cue, 0.0) if resume else 0.0
+            if offset > 0:
+                perf = _from(perf, offset)
+                self._plan(cue, perf)
+            plan = self.plans.get(cue) or self._plan(cue) or self.plans[cue]
+            self.plans[cue] = None  # its encoder is used up by this run
+            self.stop_event = threading.Event()
+            self.current = cue
+            self.received[cue] = received
+            self.first_write.pop(cue, None)
+            self.thread = threading.Thread(
+                target=self._run, args=(cue, perf, plan, self.stop_event, offset), daemon=True
+            )
+            self.thread.start()
+            what = "resume" if resume else "go"
+            return self._say("cue", f"{what} {cue}: {self.cues.names[cue]}", cue=cue)
+
+    def _run(self, cue, perf, plan, stop, offset):
+        from ..show import ShowError, run_show
+
+        t_start = [None]
+
+        def progress(log, k):
+            if k == 0:
+                self.first_write[cue] = time.perf_counter()
+
+        try:
+            self.started_at = time.perf_counter()
+            t_start[0] = self.started_at
+            log = run_show(
+                perf,
+                self.make_driver,
+                plan=plan,
+                stop=stop,
+                progress=progress,
+                realtime=self.realtime,
+            )
+            self.results[cue] = f"done: {log.sent} commands"
+        except ShowError as exc:
+            played = time.perf_counter() - (t_start[0] or time.perf_counter()) - plan.preroll
+            self.stopped_at[cue] = offset + max(0.0, played)
+            self.results[cue] = str(exc)
+        finally:
+            self._plan(cue)  # ready for the next GO
+            self._say("done", f"cue {cue}: {self.results.get(cue)}", cue=cue)
+
+    def _stop_and_wait(self) -> None:
+        self.stop_event.set()
+        if self.thread is not None:
+            self.thread.join(timeout=30)
+
+    def stop(self) -> str:
+        with self.lock:
+            if not self.running():
+                return self._say("stop", "nothing is playing")
+            cue = self.current
+            self._stop_and_wait()
+            return self._say("stop", f"stopped cue {cue}: the robot went home", cue=cue)
+
+    def home(self) -> str:
+        with self.lock:
+            if self.running():
+                self._stop_and_wait()
+            drv = self.make_driver()
+            try:
+                drv.open()
+            finally:
+                drv.close(home=True)
+            return self._say("home", "the robot went home")
+
+    def _say(self, kind: str, message: str, **extra) -> str:
+        if self.log is not None:
+            self.log.write({"kind": kind, "message": message, **extra})
+        return message
+
+    def close(self) -> None:
+        with self.lock:
+            if self.running():
+                self._stop_and_wait()
+
+
+def _from(perf, offset: float):
+    """``perf`` from ``offset`` seconds on, shifted to start at 0 (for RESUME)."""
+    from dataclasses import replace
+
+    from ..performance import Performance
+
+    cues = tuple(replace(c, t=c.t - offset) for c in perf.cues if c.t >= offset)
+    src = dict(perf.source)
+    if src.get("duration_s"):
+        src["duration_s"] = max(0.0, float(src["duration_s"]) - offset)
+    return Performance(perf.robot, perf.mode, perf.preset, cues, src, perf.parameters)
+
+
+def serve_osc(control: ShowControl, host: str, port: int):
+    """An OSC server (UDP) on ``host:port`` driving ``control``; returns it (``serve_forever``
+    in a thread of the caller's choosing, ``shutdown`` to end)."""
+    from pythonosc.dispatcher import Dispatcher
+    from pythonosc.osc_server import ThreadingOSCUDPServer
+
+    d = Dispatcher()
+
+    def cue_of(args):
+        return str(args[0]) if args else None
+
+    d.map("/melomotion/go", lambda _a, *args: control.handle("go", cue_of(args)))
+    d.map("/melomotion/resume", lambda _a, *args: control.handle("resume", cue_of(args)))
+    d.map("/melomotion/stop", lambda _a, *args: control.handle("stop", None))
+    d.map("/melomotion/home", lambda _a, *args: control.handle("home", None))
+    return ThreadingOSCUDPServer((host, port), d)
+
+
+def run_msc(control: ShowControl, port, *, device: int = 0x7F, stop=None) -> None:
+    """Carry out the MSC messages arriving on a MIDI input ``port`` until ``stop`` is set."""
+    from .midi import _receive
+
+    while stop is None or not stop.is_set():
+        got = _receive(port)
+        if got is None:
+            if getattr(port, "closed", False):
+                return
+            continue
+        stamp, msg = got
+        if msg.type != "sysex":
+            continue
+        parsed = parse_msc(msg.data, device)
+        if parsed is not None:
+            control.handle(parsed[0], parsed[1], stamp)

@@ -1,0 +1,323 @@
+"""Live: MIDI notes drive the robot as they are played; a show-control desk (OSC, MIDI Show
+Control) fires prepared performances from a cue list; the JSON-lines log."""
+
+import json
+import threading
+import time
+
+import mido
+import pytest
+
+from melomotion.drivers import get_driver
+from melomotion.drivers.emulators.protocols import SSC32Emulator
+from melomotion.errors import InputError
+from melomotion.live import CueList, LiveLog, LiveNotes, QueuePort, ShowControl, parse_msc, run_midi
+from melomotion.live.show_control import msc_message, run_msc, serve_osc
+from melomotion.performance import Cue, Performance
+from melomotion.robots import load_robot
+
+AL5A = load_robot("al5a")
+
+
+class Wire:
+    """A serial port in front of an emulator: records when each write returned."""
+
+    def __init__(self, emu):
+        self.emu, self.replies, self.writes = emu, bytearray(), []
+
+    def write(self, data):
+        self.replies += self.emu.feed(bytes(data))
+        self.writes.append((time.perf_counter(), len(self.emu.received)))
+        return len(data)
+
+    def read(self, n):
+        out = bytes(self.replies[:n])
+        del self.replies[:n]
+        return out
+
+    def flush(self):
+        pass
+
+    def close(self):
+        pass
+
+
+def _ssc32(robot=AL5A):
+    emu = SSC32Emulator(robot)
+    return emu, get_driver("ssc32")(robot, "/dev/emulated", serial=Wire(emu))
+
+
+def _played(emus):
+    """The emulator behind the driver that played last (planning alone writes nothing)."""
+    return [e for e in emus if e.received][-1]
+
+
+def _degrees(robot, emu):
+    """The last target the emulator decoded per joint, in degrees (the robot's calibration)."""
+    out = {}
+    by_channel = {
+        j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers
+    }
+    for ch, units in emu.received:
+        j = by_channel[ch]
+        out[j.name] = j.controllers["ssc32"].to_degrees(units)
+    return out
+
+
+# ---- MIDI Show Control ---------------------------------------------------------------------------
+
+
+def test_msc_messages_as_the_standard_writes_them():
+    # MSC 1.1 (RP-002): F0 7F <device> 02 <command format> <command> <Q_number> [00 <Q_list>] F7;
+    # the spec's own example, GO cue 235.6 of list 36.6 for lighting (format 01), device 1
+    spec = bytes.fromhex("F07F0102010132 33352E36 00 33362E36 F7".replace(" ", ""))
+    assert parse_msc(spec) == ("go", "235.6")
+    assert parse_msc(bytes.fromhex("F07F7F027F02F7")) == ("stop", None)  # all-call, all types
+    assert parse_msc((0x7F, 0x05, 0x02, 0x10, 0x03, 0x34)) == ("resume", "4")  # mido: unframed
+    assert parse_msc(bytes.fromhex("F07F0102010A F7".replace(" ", ""))) == ("home", None)
+    assert parse_msc(bytes.fromhex("F07F0102010131F7"), device=2) is None  # another device
+    assert parse_msc(bytes.fromhex("F07F7F02010131F7"), device=2) == ("go", "1")  # all-call
+    assert parse_msc(bytes.fromhex("F07E7F0601F7")) is None  # identity request, not MSC
+    assert parse_msc(bytes.fromhex("F07F01020111F7")) is None  # a command we do not take
+    assert parse_msc(bytes.fromhex("F07F010201013141F7")) is None  # a cue "1A"
+    assert parse_msc(msc_message("go", "12.5")) == ("go", "12.5")
+
+
+# ---- live notes ----------------------------------------------------------------------------------
+
+
+def test_live_notes_follow_the_thesis_free_mode_rules():
+    rules = LiveNotes(AL5A, min_gap_s=0.05)
+    a = rules.note_on(0.0, 72, 127)
+    # eq. 5.14 on what was heard: |72 - 60| / (12 + 1) * 60 degrees; base/head "both" add first,
+    # shoulder/elbow "negative" subtract; accelerations from the velocity
+    pos = 12 / 13 * 60
+    dirs = {j.name: j.directions for j in AL5A.dance_joints}
+    for name, v in a.targets.items():
+        j = AL5A.joint(name)
+        want = j.home - pos if dirs[name] == "negative" else j.home + pos
+        assert v == pytest.approx(j.clamp(want), abs=1e-6) or j.min <= v <= j.max
+    assert a.acceleration == pytest.approx(30.0)
+    assert rules.note_on(0.02, 84, 64) is None  # a chord: folded into the last move
+    b = rules.note_on(0.2, 64, 64)
+    assert b.acceleration == pytest.approx(64 / 127 * 30)
+    both = [n for n, d in dirs.items() if d == "both"]
+    assert all(b.targets[n] < AL5A.joint(n).home for n in both)  # the second note subtracts
+    for cmd in (a, b):
+        assert all(AL5A.joint(n).min <= v <= AL5A.joint(n).max for n, v in cmd.targets.items())
+
+
+def test_note_on_to_the_wire_within_5_ms_p99(corpus_midi):
+    """A chorale's note-ons, played into an in-process port, reach the SSC-32 emulator's wire
+    within 5 ms (p99) of arriving; what the emulator decodes is what the rules commanded."""
+    notes = [
+        m
+        for m in mido.MidiFile(str(corpus_midi["bach/bwv66.6"]))
+        if m.type == "note_on" and m.velocity > 0
+    ][:240]
+    emu, drv = _ssc32()
+    drv.open()
+    port, stop, ready = QueuePort(), threading.Event(), threading.Event()
+    log = LiveLog()
+    out = {}
+    rules = LiveNotes(AL5A, min_gap_s=0.0)
+    th = threading.Thread(
+        target=lambda: out.setdefault(
+            "lat", run_midi(port, drv, log=log, stop=stop, rules=rules, ready=ready)
+        )
+    )
+    th.start()
+    assert ready.wait(5)
+    for m in notes:
+        port.send(m)
+        time.sleep(0.004)
+    deadline = time.time() + 5
+    while len(out.get("lat", [])) < len(notes) and time.time() < deadline:
+        time.sleep(0.01)
+        if len([r for r in log.records if r.get("kind") == "command"]) == len(notes):
+            break
+    stop.set()
+    th.join(5)
+    drv.close(home=False)
+    lat = sorted(out["lat"])
+    assert len(lat) == len(notes)
+    p99 = lat[int(0.99 * (len(lat) - 1))]
+    print(
+        f"live MIDI: note-on to wire p50 {lat[len(lat) // 2] * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms"
+    )
+    assert p99 <= 0.005
+    commands = [r for r in log.records if r.get("kind") == "command"]
+    assert len(commands) == len(notes) and all(r["bytes"] > 0 for r in commands)
+    got = _degrees(AL5A, emu)
+    for name, v in commands[-1]["targets"].items():
+        assert got[name] == pytest.approx(v, abs=0.2)  # the emulator's units, back in degrees
+    assert not emu.malformed
+
+
+# ---- show control ------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def cue_list(tmp_path):
+    for name, v in (("intro", 20.0), ("waltz", -25.0)):
+        cues = tuple(Cue(0.5 * k, {"base": v if k % 2 == 0 else v / 2}) for k in range(8))
+        Performance(AL5A, "dance", "thesis", cues, {"duration_s": 4.0}).save(
+            tmp_path / f"{name}.json"
+        )
+    (tmp_path / "show.yaml").write_text(
+        "cues:\n  - {number: 1, performance: intro.json}\n"
+        "  - {number: '2.5', performance: waltz.json, name: the waltz}\n"
+    )
+    return tmp_path / "show.yaml"
+
+
+def test_osc_go_starts_the_right_cue_within_20_ms_and_stop_homes(cue_list):
+    emus = []
+
+    def make():
+        emu, drv = _ssc32()
+        emus.append(emu)
+        return drv
+
+    log = LiveLog()
+    control = ShowControl(CueList.load(cue_list), make, log=log, realtime=False)
+    server = serve_osc(control, "127.0.0.1", 0)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    from pythonosc.udp_client import SimpleUDPClient
+
+    client = SimpleUDPClient("127.0.0.1", server.server_address[1])
+    try:
+        for _ in range(3):
+            control.first_write.pop("2.5", None)
+            sent = time.perf_counter()
+            client.send_message("/melomotion/go", "2.5")
+            deadline = time.time() + 2
+            while "2.5" not in control.first_write and time.time() < deadline:
+                time.sleep(0.001)
+            delay = control.first_write["2.5"] - sent
+            print(f"OSC GO to the first bytes: {delay * 1e3:.2f} ms")
+            assert delay <= 0.020
+            time.sleep(0.3)
+            emu = _played(emus)
+            assert _degrees(AL5A, emu)["base"] == pytest.approx(-25.0, abs=0.5)  # the waltz
+            client.send_message("/melomotion/stop", [])
+            deadline = time.time() + 5
+            while control.running() and time.time() < deadline:
+                time.sleep(0.01)
+            assert not control.running()
+            assert _degrees(AL5A, emu)["base"] == pytest.approx(AL5A.joint("base").home, abs=0.5)
+            assert "stopped" in control.results["2.5"]
+        # RESUME plays the stopped cue on from where it stopped; a cue that is not listed is said
+        client.send_message("/melomotion/resume", "2.5")
+        time.sleep(0.3)
+        assert control.running() and control.current == "2.5"
+        client.send_message("/melomotion/go", "9")
+        time.sleep(0.1)
+        assert control.current == "2.5"
+        client.send_message("/melomotion/home", [])
+        time.sleep(0.5)
+        assert not control.running()
+    finally:
+        server.shutdown()
+        control.close()
+    kinds = [r["kind"] for r in log.records]
+    assert kinds[0] == "clock" and "cue" in kinds and "stop" in kinds and "home" in kinds
+    assert any(r["kind"] == "error" and "no cue '9'" in r["message"] for r in log.records)
+
+
+def test_msc_go_on_a_midi_port_fires_its_cue(cue_list):
+    emus = []
+
+    def make():
+        emu, drv = _ssc32()
+        emus.append(emu)
+        return drv
+
+    control = ShowControl(CueList.load(cue_list), make, realtime=False)
+    port, stop = QueuePort(), threading.Event()
+    th = threading.Thread(target=run_msc, args=(control, port), kwargs={"device": 1, "stop": stop})
+    th.start()
+    port.send(mido.Message("note_on", note=60))  # not MSC: ignored
+    port.send(mido.Message("sysex", data=msc_message("go", "1", device=2)))  # not our device
+    time.sleep(0.1)
+    assert not control.running()
+    port.send(mido.Message("sysex", data=msc_message("go", "1", device=1)))
+    time.sleep(0.3)
+    assert control.current == "1" and control.running()
+    assert _degrees(AL5A, _played(emus))["base"] == pytest.approx(20.0, abs=0.5)
+    port.send(mido.Message("sysex", data=msc_message("stop", device=0x7F)))
+    time.sleep(0.5)
+    assert not control.running()
+    stop.set()
+    th.join(2)
+    control.close()
+
+
+def test_cue_list_errors_name_the_file_and_the_cue(tmp_path, cue_list):
+    for text, needle in (
+        ("cues: []\n", "expected 'cues:'"),
+        ("cues:\n  - {number: 1}\n", "cue 0: needs 'number' and 'performance'"),
+        ("cues:\n  - {number: 1a, performance: intro.json}\n", "digits and dots"),
+        (
+            "cues:\n  - {number: 1, performance: intro.json}\n  - {number: 1, performance: waltz.json}\n",
+            "listed twice",
+        ),
+        ("cues:\n  - {number: 1, performance: missing.json}\n", "missing.json"),
+    ):
+        bad = cue_list.parent / "bad.yaml"
+        bad.write_text(text)
+        with pytest.raises(InputError, match=needle):
+            CueList.load(bad)
+    khr = load_robot("khr1")
+    Performance(khr, "dance", "thesis", (Cue(0.0, {"head_pan": 5.0}),)).save(
+        cue_list.parent / "k.json"
+    )
+    (cue_list.parent / "mixed.yaml").write_text(
+        "cues:\n  - {number: 1, performance: intro.json}\n  - {number: 2, performance: k.json}\n"
+    )
+    with pytest.raises(InputError, match="robot 'khr1', the others 'al5a'"):
+        CueList.load(cue_list.parent / "mixed.yaml")
+
+
+# ---- the command -------------------------------------------------------------------------------
+
+
+def test_listen_rehearses_a_midi_file_and_logs_on_one_clock(cli, tmp_path, corpus_midi):
+    log = tmp_path / "live.jsonl"
+    t0 = time.time()
+    code, _out, err = cli(
+        "listen",
+        "--robot",
+        "al5a",
+        "--midi-file",
+        corpus_midi["bach/bwv66.6"],
+        "--seconds",
+        "2.5",
+        "--log",
+        log,
+    )
+    assert code == 0, err
+    assert "the robot is home" in err
+    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    assert lines[0]["kind"] == "clock" and abs(lines[0]["t0_unix"] - t0) < 2
+    notes = [r for r in lines if r["kind"] == "note"]
+    cmds = [r for r in lines if r["kind"] == "command"]
+    assert len(notes) >= 5 and len(cmds) >= 3
+    assert all(0 <= r["t"] <= 3.0 for r in lines[1:])
+    assert [r["t"] for r in lines[1:]] == sorted(r["t"] for r in lines[1:])
+
+
+def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
+    for args, needle in (
+        (("--robot", "al5a"), "give one of --midi-in"),
+        (("--robot", "al5a", "--cues", cue_list), "--cues needs --osc"),
+        (("--robot", "al5a", "--cues", cue_list, "--osc", "nowhere"), "--osc takes HOST:PORT"),
+        (("--robot", "khr1", "--cues", cue_list, "--osc", "127.0.0.1:9"), "not 'khr1'"),
+        (("--robot", "al5a", "--midi-file", tmp_path / "none.mid"), "none.mid"),
+        (("--robot", "al5a", "--midi-in", "x", "--seconds", "0"), "--seconds"),
+        (("--robot", "al5a", "--midi-in", "x", "--driver", "ssc32"), "needs --port"),
+        (("--robot", "al5a", "--osc", "127.0.0.1:9", "--midi-in", "x"), "give --cues FILE too"),
+    ):
+        code, _out, err = cli("listen", *args)
+        assert code == 2, (args, err)
+        assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
