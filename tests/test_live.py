@@ -321,3 +321,127 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         code, _out, err = cli("listen", *args)
         assert code == 2, (args, err)
         assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+# ---- listening to audio ------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def rag_render(tmp_path_factory):
+    """The first 60 s of Maple Leaf Rag (music21's corpus) rendered with FluidSynth, and its beat
+    grid (counted from the pickup's missing downbeat)."""
+    import shutil
+    import subprocess
+    import warnings
+
+    from music21 import corpus
+
+    from melomotion.music import read_song
+
+    assert shutil.which("fluidsynth"), "the test command installs fluidsynth"
+    font = next(
+        f
+        for f in ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
+        if __import__("os").path.exists(f)
+    )
+    out = tmp_path_factory.mktemp("rag")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = corpus.parse("joplin/maple_leaf_rag")
+        pad = float(s.parts[0].getElementsByClass("Measure")[0].paddingLeft)
+        s.write("midi", fp=str(out / "rag.mid"))
+    subprocess.run(
+        [
+            "fluidsynth",
+            "-ni",
+            "-q",
+            "-r",
+            "22050",
+            "-F",
+            str(out / "rag.wav"),
+            font,
+            str(out / "rag.mid"),
+        ],
+        check=True,
+    )
+    ref = read_song(out / "rag.mid")
+    tpb = ref.ticks_per_beat
+    shift = int(round((-pad * tpb) % tpb))
+    beats = [
+        ref.tempo_map.tick_to_seconds(shift + b * tpb)
+        for b in range(int((ref.end_tick - shift) / tpb) + 1)
+    ]
+    import soundfile as sf
+
+    y, sr = sf.read(str(out / "rag.wav"), dtype="float32", always_2d=True)
+    sf.write(str(out / "rag60.wav"), y[: 60 * sr], sr)
+    return out / "rag60.wav", [b for b in beats if b <= 60]
+
+
+def test_beat_stream_equals_the_offline_network_frame_for_frame(rag_render):
+    import numpy as np
+
+    from melomotion.live.listen import BeatStream, read_clip
+    from melomotion.music import beat_model
+
+    y, _sr = read_clip(rag_render[0])
+    y = y[: 22050 * 12]
+    offline = beat_model.activations(y)
+    stream = BeatStream()
+    rows = []
+    for a in range(0, len(y), 333):  # blocks that do not line up with the hop
+        acts, _first = stream.push(y[a : a + 333])
+        rows.extend(acts)
+    live = np.asarray(rows)
+    n = len(live)
+    assert n >= len(offline) - 2  # the last frames wait for samples that never come
+    assert np.abs(live - offline[:n]).max() < 1e-4
+
+
+def test_moves_land_on_the_beats_of_a_render_heard_live(rag_render):
+    import numpy as np
+
+    from melomotion.live.listen import listen_file
+
+    wav, beats = rag_render
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen_file(wav, drv, pace=0)
+    ref = np.asarray(beats)
+    land = np.asarray([c.land for c in dance.sent])
+    land = land[(land > 8.0) & (land < ref[-1])]
+    asyn = np.array([t - ref[np.argmin(np.abs(ref - t))] for t in land])
+    print(
+        f"live on Maple Leaf Rag: {len(land)} moves after 8 s, mean |asynchrony| "
+        f"{np.mean(np.abs(asyn)) * 1e3:.1f} ms, p95 {np.percentile(np.abs(asyn), 95) * 1e3:.1f} ms"
+    )
+    assert len(land) >= 0.8 * np.sum(ref > 8.0)
+    assert np.mean(np.abs(asyn)) <= 0.030 and np.percentile(np.abs(asyn), 95) <= 0.060
+    # every move was sent before its beat, by its lead, and reached the wire decoded
+    assert all(c.send < c.beat for c in dance.sent)
+    assert not emu.malformed and len(emu.received) >= len(dance.sent)
+
+
+def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render):
+    import soundfile as sf
+
+    y, sr = sf.read(str(rag_render[0]), dtype="float32")
+    clip = tmp_path / "clip.wav"
+    import numpy as np
+
+    sf.write(
+        str(clip), np.concatenate([y[: sr * 14], np.zeros((sr * 3,) + y.shape[1:], y.dtype)]), sr
+    )
+    log = tmp_path / "listen.jsonl"
+    code, _out, err = cli(
+        "listen", "--robot", "al5a", "--input-file", clip, "--pace", "0", "--log", log
+    )
+    assert code == 0, err
+    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    assert lines[0]["kind"] == "clock"
+    cmds = [r for r in lines if r["kind"] == "command"]
+    assert len(cmds) > 15
+    assert all(
+        r["t"] <= r["beat"] and r["land"] == pytest.approx(r["beat"], abs=0.06) for r in cmds[5:]
+    )
+    assert any(r["kind"] == "rest" and r["t"] > 14 for r in lines)  # the silence at the end

@@ -1426,14 +1426,20 @@ def _show_progress(console, *, pose: bool = False):
     return update
 
 
-def _listen_checks(midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, port_url, driver):
+def _listen_checks(
+    midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, port_url, driver, input_file, device
+):
     """``listen``'s arguments checked before anything opens: (driver class, OSC address)."""
     from .drivers import check_port, get_driver
     from .errors import InputError
 
-    sources = [x for x in (midi_in, midi_file, cues) if x is not None]
+    sources = [x for x in (midi_in, midi_file, cues, input_file, device) if x is not None]
     if len(sources) != 1:
-        raise InputError(None, "give one of --midi-in PORT, --midi-file FILE or --cues FILE")
+        raise InputError(
+            None,
+            "give one of --input-file FILE, --device NAME, --midi-in PORT, --midi-file FILE "
+            "or --cues FILE",
+        )
     if (osc or msc_in) and cues is None:
         raise InputError(None, "--osc and --msc-in fire cues: give --cues FILE too")
     if cues is not None and not (osc or msc_in):
@@ -1459,7 +1465,7 @@ def _listen_checks(midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, p
 
 
 @app.command()
-def listen(
+def listen(  # noqa: C901 - one command wiring four live sources; each branch is a few lines
     robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")],
     driver: Annotated[
         str, typer.Option("--driver", "-d", help="sim, asc16, ssc32, maestro, rcb1 or dynamixel.")
@@ -1473,6 +1479,22 @@ def listen(
     baud: Annotated[
         int | None, typer.Option("--baud", help="Baud rate (default: the driver's).")
     ] = None,
+    input_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--input-file",
+            help="Listen to a recording streamed at real-time pace (rehearsal, tests).",
+        ),
+    ] = None,
+    device: Annotated[
+        str | None,
+        typer.Option("--device", help="Listen to a sound-card input (name or number)."),
+    ] = None,
+    channel: Annotated[int, typer.Option("--channel", help="Input channel, from 1.")] = 1,
+    pace: Annotated[
+        float,
+        typer.Option("--pace", help="With --input-file: x real time (0: as fast as it computes)."),
+    ] = 1.0,
     midi_in: Annotated[
         str | None,
         typer.Option("--midi-in", help="MIDI input port (mido/rtmidi): notes drive the robot."),
@@ -1523,8 +1545,21 @@ def listen(
     from .robots import load_robot
 
     cls, osc_addr = _listen_checks(
-        midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, port_url, driver
+        midi_in,
+        midi_file,
+        cues,
+        osc,
+        msc_in,
+        seconds,
+        baud,
+        port,
+        port_url,
+        driver,
+        input_file,
+        device,
     )
+    if not 0 <= pace <= 100:
+        raise InputError(None, f"--pace must be 0..100, got {pace:g}")
     if log_file is not None:
         check_writable(log_file)
     cue_list = CueList.load(cues) if cues is not None else None
@@ -1554,7 +1589,9 @@ def listen(
     err = _console(stderr=True)
     log = LiveLog(log_file, keep=False)
     stop = threading.Event()
-    workers: list[threading.Thread] = []
+    workers: list = []  # what runs in its own thread
+    threads: list[threading.Thread] = []
+    failures: list[BaseException] = []
     control = None
     server = None
     try:
@@ -1573,7 +1610,7 @@ def listen(
                     raise InputError(
                         None, f"cannot listen for OSC on {osc}: {exc.strerror or exc}"
                     ) from None
-                workers.append(threading.Thread(target=server.serve_forever, daemon=True))
+                workers.append(server.serve_forever)
                 err.print(
                     "OSC: /melomotion/go N, /stop, /resume N, /home on "
                     f"{server.server_address[0]}:{server.server_address[1]}"
@@ -1581,15 +1618,36 @@ def listen(
             if midi_port is not None:
                 from .live.show_control import run_msc
 
-                workers.append(
-                    threading.Thread(
-                        target=run_msc,
-                        args=(control, midi_port),
-                        kwargs={"device": msc_device, "stop": stop},
-                        daemon=True,
-                    )
-                )
+                workers.append(lambda: run_msc(control, midi_port, device=msc_device, stop=stop))
                 err.print(f"MSC: device {msc_device} on {msc_in}")
+        elif input_file is not None or device is not None:
+            from .live.listen import listen_device, listen_file
+
+            drv = make()
+            drv.open()
+            if input_file is not None:
+                from .live.listen import read_clip
+
+                read_clip(input_file)  # a bad file is a one-line error before anything moves
+
+                def hear():
+                    try:
+                        d = listen_file(input_file, drv, log=log, pace=pace, stop=stop)
+                        heard["moves"] = len(d.sent)
+                    finally:
+                        stop.set()
+            else:
+
+                def hear():
+                    try:
+                        d = listen_device(drv, device=device, channel=channel, log=log, stop=stop)
+                        heard["moves"] = len(d.sent)
+                    finally:
+                        stop.set()
+
+            heard: dict = {}
+            workers.append(hear)
+            err.print(f"listening: {input_file or device} -> {drv.name}; Ctrl-C homes the robot")
         else:
             drv = make()
             drv.open()
@@ -1610,7 +1668,7 @@ def listen(
                 from .music import read_song
 
                 read_song(midi_file)  # a bad file is a one-line error before anything moves
-                workers.append(threading.Thread(target=feed, daemon=True))
+                workers.append(feed)
                 source = port_
             else:
                 source = midi_port
@@ -1621,9 +1679,21 @@ def listen(
                 finally:
                     stop.set()
 
-            workers.append(threading.Thread(target=drive, daemon=True))
+            workers.append(drive)
             err.print(f"listening: {midi_in or midi_file} -> {drv.name}; Ctrl-C homes the robot")
-        for w in workers:
+
+        def guarded(fn):
+            def run():
+                try:
+                    fn()
+                except BaseException as exc:  # noqa: BLE001 - re-raised in the main thread
+                    failures.append(exc)
+                    stop.set()
+
+            return run
+
+        threads = [threading.Thread(target=guarded(fn), daemon=True) for fn in workers]
+        for w in threads:
             w.start()
         deadline = time.monotonic() + seconds if seconds is not None else None
         while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
@@ -1634,7 +1704,7 @@ def listen(
         stop.set()
         if server is not None:
             server.shutdown()
-        for w in workers:
+        for w in threads:
             w.join(timeout=5)
         if control is not None:
             control.close()
@@ -1643,6 +1713,8 @@ def listen(
         log.close()
         if midi_port is not None:
             midi_port.close()
+    if failures:
+        raise failures[0]
     err.print("done: the robot is home")
 
 

@@ -1,0 +1,407 @@
+"""Listening: the robot dances to audio as it arrives, its moves landing on the predicted beats.
+
+**Causal analysis.** The audio (a sound-card input, or a recording streamed through the same code)
+is cut into BeatNet's frames as the samples come in (:class:`BeatStream`): 1,411-sample frames every
+441 samples at 22,050 Hz, each ready once its last sample has arrived, so the stated latency is
+half a frame, 32 ms, past the frame's centre. The network's LSTM is causal and keeps its state
+from frame to frame; its activations equal the offline ones (:func:`melomotion.music.beat_model.
+activations`) frame for frame. Loudness is the RMS of each hop.
+
+**Tempo and beat phase online** (:class:`OnlineBeats`): the forward (filtering) pass of the same
+beat-pointer model the offline decoder searches (Krebs, Boeck and Widmer 2015; beats only, no
+bar): a state is a beat interval (14..55 frames, 55..215 bpm) and the frames since the beat; the
+tempo may change only where a beat starts, with probability ``exp(-100 |ratio - 1|)``; the first
+1/16 of a beat observes the beat probability, the rest the "neither" share. After each frame the
+likeliest state says when the next beat comes: ``now + (interval - phase) / 50`` s. The forward
+pass is what a live tracker can know (no look-ahead); as more frames come the prediction of a
+beat is refined until the move for it leaves.
+
+**Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
+on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
+``both`` joints to one side and then the other, the others out and back, by a displacement that
+grows with the loudness of the last beat against the loudest heard (``AMPLITUDE_DEG`` at the
+loudest). The move for a beat leaves at ``beat - lead`` where ``lead`` is the servos' travel at
+their speed limit plus the wire's transmit time and the robot's latency, so it lands on the beat;
+a prediction that moves later is absorbed by the next beat (moves are never re-sent). Silence
+(the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
+stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move is sent until
+the activation comes back.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..music import beat_model as bm
+
+AMPLITUDE_DEG = 22.0
+MIN_AMPLITUDE = 0.35  # share of AMPLITUDE_DEG at the quietest beat that still moves
+SILENCE_DB = -50.0
+REST_S = 1.5
+LOST_BEATS = 4
+LOST_ACT = 0.08
+LATENCY_S = (bm.FRAME // 2) / bm.SR  # 32 ms: a frame is ready when its last sample arrived
+
+
+class BeatStream:
+    """BeatNet's activations frame by frame as samples arrive (module docstring)."""
+
+    def __init__(self):
+        import numpy as np
+
+        w = bm._weights()
+        self.w = w
+        self.fb = bm.filterbank()
+        self.win = np.hanning(bm.FRAME).astype(np.float32)
+        self.buf = np.zeros(bm.FRAME // 2, np.float32)  # the offline front padding
+        self.start = 0  # sample index (in the padded stream) of buf[0]
+        self.frame = 0  # next frame to compute
+        self.prev = None
+        n = w["lstm.weight_hh_l0"].shape[1]
+        self.h = [np.zeros(n, np.float32), np.zeros(n, np.float32)]
+        self.c = [np.zeros(n, np.float32), np.zeros(n, np.float32)]
+        self.whT = [np.ascontiguousarray(w[f"lstm.weight_hh_l{k}"].T) for k in (0, 1)]
+        self.bias = [w[f"lstm.bias_ih_l{k}"] + w[f"lstm.bias_hh_l{k}"] for k in (0, 1)]
+        self.rms: list[float] = []
+
+    def push(self, y):
+        """Append mono samples (22,050 Hz); return the new frames' activations ``(k, 3)`` and
+        the index of the first of them."""
+        import numpy as np
+
+        first = self.frame
+        self.buf = np.concatenate([self.buf, np.asarray(y, np.float32)])
+        rows = []
+        while (self.frame * bm.HOP + bm.FRAME) - self.start <= len(self.buf):
+            a = self.frame * bm.HOP - self.start
+            seg = self.buf[a : a + bm.FRAME]
+            hop = seg[bm.FRAME // 2 - bm.HOP // 2 : bm.FRAME // 2 + bm.HOP // 2]
+            self.rms.append(float(np.sqrt(np.mean(hop.astype(np.float64) ** 2)) + 1e-12))
+            spec = np.abs(np.fft.rfft(seg * self.win))[: bm.FRAME >> 1]
+            s = np.log10(spec @ self.fb + 1.0)
+            d = np.zeros_like(s) if self.prev is None else np.maximum(s - self.prev, 0)
+            self.prev = s
+            rows.append(np.concatenate([s, d]))
+            self.frame += 1
+        keep = self.frame * bm.HOP - self.start
+        if keep > 0:
+            self.buf = self.buf[keep:]
+            self.start += keep
+        if not rows:
+            return np.zeros((0, 3), np.float32), first
+        return self._net(np.asarray(rows, np.float32)), first
+
+    def _net(self, x):
+        import numpy as np
+
+        w = self.w
+        t = len(x)
+        k = w["conv1.weight"][:, 0, :]
+        win = np.lib.stride_tricks.sliding_window_view(x, k.shape[1], axis=1)
+        c = np.maximum(np.einsum("tjk,ck->tcj", win, k) + w["conv1.bias"][None, :, None], 0)
+        half = c.shape[2] // 2
+        c = c[:, :, : 2 * half].reshape(t, 2, half, 2).max(3).reshape(t, -1)
+        h = c @ w["linear0.weight"].T + w["linear0.bias"]
+        for layer in (0, 1):
+            g_in = h @ w[f"lstm.weight_ih_l{layer}"].T + self.bias[layer]
+            n = self.whT[layer].shape[0]
+            out = np.empty((t, n), np.float32)
+            hs, cs = self.h[layer], self.c[layer]
+            for i in range(t):
+                g = g_in[i] + hs @ self.whT[layer]
+                cs = bm._sigmoid(g[n : 2 * n]) * cs + bm._sigmoid(g[:n]) * np.tanh(g[2 * n : 3 * n])
+                hs = bm._sigmoid(g[3 * n :]) * np.tanh(cs)
+                out[i] = hs
+            self.h[layer], self.c[layer] = hs, cs
+            h = out
+        z = h @ w["linear.weight"].T + w["linear.bias"]
+        z = np.exp(z - z.max(1, keepdims=True))
+        return z / z.sum(1, keepdims=True)
+
+
+class OnlineBeats:
+    """The forward pass of the beat-pointer model, one frame at a time (module docstring)."""
+
+    def __init__(self, fps: int = bm.FPS):
+        import numpy as np
+
+        self.fps = fps
+        iv = np.unique(
+            np.round(np.linspace(60 * fps / bm.MAX_BPM, 60 * fps / bm.MIN_BPM, 400)).astype(int)
+        )
+        self.intervals = iv
+        self.off = np.concatenate([[0], np.cumsum(iv)[:-1]])
+        self.n = int(iv.sum())
+        self.phase = np.concatenate([np.arange(m) for m in iv])
+        self.ivl = np.repeat(iv, iv)
+        self.beat_region = self.phase < self.ivl / bm.OBS_LAMBDA
+        self.last = self.off + iv - 1
+        trans = -bm.TEMPO_LAMBDA * np.abs(iv[None, :] / iv[:, None] - 1)
+        trans = np.exp(trans - trans.max(1, keepdims=True))
+        self.trans = trans / trans.sum(1, keepdims=True)
+        self.alpha = np.full(self.n, 1.0 / self.n)
+        self.t = -1  # last frame seen
+
+    def update(self, act_beat: float) -> tuple[float, float, float]:
+        """Take one frame's beat probability (beat or downbeat); return (frames to the next
+        beat, beat interval in frames, the likeliest state's posterior)."""
+        import numpy as np
+
+        a = self.alpha
+        new = np.empty_like(a)
+        new[1:] = a[:-1]
+        new[self.off] = a[self.last] @ self.trans
+        p = min(max(float(act_beat), 1e-6), 1 - 1e-6)
+        obs = np.where(self.beat_region, p, (1 - p) / (bm.OBS_LAMBDA - 1))
+        new *= obs
+        s = new.sum()
+        self.alpha = new / s if s > 0 else np.full(self.n, 1.0 / self.n)
+        self.t += 1
+        k = int(np.argmax(self.alpha))
+        return float(self.ivl[k] - self.phase[k]), float(self.ivl[k]), float(self.alpha[k])
+
+
+@dataclass
+class LiveCommand:
+    beat: float  # the predicted beat it should land on (s, input clock)
+    send: float  # when it leaves (s, input clock)
+    land: float  # when the servos are on its targets, by the servo model (s)
+    targets: dict[str, float]
+    data: bytes = b""
+
+
+@dataclass
+class LiveDance:
+    """Online choreography on predicted beats, sent through ``driver`` (open) at their lead."""
+
+    robot: object
+    driver: object
+    log: object = None
+    amplitude: float = AMPLITUDE_DEG
+    sent: list = field(default_factory=list)
+    beats_heard: list = field(default_factory=list)  # (frame time, act) where a beat was taken
+    pose: dict = field(default_factory=dict)
+    count: int = 0
+    lost: bool = False
+    resting: bool = True
+    loudest: float = 1e-6
+
+    def __post_init__(self):
+        self.joints = list(self.robot.dance_joints)
+        self.pose = dict(self.robot.home)
+        self.stream = BeatStream()
+        self.beats = OnlineBeats()
+        self.pending: float | None = None  # the predicted beat not yet committed
+        self.last_beat = -1e9
+        self.recent_act: list[float] = []
+        caps = self.driver.capabilities()
+        self.latency = caps.latency
+        self.tx = caps.tx_time([j.name for j in self.joints]) if caps.tx_time else 0.0
+
+    def _say(self, kind: str, t: float, **extra) -> None:
+        if self.log is not None:
+            self.log.write({"t": round(t, 6), "kind": kind, **extra})
+
+    def feed(self, y, now: float, send=None) -> None:
+        """Take the samples that arrived by ``now`` (s, input clock). ``send(cmd)`` transmits a
+        command at its time (default: at once)."""
+        acts, first = self.stream.push(y)
+        fps = bm.FPS
+        for i, row in enumerate(acts):
+            f = first + i
+            a = float(row[0] + row[1])
+            ahead, ivl, _conf = self.beats.update(a)
+            t_frame = f / fps
+            t_known = t_frame + LATENCY_S  # when this frame could be known
+            self.recent_act.append(a)
+            if len(self.recent_act) > 3 * fps:
+                self.recent_act.pop(0)
+            self._watch(f, t_known)
+            beat = t_frame + ahead / fps
+            if beat - self.last_beat < 0.5 * ivl / fps:
+                continue  # the beat just served
+            self.pending = beat
+            targets = self._targets(f)
+            lead = self._lead(targets)
+            if beat - lead <= t_known + 1.0 / fps and not self.lost and not self.resting:
+                self._commit(beat, max(beat - lead, t_known), targets, send)
+            elif beat - lead <= t_known + 1.0 / fps:
+                self.last_beat = beat
+
+    def _watch(self, f: int, t: float) -> None:
+        rms = self.stream.rms[f] if f < len(self.stream.rms) else 1e-12
+        self.loudest = max(self.loudest, rms)
+        fps = bm.FPS
+        quiet = self.stream.rms[-int(REST_S * fps) :]
+        silent = len(quiet) >= int(REST_S * fps) and 20 * math.log10(max(quiet)) < SILENCE_DB
+        if silent and not self.resting:
+            self.resting = True
+            self._rest(t)
+        elif not silent and self.resting and 20 * math.log10(rms) >= SILENCE_DB:
+            self.resting = False
+            self._say("listening", t)
+        taken = self.beats_heard[-LOST_BEATS:]
+        weak = len(taken) == LOST_BEATS and max(a for _, a in taken) < LOST_ACT
+        if weak and not self.lost:
+            self.lost = True
+            self._say("beat_lost", t, message="the beat is lost: no move until it is heard again")
+        elif self.lost and self.recent_act and max(self.recent_act[-fps:]) >= 2 * LOST_ACT:
+            self.lost = False
+            self.beats_heard.clear()
+            self._say("beat_found", t)
+
+    def _targets(self, f: int) -> dict[str, float]:
+        fps = bm.FPS
+        seg = self.stream.rms[max(0, f - fps // 2) : f + 1] or [1e-12]
+        level = max(seg) / self.loudest if self.loudest > 0 else 0.0
+        amp = self.amplitude * (MIN_AMPLITUDE + (1 - MIN_AMPLITUDE) * min(1.0, level))
+        side = 1 if self.count % 2 == 0 else -1
+        out = {}
+        for j in self.joints:
+            if j.directions == "both":
+                v = j.home + side * amp
+            elif j.directions == "negative":
+                v = j.home - amp * (1.0 if side > 0 else 0.35)
+            else:
+                v = j.home + amp * (1.0 if side > 0 else 0.35)
+            out[j.name] = j.clamp(v)
+        return out
+
+    def _lead(self, targets) -> float:
+        travel = max(
+            abs(v - self.pose[n]) / self.robot.joint(n).max_speed_dps for n, v in targets.items()
+        )
+        return travel + self.tx + self.latency
+
+    def _commit(self, beat: float, at: float, targets, send) -> None:
+        from ..drivers.base import Command
+
+        travel = max(
+            abs(v - self.pose[n]) / self.robot.joint(n).max_speed_dps for n, v in targets.items()
+        )
+        cmd = Command(at, targets)
+        data = self.driver.prepare(cmd)
+        if send is not None:
+            send(at, data)
+        else:
+            self.driver.write(data, at)
+        land = at + self.tx + self.latency + travel
+        self.pose.update(targets)
+        self.count += 1
+        self.last_beat = beat
+        self.pending = None
+        act = self.recent_act[-1] if self.recent_act else 0.0
+        self.beats_heard.append((beat, max(self.recent_act[-10:] or [act])))
+        self.sent.append(LiveCommand(beat, at, land, dict(targets), data))
+        self._say(
+            "command",
+            at,
+            beat=round(beat, 6),
+            land=round(land, 6),
+            targets={k: round(v, 3) for k, v in targets.items()},
+            bytes=len(data),
+        )
+
+    def _rest(self, t: float) -> None:
+        from ..drivers.base import Command
+
+        home = {j.name: j.home for j in self.joints}
+        slow = {j.name: j.max_speed_dps * 0.25 for j in self.joints}
+        self.driver.write(self.driver.prepare(Command(t, home, slow)), t)
+        self.pose.update(home)
+        self._say("rest", t, message="silence: the robot rests at home")
+
+
+def read_clip(path) -> tuple:
+    """A recording as mono float32 at 22,050 Hz (the analyzers' reader)."""
+    from ..music.audio import read_audio
+
+    y, sr, _info = read_audio(path, bm.SR)
+    return y, sr
+
+
+def listen_file(path, driver, *, log=None, pace: float = 1.0, block: int = 220, stop=None):
+    """Stream a recording through the live path (:class:`LiveDance`) at ``pace`` x real time
+    (``0``: as fast as it computes, on the clip's own clock); returns the :class:`LiveDance`.
+
+    At real-time pace each command leaves at its time on the wall clock (the input clock is the
+    clip's sample clock, started when the first block is taken in); faster, the commands are
+    written as they are decided and their times are the clip clock's.
+    """
+    import time
+
+    y, sr = read_clip(path)
+    dance = LiveDance(driver.robot, driver, log=log)
+    t0 = time.monotonic()
+    queue: list[tuple[float, bytes]] = []
+
+    def send(at, data):
+        queue.append((at, data))
+
+    for a in range(0, len(y), block):
+        if stop is not None and stop.is_set():
+            break
+        now = min(len(y), a + block) / sr
+        if pace > 0:
+            wait = t0 + now / pace - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+        dance.feed(y[a : a + block], now, send)
+        # every command waits for its moment on the input clock
+        while queue:
+            at, data = queue[0]
+            if pace > 0:
+                wait = t0 + at / pace - time.monotonic()
+                if wait > 0.002:
+                    break
+            queue.pop(0)
+            driver.write(data, at)
+    for at, data in queue:
+        driver.write(data, at)
+    return dance
+
+
+def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None, seconds=None):
+    """Listen to a sound-card input (``sounddevice``; ``device`` by name or number, ``channel``
+    counted from 1) until ``stop`` is set or ``seconds`` pass; returns the :class:`LiveDance`.
+    The input clock is the stream's sample count since the first block."""
+    import queue
+    import time
+
+    import numpy as np
+    import sounddevice as sd
+
+    from ..errors import InputError
+
+    if isinstance(device, str) and device.isdigit():
+        device = int(device)
+    try:
+        info = sd.query_devices(device, "input")
+    except Exception as exc:  # noqa: BLE001 - PortAudio's own errors, one line
+        raise InputError(None, f"no audio input {device!r}: {str(exc).splitlines()[0]}") from None
+    channels = int(info["max_input_channels"])
+    if not 1 <= channel <= channels:
+        raise InputError(None, f"input {info['name']!r} has channels 1..{channels}, not {channel}")
+    rate = int(info["default_samplerate"])
+    blocks: queue.Queue = queue.Queue()
+
+    def callback(indata, frames, _time, _status):
+        blocks.put(indata[:, channel - 1].copy())
+
+    dance = LiveDance(driver.robot, driver, log=log)
+    heard = 0
+    t_end = None if seconds is None else time.monotonic() + seconds
+    with sd.InputStream(device=device, channels=channels, samplerate=rate, callback=callback):
+        while (stop is None or not stop.is_set()) and (t_end is None or time.monotonic() < t_end):
+            try:
+                y = blocks.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            heard += len(y)
+            if rate != bm.SR:
+                import soxr
+
+                y = soxr.resample(y.astype(np.float32), rate, bm.SR)
+            dance.feed(y, heard / rate)
+    return dance
