@@ -309,7 +309,9 @@ def test_listen_rehearses_a_midi_file_and_logs_on_one_clock(cli, tmp_path, corpu
 
 def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
     for args, needle in (
-        (("--robot", "al5a"), "give one of --midi-in"),
+        (("--robot", "al5a"), "give one of --input-file FILE, --device NAME, --midi-in"),
+        (("--robot", "al5a", "--input-file", tmp_path / "none.wav"), "none.wav"),
+        (("--robot", "al5a", "--input-file", tmp_path / "x.wav", "--pace", "-1"), "--pace"),
         (("--robot", "al5a", "--cues", cue_list), "--cues needs --osc"),
         (("--robot", "al5a", "--cues", cue_list, "--osc", "nowhere"), "--osc takes HOST:PORT"),
         (("--robot", "khr1", "--cues", cue_list, "--osc", "127.0.0.1:9"), "not 'khr1'"),

@@ -432,6 +432,7 @@ function renderOptions() {
 
 // ---- live drive -----------------------------------------------------------------------------
 let recording = false, drivePending = null, driveBusy = false, drivePoll = null;
+let driveSession = 0; // answers from a session that has ended (STOP, disconnect) are dropped
 function renderSliders() {
   const host = $("sliders");
   host.replaceChildren();
@@ -469,7 +470,10 @@ async function sendDrive() {
   try {
     while (drivePending) {
       const pose = drivePending; drivePending = null;
-      state.drive = await api("/api/drive/pose", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ pose }) });
+      const mine = driveSession;
+      const answer = await api("/api/drive/pose", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ pose }) });
+      if (mine !== driveSession) break;
+      state.drive = answer;
       showDrive();
     }
   } catch (e) { $("drive-status").textContent = e.message; }
@@ -483,6 +487,7 @@ function showDrive() {
 }
 async function connectDrive() {
   try {
+    const mine = ++driveSession;
     state.drive = await api("/api/drive", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ robot: state.robot, driver: $("driver").value, port: $("port").value || null }) });
     showDrive();
     clearInterval(drivePoll);
@@ -490,13 +495,18 @@ async function connectDrive() {
     drivePoll = setInterval(async () => {
       // every 10 ms while the sliders move, every 250 ms otherwise
       if (driveBusy || (performance.now() > state.liveUntil && tick++ % 25)) return;
-      try { state.drive = await api("/api/drive"); showDrive(); if (state.drive.state !== "driving") clearInterval(drivePoll); } catch (e) { clearInterval(drivePoll); }
+      try {
+        const answer = await api("/api/drive");
+        if (mine !== driveSession) return;
+        state.drive = answer; showDrive();
+        if (state.drive.state !== "driving") clearInterval(drivePoll);
+      } catch (e) { clearInterval(drivePoll); }
     }, 10);
   } catch (e) { $("drive-status").textContent = e.message; }
 }
 async function disconnectDrive() {
-  clearInterval(drivePoll);
-  try { state.drive = await api("/api/drive/stop", { method: "POST" }); } catch (e) { /* already closed */ }
+  clearInterval(drivePoll); driveSession++;
+  try { await api("/api/drive/stop", { method: "POST" }); } catch (e) { /* already closed */ }
   state.drive = null; showDrive();
 }
 
@@ -508,7 +518,7 @@ async function perform() {
   } catch (e) { $("show-status").textContent = e.message; }
 }
 async function stopShow() {
-  clearInterval(drivePoll); state.drive = null; showDrive();
+  clearInterval(drivePoll); driveSession++; state.drive = null; showDrive();
   const s = await api("/api/show/stop", { method: "POST" });
   $("show-status").textContent = `show: ${s.state}${s.reason ? " - " + s.reason : ""}`;
 }
