@@ -17,27 +17,29 @@ beats for real clips. Per clip, after an 8 s warm-up (the whole clip when it is 
 Renders with tempo changes: a corpus piece with its tempo raised by 10 % half-way (a set_tempo
 event written into the MIDI file) and rendered with FluidSynth.
 
-    python benchmarks/live_timing.py [--font PATH]
+    python benchmarks/live_timing.py
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 from _songs import to_midi
-from audio_accuracy import FONTS, pickup
+from audio_accuracy import pickup
 
 SET = Path(__file__).resolve().parents[2] / "shared" / "reference" / "real_audio"
 WARMUP_S = 8.0
 PIECES = [  # (name, tempo change factor at half-way, or None)
     ("joplin/maple_leaf_rag", 1.10),
+    ("haydn/opus1no1/movement3", 1.10),
+    ("schubert/Lindenbaum", 1.10),
     ("ryansMammoth/AcrobatsHornpipe", 1.10),
+    ("joplin/maple_leaf_rag", None),
     ("bach/bwv66.6", None),
     ("bundled:beethoven_5.mid", None),
 ]
@@ -69,6 +71,9 @@ def with_tempo_change(mid: Path, factor: float, out: Path) -> tuple[Path, float]
         if t is f.tracks[0]:
             fixed.append((half, mido.MetaMessage("set_tempo", tempo=int(tempo / factor))))
             fixed.sort(key=lambda e: (e[0], e[1].type != "set_tempo"))
+            # the end of the track stays last (a conductor track may end before half-way)
+            fixed = [e for e in fixed if e[1].type != "end_of_track"]
+            fixed.append((max(k for k, _m in fixed), mido.MetaMessage("end_of_track")))
         t.clear()
         last = 0
         for k, m in fixed:
@@ -80,6 +85,19 @@ def with_tempo_change(mid: Path, factor: float, out: Path) -> tuple[Path, float]
 
     s = read_song(path)
     return path, s.tempo_map.tick_to_seconds(half)
+
+
+def render(mid: Path, out: Path) -> Path:
+    """The MIDI file as the show would play it (FluidSynth through melomotion's renderer, which
+    stops at the song's end: a note left sounding does not render for ever)."""
+    import soundfile as sf
+
+    from melomotion.music.synth import song_audio
+
+    data, sr, _how = song_audio(mid)
+    wav = out / (mid.stem + ".wav")
+    sf.write(str(wav), data, sr)
+    return wav
 
 
 def ref_beats(mid: Path, name: str):
@@ -211,8 +229,7 @@ def run_clip(path: Path, ref, change=None):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--font", default=next((f for f in FONTS if Path(f).is_file()), None))
-    args = ap.parse_args(argv)
+    ap.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -221,11 +238,7 @@ def main(argv=None) -> int:
             change = None
             if factor:
                 mid, change = with_tempo_change(mid, factor, out)
-            wav = out / (mid.stem + ".wav")
-            subprocess.run(
-                ["fluidsynth", "-ni", "-q", "-r", "22050", "-F", str(wav), args.font, str(mid)],
-                check=True,
-            )
+            wav = render(mid, out)
             label = name.split(":")[-1] + (
                 f" (tempo x{factor:g} at {change:.0f} s)" if factor else ""
             )

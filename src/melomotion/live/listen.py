@@ -9,10 +9,12 @@ activations`) frame for frame. Loudness is the RMS of each hop.
 
 **Tempo and beat phase online** (:class:`OnlineBeats`): the forward (filtering) pass of the same
 beat-pointer model the offline decoder searches (Krebs, Boeck and Widmer 2015; beats only, no
-bar): a state is a beat interval (14..55 frames, 55..215 bpm) and the frames since the beat; the
+bar), on the activations interpolated to 100 frames a second (tempo steps half as coarse as at
+50; measured on renders: better on a string quartet and a chorale, a few ms worse on a rag): a
+state is a beat interval (28..109 frames, 55..215 bpm) and the frames since the beat; the
 tempo may change only where a beat starts, with probability ``exp(-100 |ratio - 1|)``; the first
 1/16 of a beat observes the beat probability, the rest the "neither" share. After each frame the
-likeliest state says when the next beat comes: ``now + (interval - phase) / 50`` s. The forward
+likeliest state says when the next beat comes: ``now + (interval - phase) / 100`` s. The forward
 pass is what a live tracker can know (no look-ahead); as more frames come the prediction of a
 beat is refined until the move for it leaves.
 
@@ -41,6 +43,7 @@ SILENCE_DB = -50.0
 REST_S = 1.5
 LOST_BEATS = 4
 LOST_ACT = 0.08
+UPSAMPLE = 2  # tracker frames per network frame: tempo steps of 1/100 s, not 1/50
 LATENCY_S = (bm.FRAME // 2) / bm.SR  # 32 ms: a frame is ready when its last sample arrived
 
 
@@ -191,7 +194,8 @@ class LiveDance:
         self.joints = list(self.robot.dance_joints)
         self.pose = dict(self.robot.home)
         self.stream = BeatStream()
-        self.beats = OnlineBeats()
+        self.beats = OnlineBeats(fps=bm.FPS * UPSAMPLE)
+        self.prev_act = 0.0
         self.pending: float | None = None  # the predicted beat not yet committed
         self.last_beat = -1e9
         self.recent_act: list[float] = []
@@ -208,18 +212,23 @@ class LiveDance:
         command at its time (default: at once)."""
         acts, first = self.stream.push(y)
         fps = bm.FPS
+        tfps = fps * UPSAMPLE  # the tracker's frames: the activation interpolated
         for i, row in enumerate(acts):
             f = first + i
             a = float(row[0] + row[1])
-            ahead, ivl, _conf = self.beats.update(a)
+            for u in range(UPSAMPLE):
+                ahead, ivl, _conf = self.beats.update(
+                    self.prev_act + (a - self.prev_act) * (u + 1) / UPSAMPLE
+                )
+            self.prev_act = a
             t_frame = f / fps
             t_known = t_frame + LATENCY_S  # when this frame could be known
             self.recent_act.append(a)
             if len(self.recent_act) > 3 * fps:
                 self.recent_act.pop(0)
             self._watch(f, t_known)
-            beat = t_frame + ahead / fps
-            if beat - self.last_beat < 0.5 * ivl / fps:
+            beat = t_frame + ahead / tfps
+            if beat - self.last_beat < 0.5 * ivl / tfps:
                 continue  # the beat just served
             self.pending = beat
             targets = self._targets(f)
