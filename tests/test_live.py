@@ -447,3 +447,51 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
         r["t"] <= r["beat"] and r["land"] == pytest.approx(r["beat"], abs=0.06) for r in cmds[5:]
     )
     assert any(r["kind"] == "rest" and r["t"] > 14 for r in lines)  # the silence at the end
+
+
+# ---- following a DAW's clock -------------------------------------------------------------------
+
+
+def test_a_performance_follows_midi_clock_tempo_and_song_position():
+    from melomotion.live import ClockFollower
+
+    cues = tuple(Cue(0.5 * k, {"base": 10.0 if k % 2 else -10.0}) for k in range(1, 13))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 6.5})
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    f = ClockFollower(perf, drv, bpm=120.0, log=log)
+    period = 60 / 132 / 24  # the DAW runs 10 % faster than the performance was made
+    now = 0.0
+    f.handle(mido.Message("start"), now)
+    sent_at = {}
+    for _k in range(24 * 4):  # four beats
+        now += period
+        f.handle(mido.Message("clock"), now)
+        for t, i in f.sent:
+            sent_at.setdefault(i, t)
+    assert f.rate() == pytest.approx(132 / 120, rel=1e-3)
+    # cue k (at 0.5 k s of the performance) leaves by its lead before 0.5 k / 1.1 s of the DAW
+    assert f.fixed == pytest.approx(drv.transmit_time(drv.frame_bytes(perf.joints)))
+    for i, t in sent_at.items():
+        lead = abs(cues[i].targets["base"] - (cues[i - 1].targets["base"] if i else 0.0)) / 186.0
+        due = cues[i].t / 1.1 - lead - f.fixed  # f.fixed: the wire's time and the latency
+        assert due - period * 1.5 <= t <= due + period, (i, t, due)
+    assert sorted(sent_at) == list(range(len(sent_at))) and len(sent_at) == 4
+    # stop holds; a song position jump to beat 8 (32 sixteenths) skips to the cue at 4.0 s
+    f.handle(mido.Message("stop"), now)
+    n = len(f.sent)
+    f.handle(mido.Message("clock"), now + period)
+    assert len(f.sent) == n
+    f.handle(mido.Message("songpos", pos=32), now)
+    f.handle(mido.Message("continue"), now)
+    for _k in range(24):
+        now += period
+        f.handle(mido.Message("clock"), now)
+    skipped_to = f.sent[n][1]
+    assert cues[skipped_to].t == pytest.approx(4.0)
+    assert _degrees(AL5A, emu)["base"] == pytest.approx(
+        cues[f.sent[-1][1]].targets["base"], abs=0.3
+    )
+    kinds = [r["kind"] for r in log.records]
+    assert {"start", "stop", "songpos", "continue", "command"} <= set(kinds)

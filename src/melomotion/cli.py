@@ -1499,6 +1499,18 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         str | None,
         typer.Option("--midi-in", help="MIDI input port (mido/rtmidi): notes drive the robot."),
     ] = None,
+    follow: Annotated[
+        Path | None,
+        typer.Option(
+            "--follow",
+            help="With --midi-in: play this performance to the port's MIDI clock, start, stop "
+            "and song position (a DAW's tempo and transport).",
+        ),
+    ] = None,
+    bpm: Annotated[
+        float | None,
+        typer.Option("--bpm", help="With --follow: the tempo the performance was made at."),
+    ] = None,
     midi_file: Annotated[
         Path | None,
         typer.Option(
@@ -1562,9 +1574,17 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         raise InputError(None, f"--pace must be 0..100, got {pace:g}")
     if log_file is not None:
         check_writable(log_file)
+    perf_follow, follow_bpm = None, None
+    if follow is not None:
+        from .performance import load_performance
+
+        if midi_in is None and midi_file is None:
+            raise InputError(None, "--follow plays to a DAW's clock: give --midi-in PORT too")
+        perf_follow = load_performance(follow)
+        follow_bpm = bpm or perf_follow.source.get("tempo_bpm") or 120.0
     cue_list = CueList.load(cues) if cues is not None else None
     bot = cue_list.performances[next(iter(cue_list.performances))].robot if cue_list else None
-    bot = bot or load_robot(robot)
+    bot = bot or (perf_follow.robot if perf_follow is not None else None) or load_robot(robot)
     if cue_list is not None and bot.name != load_robot(robot).name:
         raise InputError(cues, f"its performances are for robot {bot.name!r}, not {robot!r}")
 
@@ -1673,11 +1693,23 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             else:
                 source = midi_port
 
-            def drive():
-                try:
-                    run_midi(source, drv, log=log, stop=stop)
-                finally:
-                    stop.set()
+            if follow is not None:
+                from .live import ClockFollower, follow_clock
+
+                follower = ClockFollower(perf_follow, drv, bpm=follow_bpm, log=log)
+
+                def drive():
+                    try:
+                        follow_clock(source, follower, stop=stop)
+                    finally:
+                        stop.set()
+            else:
+
+                def drive():
+                    try:
+                        run_midi(source, drv, log=log, stop=stop)
+                    finally:
+                        stop.set()
 
             workers.append(drive)
             err.print(f"listening: {midi_in or midi_file} -> {drv.name}; Ctrl-C homes the robot")
