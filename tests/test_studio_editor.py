@@ -425,3 +425,41 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
     assert page.evaluate(f"{ed}.cues.filter((c) => 'l_knee' in c.targets).length") == 0
     assert not errors, errors
     page.close()
+
+
+def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, browser):  # noqa: F811
+    base = server.split("/?")[0]
+    page, errors = _open(browser, server, height=1000)
+    page.select_option("#song", "mozart_k545.mid")
+    page.wait_for_function("window.melomotionEditor.analysis")
+    page.check("#mute")
+    page.select_option("#driver", "sim")
+    page.click("#listen-start")
+    page.wait_for_selector("#listen-status[data-state='listening']", timeout=30000)
+    # after a few seconds of the song the robot has danced on its beats at about its tempo
+    page.wait_for_function(
+        "parseInt(document.getElementById('listen-status').dataset.moves) >= 6", timeout=30000
+    )
+    tempo = float(page.get_attribute("#listen-status", "data-tempo"))
+    summary = json.loads(page.request.get(f"{base}/api/songs/mozart_k545.mid/analysis").text())
+    # at the song's tempo or an octave of it (the live tracker may dance on the half notes
+    # during the first bars of K. 545; the octave is not settled this early)
+    ratio = tempo / summary["tempo"]
+    assert any(ratio == pytest.approx(k, rel=0.1) for k in (0.5, 1.0, 2.0)), tempo
+    pose = json.loads(page.get_attribute("#pose", "data-pose"))
+    assert any(abs(v) > 1 for v in pose.values())  # the 3D robot moves with it
+    # no show and no live drive while listening
+    r = page.request.post(
+        f"{base}/api/drive",
+        data=json.dumps({"robot": "khr1", "driver": "sim"}),
+        headers={"Content-Type": "application/json"},
+    )
+    assert r.status == 400 and "listening" in r.json()["error"]
+    page.click("#stop")  # STOP ends listening: home, closed
+    page.wait_for_function(
+        "document.getElementById('listen-status').dataset.state !== 'listening'", timeout=10000
+    )
+    st = json.loads(page.request.get(f"{base}/api/listen").text())
+    assert st["state"] == "done" and st["moves"] >= 6
+    assert not errors, errors
+    page.close()

@@ -107,9 +107,13 @@ class Studio:
         self.show_stop = threading.Event()  # replaced by a process-shared event per show
         self.show_status: dict[str, Any] = {"state": "idle"}
         self.drive = None  # the live-drive session (.drive.DriveSession), when one is open
+        self.listen = None  # the Listen panel's session (.drive.ListenSession)
 
     def driving(self) -> bool:
         return self.drive is not None and not self.drive.closed
+
+    def listening(self) -> bool:
+        return self.listen is not None and not self.listen.closed
 
     def path(self, sub: str, name: str) -> Path:
         return under(self.data, sub, name)
@@ -446,6 +450,24 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
             return {"state": "idle"}
         return await asyncio.to_thread(studio.drive.report)
 
+    @app.post("/api/listen")
+    async def listen_start(request: Request):
+        body = await read_json(request)
+        wav = await job("song_wav", data, body.get("song") if isinstance(body, dict) else None)
+        return await asyncio.to_thread(start_listen, studio, body, wav)
+
+    @app.get("/api/listen")
+    async def listen_status():
+        if studio.listen is None:
+            return {"state": "idle"}
+        return studio.listen.report()
+
+    @app.post("/api/listen/stop")
+    async def listen_stop():
+        if studio.listen is None:
+            return {"state": "idle"}
+        return await asyncio.to_thread(studio.listen.close)
+
     @app.post("/api/drive/stop")
     async def drive_stop():
         if studio.drive is None:
@@ -465,6 +487,8 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
         studio.show_stop.set()
         if studio.drive is not None:  # STOP ends live drive too: home slowly, close
             threading.Thread(target=studio.drive.close, daemon=True).start()
+        if studio.listen is not None:  # and listening
+            studio.listen.stop_event.set()
         st = dict(studio.show_status)
         if st.get("state") == "playing":
             st["state"] = "stopping"
@@ -505,6 +529,8 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
         raise InputError(None, "a show is already running; stop it first")
     if studio.driving():
         raise InputError(None, "live drive is on; disconnect it before a show")
+    if studio.listening():
+        raise InputError(None, "the robot is listening; stop it before a show")
     perf = load_show(str(studio.data), pid)
     cls, port, baud = _driver_and_port(body, perf.robot)
     name = cls.name
@@ -583,12 +609,30 @@ def start_drive(studio: Studio, body: dict) -> dict:
         raise InputError(None, "expected a JSON object: {robot, driver, port, baud}")
     if studio.show_thread is not None and studio.show_thread.is_alive():
         raise InputError(None, "a show is playing; stop it before driving live")
+    if studio.listening():
+        raise InputError(None, "the robot is listening; stop it before driving live")
     robot = builtin_robot(body.get("robot"))
     cls, port, baud = _driver_and_port(body, robot)
     if studio.drive is not None:
         studio.drive.close()
     studio.drive = DriveSession(robot, cls, port, baud)
     return studio.drive.report()
+
+
+def start_listen(studio: Studio, body: dict, wav: str) -> dict:
+    """Start the Listen panel's session: ``{robot, song, driver, port, baud}``."""
+    from .drive import ListenSession
+
+    if studio.show_thread is not None and studio.show_thread.is_alive():
+        raise InputError(None, "a show is playing; stop it before listening")
+    if studio.driving():
+        raise InputError(None, "live drive is on; disconnect it before listening")
+    robot = builtin_robot(body.get("robot"))
+    cls, port, baud = _driver_and_port(body, robot)
+    if studio.listen is not None:
+        studio.listen.close()
+    studio.listen = ListenSession(robot, cls, port, baud, wav)
+    return studio.listen.report()
 
 
 def _show_entry(data, pid, name, port, baud, stop, conn) -> None:

@@ -95,3 +95,63 @@ class DriveSession:
         with self.lock:
             self._close_locked()
             return self.report_locked()
+
+
+class ListenSession:
+    """The studio's Listen panel: a song from the library heard live (streamed at real-time pace
+    through :func:`melomotion.live.listen.listen_file`, the same path as ``melomotion listen
+    --input-file``), the robot dancing on the predicted beats. STOP ends it (home, closed)."""
+
+    def __init__(self, robot, driver_cls, port, baud, wav: str):
+        from ..live import LiveLog
+
+        self.robot = robot
+        self.driver = driver_cls(robot, port, baud=baud)
+        self.driver.open()
+        self.stop_event = threading.Event()
+        self.log = LiveLog()
+        self.error: str | None = None
+        self.t0 = time.monotonic()
+        self.thread = threading.Thread(target=self._run, args=(wav,), daemon=True)
+        self.thread.start()
+
+    def _run(self, wav: str) -> None:
+        from ..live.listen import listen_file
+
+        try:
+            listen_file(wav, self.driver, log=self.log, pace=1.0, stop=self.stop_event)
+        except Exception as exc:  # noqa: BLE001 - said in the status, one line
+            self.error = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        finally:
+            self.driver.close(home=True)
+
+    @property
+    def closed(self) -> bool:
+        return not self.thread.is_alive()
+
+    def report(self) -> dict:
+        records = list(self.log.records)
+        moves = [r for r in records if r.get("kind") == "command"]
+        beats = [r["beat"] for r in moves][-9:]
+        gaps = sorted(b - a for a, b in zip(beats, beats[1:], strict=False))
+        tempo = 60.0 / gaps[len(gaps) // 2] if gaps else None
+        t = time.monotonic() - self.t0
+        pose = dict(self.robot.home)
+        for r in moves:
+            pose.update(r["targets"])
+        said = [r for r in records if r.get("kind") in ("rest", "beat_lost", "beat_found")]
+        return {
+            "state": "listening" if not self.closed else ("failed" if self.error else "done"),
+            "t": round(t, 3),
+            "moves": len(moves),
+            "tempo_bpm": None if tempo is None else round(tempo, 1),
+            "beats": [round(b, 3) for b in beats],
+            "pose": {k: round(v, 3) for k, v in pose.items()},
+            "said": [{"t": r["t"], "kind": r["kind"]} for r in said[-5:]],
+            "error": self.error,
+        }
+
+    def close(self) -> dict:
+        self.stop_event.set()
+        self.thread.join(timeout=10)
+        return self.report()

@@ -519,8 +519,54 @@ async function perform() {
 }
 async function stopShow() {
   clearInterval(drivePoll); driveSession++; state.drive = null; showDrive();
+  if (listenPoll) { clearInterval(listenPoll); listenPoll = null; setTimeout(async () => { try { showListen(await api("/api/listen")); } catch (e) { /* */ } }, 300); }
   const s = await api("/api/show/stop", { method: "POST" });
   $("show-status").textContent = `show: ${s.state}${s.reason ? " - " + s.reason : ""}`;
+}
+
+// ---- listen -----------------------------------------------------------------------------------
+let listenPoll = null;
+function pulse(report) {
+  const c = $("pulse"), ctx = c.getContext("2d");
+  const t = report && report.t, beats = (report && report.beats) || [];
+  const since = beats.length ? Math.min(...beats.map((b) => (t >= b ? t - b : 9))) : 9;
+  const glow = Math.max(0, 1 - since / 0.25);
+  ctx.fillStyle = "#15171c"; ctx.fillRect(0, 0, c.width, c.height);
+  ctx.fillStyle = `rgba(232,163,61,${0.15 + 0.85 * glow})`;
+  ctx.beginPath(); ctx.arc(c.width / 2, c.height / 2, 10 + 8 * glow, 0, 7); ctx.fill();
+}
+function showListen(r) {
+  const s = r.state === "listening"
+    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves${(r.said || []).length ? " · " + r.said[r.said.length - 1].kind.replace("_", " ") : ""}`
+    : r.state === "idle" ? "not listening" : `${r.state}${r.error ? ": " + r.error : ""} (${r.moves || 0} moves)`;
+  $("listen-status").textContent = s;
+  $("listen-status").dataset.state = r.state;
+  $("listen-status").dataset.moves = String(r.moves || 0);
+  if (r.tempo_bpm) $("listen-status").dataset.tempo = String(r.tempo_bpm);
+  if (r.pose && r.state === "listening") { state.drivePose = { ...r.pose }; state.liveUntil = performance.now() + 400; }
+  pulse(r);
+}
+async function startListen() {
+  if (!state.song) return ($("listen-status").textContent = "choose a song first");
+  try {
+    const r = await api("/api/listen", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ robot: state.robot, song: state.song, driver: $("driver").value, port: $("port").value || null }) });
+    const audio = $("audio");
+    if (audio.src) { audio.currentTime = 0; audio.play().catch(() => {}); }
+    showListen(r);
+    clearInterval(listenPoll);
+    listenPoll = setInterval(async () => {
+      try {
+        const st = await api("/api/listen");
+        showListen(st);
+        if (st.state !== "listening") { clearInterval(listenPoll); $("audio").pause(); }
+      } catch (e) { clearInterval(listenPoll); }
+    }, 50);
+  } catch (e) { $("listen-status").textContent = e.message; }
+}
+async function stopListen() {
+  clearInterval(listenPoll);
+  $("audio").pause();
+  try { showListen(await api("/api/listen/stop", { method: "POST" })); } catch (e) { $("listen-status").textContent = e.message; }
 }
 
 async function chooseRobot(name) {
@@ -603,6 +649,8 @@ async function init() {
   $("save").addEventListener("click", save);
   $("drive-connect").addEventListener("click", connectDrive);
   $("drive-disconnect").addEventListener("click", disconnectDrive);
+  $("listen-start").addEventListener("click", startListen);
+  $("listen-stop").addEventListener("click", stopListen);
   document.addEventListener("keydown", keys);
   window.addEventListener("resize", () => editor.layout());
   const reopened = await restore();
