@@ -282,6 +282,7 @@ def test_cue_list_errors_name_the_file_and_the_cue(tmp_path, cue_list):
 # ---- the command -------------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_listen_rehearses_a_midi_file_and_logs_on_one_clock(cli, tmp_path, corpus_midi):
     log = tmp_path / "live.jsonl"
     t0 = time.time()
@@ -380,6 +381,7 @@ def rag_render(tmp_path_factory):
     return out / "rag60.wav", [b for b in beats if b <= 60]
 
 
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_beat_stream_equals_the_offline_network_frame_for_frame(rag_render):
     import numpy as np
 
@@ -400,6 +402,7 @@ def test_beat_stream_equals_the_offline_network_frame_for_frame(rag_render):
     assert np.abs(live - offline[:n]).max() < 1e-4
 
 
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_moves_land_on_the_beats_of_a_render_heard_live(rag_render):
     import numpy as np
 
@@ -424,6 +427,7 @@ def test_moves_land_on_the_beats_of_a_render_heard_live(rag_render):
     assert not emu.malformed and len(emu.received) >= len(dance.sent)
 
 
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render):
     import soundfile as sf
 

@@ -51,6 +51,7 @@ def _tones(path):
     sf.write(path, y, sr)
 
 
+@pytest.mark.slow  # ~30 generations through the studio's job processes: 10 s a mode
 @pytest.mark.parametrize("mode", ["dance", "scenario", "improvise"])
 def test_every_option_reaches_the_studio(studio_client, mode):
     # each option given to the studio with a non-default value changes what it builds, or is
