@@ -105,13 +105,7 @@ class ClockFollower:
 
 def follow_clock(port, follower: ClockFollower, *, stop=None) -> None:
     """Feed a MIDI input ``port``'s real-time messages to ``follower`` until ``stop`` is set."""
-    from .midi import _receive
+    from .midi import messages
 
-    while stop is None or not stop.is_set():
-        got = _receive(port)
-        if got is None:
-            if getattr(port, "closed", False):
-                return
-            continue
-        stamp, msg = got
+    for stamp, msg in messages(port, stop):
         follower.handle(msg, stamp)

@@ -53,19 +53,14 @@ class BeatStream:
     def __init__(self):
         import numpy as np
 
-        w = bm._weights()
-        self.w = w
+        bm._weights()  # loaded (and announced if slow) before the first samples come
         self.fb = bm.filterbank()
         self.win = np.hanning(bm.FRAME).astype(np.float32)
         self.buf = np.zeros(bm.FRAME // 2, np.float32)  # the offline front padding
         self.start = 0  # sample index (in the padded stream) of buf[0]
         self.frame = 0  # next frame to compute
         self.prev = None
-        n = w["lstm.weight_hh_l0"].shape[1]
-        self.h = [np.zeros(n, np.float32), np.zeros(n, np.float32)]
-        self.c = [np.zeros(n, np.float32), np.zeros(n, np.float32)]
-        self.whT = [np.ascontiguousarray(w[f"lstm.weight_hh_l{k}"].T) for k in (0, 1)]
-        self.bias = [w[f"lstm.bias_ih_l{k}"] + w[f"lstm.bias_hh_l{k}"] for k in (0, 1)]
+        self.state = None  # the LSTM's, carried from block to block
         self.rms: list[float] = []
 
     def push(self, y):
@@ -75,52 +70,27 @@ class BeatStream:
 
         first = self.frame
         self.buf = np.concatenate([self.buf, np.asarray(y, np.float32)])
-        rows = []
+        segs = []
         while (self.frame * bm.HOP + bm.FRAME) - self.start <= len(self.buf):
             a = self.frame * bm.HOP - self.start
             seg = self.buf[a : a + bm.FRAME]
             hop = seg[bm.FRAME // 2 - bm.HOP // 2 : bm.FRAME // 2 + bm.HOP // 2]
             self.rms.append(float(np.sqrt(np.mean(hop.astype(np.float64) ** 2)) + 1e-12))
-            spec = np.abs(np.fft.rfft(seg * self.win))[: bm.FRAME >> 1]
-            s = np.log10(spec @ self.fb + 1.0)
-            d = np.zeros_like(s) if self.prev is None else np.maximum(s - self.prev, 0)
-            self.prev = s
-            rows.append(np.concatenate([s, d]))
+            segs.append(seg)
             self.frame += 1
         keep = self.frame * bm.HOP - self.start
         if keep > 0:
             self.buf = self.buf[keep:]
             self.start += keep
-        if not rows:
+        if not segs:
             return np.zeros((0, 3), np.float32), first
-        return self._net(np.asarray(rows, np.float32)), first
-
-    def _net(self, x):
-        import numpy as np
-
-        w = self.w
-        t = len(x)
-        k = w["conv1.weight"][:, 0, :]
-        win = np.lib.stride_tricks.sliding_window_view(x, k.shape[1], axis=1)
-        c = np.maximum(np.einsum("tjk,ck->tcj", win, k) + w["conv1.bias"][None, :, None], 0)
-        half = c.shape[2] // 2
-        c = c[:, :, : 2 * half].reshape(t, 2, half, 2).max(3).reshape(t, -1)
-        h = c @ w["linear0.weight"].T + w["linear0.bias"]
-        for layer in (0, 1):
-            g_in = h @ w[f"lstm.weight_ih_l{layer}"].T + self.bias[layer]
-            n = self.whT[layer].shape[0]
-            out = np.empty((t, n), np.float32)
-            hs, cs = self.h[layer], self.c[layer]
-            for i in range(t):
-                g = g_in[i] + hs @ self.whT[layer]
-                cs = bm._sigmoid(g[n : 2 * n]) * cs + bm._sigmoid(g[:n]) * np.tanh(g[2 * n : 3 * n])
-                hs = bm._sigmoid(g[3 * n :]) * np.tanh(cs)
-                out[i] = hs
-            self.h[layer], self.c[layer] = hs, cs
-            h = out
-        z = h @ w["linear.weight"].T + w["linear.bias"]
-        z = np.exp(z - z.max(1, keepdims=True))
-        return z / z.sum(1, keepdims=True)
+        s = bm.log_spectrum(np.asarray(segs), self.win, self.fb)
+        d = np.empty_like(s)
+        d[0] = 0.0 if self.prev is None else np.maximum(s[0] - self.prev, 0)
+        d[1:] = np.maximum(s[1:] - s[:-1], 0)
+        self.prev = s[-1]
+        acts, self.state = bm.network(np.hstack([s, d]), self.state)
+        return acts, first
 
 
 class OnlineBeats:
@@ -196,7 +166,6 @@ class LiveDance:
         self.stream = BeatStream()
         self.beats = OnlineBeats(fps=bm.FPS * UPSAMPLE)
         self.prev_act = 0.0
-        self.pending: float | None = None  # the predicted beat not yet committed
         self.last_beat = -1e9
         self.recent_act: list[float] = []
         caps = self.driver.capabilities()
@@ -217,7 +186,7 @@ class LiveDance:
             f = first + i
             a = float(row[0] + row[1])
             for u in range(UPSAMPLE):
-                ahead, ivl, _conf = self.beats.update(
+                ahead, ivl, _ = self.beats.update(
                     self.prev_act + (a - self.prev_act) * (u + 1) / UPSAMPLE
                 )
             self.prev_act = a
@@ -230,7 +199,6 @@ class LiveDance:
             beat = t_frame + ahead / tfps
             if beat - self.last_beat < 0.5 * ivl / tfps:
                 continue  # the beat just served
-            self.pending = beat
             targets = self._targets(f)
             lead = self._lead(targets)
             if beat - lead <= t_known + 1.0 / fps and not self.lost and not self.resting:
@@ -278,6 +246,7 @@ class LiveDance:
         return out
 
     def _lead(self, targets) -> float:
+        """Travel from the current pose at the speed limits, the wire's time and the latency."""
         travel = max(
             abs(v - self.pose[n]) / self.robot.joint(n).max_speed_dps for n, v in targets.items()
         )
@@ -286,22 +255,16 @@ class LiveDance:
     def _commit(self, beat: float, at: float, targets, send) -> None:
         from ..drivers.base import Command
 
-        travel = max(
-            abs(v - self.pose[n]) / self.robot.joint(n).max_speed_dps for n, v in targets.items()
-        )
-        cmd = Command(at, targets)
-        data = self.driver.prepare(cmd)
+        data = self.driver.prepare(Command(at, targets))
         if send is not None:
             send(at, data)
         else:
             self.driver.write(data, at)
-        land = at + self.tx + self.latency + travel
+        land = at + self._lead(targets)  # the lead from where the servos were
         self.pose.update(targets)
         self.count += 1
         self.last_beat = beat
-        self.pending = None
-        act = self.recent_act[-1] if self.recent_act else 0.0
-        self.beats_heard.append((beat, max(self.recent_act[-10:] or [act])))
+        self.beats_heard.append((beat, max(self.recent_act[-10:], default=0.0)))
         self.sent.append(LiveCommand(beat, at, land, dict(targets), data))
         self._say(
             "command",

@@ -106,13 +106,7 @@ def run_midi(
     t0 = time.perf_counter()
     if ready is not None:
         ready.set()
-    while stop is None or not stop.is_set():
-        got = _receive(port)
-        if got is None:
-            if getattr(port, "closed", False):
-                break
-            continue
-        stamp, msg = got
+    for stamp, msg in messages(port, stop):
         if msg.type != "note_on" or msg.velocity == 0:
             continue
         t = stamp - t0
@@ -137,6 +131,16 @@ def run_midi(
                 }
             )
     return latencies
+
+
+def messages(port, stop: threading.Event | None = None):
+    """``(arrival stamp, message)`` from ``port`` until ``stop`` is set or the port closes."""
+    while stop is None or not stop.is_set():
+        got = _receive(port)
+        if got is not None:
+            yield got
+        elif getattr(port, "closed", False):
+            return
 
 
 def _receive(port):

@@ -120,7 +120,6 @@ class ShowControl:
         self.thread: threading.Thread | None = None
         self.stop_event = threading.Event()
         self.current: str | None = None
-        self.started_at: float | None = None  # perf_counter of the running cue's show start
         self.stopped_at: dict[str, float] = {}  # cue -> show time it was stopped at
         self.first_write: dict[str, float] = {}  # cue -> perf_counter of its first bytes
         self.received: dict[str, float] = {}
@@ -134,6 +133,7 @@ class ShowControl:
 
         perf = perf or self.cues.performances[num]
         self.plans[num] = plan_show(perf, self.make_driver)
+        return self.plans[num]
 
     def running(self) -> bool:
         return self.thread is not None and self.thread.is_alive()
@@ -161,8 +161,9 @@ class ShowControl:
             offset = self.stopped_at.pop(cue, 0.0) if resume else 0.0
             if offset > 0:
                 perf = _from(perf, offset)
-                self._plan(cue, perf)
-            plan = self.plans.get(cue) or self._plan(cue) or self.plans[cue]
+                plan = self._plan(cue, perf)
+            else:
+                plan = self.plans.get(cue) or self._plan(cue)
             self.plans[cue] = None  # its encoder is used up by this run
             self.stop_event = threading.Event()
             self.current = cue
@@ -178,15 +179,12 @@ class ShowControl:
     def _run(self, cue, perf, plan, stop, offset):
         from ..show import ShowError, run_show
 
-        t_start = [None]
-
         def progress(log, k):
             if k == 0:
                 self.first_write[cue] = time.perf_counter()
 
+        started = time.perf_counter()
         try:
-            self.started_at = time.perf_counter()
-            t_start[0] = self.started_at
             log = run_show(
                 perf,
                 self.make_driver,
@@ -197,7 +195,7 @@ class ShowControl:
             )
             self.results[cue] = f"done: {log.sent} commands"
         except ShowError as exc:
-            played = time.perf_counter() - (t_start[0] or time.perf_counter()) - plan.preroll
+            played = time.perf_counter() - started - plan.preroll
             self.stopped_at[cue] = offset + max(0.0, played)
             self.results[cue] = str(exc)
         finally:
@@ -272,15 +270,9 @@ def serve_osc(control: ShowControl, host: str, port: int):
 
 def run_msc(control: ShowControl, port, *, device: int = 0x7F, stop=None) -> None:
     """Carry out the MSC messages arriving on a MIDI input ``port`` until ``stop`` is set."""
-    from .midi import _receive
+    from .midi import messages
 
-    while stop is None or not stop.is_set():
-        got = _receive(port)
-        if got is None:
-            if getattr(port, "closed", False):
-                return
-            continue
-        stamp, msg = got
+    for stamp, msg in messages(port, stop):
         if msg.type != "sysex":
             continue
         parsed = parse_msc(msg.data, device)

@@ -92,6 +92,14 @@ def filterbank(frame: int = FRAME, sr: int = SR):
     return fb
 
 
+def log_spectrum(frames, win, fb):
+    """``log10(1 + |rfft(frame * win)| @ fb)`` of each row of ``frames`` ``(k, FRAME)``."""
+    import numpy as np
+
+    spec = np.abs(np.fft.rfft(frames * win, axis=1))[:, : FRAME >> 1]
+    return np.log10(spec @ fb + 1.0)
+
+
 def features(y):
     """BeatNet's input, ``(frames, 272)``, for mono ``y`` at 22,050 Hz."""
     import numpy as np
@@ -107,8 +115,7 @@ def features(y):
     prev = None
     for a in range(0, n, step):
         idx = (np.arange(a, min(n, a + step)) * HOP)[:, None] + np.arange(FRAME)[None, :]
-        spec = np.abs(np.fft.rfft(pad[idx] * win, axis=1))[:, : FRAME >> 1]
-        s = np.log10(spec @ fb + 1.0)
+        s = log_spectrum(pad[idx], win, fb)
         d = np.empty_like(s)
         d[0] = 0.0 if prev is None else np.maximum(s[0] - prev, 0)
         d[1:] = np.maximum(s[1:] - s[:-1], 0)
@@ -140,10 +147,16 @@ def _sigmoid(x):
 
 def activations(y):
     """``(frames, 3)``: probabilities of beat (not downbeat), downbeat, neither, 50 per second."""
+    return network(features(y))[0]
+
+
+def network(x, state=None):
+    """The network on feature frames ``x`` ``(frames, 272)``: ``(probabilities (frames, 3),
+    state)``. ``state`` (the two LSTM layers' ``(h, c)``, zeros when ``None``) carries on from
+    the frames before, so a stream fed in blocks gives the activations of the whole at once."""
     import numpy as np
 
     w = _weights()
-    x = features(y)
     t = len(x)
     k = w["conv1.weight"][:, 0, :]
     kw = k.shape[1]
@@ -152,23 +165,27 @@ def activations(y):
     half = c.shape[2] // 2
     c = c[:, :, : 2 * half].reshape(t, 2, half, 2).max(3).reshape(t, -1)
     h = c @ w["linear0.weight"].T + w["linear0.bias"]
+    new_state = []
     for layer in (0, 1):
         wi, wh = w[f"lstm.weight_ih_l{layer}"], w[f"lstm.weight_hh_l{layer}"]
         g_in = h @ wi.T + (w[f"lstm.bias_ih_l{layer}"] + w[f"lstm.bias_hh_l{layer}"])
         n = wh.shape[1]
         whT = np.ascontiguousarray(wh.T)
-        hs = np.zeros(n, np.float32)
-        cs = np.zeros(n, np.float32)
+        if state is None:
+            hs, cs = np.zeros(n, np.float32), np.zeros(n, np.float32)
+        else:
+            hs, cs = state[layer]
         out = np.empty((t, n), np.float32)
         for i in range(t):  # gates in PyTorch's order: input, forget, cell, output
             g = g_in[i] + hs @ whT
             cs = _sigmoid(g[n : 2 * n]) * cs + _sigmoid(g[:n]) * np.tanh(g[2 * n : 3 * n])
             hs = _sigmoid(g[3 * n :]) * np.tanh(cs)
             out[i] = hs
+        new_state.append((hs, cs))
         h = out
     z = h @ w["linear.weight"].T + w["linear.bias"]
     z = np.exp(z - z.max(1, keepdims=True))
-    return z / z.sum(1, keepdims=True)
+    return z / z.sum(1, keepdims=True), new_state
 
 
 def _viterbi(lobs, intervals, meter, log_tempo):

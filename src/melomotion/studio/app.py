@@ -527,12 +527,9 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
         raise InputError(None, "expected a JSON object: {driver, port, baud}")
     if studio.show_thread is not None and studio.show_thread.is_alive():
         raise InputError(None, "a show is already running; stop it first")
-    if studio.driving():
-        raise InputError(None, "live drive is on; disconnect it before a show")
-    if studio.listening():
-        raise InputError(None, "the robot is listening; stop it before a show")
+    _exclusive(studio, "a show", keep="show")
     perf = load_show(str(studio.data), pid)
-    cls, port, baud = _driver_and_port(body, perf.robot)
+    cls, port, baud = _driver_and_port(body)
     name = cls.name
     cls(perf.robot, port, baud=baud)  # a missing calibration is a 400 now, not a failed show
     ctx = _context()
@@ -573,7 +570,18 @@ def start_show(studio: Studio, pid: str, body: dict) -> dict:
     return dict(studio.show_status)
 
 
-def _driver_and_port(body: dict, robot):
+def _exclusive(studio: Studio, doing: str, *, keep: str) -> None:
+    """Refuse ``doing`` while something else moves the robot: a show, live drive or listening
+    (``keep``: the kind being started, which replaces a session of its own kind)."""
+    if keep != "show" and studio.show_thread is not None and studio.show_thread.is_alive():
+        raise InputError(None, f"a show is playing; stop it before {doing}")
+    if keep != "drive" and studio.driving():
+        raise InputError(None, f"live drive is on; disconnect it before {doing}")
+    if keep != "listen" and studio.listening():
+        raise InputError(None, f"the robot is listening; stop it before {doing}")
+
+
+def _driver_and_port(body: dict):
     """The driver class, port and baud a request names, checked (shows and live drive)."""
     from ..drivers import check_port, get_driver
 
@@ -607,12 +615,9 @@ def start_drive(studio: Studio, body: dict) -> dict:
 
     if not isinstance(body, dict):
         raise InputError(None, "expected a JSON object: {robot, driver, port, baud}")
-    if studio.show_thread is not None and studio.show_thread.is_alive():
-        raise InputError(None, "a show is playing; stop it before driving live")
-    if studio.listening():
-        raise InputError(None, "the robot is listening; stop it before driving live")
+    _exclusive(studio, "driving live", keep="drive")
     robot = builtin_robot(body.get("robot"))
-    cls, port, baud = _driver_and_port(body, robot)
+    cls, port, baud = _driver_and_port(body)
     if studio.drive is not None:
         studio.drive.close()
     studio.drive = DriveSession(robot, cls, port, baud)
@@ -623,12 +628,11 @@ def start_listen(studio: Studio, body: dict, wav: str) -> dict:
     """Start the Listen panel's session: ``{robot, song, driver, port, baud}``."""
     from .drive import ListenSession
 
-    if studio.show_thread is not None and studio.show_thread.is_alive():
-        raise InputError(None, "a show is playing; stop it before listening")
-    if studio.driving():
-        raise InputError(None, "live drive is on; disconnect it before listening")
+    if not isinstance(body, dict):
+        raise InputError(None, "expected a JSON object: {robot, song, driver, port, baud}")
+    _exclusive(studio, "listening", keep="listen")
     robot = builtin_robot(body.get("robot"))
-    cls, port, baud = _driver_and_port(body, robot)
+    cls, port, baud = _driver_and_port(body)
     if studio.listen is not None:
         studio.listen.close()
     studio.listen = ListenSession(robot, cls, port, baud, wav)

@@ -322,7 +322,7 @@ def regenerate(data: str, pid: str, body: dict) -> bytes:
         cur = load_performance(perf_file(data, pid))
     req = {k: v for k, v in body.items() if k not in ("locks", "cues")}
     fresh = json.loads(generate(data, req))
-    new = load_performance_file(data, fresh["id"])
+    new = load_show(data, fresh["id"])
     perf_file(data, fresh["id"]).unlink()
     if new.robot.name != cur.robot.name:
         raise InputError(None, "regenerate with the same robot (the locked cues are its poses)")
@@ -338,12 +338,6 @@ def regenerate(data: str, pid: str, body: dict) -> bytes:
     perf = Performance(new.robot, new.mode, new.preset, tuple(cues), new.source, params)
     perf.save(perf_file(data, pid))
     return json.dumps(preview(perf, pid)).encode()
-
-
-def load_performance_file(data: str, pid: str):
-    from ..performance import load_performance
-
-    return load_performance(perf_file(data, pid))
 
 
 def waveform(data: str, name: str, buckets: int) -> bytes:
@@ -483,7 +477,8 @@ def perf_mp4(data: str, pid: str, renderer: str) -> str:
 
 
 def load_show(data: str, pid: str):
-    """The performance to play (in the server process: the show runs there, in its thread)."""
+    """A saved performance: the one to play (a show runs in the server's show process), or one
+    to read back (a regeneration's fresh take)."""
     from ..performance import load_performance
 
     return load_performance(perf_file(data, pid))

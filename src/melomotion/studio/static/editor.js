@@ -327,7 +327,7 @@ export class Editor {
     const up = (e) => {
       const d = this.drag;
       if (!d) return;
-      const [px, py] = pos(e);
+      const [px] = pos(e);
       this.drag = null;
       if (d.kind === "key" && d.moved) {
         this.undoStack.push(d.before);
@@ -352,7 +352,6 @@ export class Editor {
         this.hooks.seek(Math.max(0, Math.min(this.duration(), this.tAt(px))));
       }
       this.dirty = true;
-      void py;
     };
     cv.addEventListener("pointerup", up);
     cv.addEventListener("pointercancel", up);
