@@ -1,10 +1,13 @@
 """The expressive preset's planner in linear-logarithmic time: one track of random notes, 1k / 4k /
 16k / 64k notes, expressive against the thesis preset in the same run (medians of interleaved
 runs), both as the library call ``dance()`` and as the command ``melomotion dance`` a person runs
-(read, analyse, plan, write), with each command's peak resident memory (RSS, from the kernel).
+(read, analyse, plan, write), with each command's peak resident memory (RSS, from the kernel)
+and its CPU time (user + system, from the kernel).
 
     python benchmarks/expressive_scaling.py [--sizes 1000,4000,16000,64000] [--repeat 3] [--check]
 
+The command's ratio is the median of the ratios of interleaved pairs (thesis, then expressive, on
+the same file), so a slow spell of a shared machine weighs on both sides of a pair alike.
 ``--check`` exits 1 unless ``melomotion dance`` on 16,000 notes takes at most 1.5 times the thesis
 preset's time and the expressive command's memory grows linearly: the RSS added per note from one
 size to the next stays within a factor 2 across the sizes.
@@ -61,8 +64,8 @@ def write_midi(n: int, path: Path) -> Path:
     return path
 
 
-def run_cli(midi: Path, preset: str, out: Path) -> tuple[float, int]:
-    """Wall time and peak RSS (bytes) of one ``melomotion dance`` run."""
+def run_cli(midi: Path, preset: str, out: Path) -> tuple[float, int, float]:
+    """Wall time, peak RSS (bytes) and CPU time of one ``melomotion dance`` run."""
     cmd = [sys.executable, "-m", "melomotion", "dance", str(midi), "-r", "al5a", "--preset"]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd + [preset, "-o", str(out)], stdout=subprocess.DEVNULL)
@@ -70,7 +73,7 @@ def run_cli(midi: Path, preset: str, out: Path) -> tuple[float, int]:
     wall = time.perf_counter() - t0
     if status != 0:
         raise SystemExit(f"melomotion dance failed on {midi}")
-    return wall, usage.ru_maxrss * 1024
+    return wall, usage.ru_maxrss * 1024, usage.ru_utime + usage.ru_stime
 
 
 def main() -> int:
@@ -92,16 +95,24 @@ def main() -> int:
             lib = {"thesis": [], "expressive": []}
             cli = {"thesis": [], "expressive": []}
             rss = {"thesis": [], "expressive": []}
+            cpu = {"thesis": [], "expressive": []}
             for _ in range(args.repeat):
                 for preset in ("thesis", "expressive"):
                     t0 = time.perf_counter()
                     perf = dance(a, bot, preset=preset)
                     lib[preset].append(time.perf_counter() - t0)
-                    wall, peak = run_cli(midi, preset, Path(tmp) / "out.json")
+                    wall, peak, used = run_cli(midi, preset, Path(tmp) / "out.json")
                     cli[preset].append(wall)
                     rss[preset].append(peak)
-            med = {k: statistics.median(v) for k, v in (lib | {}).items()}
+                    cpu[preset].append(used)
+            med = {k: statistics.median(v) for k, v in lib.items()}
             cmed = {k: statistics.median(v) for k, v in cli.items()}
+            pair = statistics.median(
+                e / t for t, e in zip(cli["thesis"], cli["expressive"], strict=True)
+            )
+            cpu_pair = statistics.median(
+                e / t for t, e in zip(cpu["thesis"], cpu["expressive"], strict=True)
+            )
             rows.append(
                 (
                     n,
@@ -112,18 +123,20 @@ def main() -> int:
                     max(rss["thesis"]),
                     max(rss["expressive"]),
                     len(perf.cues),
+                    pair,
+                    cpu_pair,
                 )
             )
     print(
         "| notes | dance() thesis | dance() expressive | ratio | `melomotion dance` thesis | "
-        "expressive | ratio | peak RSS thesis | expressive | expressive cues |"
+        "expressive | ratio (pairs) | CPU ratio | peak RSS thesis | expressive | expressive cues |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for n, lt, le, ct, ce, rt, re_, cues in rows:
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for n, lt, le, ct, ce, rt, re_, cues, pair, cpu_pair in rows:
         print(
             f"| {n:,} | {lt * 1e3:.0f} ms | {le * 1e3:.0f} ms | {le / lt:.2f} | {ct * 1e3:.0f} ms | "
-            f"{ce * 1e3:.0f} ms | {ce / ct:.2f} | {rt / 2**20:.0f} MiB | {re_ / 2**20:.0f} MiB | "
-            f"{cues:,} |"
+            f"{ce * 1e3:.0f} ms | {pair:.2f} | {cpu_pair:.2f} | {rt / 2**20:.0f} MiB | "
+            f"{re_ / 2**20:.0f} MiB | {cues:,} |"
         )
     growth = [
         (b[6] - a[6]) / (b[0] - a[0]) for a, b in zip(rows, rows[1:], strict=False)
@@ -132,7 +145,7 @@ def main() -> int:
         print("expressive RSS per added note: " + ", ".join(f"{g / 1024:.1f} KiB" for g in growth))
     if args.check:
         at16 = [r for r in rows if r[0] == 16000]
-        bad = bool(at16) and at16[0][4] / at16[0][3] > 1.5
+        bad = bool(at16) and at16[0][8] > 1.5
         pos = [g for g in growth if g > 0]
         bad |= len(pos) > 1 and max(pos) > 2 * min(pos)
         if bad:

@@ -154,3 +154,27 @@ def test_performance_constructor_is_the_safety_gate():
         bot, "dance", "thesis", (Cue(0.0, {"shoulder": bot.joint("shoulder").clamp(10.0)}),)
     )
     assert ok.cues[0].targets["shoulder"] == bot.joint("shoulder").max
+
+
+@pytest.mark.parametrize(
+    "cause",
+    [
+        {"kind": "note", "rule": 'a "quoted" {"t": 1} rule'},  # the cut string, escaped in text
+        {"kind": "edited", "was": [{"t": 1}, {"t": 2}]},  # nested objects that start with "t"
+    ],
+)
+def test_performance_file_has_one_cue_per_line_whatever_the_causes(cause, tmp_path):
+    """The file is written by one call of the C encoder and cut between cues; causes that hold
+    the cut's own text, escaped or as nested objects, still give one cue per line and the same
+    data back."""
+    bot = ROBOTS["al5a"]
+    home = dict(bot.home)
+    cues = tuple(Cue(0.5 * k, home, 20.0, 30.0, None, dict(cause, k=k)) for k in range(5))
+    perf = Performance(robot=bot, mode="dance", preset="expressive", cues=cues)
+    text = perf.to_json()
+    rest = text[text.index('"cues": [') :].splitlines()[1:]
+    body = rest[: next(i for i, line in enumerate(rest) if line.strip().startswith("]"))]
+    assert len(body) == len(cues)
+    assert all(line.strip().startswith('{"t": ') for line in body)
+    back = load_performance(perf.save(tmp_path / "p.json"))
+    assert [c.to_dict() for c in back.cues] == [c.to_dict() for c in cues]

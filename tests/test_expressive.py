@@ -1,6 +1,7 @@
 """The expressive preset's rules on constructed melodies, breathing, shaping, and expressive
 against thesis on corpus pieces and the bundled songs."""
 
+import math
 from importlib import resources
 from pathlib import Path
 
@@ -316,3 +317,54 @@ def test_the_dance_follows_what_a_listener_hears():
         ex["expression.energy_loudness_spearman"] > th["expression.energy_loudness_spearman"] + 0.2
     )
     assert "expression.energy_note_loudness_spearman" in ex
+
+
+def _step_from_dynamics(vlim, accs, prev, want, window, dt, cap, margin):
+    """The planner's step built from :mod:`melomotion.robots.dynamics` itself, as it read before
+    the formulas were inlined into the hot loop."""
+    from melomotion.robots.dynamics import fill_speed, move_time, reachable_distance
+
+    need, fits = 1.0, set()
+    for name, v in want.items():
+        c = min(cap, vlim[name])
+        f = fill_speed(v - prev[name], window, c, accs[name])
+        if f < c:
+            fits.add(name)
+        need = max(need, f)
+    speed = min(need, cap)
+    out, smallest = {}, 1.0
+    for name, v in want.items():
+        if window <= dt and name in fits:
+            out[name] = v
+            continue
+        vmax, a, step = min(speed, vlim[name]), accs[name], v - prev[name]
+        if move_time(step, vmax, a) <= dt:
+            out[name] = v
+            continue
+        scale = reachable_distance(dt, vmax, a) * margin / abs(step) if step else 1.0
+        smallest = min(smallest, scale)
+        out[name] = prev[name] + step * scale
+    return out, speed, smallest
+
+
+def test_inlined_step_is_the_servo_model_exactly():
+    """The planner inlines move_time, reachable_distance and fill_speed for speed; on random
+    moves (long and short, fitting and not, zero steps, dt under and over the window) it gives
+    bit for bit what the dynamics module's own functions give."""
+    import random
+
+    from melomotion.choreography.expressive import _step
+
+    rng = random.Random(7)
+    names = ["a", "b", "c", "d"]
+    for _ in range(5000):
+        vlim = {n: rng.uniform(30, 400) for n in names}
+        accs = {n: rng.uniform(50, 3000) for n in names}
+        prev = {n: rng.uniform(-90, 90) for n in names}
+        want = {n: prev[n] if rng.random() < 0.1 else rng.uniform(-90, 90) for n in names}
+        window = rng.choice([0.0, rng.uniform(0.01, 2.0)])
+        dt = rng.choice([window, rng.uniform(0.001, 2.0)])
+        cap = rng.choice([math.inf, rng.uniform(5, 300)])
+        margin = rng.uniform(0.9, 1.0)
+        got = _step(vlim, accs, prev, want, window, dt, cap, margin)
+        assert got == _step_from_dynamics(vlim, accs, prev, want, window, dt, cap, margin)

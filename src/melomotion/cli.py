@@ -391,6 +391,20 @@ def robots(
         out.print(t)
 
 
+def _analysed(song, opts):
+    """The song read and analysed (:func:`melomotion.modes.song_analysis`), then frozen out of
+    the garbage collector's view: a command is one short process in which the song and its
+    analysis live until exit, and each later full collection (several while a long song's
+    cues are built) would otherwise walk all of their objects again (``gc.freeze``)."""
+    import gc
+
+    from .modes import song_analysis
+
+    analysis = song_analysis(song, opts)
+    gc.freeze()
+    return analysis
+
+
 @app.command(name="dance")
 def dance_cmd(
     song: SongArg,
@@ -421,7 +435,7 @@ def dance_cmd(
     """
     from ._io import check_writable
     from .errors import InputError
-    from .modes import DanceOptions, song_analysis
+    from .modes import DanceOptions
     from .robots import load_robot
 
     check_writable(output, song)
@@ -442,7 +456,7 @@ def dance_cmd(
         idle=idle,
     ).validate()
     bot = load_robot(robot)
-    perf = opts.build(song_analysis(song, opts), bot)
+    perf = opts.build(_analysed(song, opts), bot)
     perf.save(output)
     _console(stderr=True).print(
         f"wrote {output}: {len(perf.cues)} cues for {bot.name} ({perf.preset}), "
@@ -544,7 +558,7 @@ def scenario_cmd(
     from .errors import InputError
     from .gestures import expand, load_scenario
     from .gestures.scenario import scenario_library
-    from .modes import ScenarioOptions, song_analysis
+    from .modes import ScenarioOptions
     from .robots import load_robot
 
     check_writable(output, scenario_file, song)
@@ -564,7 +578,7 @@ def scenario_cmd(
         raise InputError(scenario_file, "names no robot; pass --robot")
     bot = load_robot(name)
     uses = expand(sc, scenario_library(sc, bot, library), bot)
-    analysis = song_analysis(song, opts) if song is not None else None
+    analysis = _analysed(song, opts) if song is not None else None
     perf = opts.build(uses, bot, analysis, source=str(scenario_file))
     if analysis is not None:
         end = analysis.duration_s
@@ -619,7 +633,7 @@ def improvise(
     """
     from ._io import check_writable
     from .gestures import load_library
-    from .modes import ImproviseOptions, song_analysis
+    from .modes import ImproviseOptions
     from .robots import load_robot
 
     check_writable(output, song)
@@ -635,7 +649,7 @@ def improvise(
     ).validate()
     bot = load_robot(robot)
     lib = load_library(library, bot)
-    perf = opts.build(song_analysis(song, opts), bot, lib)
+    perf = opts.build(_analysed(song, opts), bot, lib)
     perf.save(output)
     _console(stderr=True).print(
         f"wrote {output}: {len(perf.parameters['gestures'])} gestures, "
@@ -1881,6 +1895,10 @@ def main(argv: list[str] | None = None) -> int:
             "(set MELOMOTION_DEBUG=1 for the traceback)\n"
         )
         code = 1
+    finally:
+        import gc
+
+        gc.unfreeze()  # what a command froze (_analysed) is collectable again in-process
     if argv is None:
         sys.exit(code)
     return code

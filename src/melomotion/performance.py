@@ -106,7 +106,15 @@ class Performance:
         cues = d.pop("cues")
         head = json.dumps({**d, "cues": []}, indent=1, allow_nan=False)
         enc = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))
-        lines = ",\n  ".join(enc.encode(c) for c in cues)
+        # one call of the C encoder for all cues, cut where one cue ends and the next begins:
+        # every cue starts with its "t" key, and a '{"t": ' inside a string would be escaped;
+        # if a cause holds a nested object of that shape too, the count tells, and each cue is
+        # encoded on its own instead
+        parts = enc.encode(cues)[1:-1].split(', {"t": ') if cues else []
+        if len(parts) == len(cues):
+            lines = ',\n  {"t": '.join(parts)
+        else:
+            lines = ",\n  ".join(enc.encode(c) for c in cues)
         body = f"[\n  {lines}\n ]" if cues else "[]"
         return head.replace('"cues": []', f'"cues": {body}', 1) + "\n"
 

@@ -127,10 +127,11 @@ class _Envelope:
         now, area = 0.0, 0.0
         times, areas, states = [0.0], [0.0], [()]
         exp = math.exp
+        get = level.get
         for t, kind, k in events:
             if t > now:  # every active group decays from now to t (inlined: the hot loop)
                 dt = t - now
-                for g2, v in list(level.items()):
+                for g2, v in tuple(level.items()):
                     r = rates[g2]
                     if r == 0.0:
                         area += v * dt
@@ -143,20 +144,18 @@ class _Envelope:
                     else:
                         del level[g2]
                 now = t
-            t0, t1, p0, g, rate = items[k]
-            if kind:
-                level[g] = level.get(g, 0.0) + p0
-            else:
-                left = p0 * exp(-rate * (t1 - t0)) if t1 > t0 else p0
-                v = level.get(g, 0.0) - left
-                level[g] = v if v > 0.0 else 0.0
-                level[_RELEASE] = level.get(_RELEASE, 0.0) + left
-            if times[-1] == now:
-                areas[-1], states[-1] = area, tuple(level.items())
-            else:
                 times.append(now)
                 areas.append(area)
-                states.append(tuple(level.items()))
+                states.append(())  # filled in once the events at this instant are in
+            t0, t1, p0, g, rate = items[k]
+            if kind:
+                level[g] = get(g, 0.0) + p0
+            else:
+                left = p0 * exp(-rate * (t1 - t0)) if t1 > t0 else p0
+                v = get(g, 0.0) - left
+                level[g] = v if v > 0.0 else 0.0
+                level[_RELEASE] = get(_RELEASE, 0.0) + left
+            states[-1] = tuple(level.items())
         self.times, self.areas, self.states = times, areas, states
 
     def integral(self, t: float) -> float:
@@ -211,9 +210,17 @@ class PerceivedLoudness:
             self.span = (0.0, len(audio["power"]) / float(audio["power_rate"]))
         else:
             items = []
+            groups: dict[tuple, tuple[int, float]] = {}  # (pitch, program, drum) -> group, rate
+            powers: dict[int, float] = {}  # velocity -> power
             for (n, tr), end in zip(notes, ends, strict=True):
-                g, rate = _group_rate(n.pitch, tr.program, tr.is_drum)
-                items.append((n.start_s, end, 10 ** (velocity_db(n.velocity) / 10), g, rate))
+                key = (n.pitch, tr.program, tr.is_drum)
+                gr = groups.get(key)
+                if gr is None:
+                    gr = groups[key] = _group_rate(n.pitch, tr.program, tr.is_drum)
+                p0 = powers.get(n.velocity)
+                if p0 is None:
+                    p0 = powers[n.velocity] = 10 ** (velocity_db(n.velocity) / 10)
+                items.append((n.start_s, end, p0, gr[0], gr[1]))
             self._env = _Envelope(items)
         lo, hi = self.span
         # the piece's range: its 1 s levels, every half second (each grid point integrated once)
@@ -243,6 +250,24 @@ class PerceivedLoudness:
         span = max(self.high - self.low, min_range_db, 1e-6)
         mid = (self.high + self.low) / 2
         return min(max(0.5 + (self.db_between(a, b) - mid) / span, 0.0), 1.0)
+
+    def levels_between(
+        self, windows: list[tuple[float, float]], min_range_db: float = MIN_RANGE_DB
+    ) -> list[float]:
+        """:meth:`level_between` of each ``(a, b)`` window, the same numbers in one call (the
+        expressive planner asks for one per note)."""
+        span = max(self.high - self.low, min_range_db, 1e-6)
+        mid = (self.high + self.low) / 2
+        floor = 10 ** (FLOOR_DB / 10)
+        integral, log10 = self._env.integral, math.log10
+        out = []
+        for a, b in windows:
+            if b <= a:
+                b = a + FRAME_S
+            p = max(integral(b) - integral(a), 0.0) / (b - a)
+            db = 10 * log10(p) if p > floor else FLOOR_DB
+            out.append(min(max(0.5 + (db - mid) / span, 0.0), 1.0))
+        return out
 
 
 def _percentile(sorted_values: list[float], q: float) -> float:

@@ -60,7 +60,7 @@ from ..gestures.collision import collisions
 from ..music.score import Note, Track
 from ..performance import Cue
 from ..robots import Robot
-from ..robots.dynamics import ACC_FULL, fill_speed, move_time, reachable_distance
+from ..robots.dynamics import ACC_FULL
 
 #: stable identifiers of the rules, written to every cue's ``cause.rule_id`` (``cause.rule`` is
 #: the sentence a person reads; tools and tests key on the identifier)
@@ -146,21 +146,37 @@ def _reachable(
 ):
     """Scale each joint's step so it completes in ``dt`` (``joints``: each joint's speed limit,
     ``accs``: its ramp; the joints in ``fits`` are known to); return the targets and the
-    smallest scale."""
+    smallest scale. (:func:`~melomotion.robots.dynamics.move_time` and
+    :func:`~melomotion.robots.dynamics.reachable_distance`, inlined: the planner's hot loop.)"""
     out, smallest = {}, 1.0
     for name, v in want.items():
         if name in fits:
             out[name] = v
             continue
-        vmax = min(speed, joints[name])
+        lim = joints[name]
+        vmax = speed if speed <= lim else lim
         a = accs[name]
         step = v - prev[name]
-        if move_time(step, vmax, a) <= dt:
+        d = abs(step)
+        if d == 0:  # move_time 0
             out[name] = v
             continue
-        room = reachable_distance(dt, vmax, a) * margin
-        scale = room / abs(step) if step else 1.0
-        smallest = min(smallest, scale)
+        if d >= vmax * vmax / a:
+            t_move = d / vmax + vmax / a
+        else:
+            t_move = 2 * math.sqrt(d / a)
+        if t_move <= dt:
+            out[name] = v
+            continue
+        if dt <= 0:
+            reach = 0.0
+        elif dt >= 2 * vmax / a:
+            reach = vmax * (dt - vmax / a)
+        else:
+            reach = a * (dt / 2) ** 2
+        scale = reach * margin / d
+        if scale < smallest:
+            smallest = scale
         out[name] = prev[name] + step * scale
     return out, smallest
 
@@ -179,13 +195,28 @@ def _step(
     (at least 1 deg/s, at most ``cap``), and each joint's target, its step scaled down where it
     cannot complete in ``dt`` within the joint's speed (``vlim``) and ramp (``accs``) limits;
     ``(targets, speed, smallest scale)``. A joint whose move fits ``window`` at its own fill
-    speed fits ``dt >= window`` at any faster speed, so only the others are checked."""
+    speed fits ``dt >= window`` at any faster speed, so only the others are checked.
+    (:func:`~melomotion.robots.dynamics.fill_speed`, inlined.)"""
     need = 1.0
     fits = set()
+    sqrt = math.sqrt
     for name, v in want.items():
         vl = vlim[name]
         c = cap if cap < vl else vl
-        f = fill_speed(v - prev[name], window, c, accs[name])
+        d = abs(v - prev[name])
+        if d == 0:
+            f = 0.0
+        elif window <= 0:
+            f = c
+        else:
+            a = accs[name]
+            disc = (a * window) ** 2 - 4 * a * d
+            if disc < 0:
+                f = c
+            else:
+                f = (a * window - sqrt(disc)) / 2
+                if f > c:
+                    f = c
         if f < c:
             fits.add(name)
         if f > need:
@@ -297,6 +328,27 @@ class _Planner:
             )
             for j in self.sway
         ]
+        # per contour joint: name, group, direction, home, limits and the reach of _target
+        self._contour_geometry = [
+            (
+                j.name,
+                j.group,
+                j.directions,
+                j.home,
+                j.min,
+                j.max,
+                min(j.max - j.home, j.home - j.min)
+                if j.directions == "both"
+                else (j.max - j.home if j.directions == "positive" else j.home - j.min),
+            )
+            for j in self.contour
+        ]
+        self._ramps = [(name, j.max_accel_dps2) for name, j in self.by_name.items()]
+        self._rule_text = {
+            (rid, g): f"expressive ({RULES[rid]}; lead {g})"
+            for rid in ("note.rising", "note.falling", "note.repeated")
+            for g in self.groups
+        }
         self._line_and_rests(analysis, beat_track)
         self.bounds = _phrases(analysis, self.line, p.min_phrase_notes)
         self.bound_ends = [b for _a, b in self.bounds]
@@ -354,6 +406,12 @@ class _Planner:
     def phrase_of(self, t: float) -> int:
         return min(bisect.bisect_left(self.bound_ends, t - 1e-9), len(self.bounds) - 1)
 
+    def _accs(self, acc_value: float) -> dict:
+        """Each melody joint's ramp (deg/s^2) at the cue acceleration ``acc_value`` (as
+        :func:`_accels`)."""
+        m = min(max(acc_value, 1.0), ACC_FULL)
+        return {name: a * m / ACC_FULL for name, a in self._ramps}
+
     def _loudness(self, analysis: Analysis) -> None:
         """Each phrase's pitch range, and the loudness (the perceptual model of the sound,
         :class:`melomotion.analysis.loudness.PerceivedLoudness`) while the motion toward each
@@ -362,31 +420,37 @@ class _Planner:
 
         line = self.line
         self.ranges: dict[int, tuple[int, int]] = {}
+        self.phrase_at: dict[int, int] = {}  # each line note's phrase (by id)
         for n in line:
-            i = self.phrase_of(n.start_s)
+            self.phrase_at[id(n)] = i = self.phrase_of(n.start_s)
             lo, hi = self.ranges.get(i, (n.pitch, n.pitch))
             self.ranges[i] = (min(lo, n.pitch), max(hi, n.pitch))
         self.loud = PerceivedLoudness(analysis.score)
-        self.level_of = {}
         prev = None
         w = self.p.loudness_window_s
         sounding_until = -math.inf
+        windows = []  # the window each note's level is heard over
         for n in line:
             if prev is not None and n.start_s - sounding_until < self.p.beat_s:
-                self.level_of[id(n)] = self.level_between(prev, n.start_s)
+                windows.append(self._window(prev, n.start_s))
             else:  # after silence (the start, a rest): the note's own sound
-                self.level_of[id(n)] = self.loud.level_between(n.start_s, n.start_s + w)
+                windows.append((n.start_s, n.start_s + w))
             prev = n.start_s
             sounding_until = max(sounding_until, n.end_s)
+        levels = self.loud.levels_between(windows)
+        self.level_of = {id(n): v for n, v in zip(line, levels, strict=True)}
 
     def level_between(self, a: float, b: float) -> float:
         """The loudness of the sound while a move from ``a`` to ``b`` plays, 0..1 in the piece's
         range: over at least ``loudness_window_s`` around the move (the scale at which people
         follow loudness), so a single note's attack does not jolt the motion."""
+        return self.loud.level_between(*self._window(a, b))
+
+    def _window(self, a: float, b: float) -> tuple[float, float]:
         w = self.p.loudness_window_s
         mid = (a + b) / 2
         half = max((b - a) / 2, w / 2)
-        return self.loud.level_between(mid - half, mid + half)
+        return mid - half, mid + half
 
     def _events(self) -> None:
         """Notes at their onsets, rests at the note-off that starts them, in time order (a rest
@@ -415,25 +479,43 @@ class _Planner:
         self.pos.update(tg)
         self.last_t = t
 
-    def stroke(self, seconds: float, level: float, height: float, accs: dict) -> dict:
+    def stroke(
+        self, seconds: float, level: float, height: float, accs: dict, gain: float | None = None
+    ) -> dict:
         """Sway targets for a stroke of ``seconds`` to the other side, its peak speed
-        ``sway_speed * (0.2 + 0.8 * level)`` of each joint's limit, its centre a little toward
-        the contour's ``height``, within ``sway_reach`` of the smaller side of the range."""
+        ``sway_speed * gain`` of each joint's limit (``gain``: ``q + (1 - q) * level ** gamma``,
+        as the amplitude's), its centre a little toward the contour's ``height``, within
+        ``sway_reach`` of the smaller side of the range. (The reachable distance of
+        :func:`~melomotion.robots.dynamics.reachable_distance`, inlined.)"""
         p = self.p
         self.side = side = -self.side
-        gain = p.quiet_share + (1 - p.quiet_share) * level**p.loudness_gamma
+        if gain is None:
+            gain = p.quiet_share + (1 - p.quiet_share) * level**p.loudness_gamma
         out = {}
+        centre_share, speed_share = p.sway_centre, p.sway_speed
         for name, home, lo, hi, vlim, reach, far, room in self._sway_geometry:
-            centre = home + p.sway_centre * height * reach
-            half = min(reachable_distance(seconds, p.sway_speed * vlim * gain, accs[name]) / 2, far)
-            half = min(half, room - abs(centre - home))
-            out[name] = min(max(centre + side * max(half, 0.0), lo), hi)
+            centre = home + centre_share * height * reach
+            speed = speed_share * vlim * gain
+            a = accs[name]
+            if seconds <= 0:
+                half = 0.0
+            elif seconds >= 2 * speed / a:
+                half = speed * (seconds - speed / a) / 2
+            else:
+                half = a * (seconds / 2) ** 2 / 2
+            if far < half:
+                half = far
+            left = room - abs(centre - home)
+            if left < half:
+                half = left
+            v = centre + side * (0.0 if half < 0.0 else half)
+            out[name] = min(max(v, lo), hi)
         return out
 
     def sway_step(self, seconds: float, level: float, acc: float) -> tuple[dict, float, float]:
         """A sustained stroke of the sideways joints from the pose reached, landing ``seconds``
         later: (targets, speed, scale)."""
-        accs = _accels(self.by_name, acc)
+        accs = self._accs(acc)
         want = self.stroke(seconds * self.p.fill, level, self.height, accs)
         tg, sp, scale = _step(
             self.vlim,
@@ -518,72 +600,82 @@ class _Planner:
         """A melody note: height from the contour, amplitude from interval and loudness, speed
         and acceleration from loudness and articulation, the lead from the phrase."""
         p = self.p
-        dt = max(t - self.last_t, 1e-3) if self.cues else max(t, 1.0)
-        level = self.level_of[id(n)]
-        ph = self.phrase_of(n.start_s)
+        prev_kind, last_t, pos = self.prev_kind, self.last_t, self.pos
+        dt = max(t - last_t, 1e-3) if self.cues else max(t, 1.0)
+        key = id(n)
+        level = self.level_of[key]
+        ph = self.phrase_at[key]
         lo, hi = self.ranges[ph]
         vmin, vmax, prev_pitch = self.vmin, self.vmax, self.prev_pitch
-        loud = 0.7 if vmax == vmin else (n.velocity - vmin) / (vmax - vmin)
-        interval = 0.0 if prev_pitch is None else min(abs(n.pitch - prev_pitch) / 12, 1.0)
-        self.recent = (self.recent + [n.velocity])[-4:]
+        pitch, velocity, duration = n.pitch, n.velocity, n.duration_s
+        loud = 0.7 if vmax == vmin else (velocity - vmin) / (vmax - vmin)
+        interval = 0.0 if prev_pitch is None else min(abs(pitch - prev_pitch) / 12, 1.0)
         recent = self.recent
+        recent.append(velocity)
+        if len(recent) > 4:
+            del recent[0]
         trend = (recent[-1] - recent[0]) / 127 if len(recent) > 1 else 0.0
-        grad = (
-            max(-1.0, min(1.0, n.release_velocity - n.velocity)) / 127 if n.duration_s > 0 else 0.0
-        )
+        grad = max(-1.0, min(1.0, n.release_velocity - velocity)) / 127 if duration > 0 else 0.0
         grow = 1 + max(-0.3, min(0.3, 2.0 * trend + grad))
         amp = max(0.15, min(1.0, (0.3 + 0.5 * loud + 0.2 * interval) * grow))
-        amp *= p.quiet_share + (1 - p.quiet_share) * level**p.loudness_gamma
+        gain = p.quiet_share + (1 - p.quiet_share) * level**p.loudness_gamma
+        amp *= gain
         groups = self.groups
         lead = groups[ph % len(groups)]
-        j = bisect.bisect_right(self.event_times, t + 1e-9)
-        nxt = self.event_times[j] if j < len(self.event_times) else t + n.duration_s
-        legato = min(1.0, n.duration_s / max(nxt - t, 1e-3))
+        times = self.event_times
+        j = bisect.bisect_right(times, t + 1e-9)
+        nxt = times[j] if j < len(times) else t + duration
+        legato = min(1.0, duration / max(nxt - t, 1e-3))
         sudden, acc = _effort(loud, legato, level)
-        if self.prev_kind == "note":  # a held note keeps the pulse until the move toward this one
-            if self.sway and round((t - self.last_t) / self.beat_s) >= 2:
+        if prev_kind == "note":  # a held note keeps the pulse until the move toward this one
+            if self.sway and round((t - last_t) / self.beat_s) >= 2:
                 self.pulse(t, level, acc)  # the held note's own sound: this note's level
-            dt = max(t - self.last_t, 1e-3)
-        # the move fills its time (sustained) or arrives early and holds (sudden); after a rest
-        # or at the start it leaves late, so the silence stays still
-        window = dt if self.prev_kind == "note" else min(dt, p.entry_s)
-        window *= 1 - 0.5 * sudden if self.prev_kind == "note" else 1.0
-        self.height = height = _height(n.pitch, lo, hi)
-        accs = _accels(self.by_name, acc)
+                last_t = self.last_t
+            dt = max(t - last_t, 1e-3)
+            # the move fills its time (sustained) or arrives early and holds (sudden)
+            window = dt * (1 - 0.5 * sudden)
+        else:  # after a rest or at the start it leaves late, so the silence stays still
+            window = min(dt, p.entry_s) * 1.0
+        self.height = height = _height(pitch, lo, hi)
+        accs = self._accs(acc)
         want = {}
-        step = 0 if prev_pitch is None else (n.pitch > prev_pitch) - (n.pitch < prev_pitch)
-        for jt in self.contour:
-            share = 1.0 if (jt.group == lead or len(groups) == 1) else p.follower_share
-            v = jt.clamp(_target(jt, height, amp * share))
+        step = 0 if prev_pitch is None else (pitch > prev_pitch) - (pitch < prev_pitch)
+        one_group = len(groups) == 1
+        follower = amp * p.follower_share
+        for name, group, directions, home, jlo, jhi, reach in self._contour_geometry:
+            a_j = amp * 1.0 if (group == lead or one_group) else follower
+            # _target, then the joint's limits
+            if directions == "both":
+                v = home + height * a_j * reach
+            elif directions == "positive":
+                v = home + (0.5 + 0.5 * height) * a_j * reach
+            else:
+                v = home - (0.5 - 0.5 * height) * a_j * reach
+            v = min(max(v, jlo), jhi)
             # a rising note never moves a contour joint down, a falling one never up (higher
             # notes are larger angles): a change of loudness shrinks or grows the motion, it
             # does not turn it round
             if step > 0:
-                v = max(v, self.pos[jt.name])
+                v = max(v, pos[name])
             elif step < 0:
-                v = min(v, self.pos[jt.name])
-            want[jt.name] = v
+                v = min(v, pos[name])
+            want[name] = v
         if self.sway:
-            want.update(self.stroke(window, level, height, accs))
+            want.update(self.stroke(window, level, height, accs, gain))
         cap = self.slowest * (0.4 + 0.6 * max(sudden, level))
-        tg, speed, scale = _step(self.vlim, accs, self.pos, want, window, dt, cap, p.reach_margin)
-        tg, _ = _clear(self.robot, self.pos, tg)
-        if prev_pitch is not None and n.pitch > prev_pitch:
-            rid = "note.rising"
-        elif prev_pitch is not None and n.pitch < prev_pitch:
-            rid = "note.falling"
-        else:
-            rid = "note.repeated"
-        rule = f"expressive ({RULES[rid]}; lead {lead})"
-        if id(n) in self.interlude:
+        tg, speed, scale = _step(self.vlim, accs, pos, want, window, dt, cap, p.reach_margin)
+        tg, _ = _clear(self.robot, pos, tg)
+        rid = "note.repeated" if step == 0 else ("note.rising" if step > 0 else "note.falling")
+        rule = self._rule_text[rid, lead]
+        if key in self.interlude:
             rule += " in an interlude"
         cause = {
             "kind": "note",
             "rule": rule,
             "rule_id": rid,
             "tick": n.start_tick,
-            "pitch": n.pitch,
-            "velocity": n.velocity,
+            "pitch": pitch,
+            "velocity": velocity,
             "height": round(height, 4),
             "amplitude": round(amp, 4),
             "level": round(level, 4),
@@ -591,9 +683,9 @@ class _Planner:
             "scaled": round(scale, 4),
         }
         self.cues.append(Cue(t, tg, acc, speed, None, cause))
-        self.pos.update(tg)
+        pos.update(tg)
         self.last_t = t
-        self.prev_pitch = n.pitch
+        self.prev_pitch = pitch
         self.prev_kind = "note"
         self.last_note, self.last_acc = n, acc
 
