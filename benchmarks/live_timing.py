@@ -3,26 +3,38 @@
 Each clip is streamed through ``melomotion listen``'s code path (:func:`melomotion.live.listen.
 listen_file`, on the clip's own clock) into an SSC-32 driver whose wire is the SSC-32 emulator; the
 emulator's decoded targets go through the servo model (each joint at its speed limit, after the
-bytes' transmit time and the robot's latency) to give each move's landing. Reference beats: the
-MIDI file's beat grid for renders (counted from a pickup's missing downbeat), the annotators'
-beats for real clips. Per clip, after an 8 s warm-up (the whole clip when it is shorter, marked):
+bytes' transmit time and the robot's latency) to give each move's landing.
 
-- live: mean absolute and p95 asynchrony of the landings to the nearest reference beat, the share
-  of reference beats with a landing within 70 ms, and after a tempo change how many beats pass
-  before the landings are within 60 ms again;
-- offline, in the same run: the neural analyzer's tracked beats against the same reference
-  (what a prepared performance lands on);
-- CPU: the process CPU time per second of audio (one core = 1.0).
+Reference beats: for renders, the beats the score's time signatures name (a quarter in 4/4, a
+dotted quarter in 6/8, counted from a pickup's missing downbeat:
+``audio_accuracy.meter_beats``); for real clips, the annotators' beats. Per clip, after an 8 s
+warm-up (the whole clip when it is shorter, marked):
+
+- live: mean absolute and p95 asynchrony of the landings to the nearest reference beat, twice:
+  at the annotated level, and at the metrical level the robot keeps (the annotated beats, their
+  halves or thirds, or every second or third beat in its best phase: the grid whose median
+  interval is nearest the landings'; the usual "allowed metrical levels" of beat-tracking
+  evaluation, without allowing the off-beat). A robot that dances the eighths of a slow
+  movement lands on the music, and is judged against the eighths;
+- the share of reference beats (at that level) with a landing within 70 ms, and after a tempo
+  change how many beats pass before 8 beats in a row have a landing within 60 ms;
+- offline, in the same run: the neural analyzer's tracked beats against the same reference,
+  each at its own level (what a prepared performance lands on);
+- CPU: the process CPU time per second of audio (one core = 1.0), and for the whole of a
+  5-minute render.
 
 Renders with tempo changes: a corpus piece with its tempo raised by 10 % half-way (a set_tempo
-event written into the MIDI file) and rendered with FluidSynth.
+event written into the MIDI file) and rendered with FluidSynth. The pieces after the first seven
+were added after the live path was built and are not used to tune it (``--set tuned`` or
+``--set held-out`` runs one group).
 
-    python benchmarks/live_timing.py
+    python benchmarks/live_timing.py [--set all|tuned|held-out] [--no-five-minutes]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import tempfile
@@ -43,6 +55,17 @@ PIECES = [  # (name, tempo change factor at half-way, or None)
     ("bach/bwv66.6", None),
     ("bundled:beethoven_5.mid", None),
 ]
+HELD_OUT = [
+    ("mozart/k80/movement1", 1.10),
+    ("beethoven/opus18no1/movement1", 1.10),
+    ("bach/bwv57.8", 1.10),
+    ("schumann_clara/opus17/movement3", 1.10),
+    ("haydn/opus74no1/movement2", 1.10),
+    ("verdi/laDonnaEMobile", 1.10),
+    ("corelli/opus3no1/1grave", 1.10),
+]
+FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
+MAX_S = 200.0  # longer renders are cut here (the tempo change lies before)
 
 
 def with_tempo_change(mid: Path, factor: float, out: Path) -> tuple[Path, float]:
@@ -100,57 +123,81 @@ def render(mid: Path, out: Path) -> Path:
     return wav
 
 
-def ref_beats(mid: Path, name: str):
+def ref_beats(mid: Path, name: str) -> tuple[list[float], float]:
+    """The beats the score's time signatures name (module docstring), and the last note's
+    onset: the scored span ends there (a final held chord has beats in the score, none to
+    hear)."""
+    from audio_accuracy import meter_beats
+
     from melomotion.music import read_song
 
-    ref = read_song(mid)
-    tpb = ref.ticks_per_beat
-    shift = int(round((-pickup(name) * tpb) % tpb))
-    out = [
-        ref.tempo_map.tick_to_seconds(shift + b * tpb)
-        for b in range(int((ref.end_tick - shift) / tpb) + 1)
-    ]
-    return [t for t in out if t <= ref.duration_s]
+    song = read_song(mid)
+    last = max(n.start_s for t in song.tracks for n in t.notes)
+    return meter_beats(song, pickup(name)), last
 
 
-class Wire:
-    def __init__(self, emu):
-        self.emu, self.replies, self.writes = emu, bytearray(), []
+def at_level(ref, times):
+    """``(grid, k)``: the reference at the metrical level the ``times`` keep, ``k`` reference
+    beats a grid beat (1/3, 1/2: subdivisions; 2, 3: every second or third beat, in the phase
+    the times sit nearest) (module docstring)."""
+    import numpy as np
 
-    def write(self, data):
-        n = len(self.emu.received)
-        self.replies += self.emu.feed(bytes(data))
-        self.writes.append(self.emu.received[n:])
-        return len(data)
+    r = np.asarray(ref, float)
+    t = np.asarray(times, float)
+    if len(t) < 3 or len(r) < 4:
+        return r, 1
+    ratio = float(np.median(np.diff(t)) / np.median(np.diff(r)))
+    k = min((1 / 3, 1 / 2, 1, 2, 3), key=lambda c: abs(math.log(ratio / c)))
+    if k < 1:
+        n = round(1 / k)
+        parts = [r[:-1] + (r[1:] - r[:-1]) * j / n for j in range(n)]
+        return np.sort(np.concatenate([*parts, r[-1:]])), k
+    if k > 1:
+        best = None
+        for phase in range(int(k)):
+            g = r[phase :: int(k)]
+            err = float(np.median([np.min(np.abs(g - x)) for x in t]))
+            if best is None or err < best[0]:
+                best = (err, g)
+        return best[1], k
+    return r, 1
 
-    def read(self, n):
-        out = bytes(self.replies[:n])
-        del self.replies[:n]
-        return out
 
-    def flush(self):
-        pass
+def _wire(emu):
+    """The emulator's in-memory port, keeping what each write decoded to."""
+    from melomotion.drivers.emulators import EmulatorPort
 
-    def close(self):
-        pass
+    class Wire(EmulatorPort):
+        def __init__(self, emu):
+            super().__init__(emu)
+            self.writes: list[tuple[bytes, list]] = []
+
+        def written(self, data, received, settings):
+            self.writes.append((data, received))
+
+    return Wire(emu)
 
 
 def landings(dance, robot, wire, drv) -> list[float]:
-    """Each move's landing from the emulator's decoded targets through the servo model."""
+    """Each move's landing from the emulator's decoded targets through the servo model. A move
+    is paired with the write of its own bytes: the writes between (set-up, the slow way home
+    in a silence) move the servos too and are followed, but land nothing."""
     by_ch = {j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers}
     pose = dict(robot.home)
     lat = robot.show.latency_ms / 1000
     out = []
-    cmd_writes = [w for w in wire.writes if w]  # the set-up writes decode to nothing
-    moves = [c for c in dance.sent]
-    for c, decoded in zip(moves, cmd_writes[: len(moves)], strict=False):
-        travel = 0.0
-        for ch, units in decoded:
-            j = by_ch[ch]
-            deg = j.controllers["ssc32"].to_degrees(units)
-            travel = max(travel, abs(deg - pose[j.name]) / j.max_speed_dps)
-            pose[j.name] = deg
-        out.append(c.send + drv.transmit_time(len(c.data)) + lat + travel)
+    writes = iter(wire.writes)
+    for c in dance.sent:
+        for data, decoded in writes:
+            travel = 0.0
+            for ch, units in decoded:
+                j = by_ch[ch]
+                deg = j.controllers["ssc32"].to_degrees(units)
+                travel = max(travel, abs(deg - pose[j.name]) / j.max_speed_dps)
+                pose[j.name] = deg
+            if data == c.data:
+                out.append(c.send + drv.transmit_time(len(c.data)) + lat + travel)
+                break
     return out
 
 
@@ -162,10 +209,12 @@ def asynchrony(times, ref, start, end):
     return e
 
 
-def score(times, ref, start, change=None):
+def score(times, ref, start, change=None, end=None):
+    """Asynchrony, beats hit and beats to follow a tempo change, from ``start`` to ``end``
+    (default: the last reference beat)."""
     import numpy as np
 
-    end = ref[-1] + 0.1
+    end = (ref[-1] if end is None else end) + 0.1
     e = np.abs(asynchrony(times, ref, start, end))
     r = np.asarray([b for b in ref if start <= b <= end])
     tt = np.asarray(times)
@@ -187,8 +236,11 @@ def score(times, ref, start, change=None):
     }
 
 
-def run_clip(path: Path, ref, change=None):
+def run_clip(path: Path, ref, change=None, max_s: float | None = MAX_S, end=None):
     import resource
+
+    import numpy as np
+    import soundfile as sf
 
     from melomotion.drivers import get_driver
     from melomotion.drivers.emulators.protocols import SSC32Emulator
@@ -196,14 +248,22 @@ def run_clip(path: Path, ref, change=None):
     from melomotion.music import beat_model
     from melomotion.robots import load_robot
 
+    y, sr = read_clip(path)
+    if max_s and len(y) > max_s * sr:
+        y = y[: int(max_s * sr)]
+        path = path.with_name(path.stem + "_cut.wav")
+        sf.write(str(path), y, sr)
+    dur = len(y) / sr
+    ref = [b for b in ref if b <= dur]
+    end = min(end if end is not None else ref[-1], dur)
+    if change is not None and change > end - 8:  # the change was cut off with the clip's end
+        change = None
     robot = load_robot("al5a")
     emu = SSC32Emulator(robot)
-    wire = Wire(emu)
+    wire = _wire(emu)
     drv = get_driver("ssc32")(robot, "/dev/emulated", baud=115200, serial=wire)
     drv.open()
     wire.writes.clear()
-    y, sr = read_clip(path)
-    dur = len(y) / sr
     c0 = resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.perf_counter()
     dance = listen_file(path, drv, pace=0)
@@ -212,28 +272,42 @@ def run_clip(path: Path, ref, change=None):
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
     land = landings(dance, robot, wire, drv)
     start = WARMUP_S if dur > WARMUP_S + 4 else 0.0
-    live = score(land, ref, start, change)
-    off = beat_model.track_beats(y, sr)
-    offline = score(list(off.beats), ref, start, change)
+    heard = [t for t in land if t >= start]
+    grid, k = at_level(ref, heard)
+    off = list(beat_model.track_beats(y, sr).beats)
+    ogrid, ok = at_level(ref, [t for t in off if t >= start])
     return {
         "duration_s": dur,
         "warmup": start,
-        "live": live,
-        "offline": offline,
+        "change": change,
+        "live_annotated": score(land, ref, start, change, end),
+        "live": score(land, list(grid), start, change, end),
+        "level": k,
+        "offline": score(off, list(ogrid), start, change, end),
+        "offline_level": ok,
         "moves": len(land),
         "cpu_per_s": cpu / dur,
         "x_real_time": dur / wall,
         "malformed": len(emu.malformed),
+        "landing_ibi_s": float(np.median(np.diff(heard))) if len(heard) > 1 else float("nan"),
     }
+
+
+def _level(k) -> str:
+    """The robot's beats per annotated beat: x2 dances the eighths of a quarter beat."""
+    return {1 / 3: "x3", 1 / 2: "x2", 1: "x1", 2: "x1/2", 3: "x1/3"}.get(k, f"x{1 / k:g}")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.parse_args(argv)
+    ap.add_argument("--set", choices=("all", "tuned", "held-out"), default="all")
+    ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
+    args = ap.parse_args(argv)
+    pieces = {"all": PIECES + HELD_OUT, "tuned": PIECES, "held-out": HELD_OUT}[args.set]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        for name, factor in PIECES:
+        for name, factor in pieces:
             mid = to_midi(name, out)
             change = None
             if factor:
@@ -242,33 +316,65 @@ def main(argv=None) -> int:
             label = name.split(":")[-1] + (
                 f" (tempo x{factor:g} at {change:.0f} s)" if factor else ""
             )
-            rows.append((label, run_clip(wav, ref_beats(mid, name), change)))
+            if (name, factor) in HELD_OUT:
+                label += " [held out]"
+            beats, last = ref_beats(mid, name)
+            r = run_clip(wav, beats, change, end=last)
+            if factor and r["change"] is None:
+                label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
+            rows.append((label, r))
             print(f"  {label}: done", file=sys.stderr, flush=True)
         sample = SET / "madmom" / "sample.wav"
-        if sample.is_file():
+        if sample.is_file() and args.set != "held-out":
             text = (SET / "madmom" / "sample.beats").read_text().splitlines()
             beats = [float(x.split()[0]) for x in text if x.strip() and not x.startswith("#")]
             rows.append(("sample (real, 2.8 s)", run_clip(sample, beats)))
+        five = None
+        if not args.no_five_minutes:
+            mid = to_midi(FIVE_MINUTES, out)
+            five = run_clip(render(mid, out), ref_beats(mid, FIVE_MINUTES)[0], max_s=300.0)
     print(
-        "| clip | warm-up | live: mean / p95 asynchrony (ms) | live: beats hit (70 ms) | "
-        "tempo change followed after (beats) | offline: mean / p95 (ms) | offline: beats hit | "
+        "| clip | warm-up | live at the annotated beat: mean / p95 (ms) | level kept | "
+        "live at that level: mean / p95 (ms) | beats hit (70 ms) | tempo change followed "
+        "after (beats) | offline level | offline: mean / p95 (ms) | offline: beats hit | "
         "CPU (cores) | x real time |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    met = 0
     for label, r in rows:
-        lv, of = r["live"], r["offline"]
+        la, lv, of = r["live_annotated"], r["live"], r["offline"]
         follow = "-" if lv["follow"] is None else str(lv["follow"])
+        ok = lv["mean_ms"] <= 30 and lv["p95_ms"] <= 60
+        met += ok
         print(
-            f"| {label} | {r['warmup']:.0f} s | {lv['mean_ms']:.1f} / {lv['p95_ms']:.1f} | "
-            f"{lv['hit']:.2f} | {follow} | {of['mean_ms']:.1f} / {of['p95_ms']:.1f} | "
+            f"| {label} | {r['warmup']:.0f} s | {la['mean_ms']:.1f} / {la['p95_ms']:.1f} | "
+            f"{_level(r['level'])} | {'**' if ok else ''}{lv['mean_ms']:.1f} / "
+            f"{lv['p95_ms']:.1f}{'**' if ok else ''} | {lv['hit']:.2f} | {follow} | "
+            f"{_level(r['offline_level'])} | {of['mean_ms']:.1f} / {of['p95_ms']:.1f} | "
             f"{of['hit']:.2f} | {r['cpu_per_s']:.3f} | {r['x_real_time']:.0f} |"
+        )
+    changes = [r for _label, r in rows if r["change"] is not None]
+    print(f"\nclips within 30 ms mean and 60 ms p95 (at the level kept): {met} of {len(rows)}")
+    if changes:
+        within = sum(1 for r in changes if r["live"]["follow"] <= 4)
+        off_within = sum(1 for r in changes if r["offline"]["follow"] <= 4)
+        print(
+            f"tempo changes followed within 4 beats: live {within} of {len(changes)}, "
+            f"offline {off_within} of {len(changes)}"
         )
     renders = [r for label, r in rows if "real" not in label]
     if renders:
         print(
-            f"\nrenders, mean over clips: live {statistics.mean(r['live']['mean_ms'] for r in renders):.1f} ms "
-            f"(p95 {statistics.mean(r['live']['p95_ms'] for r in renders):.1f}), offline "
-            f"{statistics.mean(r['offline']['mean_ms'] for r in renders):.1f} ms"
+            f"renders, median over clips: live "
+            f"{statistics.median(r['live']['mean_ms'] for r in renders):.1f} ms "
+            f"(p95 {statistics.median(r['live']['p95_ms'] for r in renders):.1f}), offline "
+            f"{statistics.median(r['offline']['mean_ms'] for r in renders):.1f} ms "
+            f"(p95 {statistics.median(r['offline']['p95_ms'] for r in renders):.1f})"
+        )
+    if five is not None:
+        print(
+            f"5-minute render ({FIVE_MINUTES}, {five['duration_s']:.0f} s): "
+            f"{five['cpu_per_s']:.3f} of a core, {five['x_real_time']:.0f}x real time"
         )
     return 0
 

@@ -4,7 +4,9 @@ The shared set (``../shared/reference/real_audio/``, README there: sources, lice
 a short music excerpt with onsets and beats, a piano excerpt with notes, and solo singing with
 notes by two annotators. Per clip, in the same run, every analyzer melomotion ships
 (:data:`melomotion.music.analyzers.ANALYZERS`: ``neural`` and ``dsp``) next to librosa's defaults
-(``onset_detect`` and ``beat_track`` as they come):
+(``onset_detect`` and ``beat_track`` as they come), and what ``melomotion listen`` hears
+streaming the clip with no look-ahead (``live (listen)``: its onsets, the beats it moved on, each
+onset's pitch as the melody):
 
 - onset F at 50 ms (mir_eval; onsets closer than 30 ms merged; estimates cropped to the
   annotated span), against each annotator where there are two;
@@ -143,6 +145,28 @@ def _tempo(beats):
     return float(60 / np.median(np.diff(beats))) if len(beats) > 1 else 0.0
 
 
+def live_estimates(path: Path) -> dict:
+    """What ``melomotion listen`` hears in the clip, streamed through its code path (as fast as
+    it computes, on the clip's clock) into the SSC-32 emulator: its onsets (no look-ahead), the
+    beats its moves were sent for, and its melody (each onset's pitch, held to the next onset)."""
+    from melomotion.drivers import get_driver
+    from melomotion.drivers.emulators import EmulatorPort
+    from melomotion.drivers.emulators.protocols import SSC32Emulator
+    from melomotion.live.listen import listen_file
+    from melomotion.robots import load_robot
+
+    robot = load_robot("al5a")
+    drv = get_driver("ssc32")(robot, "/dev/emulated", serial=EmulatorPort(SSC32Emulator(robot)))
+    drv.open()
+    d = listen_file(path, drv, pace=0)
+    onsets = [t for t, _v in d.onsets]
+    mel = [
+        (t, (d.melody[i + 1][0] if i + 1 < len(d.melody) else t + 0.3) - t, _hz(p))
+        for i, (t, p) in enumerate(d.melody)
+    ]
+    return {"onsets": onsets, "beats": [c.beat for c in d.sent], "notes": mel, "melody": mel}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", type=Path, default=SET)
@@ -192,6 +216,9 @@ def main(argv=None) -> int:
                 if every
                 else [],
             }
+        t0 = time.perf_counter()
+        est["live (listen)"] = live_estimates(path)
+        rtf["live (listen)"] = secs / (time.perf_counter() - t0)
         for who, e in est.items():
             rows.append(
                 {
@@ -234,7 +261,7 @@ def main(argv=None) -> int:
     print("|---|---|---|---|")
     import statistics
 
-    for who in ["librosa defaults", *names]:
+    for who in ["librosa defaults", *names, "live (listen)"]:
         mine = [r for r in rows if r["analyzer"] == who]
         on = statistics.mean(statistics.mean(r["onset"]) for r in mine)
         beats = [r["beat"] for r in mine if r["beat"] is not None]

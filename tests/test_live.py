@@ -9,6 +9,7 @@ import mido
 import pytest
 
 from melomotion.drivers import get_driver
+from melomotion.drivers.emulators import EmulatorPort
 from melomotion.drivers.emulators.protocols import SSC32Emulator
 from melomotion.errors import InputError
 from melomotion.live import CueList, LiveLog, LiveNotes, QueuePort, ShowControl, parse_msc, run_midi
@@ -19,27 +20,15 @@ from melomotion.robots import load_robot
 AL5A = load_robot("al5a")
 
 
-class Wire:
-    """A serial port in front of an emulator: records when each write returned."""
+class Wire(EmulatorPort):
+    """The emulator's port, recording when each write returned."""
 
     def __init__(self, emu):
-        self.emu, self.replies, self.writes = emu, bytearray(), []
+        super().__init__(emu)
+        self.writes = []
 
-    def write(self, data):
-        self.replies += self.emu.feed(bytes(data))
+    def written(self, data, received, settings):
         self.writes.append((time.perf_counter(), len(self.emu.received)))
-        return len(data)
-
-    def read(self, n):
-        out = bytes(self.replies[:n])
-        del self.replies[:n]
-        return out
-
-    def flush(self):
-        pass
-
-    def close(self):
-        pass
 
 
 def _ssc32(robot=AL5A):
@@ -451,6 +440,80 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
         r["t"] <= r["beat"] and r["land"] == pytest.approx(r["beat"], abs=0.06) for r in cmds[5:]
     )
     assert any(r["kind"] == "rest" and r["t"] > 14 for r in lines)  # the silence at the end
+
+
+def test_live_onsets_and_pitch_of_a_melody_follow_the_score(tmp_path):
+    """A chorale's soprano line (music21's corpus), rendered with FluidSynth and streamed
+    through the live path: the onsets found with no look-ahead match the score's note starts,
+    the pitch read after each onset is the score's note, and the log says them all, with the
+    beats, on the clip's clock."""
+    import shutil
+    import subprocess
+    import warnings
+
+    import mir_eval
+    import numpy as np
+    from music21 import corpus
+
+    from melomotion.live.listen import listen_file
+    from melomotion.music import read_song
+
+    assert shutil.which("fluidsynth"), "the test command installs fluidsynth"
+    font = next(
+        f
+        for f in ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
+        if __import__("os").path.exists(f)
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        corpus.parse("bach/bwv66.6").parts[0].write("midi", fp=str(tmp_path / "soprano.mid"))
+    wav = tmp_path / "soprano.wav"
+    subprocess.run(
+        [
+            "fluidsynth",
+            "-ni",
+            "-q",
+            "-r",
+            "22050",
+            "-F",
+            str(wav),
+            font,
+            str(tmp_path / "soprano.mid"),
+        ],
+        check=True,
+        timeout=120,
+    )
+    notes = [n for t in read_song(tmp_path / "soprano.mid").tracks for n in t.notes]
+    starts = np.unique(np.round([n.start_s for n in notes], 3))
+    emu, drv = _ssc32()
+    drv.open()
+    log_path = tmp_path / "live.jsonl"
+    log = LiveLog(log_path)
+    try:
+        dance = listen_file(wav, drv, pace=0, log=log)
+    finally:
+        log.close()
+    found = np.asarray([t for t, _v in dance.onsets])
+    f, _p, _r = mir_eval.onset.f_measure(starts, found[found <= starts[-1] + 0.1], window=0.05)
+    print(f"live onsets on the soprano line: F {f:.3f} ({len(found)} found, {len(starts)} notes)")
+    assert f >= 0.8
+    # each onset's pitch against the note sounding there (repeated notes share a pitch)
+    by_start = {round(n.start_s, 3): n.pitch for n in notes}
+    right = total = 0
+    for t, midi in dance.melody:
+        k = int(np.argmin(np.abs(starts - t)))
+        if abs(starts[k] - t) <= 0.05:
+            total += 1
+            right += abs(midi - by_start[starts[k]]) <= 0.5
+    assert total >= 0.7 * len(starts) and right >= 0.9 * total
+    lines = [json.loads(x) for x in log_path.read_text().splitlines()]
+    kinds = {r["kind"] for r in lines}
+    assert {"clock", "onset", "pitch", "beat", "command"} <= kinds
+    onsets = [r for r in lines if r["kind"] == "onset"]
+    # said when it could be known: after the onset by at most the stated latency and a frame
+    assert all(0 <= r["known"] - r["t"] <= 0.032 + 0.021 for r in onsets)
+    beats = [r for r in lines if r["kind"] == "beat"]
+    assert beats and all(60 <= r["bpm"] <= 220 for r in beats[4:])
 
 
 # ---- following a DAW's clock -------------------------------------------------------------------

@@ -19,7 +19,7 @@ from melomotion.analysis import analyze
 from melomotion.choreography import dance
 from melomotion.drivers import get_driver
 from melomotion.drivers.dynamixel import VELOCITY_UNIT_RPM
-from melomotion.drivers.emulators import EMULATORS
+from melomotion.drivers.emulators import EMULATORS, EmulatorPort
 from melomotion.motion import SetPoint, follow, plan_commands, simulate
 from melomotion.music import read_song
 from melomotion.robots import load_robot, load_robot_file
@@ -40,32 +40,18 @@ DRIVERS = {
 }
 
 
-class Wire:
-    """A serial port that hands every write to the emulator and records, per write, when its
-    bytes take effect and what the emulator decoded from them (new targets and settings)."""
+class Wire(EmulatorPort):
+    """The emulator's port, recording per write when its bytes take effect and what the
+    emulator decoded from them (new targets and settings)."""
 
     def __init__(self, emu, clock, baud, latency):
-        self.emu, self.clock, self.baud, self.latency = emu, clock, baud, latency
+        super().__init__(emu)
+        self.clock, self.baud, self.latency = clock, baud, latency
         self.writes: list[tuple[float, list, list]] = []
-        self.replies = bytearray()
 
-    def write(self, data):
-        n_rx, n_set = len(self.emu.received), len(self.emu.settings)
-        self.replies += self.emu.feed(bytes(data))
+    def written(self, data, received, settings):
         t = self.clock.now() + len(data) * 10 / self.baud + self.latency
-        self.writes.append((t, self.emu.received[n_rx:], self.emu.settings[n_set:]))
-        return len(data)
-
-    def read(self, n):
-        out = bytes(self.replies[:n])
-        del self.replies[:n]
-        return out
-
-    def flush(self):
-        pass
-
-    def close(self):
-        pass
+        self.writes.append((t, received, settings))
 
 
 def _decode(name: str, robot, wire: Wire) -> list[SetPoint]:

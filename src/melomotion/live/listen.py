@@ -5,7 +5,11 @@ is cut into BeatNet's frames as the samples come in (:class:`BeatStream`): 1,411
 441 samples at 22,050 Hz, each ready once its last sample has arrived, so the stated latency is
 half a frame, 32 ms, past the frame's centre. The network's LSTM is causal and keeps its state
 from frame to frame; its activations equal the offline ones (:func:`melomotion.music.beat_model.
-activations`) frame for frame. Loudness is the RMS of each hop.
+activations`) frame for frame. Loudness is the RMS of each hop. **Onsets** come from the same
+frames' spectral flux with no look-ahead (:meth:`LiveDance._onset`: onset F 0.86, 0.77 and
+0.69-0.78 on the real excerpt, piano and singing clips, 1.0 on a rendered chorale line), and the
+**melody's pitch** from YIN on each frame (:func:`yin`), read in the 100 ms after each onset;
+its place in the last 8 s's range of pitches is the melody's height.
 
 **Tempo and beat phase online** (:class:`OnlineBeats`): the forward (filtering) pass of the same
 beat-pointer model the offline decoder searches (Krebs, Boeck and Widmer 2015; beats only, no
@@ -22,7 +26,8 @@ beat is refined until the move for it leaves.
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
 grows with the loudness of the last beat against the loudest heard (``AMPLITUDE_DEG`` at the
-loudest). The move for a beat leaves at ``beat - lead`` where ``lead`` is the servos' travel at
+loudest), the up-and-down joints reaching out less on a low note than on a high one (the
+melody's height; as far as the loudness says while no pitch is heard). The move for a beat leaves at ``beat - lead`` where ``lead`` is the servos' travel at
 their speed limit plus the wire's transmit time and the robot's latency, so it lands on the beat;
 a prediction that moves later is absorbed by the next beat (moves are never re-sent). Silence
 (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
@@ -45,6 +50,14 @@ LOST_BEATS = 4
 LOST_ACT = 0.08
 UPSAMPLE = 2  # tracker frames per network frame: tempo steps of 1/100 s, not 1/50
 LATENCY_S = (bm.FRAME // 2) / bm.SR  # 32 ms: a frame is ready when its last sample arrived
+ONSET_DELTA = 0.1  # an onset's flux over its last 0.4 s mean, share of the last 2 s's largest
+ONSET_AVG = 20  # frames (0.4 s) of the moving mean
+ONSET_MAX = 2  # frames before that it must not be below
+ONSET_COMBINE = 2  # frames (40 ms): onsets closer than this are one
+PITCH_FMIN, PITCH_FMAX, PITCH_THRESHOLD = 80.0, 1000.0, 0.15
+PITCH_RANGE_S = 8.0  # the melody's recent range, for its height
+PITCH_FRAMES = 5  # frames (100 ms) after an onset in which its pitch is looked for
+PITCH_VOICED = 3  # voiced frames whose median is the pitch
 
 
 class BeatStream:
@@ -62,6 +75,8 @@ class BeatStream:
         self.prev = None
         self.state = None  # the LSTM's, carried from block to block
         self.rms: list[float] = []
+        self.flux: list[float] = []  # spectral flux per frame (the positive difference, summed)
+        self.pitch: list[float] = []  # f0 per frame (Hz; 0: no clear pitch)
 
     def push(self, y):
         """Append mono samples (22,050 Hz); return the new frames' activations ``(k, 3)`` and
@@ -89,8 +104,54 @@ class BeatStream:
         d[0] = 0.0 if self.prev is None else np.maximum(s[0] - self.prev, 0)
         d[1:] = np.maximum(s[1:] - s[:-1], 0)
         self.prev = s[-1]
+        self.flux.extend(float(v) for v in d.sum(1))
+        self.pitch.extend(float(v) for v in yin(np.asarray(segs), bm.SR))
         acts, self.state = bm.network(np.hstack([s, d]), self.state)
         return acts, first
+
+
+def yin(
+    frames,
+    sr: int,
+    fmin: float = PITCH_FMIN,
+    fmax: float = PITCH_FMAX,
+    threshold: float = PITCH_THRESHOLD,
+    width: int = 1024,
+):
+    """The fundamental frequency (Hz; 0 where none is clear) of each frame's middle ``width``
+    samples, by YIN (de Cheveigne and Kawahara, "YIN, a fundamental frequency estimator for
+    speech and music", JASA 2002): the difference function (from the autocorrelation by FFT),
+    its cumulative-mean normalisation, the first dip under ``threshold`` (its local minimum,
+    refined by a parabola). Causal: a frame's pitch needs only that frame's samples. Measured
+    on the real singing clip (vocadito): the median pitch of each annotated note within 50 cents
+    for 58 of 59 (annotator A1) and 64 of 64 (A2) notes, at 0.006 of a core."""
+    import numpy as np
+
+    frames = np.asarray(frames, np.float64)
+    if frames.ndim != 2 or not len(frames):
+        return np.zeros(0)
+    a = (frames.shape[1] - width) // 2
+    x = frames[:, a : a + width]
+    tmax, tmin = int(sr / fmin), max(2, int(sr / fmax))
+    spec = np.fft.rfft(x, 2 * width, axis=1)
+    r = np.fft.irfft(spec * np.conj(spec), 2 * width, axis=1)[:, : tmax + 2]
+    e = np.concatenate([np.zeros((len(x), 1)), np.cumsum(x**2, axis=1)], 1)
+    taus = np.arange(tmax + 2)
+    d = e[:, width - taus] + (e[:, -1:] - e[:, taus]) - 2 * r  # sum (x_j - x_{j+tau})^2
+    d[:, 0] = 0.0
+    mean = np.cumsum(d[:, 1:], 1) / np.arange(1, tmax + 2)
+    dn = np.ones_like(d)
+    dn[:, 1:] = d[:, 1:] / np.maximum(mean, 1e-12)
+    out = np.zeros(len(x))
+    below = dn[:, tmin:tmax] < threshold
+    for i in np.nonzero(below.any(1))[0]:
+        row = dn[i]
+        t = tmin + int(np.argmax(below[i]))
+        while t + 1 < tmax and row[t + 1] < row[t]:
+            t += 1
+        den = row[t - 1] - 2 * row[t] + row[t + 1]
+        out[i] = sr / (t + (0.5 * (row[t - 1] - row[t + 1]) / den if den else 0.0))
+    return out
 
 
 class OnlineBeats:
@@ -168,6 +229,11 @@ class LiveDance:
         self.prev_act = 0.0
         self.last_beat = -1e9
         self.recent_act: list[float] = []
+        self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
+        self.last_onset = -(10**9)
+        self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
+        self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
+        self.bpm = 0.0
         caps = self.driver.capabilities()
         self.latency = caps.latency
         self.tx = caps.tx_time([j.name for j in self.joints]) if caps.tx_time else 0.0
@@ -196,6 +262,9 @@ class LiveDance:
             if len(self.recent_act) > 3 * fps:
                 self.recent_act.pop(0)
             self._watch(f, t_known)
+            self._onset(f, t_known)
+            self._pitch(f, t_known)
+            self.bpm = 60.0 * tfps / ivl
             beat = t_frame + ahead / tfps
             if beat - self.last_beat < 0.5 * ivl / tfps:
                 continue  # the beat just served
@@ -205,6 +274,59 @@ class LiveDance:
                 self._commit(beat, max(beat - lead, t_known), targets, send)
             elif beat - lead <= t_known + 1.0 / fps:
                 self.last_beat = beat
+                self._say(
+                    "beat", beat, bpm=round(self.bpm, 2), moved=False, known=round(t_known, 6)
+                )
+
+    def _onset(self, f: int, t: float) -> None:
+        """An onset at frame ``f`` when its spectral flux is no lower than the two frames before,
+        over the last 0.4 s's mean by a tenth of the last 2 s's largest, and 40 ms after the last:
+        no frame after it is needed (madmom's online peak picking, with these settings chosen
+        on the real clips: onset F 0.86 / 0.77 / 0.69-0.78 on the excerpt, piano and singing,
+        against librosa's offline defaults' 0.741 mean). Its pitch (YIN) is read when it is
+        logged; the melody's height follows the onsets' pitches."""
+        flux = self.stream.flux
+        v = flux[f]
+        if f - self.last_onset < ONSET_COMBINE or v <= 0.0:
+            return
+        if v < max(flux[max(0, f - ONSET_MAX) : f + 1]):
+            return
+        lo = max(0, f - ONSET_AVG)
+        mean = sum(flux[lo : f + 1]) / (f + 1 - lo)
+        if v < mean + ONSET_DELTA * max(flux[max(0, f - 2 * bm.FPS) : f + 1]):
+            return
+        self.last_onset = f
+        t_on = f / bm.FPS
+        self.onsets.append((t_on, v))
+        self._say("onset", t_on, strength=round(v, 3), known=round(t, 6))
+        self._pending = (t_on, f + PITCH_FRAMES, [])
+
+    def _pitch(self, f: int, t: float) -> None:
+        """The pitch of the last onset: the median of its first three frames with a clear YIN
+        pitch within ``PITCH_FRAMES`` of it (of those there are, at the end of that time); a
+        note's attack often has none yet, and its first voiced frame may still slide."""
+        if self._pending is None or f >= len(self.stream.pitch):
+            return
+        t_on, until, voiced = self._pending
+        hz = self.stream.pitch[f]
+        if hz > 0:
+            voiced.append(69 + 12 * math.log2(hz / 440.0))
+        if len(voiced) >= PITCH_VOICED or (f >= until and voiced):
+            midi = sorted(voiced)[len(voiced) // 2]
+            self.melody.append((t_on, midi))
+            self._say("pitch", t_on, pitch=round(midi, 2), known=round(t, 6))
+            self._pending = None
+        elif f >= until:
+            self._pending = None
+
+    def height(self, t: float) -> float | None:
+        """The melody's height, -1 (its lowest of the last 8 s) .. 1 (its highest): the pitch of
+        the latest onset with one; ``None`` while none has a pitch."""
+        recent = [p for at, p in self.melody if at >= t - PITCH_RANGE_S]
+        if not recent:
+            return None
+        lo, hi = min(recent), max(recent)
+        return 0.0 if hi - lo < 1.0 else 2 * (recent[-1] - lo) / (hi - lo) - 1
 
     def _watch(self, f: int, t: float) -> None:
         rms = self.stream.rms[f] if f < len(self.stream.rms) else 1e-12
@@ -234,14 +356,18 @@ class LiveDance:
         level = max(seg) / self.loudest if self.loudest > 0 else 0.0
         amp = self.amplitude * (MIN_AMPLITUDE + (1 - MIN_AMPLITUDE) * min(1.0, level))
         side = 1 if self.count % 2 == 0 else -1
+        h = self.height(f / bm.FPS)
+        # the up-and-down joints reach out less on a low note (the expressive preset's contour
+        # rule: high notes high); with no pitch heard, as far as the loudness says
+        reach = 1.0 if h is None else 0.7 + 0.3 * h
         out = {}
         for j in self.joints:
             if j.directions == "both":
                 v = j.home + side * amp
             elif j.directions == "negative":
-                v = j.home - amp * (1.0 if side > 0 else 0.35)
+                v = j.home - amp * (reach if side > 0 else 0.35)
             else:
-                v = j.home + amp * (1.0 if side > 0 else 0.35)
+                v = j.home + amp * (reach if side > 0 else 0.35)
             out[j.name] = j.clamp(v)
         return out
 
@@ -266,6 +392,7 @@ class LiveDance:
         self.last_beat = beat
         self.beats_heard.append((beat, max(self.recent_act[-10:], default=0.0)))
         self.sent.append(LiveCommand(beat, at, land, dict(targets), data))
+        self._say("beat", beat, bpm=round(self.bpm, 2), moved=True, known=round(at, 6))
         self._say(
             "command",
             at,

@@ -3,8 +3,11 @@
 The first line states the clock: ``{"kind": "clock", "t0_unix": ..., "clock": "monotonic"}``, the
 Unix time of the log's zero (the moment the input's first sample or message was taken in). Every
 later line has ``t``, seconds on that clock, and a ``kind``: ``note`` (a MIDI note heard),
-``command`` (targets sent to the controller, with the bytes' count), ``cue`` (a show-control cue
-fired), ``stop``, ``home``, ``error``.
+``onset`` (an onset heard in audio, with ``known``: when it could be known), ``pitch`` (the
+melody's pitch at that onset, MIDI number), ``beat`` (a predicted beat, its tempo, and whether a
+move was sent for it), ``command`` (targets sent to the controller, with the bytes' count and,
+listening, the beat it lands on), ``rest``, ``listening``, ``beat_lost``, ``beat_found``, ``cue``
+(a show-control cue fired), ``stop``, ``home``, ``error``.
 """
 
 from __future__ import annotations

@@ -8,10 +8,11 @@ reject malformed packets, answer like the hardware, and simulate the servos' mot
 :class:`RCB1Emulator`       16-byte frames with checksum, ``ID 06`` replies
 :class:`DynamixelEmulator`  Protocol 2.0 packets, CRC-16, stuffing, status replies
 :class:`PtyLink`            an emulator behind a pseudo-terminal pair, for pyserial
+:class:`EmulatorPort`       an emulator behind an in-memory port (a driver's ``serial``)
 =====================  ==========================================================
 """
 
-from .base import Emulator, PtyLink
+from .base import Emulator, EmulatorPort, PtyLink
 from .protocols import (
     ASC16Emulator,
     DynamixelEmulator,
@@ -33,6 +34,7 @@ __all__ = [
     "ASC16Emulator",
     "DynamixelEmulator",
     "Emulator",
+    "EmulatorPort",
     "MaestroEmulator",
     "PtyLink",
     "RCB1Emulator",

@@ -72,6 +72,38 @@ class Emulator:
         return out
 
 
+class EmulatorPort:
+    """A serial port in memory whose far end is ``emulator``: what a driver writes is decoded at
+    once, what the emulator answers is read back. For driving a real driver against an emulator
+    without a pseudo-terminal (tests, benchmarks); pass it as the driver's ``serial``.
+    :meth:`written` is told, after each write, the bytes and what the emulator decoded from
+    them (new targets, new settings); a subclass records what it needs there."""
+
+    def __init__(self, emulator: Emulator):
+        self.emu = emulator
+        self.replies = bytearray()
+
+    def write(self, data) -> int:
+        n_rx, n_set = len(self.emu.received), len(self.emu.settings)
+        self.replies += self.emu.feed(bytes(data))
+        self.written(bytes(data), self.emu.received[n_rx:], self.emu.settings[n_set:])
+        return len(data)
+
+    def written(self, data: bytes, received: list, settings: list) -> None:
+        """Called after each write (nothing by default)."""
+
+    def read(self, n: int) -> bytes:
+        out = bytes(self.replies[:n])
+        del self.replies[:n]
+        return out
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 class PtyLink:
     """Serve an emulator on a pseudo-terminal pair: pyserial opens :attr:`port`, the emulator
     reads the other end in a thread. ``close()`` makes the port vanish (fault tests)."""
