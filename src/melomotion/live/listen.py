@@ -27,8 +27,9 @@ on what has been heard: on every predicted beat the joints the robot marks for d
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
 grows with the loudness of the last beat against the loudest heard (``AMPLITUDE_DEG`` at the
 loudest), the up-and-down joints reaching out less on a low note than on a high one (the
-melody's height; as far as the loudness says while no pitch is heard). The move for a beat leaves at ``beat - lead`` where ``lead`` is the servos' travel at
-their speed limit plus the wire's transmit time and the robot's latency, so it lands on the beat;
+melody's height; as far as the loudness says while no pitch is heard). The move for a beat
+leaves at ``beat - lead`` where ``lead`` is the servos' travel at their speed limit plus the
+wire's transmit time and the robot's latency, so it lands on the beat;
 a prediction that moves later is absorbed by the next beat (moves are never re-sent). Silence
 (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
 stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move is sent until
