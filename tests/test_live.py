@@ -318,44 +318,44 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
 # ---- listening to audio ------------------------------------------------------------------------
 
 
+def _fluidsynth(mid, wav):
+    """``mid`` rendered to ``wav`` at 22,050 Hz with FluidSynth and the small General MIDI font
+    the test command installs (the full one where the small one is absent)."""
+    import os
+    import shutil
+    import subprocess
+
+    assert shutil.which("fluidsynth"), "the test command installs fluidsynth"
+    font = next(
+        f
+        for f in ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
+        if os.path.exists(f)
+    )
+    subprocess.run(
+        ["fluidsynth", "-ni", "-q", "-r", "22050", "-F", str(wav), font, str(mid)],
+        check=True,
+        timeout=300,
+    )
+    return wav
+
+
 @pytest.fixture(scope="module")
 def rag_render(tmp_path_factory):
     """The first 60 s of Maple Leaf Rag (music21's corpus) rendered with FluidSynth, and its beat
     grid (counted from the pickup's missing downbeat)."""
-    import shutil
-    import subprocess
     import warnings
 
     from music21 import corpus
 
     from melomotion.music import read_song
 
-    assert shutil.which("fluidsynth"), "the test command installs fluidsynth"
-    font = next(
-        f
-        for f in ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
-        if __import__("os").path.exists(f)
-    )
     out = tmp_path_factory.mktemp("rag")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         s = corpus.parse("joplin/maple_leaf_rag")
         pad = float(s.parts[0].getElementsByClass("Measure")[0].paddingLeft)
         s.write("midi", fp=str(out / "rag.mid"))
-    subprocess.run(
-        [
-            "fluidsynth",
-            "-ni",
-            "-q",
-            "-r",
-            "22050",
-            "-F",
-            str(out / "rag.wav"),
-            font,
-            str(out / "rag.mid"),
-        ],
-        check=True,
-    )
+    _fluidsynth(out / "rag.mid", out / "rag.wav")
     ref = read_song(out / "rag.mid")
     tpb = ref.ticks_per_beat
     shift = int(round((-pad * tpb) % tpb))
@@ -447,8 +447,6 @@ def test_live_onsets_and_pitch_of_a_melody_follow_the_score(tmp_path):
     through the live path: the onsets found with no look-ahead match the score's note starts,
     the pitch read after each onset is the score's note, and the log says them all, with the
     beats, on the clip's clock."""
-    import shutil
-    import subprocess
     import warnings
 
     import mir_eval
@@ -458,31 +456,10 @@ def test_live_onsets_and_pitch_of_a_melody_follow_the_score(tmp_path):
     from melomotion.live.listen import listen_file
     from melomotion.music import read_song
 
-    assert shutil.which("fluidsynth"), "the test command installs fluidsynth"
-    font = next(
-        f
-        for f in ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
-        if __import__("os").path.exists(f)
-    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         corpus.parse("bach/bwv66.6").parts[0].write("midi", fp=str(tmp_path / "soprano.mid"))
-    wav = tmp_path / "soprano.wav"
-    subprocess.run(
-        [
-            "fluidsynth",
-            "-ni",
-            "-q",
-            "-r",
-            "22050",
-            "-F",
-            str(wav),
-            font,
-            str(tmp_path / "soprano.mid"),
-        ],
-        check=True,
-        timeout=120,
-    )
+    wav = _fluidsynth(tmp_path / "soprano.mid", tmp_path / "soprano.wav")
     notes = [n for t in read_song(tmp_path / "soprano.mid").tracks for n in t.notes]
     starts = np.unique(np.round([n.start_s for n in notes], 3))
     emu, drv = _ssc32()

@@ -6,10 +6,13 @@ is cut into BeatNet's frames as the samples come in (:class:`BeatStream`): 1,411
 half a frame, 32 ms, past the frame's centre. The network's LSTM is causal and keeps its state
 from frame to frame; its activations equal the offline ones (:func:`melomotion.music.beat_model.
 activations`) frame for frame. Loudness is the RMS of each hop. **Onsets** come from the same
-frames' spectral flux with no look-ahead (:meth:`LiveDance._onset`: onset F 0.86, 0.77 and
-0.69-0.78 on the real excerpt, piano and singing clips, 1.0 on a rendered chorale line), and the
-**melody's pitch** from YIN on each frame (:func:`yin`), read in the 100 ms after each onset;
-its place in the last 8 s's range of pitches is the melody's height.
+frames' spectral flux with no look-ahead (:meth:`LiveDance._onset`), and the **melody's pitch**
+from YIN on each frame (:func:`yin`), read in the 100 ms after each onset; its place in the last
+8 s's range of pitches is the melody's height. On the real annotated clips
+(``benchmarks/real_audio.py``): onset F 0.889 (excerpt), 0.909 (piano), 0.699 / 0.784 (singing,
+two annotators), a mean of 0.847 against 0.871 for the offline neural analyzer and 0.741 for
+librosa's offline defaults; the singing's melody (onset within 50 ms, pitch within 50 cents)
+note F 0.587 / 0.672 against the offline analyzer's 0.500 / 0.558.
 
 **Tempo and beat phase online** (:class:`OnlineBeats`): the forward (filtering) pass of the same
 beat-pointer model the offline decoder searches (Krebs, Boeck and Widmer 2015; beats only, no
@@ -282,10 +285,9 @@ class LiveDance:
     def _onset(self, f: int, t: float) -> None:
         """An onset at frame ``f`` when its spectral flux is no lower than the two frames before,
         over the last 0.4 s's mean by a tenth of the last 2 s's largest, and 40 ms after the last:
-        no frame after it is needed (madmom's online peak picking, with these settings chosen
-        on the real clips: onset F 0.86 / 0.77 / 0.69-0.78 on the excerpt, piano and singing,
-        against librosa's offline defaults' 0.741 mean). Its pitch (YIN) is read when it is
-        logged; the melody's height follows the onsets' pitches."""
+        no frame after it is needed (the online peak picking of madmom's onset detector, Boeck
+        et al. 2012, its settings chosen on the real clips: module docstring). Its pitch is read
+        in the frames that follow (:meth:`_pitch`)."""
         flux = self.stream.flux
         v = flux[f]
         if f - self.last_onset < ONSET_COMBINE or v <= 0.0:
