@@ -440,6 +440,10 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
         r["t"] <= r["beat"] and r["land"] == pytest.approx(r["beat"], abs=0.06) for r in cmds[5:]
     )
     assert any(r["kind"] == "rest" and r["t"] > 14 for r in lines)  # the silence at the end
+    moved = [r for r in lines if r["kind"] == "beat" and r["moved"]]
+    assert len(moved) == len(cmds)  # every move is for a beat the log names
+    summary = next(line for line in err.splitlines() if line.startswith("heard:"))
+    assert f"{len(cmds)} moves" in summary and " onsets (" in summary
 
 
 def test_live_onsets_and_pitch_of_a_melody_follow_the_score(tmp_path):

@@ -1549,7 +1549,10 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     ] = 127,
     log_file: Annotated[
         Path | None,
-        typer.Option("--log", help="JSON lines: the clock, every note heard and command sent."),
+        typer.Option(
+            "--log",
+            help="JSON lines: the clock, each note, onset, pitch and beat heard, each command.",
+        ),
     ] = None,
     seconds: Annotated[
         float | None, typer.Option("--seconds", help="Stop after this long (default: Ctrl-C).")
@@ -1626,6 +1629,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     workers: list = []  # what runs in its own thread
     threads: list[threading.Thread] = []
     failures: list[BaseException] = []
+    heard: dict = {}  # what listening heard, for the summary
     control = None
     server = None
     try:
@@ -1666,20 +1670,19 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
 
                 def hear():
                     try:
-                        d = listen_file(input_file, drv, log=log, pace=pace, stop=stop)
-                        heard["moves"] = len(d.sent)
+                        heard["dance"] = listen_file(input_file, drv, log=log, pace=pace, stop=stop)
                     finally:
                         stop.set()
             else:
 
                 def hear():
                     try:
-                        d = listen_device(drv, device=device, channel=channel, log=log, stop=stop)
-                        heard["moves"] = len(d.sent)
+                        heard["dance"] = listen_device(
+                            drv, device=device, channel=channel, log=log, stop=stop
+                        )
                     finally:
                         stop.set()
 
-            heard: dict = {}
             workers.append(hear)
             err.print(f"listening: {input_file or device} -> {drv.name}; Ctrl-C homes the robot")
         else:
@@ -1761,6 +1764,12 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             midi_port.close()
     if failures:
         raise failures[0]
+    d = heard.get("dance")
+    if d is not None:
+        err.print(
+            f"heard: {len(d.onsets)} onsets ({len(d.melody)} with a pitch), {len(d.sent)} moves "
+            f"on predicted beats, last tempo {d.bpm:.0f} bpm"
+        )
     err.print("done: the robot is home")
 
 
