@@ -317,6 +317,7 @@ def test_neural_analyzer_on_a_rendered_chorale(rendered):
     assert f >= 0.6, f
 
 
+@pytest.mark.slow  # every face on a recording, 8 s; the default run has one in every mode
 def test_analyzer_option_on_every_face(rendered, cli, tmp_path):
     """--analyzer on analyze and the modes; the JSON carries the tracked beats themselves; the
     performance records the analyzer and evaluate reads the recording the same way; a bad name

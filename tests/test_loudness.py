@@ -66,8 +66,8 @@ def test_velocity_to_level_is_what_fluidsynth_plays(tmp_path):
     [
         "bundled:mozart_k545.mid",
         "schubert/Lindenbaum",
-        "mozart/k155/movement2",
-        "haydn/opus1no1/movement3",
+        pytest.param("mozart/k155/movement2", marks=pytest.mark.slow),  # 5 s a piece: the
+        pytest.param("haydn/opus1no1/movement3", marks=pytest.mark.slow),  # full run has them
     ],
 )
 def test_the_model_follows_the_rendered_sound(piece, corpus_midi, tmp_path):

@@ -114,7 +114,10 @@ def test_every_builtin_gesture_runs_in_physics_without_warnings_or_collisions():
             assert rep.collisions == [], (robot.name, name, rep.collisions)
 
 
-@pytest.mark.parametrize("song", ["mozart_k545.mid", "beethoven_5.mid"])
+@pytest.mark.parametrize(
+    "song",
+    ["mozart_k545.mid", pytest.param("beethoven_5.mid", marks=pytest.mark.slow)],  # 4 s each
+)
 @pytest.mark.parametrize("robot", [AL5A, KHR1], ids=["al5a", "khr1"])
 def test_bundled_performances_in_physics_agree_with_the_servo_model(song, robot):
     from melomotion.sim import run_physics
