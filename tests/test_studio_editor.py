@@ -3,6 +3,7 @@ keyframe, undo/redo, lock and regenerate, live drive on the sim driver, save and
 keyframe drag on a 10-minute song, timed in the browser."""
 
 import json
+import re
 import statistics
 
 import pytest
@@ -448,6 +449,13 @@ def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, brows
     assert any(ratio == pytest.approx(k, rel=0.1) for k in (0.5, 1.0, 2.0)), tempo
     pose = json.loads(page.get_attribute("#pose", "data-pose"))
     assert any(abs(v) > 1 for v in pose.values())  # the 3D robot moves with it
+    # the onsets heard so far, and the melody's last pitch as a note name (K. 545's piano)
+    page.wait_for_function(
+        "document.getElementById('listen-status').dataset.pitch !== undefined", timeout=30000
+    )
+    assert int(page.get_attribute("#listen-status", "data-onsets")) >= 6
+    assert re.fullmatch(r"[A-G]#?-?\d", page.get_attribute("#listen-status", "data-pitch") or "")
+    assert "onsets" in page.inner_text("#listen-status")
     # no show and no live drive while listening
     r = page.request.post(
         f"{base}/api/drive",

@@ -537,11 +537,13 @@ function pulse(report) {
 }
 function showListen(r) {
   const s = r.state === "listening"
-    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves${(r.said || []).length ? " · " + r.said[r.said.length - 1].kind.replace("_", " ") : ""}`
+    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves, ${r.onsets || 0} onsets${r.pitch ? ", melody " + r.pitch : ""}${(r.said || []).length ? " · " + r.said[r.said.length - 1].kind.replace("_", " ") : ""}`
     : r.state === "idle" ? "not listening" : `${r.state}${r.error ? ": " + r.error : ""} (${r.moves || 0} moves)`;
   $("listen-status").textContent = s;
   $("listen-status").dataset.state = r.state;
   $("listen-status").dataset.moves = String(r.moves || 0);
+  $("listen-status").dataset.onsets = String(r.onsets || 0);
+  if (r.pitch) $("listen-status").dataset.pitch = r.pitch;
   if (r.tempo_bpm) $("listen-status").dataset.tempo = String(r.tempo_bpm);
   if (r.pose && r.state === "listening") { state.drivePose = { ...r.pose }; state.liveUntil = performance.now() + 400; }
   pulse(r);
