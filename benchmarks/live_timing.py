@@ -28,7 +28,11 @@ event written into the MIDI file) and rendered with FluidSynth. The pieces after
 were added after the live path was built and are not used to tune it (``--set tuned`` or
 ``--set held-out`` runs one group).
 
-    python benchmarks/live_timing.py [--set all|tuned|held-out] [--no-five-minutes]
+    python benchmarks/live_timing.py [--set all|tuned|held-out] [--no-five-minutes] [--paced]
+
+``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
+(5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
+time: imports, model load, logging and the driver included.
 """
 
 from __future__ import annotations
@@ -293,6 +297,24 @@ def run_clip(path: Path, ref, change=None, max_s: float | None = MAX_S, end=None
     }
 
 
+def run_paced(wav: Path, log: Path) -> tuple[float, float]:
+    """``melomotion listen --input-file wav`` at real-time pace on the sim driver, as a fresh
+    process: (CPU seconds, wall seconds)."""
+    import os
+    import subprocess
+
+    cmd = [sys.executable, "-m", "melomotion", "listen", "--robot", "al5a"]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(
+        cmd + ["--input-file", str(wav), "--pace", "1", "--log", str(log)],
+        stderr=subprocess.DEVNULL,
+    )
+    _pid, status, usage = os.wait4(proc.pid, 0)
+    if status != 0:
+        raise SystemExit("melomotion listen failed on the 5-minute render")
+    return usage.ru_utime + usage.ru_stime, time.perf_counter() - t0
+
+
 def _level(k) -> str:
     """The robot's beats per annotated beat: x2 dances the eighths of a quarter beat."""
     return {1 / 3: "x3", 1 / 2: "x2", 1: "x1", 2: "x1/2", 3: "x1/3"}.get(k, f"x{1 / k:g}")
@@ -302,6 +324,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", choices=("all", "tuned", "held-out"), default="all")
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
+    ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     args = ap.parse_args(argv)
     pieces = {"all": PIECES + HELD_OUT, "tuned": PIECES, "held-out": HELD_OUT}[args.set]
     rows = []
@@ -329,10 +352,13 @@ def main(argv=None) -> int:
             text = (SET / "madmom" / "sample.beats").read_text().splitlines()
             beats = [float(x.split()[0]) for x in text if x.strip() and not x.startswith("#")]
             rows.append(("sample (real, 2.8 s)", run_clip(sample, beats)))
-        five = None
+        five = paced = None
         if not args.no_five_minutes:
             mid = to_midi(FIVE_MINUTES, out)
-            five = run_clip(render(mid, out), ref_beats(mid, FIVE_MINUTES)[0], max_s=300.0)
+            wav = render(mid, out)
+            five = run_clip(wav, ref_beats(mid, FIVE_MINUTES)[0], max_s=300.0)
+            if args.paced:
+                paced = run_paced(wav.with_name(wav.stem + "_cut.wav"), out / "paced.jsonl")
     print(
         "| clip | warm-up | live at the annotated beat: mean / p95 (ms) | level kept | "
         "live at that level: mean / p95 (ms) | beats hit (70 ms) | tempo change followed "
@@ -375,6 +401,11 @@ def main(argv=None) -> int:
         print(
             f"5-minute render ({FIVE_MINUTES}, {five['duration_s']:.0f} s): "
             f"{five['cpu_per_s']:.3f} of a core, {five['x_real_time']:.0f}x real time"
+        )
+    if paced is not None:
+        print(
+            f"the same at real-time pace, the whole `melomotion listen` command: {paced[0]:.1f} s "
+            f"CPU over {paced[1]:.1f} s, {paced[0] / paced[1]:.3f} of a core"
         )
     return 0
 
