@@ -89,6 +89,14 @@ GesturePresetOpt = Annotated[
         "--preset", help="How the music modulates the strokes: expressive (default) or thesis."
     ),
 ]
+FactorOpt = Annotated[float, typer.Option("--factor", help="Weight of the music's displacement.")]
+BlendOpt = Annotated[
+    str, typer.Option("--blend", help="Transitions between gestures: none or sigmoid.")
+]
+OverlapOpt = Annotated[
+    float, typer.Option("--overlap", help="Seconds the blend starts before a recovery.")
+]
+LibraryOpt = Annotated[Path | None, typer.Option("--library", "-l", help="Gesture library file.")]
 TempoOpt = Annotated[
     float | None, typer.Option("--tempo", help="Play at this tempo (bpm) instead of the file's.")
 ]
@@ -522,21 +530,13 @@ def scenario_cmd(
     output: Annotated[
         Path, typer.Option("--output", "-o", help="Performance file to write.")
     ] = Path("scenario.json"),
-    factor: Annotated[
-        float, typer.Option("--factor", help="Weight of the music's displacement.")
-    ] = 0.1,
+    factor: FactorOpt = 0.1,
     spacing: Annotated[
         float, typer.Option("--spacing", help="Seconds between strokes without a song.")
     ] = 0.5,
-    blend: Annotated[
-        str, typer.Option("--blend", help="Transitions between gestures: none or sigmoid.")
-    ] = "none",
-    overlap: Annotated[
-        float, typer.Option("--overlap", help="Seconds the blend starts before a recovery.")
-    ] = 0.25,
-    library: Annotated[
-        Path | None, typer.Option("--library", "-l", help="Gesture library file.")
-    ] = None,
+    blend: BlendOpt = "none",
+    overlap: OverlapOpt = 0.25,
+    library: LibraryOpt = None,
     preset: GesturePresetOpt = "expressive",
     tempo: TempoOpt = None,
     track: TrackOpt = None,
@@ -611,17 +611,11 @@ def improvise(
     output: Annotated[
         Path, typer.Option("--output", "-o", help="Performance file to write.")
     ] = Path("improvise.json"),
-    library: Annotated[
-        Path | None, typer.Option("--library", "-l", help="Gesture library file.")
-    ] = None,
+    library: LibraryOpt = None,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the gesture choice.")] = 0,
-    factor: Annotated[
-        float, typer.Option("--factor", help="Weight of the music's displacement.")
-    ] = 0.1,
-    blend: Annotated[str, typer.Option("--blend", help="none or sigmoid.")] = "none",
-    overlap: Annotated[
-        float, typer.Option("--overlap", help="Seconds the blend starts early.")
-    ] = 0.25,
+    factor: FactorOpt = 0.1,
+    blend: BlendOpt = "none",
+    overlap: OverlapOpt = 0.25,
     preset: GesturePresetOpt = "expressive",
     tempo: TempoOpt = None,
     track: TrackOpt = None,
