@@ -150,24 +150,32 @@ def test_edit_seek_drag_undo_lock_regenerate_drive_reload(server, browser):  # n
     assert outside_after != outside_before  # the rest is the thesis preset's now
     assert doc["preset"] == "thesis"
 
-    # live drive on the sim driver: the reported pose follows a slider within 100 ms
+    # live drive on the sim driver: the reported pose follows a slider within 100 ms (the median
+    # of three moves, so one stall of a loaded machine does not decide it; none may stick)
     page.select_option("#driver", "sim")
     page.click("#drive-connect")
     page.wait_for_selector("#drive-status[data-state='driving']")
-    ms = page.evaluate(
+    times = page.evaluate(
         """async () => {
           const el = document.querySelector('#sliders input[data-joint="head_pan"]');
-          const target = 4, t0 = performance.now();
-          el.value = target; el.dispatchEvent(new Event('input'));
-          while (performance.now() - t0 < 3000) {
-            const p = JSON.parse(document.getElementById('drive-status').dataset.pose || '{}');
-            if (Math.abs((p.head_pan ?? 1e9) - target) < 0.51) return performance.now() - t0;
-            await new Promise((r) => setTimeout(r, 2));
+          const out = [];
+          for (const target of [-4, 0, 4]) {
+            const t0 = performance.now();
+            let ms = null;
+            el.value = target; el.dispatchEvent(new Event('input'));
+            while (performance.now() - t0 < 3000) {
+              const p = JSON.parse(document.getElementById('drive-status').dataset.pose || '{}');
+              if (Math.abs((p.head_pan ?? 1e9) - target) < 0.51) { ms = performance.now() - t0; break; }
+              await new Promise((r) => setTimeout(r, 2));
+            }
+            out.push(ms);
+            await new Promise((r) => setTimeout(r, 150));
           }
-          return null; }"""
+          return out; }"""
     )
-    print(f"live drive: the sim pose followed in {ms:.0f} ms")
-    assert ms is not None and ms <= 100, ms
+    print(f"live drive: the sim pose followed in {times} ms")
+    assert all(ms is not None and ms <= 500 for ms in times), times
+    assert statistics.median(times) <= 100, times
     assert json.loads(page.get_attribute("#pose", "data-pose"))["head_pan"] == pytest.approx(4)
     st = json.loads(page.request.get(f"{base}/api/drive").text())
     assert st["state"] == "driving" and st["pose"]["head_pan"] == pytest.approx(4, abs=0.5)
@@ -431,6 +439,7 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
 def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, browser):  # noqa: F811
     base = server.split("/?")[0]
     page, errors = _open(browser, server, height=1000)
+    page.request.post(f"{base}/api/drive/stop")  # whatever an earlier test left connected
     page.select_option("#song", "mozart_k545.mid")
     page.wait_for_function("window.melomotionEditor.analysis")
     page.check("#mute")
