@@ -247,9 +247,7 @@ class PerceivedLoudness:
         (its loud end). A piece whose range is under ``min_range_db`` is spread over that much
         around its middle, so a steady piece stays near 0.5 instead of swinging from still to
         wild on a decibel or two."""
-        span = max(self.high - self.low, min_range_db, 1e-6)
-        mid = (self.high + self.low) / 2
-        return min(max(0.5 + (self.db_between(a, b) - mid) / span, 0.0), 1.0)
+        return self.levels_between([(a, b)], min_range_db)[0]
 
     def levels_between(
         self, windows: list[tuple[float, float]], min_range_db: float = MIN_RANGE_DB

@@ -581,7 +581,7 @@ class _Planner:
         span = min(p.home_max_s, rest.duration_s / 2)
         t_home = t_hold + min(p.home_pause_s, rest.duration_s / 4) + span
         home = {j.name: j.home for j in self.melody_joints}
-        accs = _accels(self.by_name, acc_r)
+        accs = self._accs(acc_r)
         tg, speed, scale = _step(
             self.vlim, accs, self.pos, home, span, span, p.home_speed * self.slowest, p.reach_margin
         )
@@ -635,7 +635,7 @@ class _Planner:
             # the move fills its time (sustained) or arrives early and holds (sudden)
             window = dt * (1 - 0.5 * sudden)
         else:  # after a rest or at the start it leaves late, so the silence stays still
-            window = min(dt, p.entry_s) * 1.0
+            window = min(dt, p.entry_s)
         self.height = height = _height(pitch, lo, hi)
         accs = self._accs(acc)
         want = {}
@@ -643,7 +643,7 @@ class _Planner:
         one_group = len(groups) == 1
         follower = amp * p.follower_share
         for name, group, directions, home, jlo, jhi, reach in self._contour_geometry:
-            a_j = amp * 1.0 if (group == lead or one_group) else follower
+            a_j = amp if (group == lead or one_group) else follower
             # _target, then the joint's limits
             if directions == "both":
                 v = home + height * a_j * reach

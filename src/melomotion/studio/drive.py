@@ -97,13 +97,6 @@ class DriveSession:
             return self.report_locked()
 
 
-def _note_name(midi: float) -> str:
-    """A MIDI pitch as a note name (C4 = 60), to the nearest semitone."""
-    names = ("C", "C#", "D", "D#", "E", "F", "F#", "G", "G#", "A", "A#", "B")
-    k = round(midi)
-    return f"{names[k % 12]}{k // 12 - 1}"
-
-
 class ListenSession:
     """The studio's Listen panel: a song from the library heard live (streamed at real-time pace
     through :func:`melomotion.live.listen.listen_file`, the same path as ``melomotion listen
@@ -147,7 +140,9 @@ class ListenSession:
         for r in moves:
             pose.update(r["targets"])
         said = [r for r in records if r.get("kind") in ("rest", "beat_lost", "beat_found")]
-        onsets = [r["t"] for r in records if r.get("kind") == "onset"]
+        from ..music.tracks import note_name
+
+        onsets = sum(1 for r in records if r.get("kind") == "onset")
         pitches = [r["pitch"] for r in records if r.get("kind") == "pitch"]
         return {
             "state": "listening" if not self.closed else ("failed" if self.error else "done"),
@@ -155,9 +150,8 @@ class ListenSession:
             "moves": len(moves),
             "tempo_bpm": None if tempo is None else round(tempo, 1),
             "beats": [round(b, 3) for b in beats],
-            "onsets": len(onsets),
-            "last_onset": onsets[-1] if onsets else None,
-            "pitch": _note_name(pitches[-1]) if pitches else None,
+            "onsets": onsets,
+            "pitch": note_name(round(pitches[-1])) if pitches else None,
             "pose": {k: round(v, 3) for k, v in pose.items()},
             "said": [{"t": r["t"], "kind": r["kind"]} for r in said[-5:]],
             "error": self.error,
