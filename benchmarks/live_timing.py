@@ -20,6 +20,10 @@ warm-up (the whole clip when it is shorter, marked):
   change how many beats pass before 8 beats in a row have a landing within 60 ms;
 - offline, in the same run: the neural analyzer's tracked beats against the same reference,
   each at its own level (what a prepared performance lands on);
+- the beat's contrast in the audio, measured with nothing of melomotion's: librosa's SuperFlux
+  onset strength at the reference beats over its mean (1.0: the audio has no more onset at the
+  beats than between them; no tracker, live or offline, can then find them), and the share of
+  the time the robot had the beat lost (swaying, no moves on beats);
 - CPU: the process CPU time per second of audio (one core = 1.0), and for the whole of a
   5-minute render.
 
@@ -294,7 +298,50 @@ def run_clip(path: Path, ref, change=None, max_s: float | None = MAX_S, end=None
         "x_real_time": dur / wall,
         "malformed": len(emu.malformed),
         "landing_ibi_s": float(np.median(np.diff(heard))) if len(heard) > 1 else float("nan"),
+        "contrast": beat_contrast(y, sr, ref, start, end),
+        "sways": dance.sways,
+        "lost_share": lost_share(dance, start, end),
     }
+
+
+def lost_share(dance, start, end) -> float:
+    """The share of ``start..end`` the robot spent with the beat lost (from its log's
+    ``beat_lost`` / ``beat_found`` events, kept on the dance)."""
+    span, lost, since = max(1e-9, end - start), 0.0, None
+    for t, kind in dance.lost_events:
+        if kind == "beat_lost" and since is None:
+            since = t
+        elif kind == "beat_found" and since is not None:
+            lost += max(0.0, min(t, end) - max(since, start))
+            since = None
+    if since is not None:
+        lost += max(0.0, end - max(since, start))
+    return lost / span
+
+
+def beat_contrast(y, sr, ref, start, end) -> float:
+    """How much the audio says where the reference beats are, with nothing of melomotion's in
+    it: librosa's SuperFlux onset strength (``lag=1, max_size=3``: Boeck and Widmer 2013) at
+    the beats (its largest within a frame of each), over its mean, from ``start`` to ``end``
+    (1.0: no more at the beats than anywhere), at the best constant offset within 60 ms
+    (librosa's centred 2,048-sample frames put an attack's flux about 40 ms late)."""
+    import librosa
+    import numpy as np
+
+    hop = 441
+    env = librosa.onset.onset_strength(y=y, sr=sr, hop_length=hop, lag=1, max_size=3)
+    fps = sr / hop
+    a, b = int(start * fps), min(len(env), int(end * fps) + 1)
+    frames = np.asarray([int(round(t * fps)) for t in ref if start <= t <= end])
+    if not len(frames) or b <= a:
+        return float("nan")
+    best = 0.0
+    for shift in range(-3, 4):
+        k = frames + shift
+        k = k[(k >= 1) & (k < len(env) - 1)]
+        peaks = np.maximum(np.maximum(env[k - 1], env[k]), env[k + 1])
+        best = max(best, float(peaks.mean() / max(1e-9, env[a:b].mean())))
+    return best
 
 
 def run_paced(wav: Path, log: Path) -> tuple[float, float]:
@@ -363,9 +410,9 @@ def main(argv=None) -> int:
         "| clip | warm-up | live at the annotated beat: mean / p95 (ms) | level kept | "
         "live at that level: mean / p95 (ms) | beats hit (70 ms) | tempo change followed "
         "after (beats) | offline level | offline: mean / p95 (ms) | offline: beats hit | "
-        "CPU (cores) | x real time |"
+        "beat contrast in the audio | beat lost (share of the time) | CPU (cores) | x real time |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     met = 0
     for label, r in rows:
         la, lv, of = r["live_annotated"], r["live"], r["offline"]
@@ -377,7 +424,8 @@ def main(argv=None) -> int:
             f"{_level(r['level'])} | {'**' if ok else ''}{lv['mean_ms']:.1f} / "
             f"{lv['p95_ms']:.1f}{'**' if ok else ''} | {lv['hit']:.2f} | {follow} | "
             f"{_level(r['offline_level'])} | {of['mean_ms']:.1f} / {of['p95_ms']:.1f} | "
-            f"{of['hit']:.2f} | {r['cpu_per_s']:.3f} | {r['x_real_time']:.0f} |"
+            f"{of['hit']:.2f} | {r['contrast']:.2f} | {r['lost_share']:.2f} | "
+            f"{r['cpu_per_s']:.3f} | {r['x_real_time']:.0f} |"
         )
     changes = [r for _label, r in rows if r["change"] is not None]
     print(f"\nclips within 30 ms mean and 60 ms p95 (at the level kept): {met} of {len(rows)}")

@@ -410,10 +410,54 @@ def test_moves_land_on_the_beats_of_a_render_heard_live(rag_render):
         f"{np.mean(np.abs(asyn)) * 1e3:.1f} ms, p95 {np.percentile(np.abs(asyn), 95) * 1e3:.1f} ms"
     )
     assert len(land) >= 0.8 * np.sum(ref > 8.0)
+    assert dance.lost_events == []  # a rag's beat is clear: never lost
     assert np.mean(np.abs(asyn)) <= 0.030 and np.percentile(np.abs(asyn), 95) <= 0.060
     # every move was sent before its beat, by its lead, and reached the wire decoded
     assert all(c.send < c.beat for c in dance.sent)
     assert not emu.malformed and len(emu.received) >= len(dance.sent)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_beat_the_music_does_not_sound_is_said_and_the_robot_sways(tmp_path):
+    """Mozart's K. 80 (music21's corpus) as its MIDI file asks, a General MIDI string ensemble:
+    slow, legato attacks that mark no beat. The tracker still predicts beats; the robot must say
+    that they are not clear and sway with the music instead of dancing on guesses."""
+    import warnings
+
+    import numpy as np
+    import soundfile as sf
+    from music21 import corpus
+
+    from melomotion.live import LiveLog
+    from melomotion.live.listen import UNCLEAR_BELOW, listen_file
+    from melomotion.music.synth import song_audio
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        corpus.parse("mozart/k80/movement1").write("midi", fp=str(tmp_path / "k80.mid"))
+    # melomotion's renderer: it ends at the song's end (FluidSynth alone keeps on rendering
+    # this file's last sounding note)
+    y, sr, _how = song_audio(tmp_path / "k80.mid")
+    sf.write(str(tmp_path / "k80_50.wav"), y[: 50 * sr], sr)
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen_file(tmp_path / "k80_50.wav", drv, log=log, pace=0)
+    lost = [r for r in log.records if r["kind"] == "beat_lost"]
+    assert lost and lost[0]["reason"] == "unclear" and lost[0]["salience"] < UNCLEAR_BELOW
+    assert "not clear" in lost[0]["message"]
+    # after the warm-up the beat stays lost most of the time: few moves on guessed beats,
+    # slow sways instead, every one within the joints' limits (the emulator checks them)
+    predicted = [b for b in dance.predicted if b > 8.0]
+    moved = [c for c in dance.sent if c.beat > 8.0]
+    assert len(predicted) > 40 and len(moved) <= 0.25 * len(predicted)
+    sways = [r for r in log.records if r["kind"] == "sway"]
+    assert len(sways) == dance.sways and dance.sways >= 10
+    assert np.all(np.diff([r["t"] for r in sways]) >= 1.99)
+    assert not emu.malformed
+    limits = {j.name: (j.min, j.max) for j in drv.robot.joints}
+    for r in sways:
+        assert all(limits[k][0] <= v <= limits[k][1] for k, v in r["targets"].items())
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

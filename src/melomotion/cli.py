@@ -1762,7 +1762,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     if d is not None:
         err.print(
             f"heard: {len(d.onsets)} onsets ({len(d.melody)} with a pitch), {len(d.sent)} moves "
-            f"on predicted beats, last tempo {d.bpm:.0f} bpm"
+            f"on predicted beats, {d.sways} sways while the beat was lost, last tempo "
+            f"{d.bpm:.0f} bpm"
         )
     err.print("done: the robot is home")
 

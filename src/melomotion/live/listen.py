@@ -38,8 +38,22 @@ leaves at ``beat - lead`` where ``lead`` is the servos' travel at their speed li
 wire's transmit time and the robot's latency, so it lands on the beat;
 a prediction that moves later is absorbed by the next beat (moves are never re-sent). Silence
 (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
-stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move is sent until
-the activation comes back.
+stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move on a beat is
+sent until the activation comes back (the robot sways meanwhile, as below).
+
+**A beat that is not clear** is lost too (:meth:`LiveDance._clarity`). The tracker always predicts a
+beat, even where the music gives none to hear: a string ensemble's slow, legato attacks give the
+network and any onset detector little more at the beats than between them
+(``benchmarks/live_timing.py``, librosa's SuperFlux, Boeck and Widmer 2013, at the score's beats
+over its mean: 1.5-1.7 on three of the four string renders that no tracker follows, offline
+included, 2.6 on the fourth, and 2.6-13 on the other renders). So at each predicted beat the
+*salience* of the last ``CLEAR_BEATS`` predicted beats is measured on what has been heard: the
+network's activation at them (its largest within a frame) over its mean since the first of them.
+Under ``UNCLEAR_BELOW`` the beat is lost, said with its salience, and the robot sways slowly with
+the loudness (every ``SWAY_S``, no landing claimed) instead of dancing on guesses; over
+``CLEAR_ABOVE`` it is found again. On those renders the robot has the beat lost for 83-100 % of the
+four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven clips
+(one string clip among them), the other three string clips are held out.
 """
 
 from __future__ import annotations
@@ -66,6 +80,11 @@ PITCH_FMIN, PITCH_FMAX, PITCH_THRESHOLD = 80.0, 1000.0, 0.15
 PITCH_RANGE_S = 8.0  # the melody's recent range, for its height
 PITCH_FRAMES = 5  # frames (100 ms) after an onset in which its pitch is looked for
 PITCH_VOICED = 3  # voiced frames whose median is the pitch
+CLEAR_BEATS = 12  # the latest predicted beats whose salience says whether a beat is heard
+UNCLEAR_BELOW = 1.5  # salience under which the beat is lost ("not clear")
+CLEAR_ABOVE = 1.8  # and over which it is found again
+SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
+SWAY_SHARE = 0.4  # of the loudness's displacement
 
 
 class BeatStream:
@@ -236,6 +255,10 @@ class LiveDance:
     pose: dict = field(default_factory=dict)
     count: int = 0
     lost: bool = False
+    lost_why: str = ""  # "quiet" (the activation stays low) or "unclear" (no salient beat)
+    salience: float | None = None  # of the latest predicted beats (module docstring)
+    sways: int = 0
+    lost_events: list = field(default_factory=list)  # (time s, "beat_lost" | "beat_found")
     resting: bool = True
     loudest: float = 1e-6
 
@@ -247,6 +270,9 @@ class LiveDance:
         self.prev_act = 0.0
         self.last_beat = -1e9
         self.recent_act: list[float] = []
+        self.acts: list[float] = []  # the network's beat activation per frame, all heard
+        self.predicted: list[float] = []  # every predicted beat that came due (s)
+        self.last_sway = -1e9
         self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
         self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
@@ -277,9 +303,12 @@ class LiveDance:
             t_frame = f / fps
             t_known = t_frame + LATENCY_S  # when this frame could be known
             self.recent_act.append(a)
+            self.acts.append(a)
             if len(self.recent_act) > 3 * fps:
                 self.recent_act.pop(0)
             self._watch(f, t_known)
+            if self.lost and not self.resting and t_known - self.last_sway >= SWAY_S:
+                self._sway(f, t_known, send)
             self._onset(f, t_known)
             self._pitch(f, t_known)
             self.bpm = 60.0 * tfps / ivl
@@ -289,6 +318,9 @@ class LiveDance:
             targets = self._targets(f)
             lead = self._lead(targets)
             due = beat - lead <= t_known + 1.0 / fps
+            if due and beat > t_known:
+                self._clarity(f, t_known)
+                self.predicted.append(beat)
             if due and beat > t_known and not self.lost and not self.resting:
                 self._commit(beat, max(beat - lead, t_known), targets, send)
             elif due:  # resting, lost, or a beat that came too late to leave before it
@@ -361,12 +393,83 @@ class LiveDance:
         taken = self.beats_heard[-LOST_BEATS:]
         weak = len(taken) == LOST_BEATS and max(a for _, a in taken) < LOST_ACT
         if weak and not self.lost:
-            self.lost = True
-            self._say("beat_lost", t, message="the beat is lost: no move until it is heard again")
-        elif self.lost and self.recent_act and max(self.recent_act[-fps:]) >= 2 * LOST_ACT:
-            self.lost = False
-            self.beats_heard.clear()
-            self._say("beat_found", t)
+            self._lose(t, "quiet", "the beat is lost: no move on a beat until it is heard again")
+        elif (
+            self.lost
+            and self.lost_why == "quiet"
+            and self.recent_act
+            and max(self.recent_act[-fps:]) >= 2 * LOST_ACT
+        ):
+            self._find(t)
+
+    def _lose(self, t: float, why: str, message: str, **extra) -> None:
+        self.lost, self.lost_why = True, why
+        self.lost_events.append((t, "beat_lost"))
+        self._say("beat_lost", t, reason=why, message=message, **extra)
+
+    def _find(self, t: float) -> None:
+        self.lost, self.lost_why = False, ""
+        self.lost_events.append((t, "beat_found"))
+        self.beats_heard.clear()
+        extra = {} if self.salience is None else {"salience": round(self.salience, 2)}
+        self._say("beat_found", t, **extra)
+
+    def _clarity(self, f: int, t: float) -> None:
+        """The salience of the last ``CLEAR_BEATS`` predicted beats whose frames have been
+        heard (at least two frames ago): the activation's largest within a frame of each, their
+        mean, over the activation's mean since the first of them (1.0: no more at the beats
+        than anywhere). Loses the beat under ``UNCLEAR_BELOW``, finds it over ``CLEAR_ABOVE``
+        (module docstring); needs half of those beats heard."""
+        fps = bm.FPS
+        past = [b for b in self.predicted[-CLEAR_BEATS:] if b * fps + 2 < f]
+        if len(past) < CLEAR_BEATS // 2:
+            return
+        acts = self.acts
+        peaks = []
+        for b in past:
+            k = int(round(b * fps))
+            peaks.append(max(acts[max(0, k - 1) : k + 2], default=0.0))
+        f0 = int(past[0] * fps)
+        mean = sum(acts[f0:f]) / max(1, f - f0)
+        self.salience = (sum(peaks) / len(peaks)) / (mean + 1e-6)
+        if not self.lost and self.salience < UNCLEAR_BELOW:
+            self._lose(
+                t,
+                "unclear",
+                "the beat is not clear in the music: the robot sways until it is",
+                salience=round(self.salience, 2),
+            )
+        elif self.lost and self.lost_why == "unclear" and self.salience >= CLEAR_ABOVE:
+            self._find(t)
+
+    def _sway(self, f: int, t: float, send) -> None:
+        """While the beat is lost and the music plays: to one side and then the other, slowly
+        (taking most of ``SWAY_S``), by ``SWAY_SHARE`` of the loudness's displacement; a move
+        with no beat to land on (logged as ``sway``, not as a command on a beat)."""
+        from ..drivers.base import Command
+
+        fps = bm.FPS
+        seg = self.stream.rms[max(0, f - fps) : f + 1] or [1e-12]
+        level = min(1.0, max(seg) / self.loudest) if self.loudest > 0 else 0.0
+        amp = SWAY_SHARE * self.amplitude * (MIN_AMPLITUDE + (1 - MIN_AMPLITUDE) * level)
+        side = 1 if self.sways % 2 == 0 else -1
+        targets, speeds = {}, {}
+        for j in self.joints:
+            sign = {"both": side, "negative": -1.0, "positive": 1.0}.get(j.directions, side)
+            reach = 1.0 if j.directions == "both" else (0.5 + 0.5 * side)
+            v = j.clamp(j.home + sign * amp * reach)
+            targets[j.name] = v
+            travel = abs(v - self.pose[j.name])
+            speeds[j.name] = min(j.max_speed_dps, max(1.0, travel / (0.8 * SWAY_S)))
+        data = self.driver.prepare(Command(t, targets, speeds))
+        if send is not None:
+            send(t, data)
+        else:
+            self.driver.write(data, t)
+        self.pose.update(targets)
+        self.sways += 1
+        self.last_sway = t
+        self._say("sway", t, targets={k: round(v, 3) for k, v in targets.items()})
 
     def _targets(self, f: int) -> dict[str, float]:
         fps = bm.FPS

@@ -153,7 +153,15 @@ class ListenSession:
             "onsets": onsets,
             "pitch": note_name(round(pitches[-1])) if pitches else None,
             "pose": {k: round(v, 3) for k, v in pose.items()},
-            "said": [{"t": r["t"], "kind": r["kind"]} for r in said[-5:]],
+            "sways": sum(1 for r in records if r.get("kind") == "sway"),
+            "said": [
+                {
+                    "t": r["t"],
+                    "kind": r["kind"],
+                    **({"reason": r["reason"]} if "reason" in r else {}),
+                }
+                for r in said[-5:]
+            ],
             "error": self.error,
         }
 

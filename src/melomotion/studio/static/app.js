@@ -535,9 +535,14 @@ function pulse(report) {
   ctx.fillStyle = `rgba(232,163,61,${0.15 + 0.85 * glow})`;
   ctx.beginPath(); ctx.arc(c.width / 2, c.height / 2, 10 + 8 * glow, 0, 7); ctx.fill();
 }
+function saidText(said) {  // the live path's latest word: rest, beat lost (and why), found
+  if (said.kind === "beat_lost" && said.reason === "unclear") return "beat not clear: swaying";
+  if (said.kind === "beat_lost") return "beat lost: swaying";
+  return said.kind.replace("_", " ");
+}
 function showListen(r) {
   const s = r.state === "listening"
-    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves, ${r.onsets || 0} onsets${r.pitch ? ", melody " + r.pitch : ""}${(r.said || []).length ? " · " + r.said[r.said.length - 1].kind.replace("_", " ") : ""}`
+    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves, ${r.onsets || 0} onsets${r.pitch ? ", melody " + r.pitch : ""}${(r.said || []).length ? " · " + saidText(r.said[r.said.length - 1]) : ""}`
     : r.state === "idle" ? "not listening" : `${r.state}${r.error ? ": " + r.error : ""} (${r.moves || 0} moves)`;
   $("listen-status").textContent = s;
   $("listen-status").dataset.state = r.state;
