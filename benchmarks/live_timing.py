@@ -7,8 +7,10 @@ bytes' transmit time and the robot's latency) to give each move's landing.
 
 Reference beats: for renders, the beats the score's time signatures name (a quarter in 4/4, a
 dotted quarter in 6/8, counted from a pickup's missing downbeat:
-``audio_accuracy.meter_beats``); for real clips, the annotators' beats. Per clip, after an 8 s
-warm-up (the whole clip when it is shorter, marked):
+``audio_accuracy.meter_beats``); for real clips, the annotators' beats, and where a clip has
+only notes annotated (the solo singing, two annotators), their onsets: each landing against its
+nearest onset, at no other level, next to what landings at random times would score. Per clip,
+after an 8 s warm-up (the whole clip when it is shorter, marked):
 
 - live: mean absolute and p95 asynchrony of the landings to the nearest reference beat, twice:
   at the annotated level, and at the metrical level the robot keeps (the annotated beats, their
@@ -244,7 +246,13 @@ def score(times, ref, start, change=None, end=None):
     }
 
 
-def run_clip(path: Path, ref, change=None, max_s: float | None = MAX_S, end=None):
+def run_clip(
+    path: Path, ref, change=None, max_s: float | None = MAX_S, end=None, onsets: bool = False
+):
+    """One clip through the live path and the offline tracker. ``onsets``: ``ref`` is a clip's
+    annotated note onsets, not a beat grid: each landing is scored against its nearest onset,
+    with no metrical level (onsets are not a regular grid), and the chance figure (landings at
+    random times) is reported next to it."""
     import resource
 
     import numpy as np
@@ -281,9 +289,9 @@ def run_clip(path: Path, ref, change=None, max_s: float | None = MAX_S, end=None
     land = landings(dance, robot, wire, drv)
     start = WARMUP_S if dur > WARMUP_S + 4 else 0.0
     heard = [t for t in land if t >= start]
-    grid, k = at_level(ref, heard)
+    grid, k = (ref, 1) if onsets else at_level(ref, heard)
     off = list(beat_model.track_beats(y, sr).beats)
-    ogrid, ok = at_level(ref, [t for t in off if t >= start])
+    ogrid, ok = (ref, 1) if onsets else at_level(ref, [t for t in off if t >= start])
     return {
         "duration_s": dur,
         "warmup": start,
@@ -299,9 +307,21 @@ def run_clip(path: Path, ref, change=None, max_s: float | None = MAX_S, end=None
         "malformed": len(emu.malformed),
         "landing_ibi_s": float(np.median(np.diff(heard))) if len(heard) > 1 else float("nan"),
         "contrast": beat_contrast(y, sr, ref, start, end),
+        "chance": chance(ref, start, end) if onsets else None,
         "sways": dance.sways,
         "lost_share": lost_share(dance, start, end),
     }
+
+
+def chance(ref, start, end, n: int = 20000) -> dict:
+    """Mean and p95 absolute asynchrony (ms) of landings at uniformly random times in
+    ``start..end`` to the nearest of ``ref``: what a robot deaf to the music would score."""
+    import numpy as np
+
+    t = np.random.default_rng(0).uniform(start, end, n)
+    r = np.asarray(ref, float)
+    e = np.abs(t[:, None] - r[None, :]).min(1)
+    return {"mean_ms": float(e.mean() * 1e3), "p95_ms": float(np.percentile(e, 95) * 1e3)}
 
 
 def lost_share(dance, start, end) -> float:
@@ -399,6 +419,17 @@ def main(argv=None) -> int:
             text = (SET / "madmom" / "sample.beats").read_text().splitlines()
             beats = [float(x.split()[0]) for x in text if x.strip() and not x.startswith("#")]
             rows.append(("sample (real, 2.8 s)", run_clip(sample, beats)))
+        sung = SET / "vocadito" / "vocadito_1.wav"
+        if sung.is_file() and args.set != "held-out":
+            for who in ("A1", "A2"):
+                text = (SET / "vocadito" / f"vocadito_1_notes{who}.csv").read_text()
+                onsets = sorted(float(x.split(",")[0]) for x in text.splitlines() if x.strip())
+                rows.append(
+                    (
+                        f"vocadito_1 (real singing, 33 s), against {who}'s note onsets",
+                        run_clip(sung, onsets, end=onsets[-1], onsets=True),
+                    )
+                )
         five = paced = None
         if not args.no_five_minutes:
             mid = to_midi(FIVE_MINUTES, out)
@@ -427,6 +458,12 @@ def main(argv=None) -> int:
             f"{of['hit']:.2f} | {r['contrast']:.2f} | {r['lost_share']:.2f} | "
             f"{r['cpu_per_s']:.3f} | {r['x_real_time']:.0f} |"
         )
+    for label, r in rows:
+        if r["chance"] is not None:
+            print(
+                f"\n{label}: landings at random times would score {r['chance']['mean_ms']:.0f} / "
+                f"{r['chance']['p95_ms']:.0f} ms"
+            )
     changes = [r for _label, r in rows if r["change"] is not None]
     print(f"\nclips within 30 ms mean and 60 ms p95 (at the level kept): {met} of {len(rows)}")
     if changes:
