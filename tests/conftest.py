@@ -200,3 +200,58 @@ def corpus_midi(tmp_path_factory) -> dict[str, Path]:
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering; set before mujoco is imported
+
+
+@pytest.fixture
+def fake_sound_input(monkeypatch):
+    """A stand-in for ``sounddevice`` (this machine has no sound card) with one input, "Fake In":
+    2 channels at 44,100 Hz, as PortAudio describes a device. An ``InputStream`` on it calls its
+    callback with the test's audio (``state["audio"]``, frames x 2) in 441-frame blocks at
+    ``state["pace"]`` x real time, then sets ``state["done"]``; any other device is refused as
+    PortAudio refuses it. ``state["streams"]`` keeps each stream's arguments."""
+    import sys
+    import threading
+    import time
+    import types
+
+    state = {"audio": None, "pace": 4.0, "streams": [], "done": threading.Event()}
+    info = {"name": "Fake In", "max_input_channels": 2, "default_samplerate": 44100.0}
+
+    def query_devices(device=None, kind=None):
+        if kind == "input" and device in (None, "Fake In", 0):
+            return dict(info)
+        raise ValueError(f"No input device matching {device!r}")
+
+    class InputStream:
+        def __init__(self, device=None, channels=None, samplerate=None, callback=None, **kw):
+            query_devices(device, "input")
+            assert 1 <= channels <= 2 and samplerate == 44100
+            self.callback, self.channels = callback, channels
+            self.halt = threading.Event()
+            state["streams"].append({"device": device, "channels": channels, "rate": samplerate})
+
+        def __enter__(self):
+            self.thread = threading.Thread(target=self._run, daemon=True)
+            self.thread.start()
+            return self
+
+        def _run(self):
+            y, t0 = state["audio"], time.monotonic()
+            for a in range(0, len(y), 441):
+                if self.halt.is_set():
+                    return
+                block = y[a : a + 441, : self.channels]
+                self.callback(block, len(block), None, None)
+                wait = t0 + (a + 441) / 44100 / state["pace"] - time.monotonic()
+                if wait > 0:
+                    time.sleep(wait)
+            state["done"].set()
+
+        def __exit__(self, *exc):
+            self.halt.set()
+            self.thread.join(timeout=5)
+
+    mod = types.ModuleType("sounddevice")
+    mod.query_devices, mod.InputStream = query_devices, InputStream
+    monkeypatch.setitem(sys.modules, "sounddevice", mod)
+    return state

@@ -461,6 +461,43 @@ def test_a_beat_the_music_does_not_sound_is_said_and_the_robot_sways(tmp_path):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_sound_card_input_is_heard_on_its_channel(fake_sound_input, rag_render):
+    """``listen --device``'s path on a sound card's input (a stand-in: this machine has none):
+    the rag on channel 2 of a 44,100 Hz stereo input, silence on channel 1. The moves land on
+    the rag's beats on the input's clock, so the channel, the rate and the resampling are right;
+    a missing device or channel is a one-line error."""
+    import threading
+
+    import numpy as np
+    import soxr
+
+    from melomotion.errors import InputError
+    from melomotion.live.listen import check_input, listen_device, read_clip
+
+    y, sr = read_clip(rag_render[0])
+    y = soxr.resample(y[: 24 * sr], sr, 44100).astype(np.float32)
+    fake_sound_input["audio"] = np.stack([np.zeros_like(y), y], axis=1)
+    stop = threading.Event()
+    threading.Thread(
+        target=lambda: (fake_sound_input["done"].wait(60), stop.set()), daemon=True
+    ).start()
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen_device(drv, device="Fake In", channel=2, stop=stop)
+    assert fake_sound_input["streams"] == [{"device": "Fake In", "channels": 2, "rate": 44100}]
+    ref = np.asarray([b for b in rag_render[1] if 8.0 < b < 23.0])
+    land = np.asarray([c.land for c in dance.sent if 8.0 < c.land < 23.0])
+    asyn = np.abs([t - ref[np.argmin(np.abs(ref - t))] for t in land])
+    assert len(land) >= 0.8 * len(ref) and np.mean(asyn) <= 0.030, (len(land), np.mean(asyn))
+    assert not emu.malformed
+    with pytest.raises(InputError, match="no audio input 'nope'"):
+        check_input("nope", 1)
+    with pytest.raises(InputError, match="has channels 1..2, not 3"):
+        check_input("Fake In", 3)
+    assert check_input(" 0 ", 1)[:2] == (0, 1) and check_input("", 2)[:2] == (None, 2)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render):
     import soundfile as sf
 

@@ -480,3 +480,62 @@ def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, brows
     assert st["state"] == "done" and st["moves"] >= 6
     assert not errors, errors
     page.close()
+
+
+def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input):  # noqa: F811
+    """The Listen panel on a sound-card input (a stand-in for sounddevice: this machine has no
+    sound card), K. 545 on channel 2: a missing input is said in one line before anything
+    moves; the right one makes the robot dance; STOP ends it."""
+    from pathlib import Path
+
+    import numpy as np
+
+    import melomotion
+    from melomotion.music.synth import song_audio
+
+    y, sr, _how = song_audio(Path(melomotion.__file__).parent / "data/songs/mozart_k545.mid")
+    y = np.asarray(y, np.float32).reshape(len(y), -1)[: 20 * sr, 0]
+    if sr != 44100:
+        import soxr
+
+        y = soxr.resample(y, sr, 44100).astype(np.float32)
+    fake_sound_input["audio"] = np.stack([np.zeros_like(y), y], axis=1)
+    base = server.split("/?")[0]
+    page, errors = _open(browser, server, height=1000)
+    page.request.post(f"{base}/api/drive/stop")  # whatever an earlier test left connected
+    page.select_option("#driver", "sim")
+    assert page.is_hidden("#listen-device")
+    page.select_option("#listen-input", "device")
+    assert page.is_visible("#listen-device") and page.is_visible("#listen-channel")
+    page.fill("#listen-device", "nope")
+    page.click("#listen-start")
+    page.wait_for_function(
+        "document.getElementById('listen-status').textContent.includes('no audio input')"
+    )
+    assert "'nope'" in page.inner_text("#listen-status")
+    assert json.loads(page.request.get(f"{base}/api/listen").text())["state"] != "listening"
+    for bad, said in (
+        ({"input": "mic"}, "input is 'song' or 'device'"),
+        ({"input": "device", "device": "Fake In", "channel": "2"}, "counted from 1"),
+        ({"input": "device", "device": "Fake In", "channel": 3}, "has channels 1..2, not 3"),
+        ({"input": "device", "device": ["Fake In"]}, "a name or a number"),
+    ):
+        r = page.request.post(
+            f"{base}/api/listen",
+            data=json.dumps({"robot": "al5a", "driver": "sim", **bad}),
+            headers={"Content-Type": "application/json"},
+        )
+        assert r.status == 400 and said in r.json()["error"], (bad, r.text())
+    page.fill("#listen-device", "Fake In")
+    page.fill("#listen-channel", "2")
+    page.click("#listen-start")
+    page.wait_for_function(
+        "parseInt(document.getElementById('listen-status').dataset.moves) >= 6", timeout=30000
+    )
+    assert fake_sound_input["streams"][-1] == {"device": "Fake In", "channels": 2, "rate": 44100}
+    page.click("#stop")
+    page.wait_for_function(
+        "document.getElementById('listen-status').dataset.state !== 'listening'", timeout=10000
+    )
+    assert not errors, errors
+    page.close()

@@ -1653,8 +1653,10 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 workers.append(lambda: run_msc(control, midi_port, device=msc_device, stop=stop))
                 err.print(f"MSC: device {msc_device} on {msc_in}")
         elif input_file is not None or device is not None:
-            from .live.listen import listen_device, listen_file
+            from .live.listen import check_input, listen_device, listen_file
 
+            if device is not None:  # a missing input is a one-line error before anything moves
+                check_input(device, channel)
             drv = make()
             drv.open()
             if input_file is not None:

@@ -582,28 +582,49 @@ def listen_file(path, driver, *, log=None, pace: float = 1.0, block: int = 220, 
     return dance
 
 
+def check_input(device=None, channel: int = 1) -> tuple:
+    """The sound-card input ``device`` (a name, a number, or ``None``: the default) and its
+    ``channel`` (counted from 1), checked before anything listens: ``(device, channel, rate,
+    name)``; a one-line :class:`~melomotion.errors.InputError` naming what is wrong."""
+    from ..errors import InputError
+
+    if isinstance(device, str):
+        device = device.strip() or None  # blank: the default input
+        if device is not None and len(device) > 200:
+            raise InputError(None, "an audio input's name is at most 200 characters")
+        if device is not None and device.isdigit():
+            device = int(device)
+    if isinstance(device, bool) or not (
+        device is None or isinstance(device, str) or (isinstance(device, int) and device >= 0)
+    ):
+        raise InputError(None, f"an audio input is a name or a number, not {device!r:.60}")
+    if isinstance(channel, bool) or not isinstance(channel, int) or channel < 1:
+        raise InputError(None, f"an input channel is counted from 1, not {channel!r:.60}")
+    try:
+        import sounddevice as sd
+
+        info = sd.query_devices(device, "input")
+    except Exception as exc:  # noqa: BLE001 - PortAudio's own errors, one line
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(None, f"no audio input {device!r}: {text}") from None
+    channels = int(info["max_input_channels"])
+    if not 1 <= channel <= channels:
+        raise InputError(None, f"input {info['name']!r} has channels 1..{channels}, not {channel}")
+    return device, channel, int(info["default_samplerate"]), str(info["name"])
+
+
 def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None, seconds=None):
     """Listen to a sound-card input (``sounddevice``; ``device`` by name or number, ``channel``
-    counted from 1) until ``stop`` is set or ``seconds`` pass; returns the :class:`LiveDance`.
-    The input clock is the stream's sample count since the first block."""
+    counted from 1: :func:`check_input`) until ``stop`` is set or ``seconds`` pass; returns the
+    :class:`LiveDance`. The input clock is the stream's sample count since the first block."""
     import queue
     import time
 
     import numpy as np
     import sounddevice as sd
 
-    from ..errors import InputError
-
-    if isinstance(device, str) and device.isdigit():
-        device = int(device)
-    try:
-        info = sd.query_devices(device, "input")
-    except Exception as exc:  # noqa: BLE001 - PortAudio's own errors, one line
-        raise InputError(None, f"no audio input {device!r}: {str(exc).splitlines()[0]}") from None
-    channels = int(info["max_input_channels"])
-    if not 1 <= channel <= channels:
-        raise InputError(None, f"input {info['name']!r} has channels 1..{channels}, not {channel}")
-    rate = int(info["default_samplerate"])
+    device, channel, rate, _name = check_input(device, channel)
+    channels = channel  # the stream opens the channels up to the one listened to
     blocks: queue.Queue = queue.Queue()
 
     def callback(indata, frames, _time, _status):
@@ -612,6 +633,11 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
     dance = LiveDance(driver.robot, driver, log=log)
     heard = 0
     t_end = None if seconds is None else time.monotonic() + seconds
+    resample = None
+    if rate != bm.SR:  # one stream, so the blocks' edges join with no click
+        import soxr
+
+        resample = soxr.ResampleStream(rate, bm.SR, 1, dtype="float32")
     with sd.InputStream(device=device, channels=channels, samplerate=rate, callback=callback):
         while (stop is None or not stop.is_set()) and (t_end is None or time.monotonic() < t_end):
             try:
@@ -619,9 +645,7 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
             except queue.Empty:
                 continue
             heard += len(y)
-            if rate != bm.SR:
-                import soxr
-
-                y = soxr.resample(y.astype(np.float32), rate, bm.SR)
+            if resample is not None:
+                y = resample.resample_chunk(np.asarray(y, np.float32))
             dance.feed(y, heard / rate)
     return dance

@@ -453,7 +453,12 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
     @app.post("/api/listen")
     async def listen_start(request: Request):
         body = await read_json(request)
-        wav = await job("song_wav", data, body.get("song") if isinstance(body, dict) else None)
+        wav = None
+        source = body.get("input", "song") if isinstance(body, dict) else "song"
+        if source not in ("song", "device"):
+            raise InputError(None, f"input is 'song' or 'device', not {source!r:.60}")
+        if source == "song":
+            wav = await job("song_wav", data, body.get("song") if isinstance(body, dict) else None)
         return await asyncio.to_thread(start_listen, studio, body, wav)
 
     @app.get("/api/listen")
@@ -624,18 +629,28 @@ def start_drive(studio: Studio, body: dict) -> dict:
     return studio.drive.report()
 
 
-def start_listen(studio: Studio, body: dict, wav: str) -> dict:
-    """Start the Listen panel's session: ``{robot, song, driver, port, baud}``."""
+def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
+    """Start the Listen panel's session: ``{robot, song, driver, port, baud}`` hears the song
+    (``wav``, its audio); ``{robot, input: "device", device, channel, driver, port, baud}`` a
+    sound-card input (a name or number, ``null``: the default; the channel counted from 1),
+    checked before the robot is opened."""
+    from ..live.listen import check_input
     from .drive import ListenSession
 
     if not isinstance(body, dict):
         raise InputError(None, "expected a JSON object: {robot, song, driver, port, baud}")
+    source = body.get("input", "song")
+    if source not in ("song", "device"):
+        raise InputError(None, f"input is 'song' or 'device', not {source!r:.60}")
     _exclusive(studio, "listening", keep="listen")
     robot = builtin_robot(body.get("robot"))
     cls, port, baud = _driver_and_port(body)
+    device, channel = None, 1
+    if source == "device":
+        device, channel, _rate, _name = check_input(body.get("device"), body.get("channel", 1))
     if studio.listen is not None:
         studio.listen.close()
-    studio.listen = ListenSession(robot, cls, port, baud, wav)
+    studio.listen = ListenSession(robot, cls, port, baud, wav, device, channel)
     return studio.listen.report()
 
 

@@ -100,9 +100,11 @@ class DriveSession:
 class ListenSession:
     """The studio's Listen panel: a song from the library heard live (streamed at real-time pace
     through :func:`melomotion.live.listen.listen_file`, the same path as ``melomotion listen
-    --input-file``), the robot dancing on the predicted beats. STOP ends it (home, closed)."""
+    --input-file``), or a sound-card input (``device``, ``channel``: :func:`melomotion.live.
+    listen.listen_device`, as ``melomotion listen --device``), the robot dancing on the predicted
+    beats. STOP ends it (home, closed)."""
 
-    def __init__(self, robot, driver_cls, port, baud, wav: str):
+    def __init__(self, robot, driver_cls, port, baud, wav: str | None, device=None, channel=1):
         from ..live import LiveLog
 
         self.robot = robot
@@ -112,14 +114,21 @@ class ListenSession:
         self.log = LiveLog()
         self.error: str | None = None
         self.t0 = time.monotonic()
-        self.thread = threading.Thread(target=self._run, args=(wav,), daemon=True)
+        self.source = (wav, device, channel)
+        self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
-    def _run(self, wav: str) -> None:
-        from ..live.listen import listen_file
+    def _run(self) -> None:
+        from ..live.listen import listen_device, listen_file
 
+        wav, device, channel = self.source
         try:
-            listen_file(wav, self.driver, log=self.log, pace=1.0, stop=self.stop_event)
+            if wav is not None:
+                listen_file(wav, self.driver, log=self.log, pace=1.0, stop=self.stop_event)
+            else:
+                listen_device(
+                    self.driver, device=device, channel=channel, log=self.log, stop=self.stop_event
+                )
         except Exception as exc:  # noqa: BLE001 - said in the status, one line
             self.error = f"{type(exc).__name__}: {exc}".splitlines()[0]
         finally:

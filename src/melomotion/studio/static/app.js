@@ -554,11 +554,15 @@ function showListen(r) {
   pulse(r);
 }
 async function startListen() {
-  if (!state.song) return ($("listen-status").textContent = "choose a song first");
+  const device = $("listen-input").value === "device";
+  if (!device && !state.song) return ($("listen-status").textContent = "choose a song first");
+  const body = { robot: state.robot, driver: $("driver").value, port: $("port").value || null };
+  if (device) Object.assign(body, { input: "device", device: $("listen-device").value.trim() || null, channel: parseInt($("listen-channel").value, 10) || 1 });
+  else body.song = state.song;
   try {
-    const r = await api("/api/listen", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ robot: state.robot, song: state.song, driver: $("driver").value, port: $("port").value || null }) });
+    const r = await api("/api/listen", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const audio = $("audio");
-    if (audio.src) { audio.currentTime = 0; audio.play().catch(() => {}); }
+    if (!device && audio.src) { audio.currentTime = 0; audio.play().catch(() => {}); }
     showListen(r);
     clearInterval(listenPoll);
     listenPoll = setInterval(async () => {
@@ -657,6 +661,9 @@ async function init() {
   $("drive-connect").addEventListener("click", connectDrive);
   $("drive-disconnect").addEventListener("click", disconnectDrive);
   $("listen-start").addEventListener("click", startListen);
+  $("listen-input").addEventListener("change", () => {
+    for (const el of document.querySelectorAll(".device-only")) el.hidden = $("listen-input").value !== "device";
+  });
   $("listen-stop").addEventListener("click", stopListen);
   document.addEventListener("keydown", keys);
   window.addEventListener("resize", () => editor.layout());
