@@ -498,6 +498,31 @@ def test_a_sound_card_input_is_heard_on_its_channel(fake_sound_input, rag_render
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_slow_wire_never_queues_moves_that_would_land_late(rag_render):
+    """An SSC-32 at 300 baud: one move takes longer on the wire than a beat of the rag lasts.
+    No move may leave while the last is still being sent or moving: each goes to the first
+    predicted beat it can still land on, the beats passed over are counted in the log, and the
+    moves land on their beats, not late."""
+    from melomotion.live import LiveLog
+    from melomotion.live.listen import listen_file
+
+    emu = SSC32Emulator(AL5A)
+    drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=300, serial=Wire(emu))
+    drv.open()
+    log = LiveLog()
+    dance = listen_file(rag_render[0], drv, log=log, pace=0)
+    assert dance.tx > 0.5  # the rag's beat is 0.5 s
+    sends = [c.send for c in dance.sent]
+    assert len(sends) > 10
+    assert all(b - a >= dance.tx - 1e-9 for a, b in zip(sends, sends[1:], strict=False))
+    assert all(b.send >= a.land - 1e-9 for a, b in zip(dance.sent, dance.sent[1:], strict=False))
+    assert any(r["kind"] == "command" and r.get("passed", 0) >= 2 for r in log.records)
+    late = [c.land - c.beat for c in dance.sent if c.beat > 8.0]
+    assert late and max(abs(x) for x in late) < 0.06
+    assert not emu.malformed
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render):
     import soundfile as sf
 

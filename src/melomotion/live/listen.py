@@ -36,7 +36,10 @@ loudest), the up-and-down joints reaching out less on a low note than on a high 
 melody's height; as far as the loudness says while no pitch is heard). The move for a beat
 leaves at ``beat - lead`` where ``lead`` is the servos' travel at their speed limit plus the
 wire's transmit time and the robot's latency, so it lands on the beat;
-a prediction that moves later is absorbed by the next beat (moves are never re-sent). Silence
+a prediction that moves later is absorbed by the next beat (moves are never re-sent). A move
+leaves no earlier than the wire is free and the last move has landed: where the lead is longer
+than a beat (a slow wire, a wide move at a fast tempo), the move goes to the first predicted beat
+it can still land on (``passed`` in the log counts the beats passed over), never late. Silence
 (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
 stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move on a beat is
 sent until the activation comes back (the robot sways meanwhile, as below).
@@ -281,6 +284,8 @@ class LiveDance:
         caps = self.driver.capabilities()
         self.latency = caps.latency
         self.tx = caps.tx_time([j.name for j in self.joints]) if caps.tx_time else 0.0
+        self.wire_free = -1e9  # when the last command sent has left the wire (input clock)
+        self.last_land = -1e9  # when the last move on a beat lands (input clock)
 
     def _say(self, kind: str, t: float, **extra) -> None:
         if self.log is not None:
@@ -312,21 +317,28 @@ class LiveDance:
             self._onset(f, t_known)
             self._pitch(f, t_known)
             self.bpm = 60.0 * tfps / ivl
-            beat = t_frame + ahead / tfps
-            if beat - self.last_beat < 0.5 * ivl / tfps:
-                continue  # the beat just served
+            beat, ivl_s = t_frame + ahead / tfps, ivl / tfps
             targets = self._targets(f)
             lead = self._lead(targets)
-            due = beat - lead <= t_known + 1.0 / fps
-            if due and beat > t_known:
-                self._clarity(f, t_known)
-                self.predicted.append(beat)
-            if due and beat > t_known and not self.lost and not self.resting:
-                self._commit(beat, max(beat - lead, t_known), targets, send)
-            elif due:  # resting, lost, or a beat that came too late to leave before it
-                self.last_beat = beat
+            # the first predicted beat not yet served that a move can land on: it leaves no
+            # earlier than now, than the wire is free and than the last move has landed (a
+            # lead longer than a beat, or a slow wire, passes over the beats it cannot make)
+            earliest = max(t_known, self.wire_free, self.last_land)
+            k = 1 if beat - self.last_beat < 0.5 * ivl_s else 0
+            if earliest + lead > beat + k * ivl_s:
+                k = max(k, math.ceil((earliest + lead - beat) / ivl_s - 1e-9))
+            target = beat + k * ivl_s
+            if target - lead > t_known + 1.0 / fps:
+                continue  # not due yet: the prediction may still be refined
+            passed = k - (1 if beat - self.last_beat < 0.5 * ivl_s else 0)
+            self._clarity(f, t_known)
+            self.predicted.append(target)
+            if not self.lost and not self.resting:
+                self._commit(target, max(target - lead, t_known), targets, send, passed)
+            else:  # resting or lost: the beat is said, no move
+                self.last_beat = target
                 self._say(
-                    "beat", beat, bpm=round(self.bpm, 2), moved=False, known=round(t_known, 6)
+                    "beat", target, bpm=round(self.bpm, 2), moved=False, known=round(t_known, 6)
                 )
 
     def _onset(self, f: int, t: float) -> None:
@@ -461,11 +473,14 @@ class LiveDance:
             targets[j.name] = v
             travel = abs(v - self.pose[j.name])
             speeds[j.name] = min(j.max_speed_dps, max(1.0, travel / (0.8 * SWAY_S)))
+        if t < self.wire_free:
+            return  # the next frame tries again
         data = self.driver.prepare(Command(t, targets, speeds))
         if send is not None:
             send(t, data)
         else:
             self.driver.write(data, t)
+        self.wire_free = t + self.tx
         self.pose.update(targets)
         self.sways += 1
         self.last_sway = t
@@ -499,7 +514,7 @@ class LiveDance:
         )
         return travel + self.tx + self.latency
 
-    def _commit(self, beat: float, at: float, targets, send) -> None:
+    def _commit(self, beat: float, at: float, targets, send, passed: int = 0) -> None:
         from ..drivers.base import Command
 
         data = self.driver.prepare(Command(at, targets))
@@ -507,7 +522,9 @@ class LiveDance:
             send(at, data)
         else:
             self.driver.write(data, at)
+        self.wire_free = at + self.tx
         land = at + self._lead(targets)  # the lead from where the servos were
+        self.last_land = land
         self.pose.update(targets)
         self.count += 1
         self.last_beat = beat
@@ -521,6 +538,7 @@ class LiveDance:
             land=round(land, 6),
             targets={k: round(v, 3) for k, v in targets.items()},
             bytes=len(data),
+            **({"passed": passed} if passed else {}),
         )
 
     def _rest(self, t: float) -> None:
@@ -529,6 +547,7 @@ class LiveDance:
         home = {j.name: j.home for j in self.joints}
         slow = {j.name: j.max_speed_dps * 0.25 for j in self.joints}
         self.driver.write(self.driver.prepare(Command(t, home, slow)), t)
+        self.wire_free = max(self.wire_free, t) + self.tx
         self.pose.update(home)
         self._say("rest", t, message="silence: the robot rests at home")
 
