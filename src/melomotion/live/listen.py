@@ -279,6 +279,7 @@ class LiveDance:
         self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
         self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
+        self._melody_t: list[float] = []  # their times, for a bisection
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
         self.bpm = 0.0
         caps = self.driver.capabilities()
@@ -376,6 +377,7 @@ class LiveDance:
         if len(voiced) >= PITCH_VOICED or (f >= until and voiced):
             midi = sorted(voiced)[len(voiced) // 2]
             self.melody.append((t_on, midi))
+            self._melody_t.append(t_on)
             self._say("pitch", t_on, pitch=round(midi, 2), known=round(t, 6))
             self._pending = None
         elif f >= until:
@@ -384,7 +386,9 @@ class LiveDance:
     def height(self, t: float) -> float | None:
         """The melody's height, -1 (its lowest of the last 8 s) .. 1 (its highest): the pitch of
         the latest onset with one; ``None`` while none has a pitch."""
-        recent = [p for at, p in self.melody if at >= t - PITCH_RANGE_S]
+        from bisect import bisect_left
+
+        recent = [p for _at, p in self.melody[bisect_left(self._melody_t, t - PITCH_RANGE_S) :]]
         if not recent:
             return None
         lo, hi = min(recent), max(recent)
