@@ -139,6 +139,7 @@ HOSTILE = {
         ),
         b"&a [*a]\n",
         b"[" * 100000 + b"]" * 100000,
+        b"[a, " * 200000,  # brackets with something between them, near the 1 MiB cap
     ],
     "performance_json": [b"[" * 200000 + b"]" * 200000, b'{"format": NaN}'],
 }

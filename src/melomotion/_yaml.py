@@ -35,6 +35,26 @@ def _check_tree(root, p, error) -> None:
             stack.extend((v, depth + 1) for v in node.value)
 
 
+def _check_flow_depth(text: str, p, error) -> None:
+    """Refuse flow collections (``[...]``, ``{...}``) nested deeper than ``MAX_YAML_DEPTH``
+    before the parser sees them: PyYAML's scanner spends seconds on a small file of nothing but
+    brackets before any depth check can run. Brackets in quoted strings count too; a real file
+    has no string with dozens of unclosed ones."""
+    import re
+
+    depth = 0
+    for m in re.finditer(r"[\[\]{}]", text):
+        if m.group() in "[{":
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                line = text.count("\n", 0, m.start()) + 1
+                raise error(
+                    p, f"YAML is nested more than {MAX_YAML_DEPTH} levels deep (line {line})"
+                )
+        elif depth:
+            depth -= 1
+
+
 def load_yaml_with_lines(
     path: str | os.PathLike, error: type[InputError] = InputError
 ) -> tuple[Any, dict[tuple, int]]:
@@ -54,6 +74,7 @@ def load_yaml_with_lines(
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise error(p, f"cannot read: {exc}") from None
+    _check_flow_depth(text, p, error)
     loader = None
     try:
         loader = yaml.SafeLoader(text)  # the reader itself refuses control characters
