@@ -272,7 +272,6 @@ class LiveDance:
         self.beats = OnlineBeats(fps=bm.FPS * UPSAMPLE)
         self.prev_act = 0.0
         self.last_beat = -1e9
-        self.recent_act: list[float] = []
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
         self.predicted: list[float] = []  # every predicted beat that came due (s)
         self.last_sway = -1e9
@@ -308,10 +307,7 @@ class LiveDance:
             self.prev_act = a
             t_frame = f / fps
             t_known = t_frame + LATENCY_S  # when this frame could be known
-            self.recent_act.append(a)
             self.acts.append(a)
-            if len(self.recent_act) > 3 * fps:
-                self.recent_act.pop(0)
             self._watch(f, t_known)
             if self.lost and not self.resting and t_known - self.last_sway >= SWAY_S:
                 self._sway(f, t_known, send)
@@ -325,13 +321,14 @@ class LiveDance:
             # earlier than now, than the wire is free and than the last move has landed (a
             # lead longer than a beat, or a slow wire, passes over the beats it cannot make)
             earliest = max(t_known, self.wire_free, self.last_land)
-            k = 1 if beat - self.last_beat < 0.5 * ivl_s else 0
+            served = beat - self.last_beat < 0.5 * ivl_s  # the next beat has had its move
+            k = int(served)
             if earliest + lead > beat + k * ivl_s:
                 k = max(k, math.ceil((earliest + lead - beat) / ivl_s - 1e-9))
             target = beat + k * ivl_s
             if target - lead > t_known + 1.0 / fps:
                 continue  # not due yet: the prediction may still be refined
-            passed = k - (1 if beat - self.last_beat < 0.5 * ivl_s else 0)
+            passed = k - int(served)
             self._clarity(f, t_known)
             self.predicted.append(target)
             if not self.lost and not self.resting:
@@ -413,8 +410,8 @@ class LiveDance:
         elif (
             self.lost
             and self.lost_why == "quiet"
-            and self.recent_act
-            and max(self.recent_act[-fps:]) >= 2 * LOST_ACT
+            and self.acts
+            and max(self.acts[-fps:]) >= 2 * LOST_ACT
         ):
             self._find(t)
 
@@ -464,10 +461,9 @@ class LiveDance:
         with no beat to land on (logged as ``sway``, not as a command on a beat)."""
         from ..drivers.base import Command
 
-        fps = bm.FPS
-        seg = self.stream.rms[max(0, f - fps) : f + 1] or [1e-12]
-        level = min(1.0, max(seg) / self.loudest) if self.loudest > 0 else 0.0
-        amp = SWAY_SHARE * self.amplitude * (MIN_AMPLITUDE + (1 - MIN_AMPLITUDE) * level)
+        if t < self.wire_free:
+            return  # the next frame tries again
+        amp = SWAY_SHARE * self._displacement(f, bm.FPS)
         side = 1 if self.sways % 2 == 0 else -1
         targets, speeds = {}, {}
         for j in self.joints:
@@ -477,8 +473,6 @@ class LiveDance:
             targets[j.name] = v
             travel = abs(v - self.pose[j.name])
             speeds[j.name] = min(j.max_speed_dps, max(1.0, travel / (0.8 * SWAY_S)))
-        if t < self.wire_free:
-            return  # the next frame tries again
         data = self.driver.prepare(Command(t, targets, speeds))
         if send is not None:
             send(t, data)
@@ -490,11 +484,15 @@ class LiveDance:
         self.last_sway = t
         self._say("sway", t, targets={k: round(v, 3) for k, v in targets.items()})
 
+    def _displacement(self, f: int, frames: int) -> float:
+        """Degrees of displacement for the loudness of the last ``frames`` frames against the
+        loudest heard: ``MIN_AMPLITUDE`` of ``amplitude`` at silence, all of it at the loudest."""
+        seg = self.stream.rms[max(0, f - frames) : f + 1] or [1e-12]
+        level = min(1.0, max(seg) / self.loudest) if self.loudest > 0 else 0.0
+        return self.amplitude * (MIN_AMPLITUDE + (1 - MIN_AMPLITUDE) * level)
+
     def _targets(self, f: int) -> dict[str, float]:
-        fps = bm.FPS
-        seg = self.stream.rms[max(0, f - fps // 2) : f + 1] or [1e-12]
-        level = max(seg) / self.loudest if self.loudest > 0 else 0.0
-        amp = self.amplitude * (MIN_AMPLITUDE + (1 - MIN_AMPLITUDE) * min(1.0, level))
+        amp = self._displacement(f, bm.FPS // 2)
         side = 1 if self.count % 2 == 0 else -1
         h = self.height(f / bm.FPS)
         # the up-and-down joints reach out less on a low note (the expressive preset's contour
@@ -532,7 +530,7 @@ class LiveDance:
         self.pose.update(targets)
         self.count += 1
         self.last_beat = beat
-        self.beats_heard.append((beat, max(self.recent_act[-10:], default=0.0)))
+        self.beats_heard.append((beat, max(self.acts[-10:], default=0.0)))
         self.sent.append(LiveCommand(beat, at, land, dict(targets), data))
         self._say("beat", beat, bpm=round(self.bpm, 2), moved=True, known=round(at, 6))
         self._say(
@@ -607,8 +605,8 @@ def listen_file(path, driver, *, log=None, pace: float = 1.0, block: int = 220, 
 
 def check_input(device=None, channel: int = 1) -> tuple:
     """The sound-card input ``device`` (a name, a number, or ``None``: the default) and its
-    ``channel`` (counted from 1), checked before anything listens: ``(device, channel, rate,
-    name)``; a one-line :class:`~melomotion.errors.InputError` naming what is wrong."""
+    ``channel`` (counted from 1), checked before anything listens: ``(device, channel, rate)``;
+    a one-line :class:`~melomotion.errors.InputError` naming what is wrong."""
     from ..errors import InputError
 
     if isinstance(device, str):
@@ -633,7 +631,7 @@ def check_input(device=None, channel: int = 1) -> tuple:
     channels = int(info["max_input_channels"])
     if not 1 <= channel <= channels:
         raise InputError(None, f"input {info['name']!r} has channels 1..{channels}, not {channel}")
-    return device, channel, int(info["default_samplerate"]), str(info["name"])
+    return device, channel, int(info["default_samplerate"])
 
 
 def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None, seconds=None):
@@ -646,8 +644,7 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
     import numpy as np
     import sounddevice as sd
 
-    device, channel, rate, _name = check_input(device, channel)
-    channels = channel  # the stream opens the channels up to the one listened to
+    device, channel, rate = check_input(device, channel)
     blocks: queue.Queue = queue.Queue()
 
     def callback(indata, frames, _time, _status):
@@ -661,7 +658,8 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
         import soxr
 
         resample = soxr.ResampleStream(rate, bm.SR, 1, dtype="float32")
-    with sd.InputStream(device=device, channels=channels, samplerate=rate, callback=callback):
+    # the stream opens the channels up to the one listened to
+    with sd.InputStream(device=device, channels=channel, samplerate=rate, callback=callback):
         while (stop is None or not stop.is_set()) and (t_end is None or time.monotonic() < t_end):
             try:
                 y = blocks.get(timeout=0.1)

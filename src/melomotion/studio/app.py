@@ -647,7 +647,7 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
     cls, port, baud = _driver_and_port(body)
     device, channel = None, 1
     if source == "device":
-        device, channel, _rate, _name = check_input(body.get("device"), body.get("channel", 1))
+        device, channel, _rate = check_input(body.get("device"), body.get("channel", 1))
     if studio.listen is not None:
         studio.listen.close()
     studio.listen = ListenSession(robot, cls, port, baud, wav, device, channel)
