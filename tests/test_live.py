@@ -523,6 +523,45 @@ def test_a_slow_wire_never_queues_moves_that_would_land_late(rag_render):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
+@pytest.mark.parametrize("piece", ["verdi/laDonnaEMobile", "bach/bwv57.8"])
+def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, piece):
+    """A corpus piece whose tempo rises by 10 % half-way (a set_tempo written into its MIDI
+    file), rendered, heard live: the landings, decoded from the emulator's bytes through the
+    servo model, are on the score's beats within 8 beats in a row from the 4th beat after the
+    change at the latest, and within 30 ms mean and 60 ms p95 after the 8 s warm-up (the
+    issue's measure, as ``benchmarks/live_timing.py`` takes it on these clips)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from _songs import to_midi
+    from live_timing import _wire, at_level, landings, ref_beats, render, score, with_tempo_change
+
+    from melomotion.live.listen import listen_file
+
+    mid, change = with_tempo_change(to_midi(piece, tmp_path), 1.10, tmp_path)
+    beats, last = ref_beats(mid, piece)
+    assert 8.0 < change < last - 8.0
+    wav = render(mid, tmp_path)
+    emu = SSC32Emulator(AL5A)
+    wire = _wire(emu)
+    drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=115200, serial=wire)
+    drv.open()
+    wire.writes.clear()
+    dance = listen_file(wav, drv, pace=0)
+    land = landings(dance, AL5A, wire, drv)
+    assert len(land) == len(dance.sent) and not emu.malformed
+    heard = [t for t in land if t >= 8.0]
+    grid, level = at_level(beats, heard)
+    assert level == 1  # the score's beat, not a subdivision or every other beat
+    r = score(land, list(grid), 8.0, change, last)
+    print(f"{piece} x1.1 at {change:.1f} s, heard live: {r}")
+    assert r["follow"] <= 4
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.9
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render):
     import soundfile as sf
 
