@@ -318,19 +318,20 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
 # ---- listening to audio ------------------------------------------------------------------------
 
 
-def _fluidsynth(mid, wav):
-    """``mid`` rendered to ``wav`` at 22,050 Hz with FluidSynth and the small General MIDI font
-    the test command installs (the full one where the small one is absent)."""
+def _fluidsynth(mid, wav, font=None):
+    """``mid`` rendered to ``wav`` at 22,050 Hz with FluidSynth and ``font``, by default the
+    small General MIDI font the test command installs (the full one where it is absent)."""
     import os
     import shutil
     import subprocess
 
     assert shutil.which("fluidsynth"), "the test command installs fluidsynth"
-    font = next(
+    font = font or next(
         f
         for f in ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
         if os.path.exists(f)
     )
+    assert os.path.exists(font), f"the test command installs {font}"
     subprocess.run(
         ["fluidsynth", "-ni", "-q", "-r", "22050", "-F", str(wav), font, str(mid)],
         check=True,
@@ -520,6 +521,57 @@ def test_a_slow_wire_never_queues_moves_that_would_land_late(rag_render):
     late = [c.land - c.beat for c in dance.sent if c.beat > 8.0]
     assert late and max(abs(x) for x in late) < 0.06
     assert not emu.malformed
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_the_bass_onsets_keep_a_rag_on_its_beat(tmp_path, monkeypatch):
+    """Maple Leaf Rag's first 60 s rendered with the full General MIDI font (FluidR3, which the
+    test command installs): the network's beat activation alone puts moves on the wrong beats
+    here; with the left hand's bass onsets in the tracker's observation (``BASS_SHARE``) every
+    move after the warm-up lands within 30 ms mean and 60 ms p95 of the score's beats."""
+    import warnings
+
+    import numpy as np
+    import soundfile as sf
+    from music21 import corpus
+
+    from melomotion.live import listen
+    from melomotion.music import read_song
+
+    font = "/usr/share/sounds/sf2/FluidR3_GM.sf2"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = corpus.parse("joplin/maple_leaf_rag")
+        pad = float(s.parts[0].getElementsByClass("Measure")[0].paddingLeft)
+        s.write("midi", fp=str(tmp_path / "rag.mid"))
+    _fluidsynth(tmp_path / "rag.mid", tmp_path / "rag.wav", font)
+    y, sr = sf.read(str(tmp_path / "rag.wav"), dtype="float32", always_2d=True)
+    sf.write(str(tmp_path / "rag60.wav"), y[: 60 * sr], sr)
+    ref = read_song(tmp_path / "rag.mid")
+    tpb = ref.ticks_per_beat
+    shift = int(round((-pad * tpb) % tpb))
+    beats = np.asarray([ref.tempo_map.tick_to_seconds(shift + b * tpb) for b in range(130)])
+
+    def heard(share):
+        monkeypatch.setattr(listen, "BASS_SHARE", share)
+        emu, drv = _ssc32()
+        drv.open()
+        dance = listen.listen_file(tmp_path / "rag60.wav", drv, pace=0)
+        assert not emu.malformed
+        land = np.asarray([c.land for c in dance.sent])
+        land = land[(land > 8.0) & (land < 59.0)]
+        asyn = np.abs([t - beats[np.argmin(np.abs(beats - t))] for t in land])
+        return len(land), float(np.mean(asyn)), float(np.percentile(asyn, 95))
+
+    n, mean, p95 = heard(listen.BASS_SHARE)
+    n0, mean0, p95_0 = heard(0.0)
+    print(
+        f"with the bass: {n} moves {mean * 1e3:.1f} / {p95 * 1e3:.1f} ms; network alone: "
+        f"{n0} moves {mean0 * 1e3:.1f} / {p95_0 * 1e3:.1f} ms"
+    )
+    assert n >= 0.9 * np.sum((beats > 8.0) & (beats < 59.0))
+    assert mean <= 0.030 and p95 <= 0.060
+    assert p95_0 > 0.060  # what the bass is there for
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

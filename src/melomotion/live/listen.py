@@ -28,6 +28,22 @@ on the beat's time count together (on the renders of ``benchmarks/live_timing.py
 pass is what a live tracker can know (no look-ahead); as more frames come the prediction of a
 beat is refined until the move for it leaves.
 
+**The bass's onsets in the observation** (:meth:`LiveDance._observation`): the tracker observes
+the network's beat probability with ``BASS_SHARE`` (0.3) of it replaced by the onset strength of
+the bass, the spectral flux of the filterbank's bands centred below 120 Hz over its largest in
+the last 4 s: low-frequency onsets mark the beat where a melody's syncopations and ornaments
+blur it (Goto, "An audio-based real-time beat tracking system for music with or without
+drum-sounds", JNMR 30(2), 2001, whose tracker weighs onsets found in the bass and bass-drum
+range). Chosen on the first seven clips of ``benchmarks/live_timing.py`` (bands below 120 Hz
+against 170, 235 and 360 Hz; shares 0.2-0.4), then measured on all: the mean asynchrony of the
+six clips it follows fell by 6-56 % (Maple Leaf Rag 15.1 to 6.7 ms, La donna e mobile 8.3 to
+5.6, Clara Schumann 21.3 to 15.1; Corelli's p95 rose from 14.6 to 18.5), the 10 % tempo
+changes followed within 4 beats went from 4 to 5 of 10 (offline: 6), and the first minute of
+the rag rendered at 22,050 Hz with FluidR3, where the network alone put moves on the wrong
+beats (24 / 235 ms mean / p95), lands at 8 / 5 ms. The solo singing, which has no bass, is
+4-5 ms worse (94 / 236 ms against A1's onsets). The activations kept for the beat's salience
+(below) are the network's own.
+
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
@@ -88,6 +104,10 @@ UNCLEAR_BELOW = 1.5  # salience under which the beat is lost ("not clear")
 CLEAR_ABOVE = 1.8  # and over which it is found again
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
+BASS_HZ = 120.0  # the filterbank's bands centred below this are the bass's (module docstring)
+BASS_SHARE = 0.3  # of the tracker's observation that is the bass's onsets
+BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
+BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
 
 class BeatStream:
@@ -106,6 +126,10 @@ class BeatStream:
         self.state = None  # the LSTM's, carried from block to block
         self.rms: list[float] = []
         self.flux: list[float] = []  # spectral flux per frame (the positive difference, summed)
+        self.bass: list[float] = []  # the same in the bands centred below BASS_HZ
+        freqs = np.fft.rfftfreq(bm.FRAME, 1.0 / bm.SR)[: self.fb.shape[0]]
+        centres = (freqs[:, None] * self.fb).sum(0) / self.fb.sum(0)
+        self.nbass = max(1, int(np.sum(centres < BASS_HZ)))
         self.pitch: list[float] = []  # f0 per frame (Hz; 0: no clear pitch)
 
     def push(self, y):
@@ -135,6 +159,7 @@ class BeatStream:
         d[1:] = np.maximum(s[1:] - s[:-1], 0)
         self.prev = s[-1]
         self.flux.extend(float(v) for v in d.sum(1))
+        self.bass.extend(float(v) for v in d[:, : self.nbass].sum(1))
         self.pitch.extend(float(v) for v in yin(np.asarray(segs), bm.SR))
         acts, self.state = bm.network(np.hstack([s, d]), self.state)
         return acts, first
@@ -300,11 +325,12 @@ class LiveDance:
         for i, row in enumerate(acts):
             f = first + i
             a = float(row[0] + row[1])
+            obs = self._observation(f, a)
             for u in range(UPSAMPLE):
                 ahead, ivl, _ = self.beats.update(
-                    self.prev_act + (a - self.prev_act) * (u + 1) / UPSAMPLE
+                    self.prev_act + (obs - self.prev_act) * (u + 1) / UPSAMPLE
                 )
-            self.prev_act = a
+            self.prev_act = obs
             t_frame = f / fps
             t_known = t_frame + LATENCY_S  # when this frame could be known
             self.acts.append(a)
@@ -338,6 +364,17 @@ class LiveDance:
                 self._say(
                     "beat", target, bpm=round(self.bpm, 2), moved=False, known=round(t_known, 6)
                 )
+
+    def _observation(self, f: int, act: float) -> float:
+        """What the tracker observes at frame ``f``: the network's beat probability ``act``,
+        ``BASS_SHARE`` of it replaced by the bass's onset strength there (its flux over its
+        largest in the last ``BASS_NORM_S``, or over ``BASS_FLOOR`` if that is larger, so that
+        a quiet input's noise does not count as onsets); module docstring."""
+        bass = self.stream.bass
+        if f >= len(bass):
+            return act
+        top = max(max(bass[max(0, f - int(BASS_NORM_S * bm.FPS)) : f + 1]), BASS_FLOOR)
+        return min(1.0, (1.0 - BASS_SHARE) * act + BASS_SHARE * bass[f] / top)
 
     def _onset(self, f: int, t: float) -> None:
         """An onset at frame ``f`` when its spectral flux is no lower than the two frames before,
