@@ -18,8 +18,10 @@ after an 8 s warm-up (the whole clip when it is shorter, marked):
   interval is nearest the landings'; the usual "allowed metrical levels" of beat-tracking
   evaluation, without allowing the off-beat). A robot that dances the eighths of a slow
   movement lands on the music, and is judged against the eighths;
-- the share of reference beats (at that level) with a landing within 70 ms, and after a tempo
-  change how many beats pass before 8 beats in a row have a landing within 60 ms;
+- the share of reference beats (at that level) with a landing within 70 ms (a clip meets the
+  30 / 60 ms target only where it is at least ``MIN_HIT``: a robot that seldom moves lands
+  close on the few beats it takes), and after a tempo change how many beats pass before 8
+  beats in a row have a landing within 60 ms;
 - offline, in the same run: the neural analyzer's tracked beats against the same reference,
   each at its own level (what a prepared performance lands on);
 - the beat's contrast in the audio, measured with nothing of melomotion's: librosa's SuperFlux
@@ -75,6 +77,7 @@ HELD_OUT = [
     ("corelli/opus3no1/1grave", 1.10),
 ]
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
+MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
 MAX_S = 200.0  # longer renders are cut here (the tempo change lies before)
 
 
@@ -448,7 +451,9 @@ def main(argv=None) -> int:
     for label, r in rows:
         la, lv, of = r["live_annotated"], r["live"], r["offline"]
         follow = "-" if lv["follow"] is None else str(lv["follow"])
-        ok = lv["mean_ms"] <= 30 and lv["p95_ms"] <= 60
+        # a robot that seldom moves lands close on the few beats it takes: the clip counts
+        # only where it also lands on most of the beats
+        ok = lv["mean_ms"] <= 30 and lv["p95_ms"] <= 60 and lv["hit"] >= MIN_HIT
         met += ok
         print(
             f"| {label} | {r['warmup']:.0f} s | {la['mean_ms']:.1f} / {la['p95_ms']:.1f} | "
@@ -465,7 +470,10 @@ def main(argv=None) -> int:
                 f"{r['chance']['p95_ms']:.0f} ms"
             )
     changes = [r for _label, r in rows if r["change"] is not None]
-    print(f"\nclips within 30 ms mean and 60 ms p95 (at the level kept): {met} of {len(rows)}")
+    print(
+        f"\nclips within 30 ms mean and 60 ms p95 (at the level kept), with at least "
+        f"{MIN_HIT:.0%} of their beats landed on: {met} of {len(rows)}"
+    )
     if changes:
         within = sum(1 for r in changes if r["live"]["follow"] <= 4)
         off_within = sum(1 for r in changes if r["offline"]["follow"] <= 4)
