@@ -139,6 +139,21 @@ def _weights():
     return _WEIGHTS[MODEL]
 
 
+def _recurrent(w, layer: int):
+    """The LSTM layer's recurrent weights transposed and contiguous, made once: a stream calls
+    :func:`network` for every frame, and copying them each time was a fifth of ``melomotion
+    listen``'s CPU."""
+    import numpy as np
+
+    key = (MODEL, layer)
+    if key not in _RECURRENT:
+        _RECURRENT[key] = np.ascontiguousarray(w[f"lstm.weight_hh_l{layer}"].T)
+    return _RECURRENT[key]
+
+
+_RECURRENT: dict = {}
+
+
 def _sigmoid(x):
     import numpy as np
 
@@ -170,7 +185,7 @@ def network(x, state=None):
         wi, wh = w[f"lstm.weight_ih_l{layer}"], w[f"lstm.weight_hh_l{layer}"]
         g_in = h @ wi.T + (w[f"lstm.bias_ih_l{layer}"] + w[f"lstm.bias_hh_l{layer}"])
         n = wh.shape[1]
-        whT = np.ascontiguousarray(wh.T)
+        whT = _recurrent(w, layer)
         if state is None:
             hs, cs = np.zeros(n, np.float32), np.zeros(n, np.float32)
         else:
