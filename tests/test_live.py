@@ -340,23 +340,22 @@ def _fluidsynth(mid, wav, font=None):
     return wav
 
 
-@pytest.fixture(scope="module")
-def rag_render(tmp_path_factory):
-    """The first 60 s of Maple Leaf Rag (music21's corpus) rendered with FluidSynth, and its beat
-    grid (counted from the pickup's missing downbeat)."""
+def _rag(out, font=None):
+    """The first 60 s of Maple Leaf Rag (music21's corpus) rendered with FluidSynth and ``font``
+    (:func:`_fluidsynth`), and its beat grid (counted from the pickup's missing downbeat)."""
     import warnings
 
+    import soundfile as sf
     from music21 import corpus
 
     from melomotion.music import read_song
 
-    out = tmp_path_factory.mktemp("rag")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         s = corpus.parse("joplin/maple_leaf_rag")
         pad = float(s.parts[0].getElementsByClass("Measure")[0].paddingLeft)
         s.write("midi", fp=str(out / "rag.mid"))
-    _fluidsynth(out / "rag.mid", out / "rag.wav")
+    _fluidsynth(out / "rag.mid", out / "rag.wav", font)
     ref = read_song(out / "rag.mid")
     tpb = ref.ticks_per_beat
     shift = int(round((-pad * tpb) % tpb))
@@ -364,11 +363,15 @@ def rag_render(tmp_path_factory):
         ref.tempo_map.tick_to_seconds(shift + b * tpb)
         for b in range(int((ref.end_tick - shift) / tpb) + 1)
     ]
-    import soundfile as sf
-
     y, sr = sf.read(str(out / "rag.wav"), dtype="float32", always_2d=True)
     sf.write(str(out / "rag60.wav"), y[: 60 * sr], sr)
     return out / "rag60.wav", [b for b in beats if b <= 60]
+
+
+@pytest.fixture(scope="module")
+def rag_render(tmp_path_factory):
+    """:func:`_rag` with the test command's small font."""
+    return _rag(tmp_path_factory.mktemp("rag"))
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -529,34 +532,18 @@ def test_the_bass_onsets_keep_a_rag_on_its_beat(tmp_path, monkeypatch):
     test command installs): the network's beat activation alone puts moves on the wrong beats
     here; with the left hand's bass onsets in the tracker's observation (``BASS_SHARE``) every
     move after the warm-up lands within 30 ms mean and 60 ms p95 of the score's beats."""
-    import warnings
-
     import numpy as np
-    import soundfile as sf
-    from music21 import corpus
 
     from melomotion.live import listen
-    from melomotion.music import read_song
 
-    font = "/usr/share/sounds/sf2/FluidR3_GM.sf2"
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        s = corpus.parse("joplin/maple_leaf_rag")
-        pad = float(s.parts[0].getElementsByClass("Measure")[0].paddingLeft)
-        s.write("midi", fp=str(tmp_path / "rag.mid"))
-    _fluidsynth(tmp_path / "rag.mid", tmp_path / "rag.wav", font)
-    y, sr = sf.read(str(tmp_path / "rag.wav"), dtype="float32", always_2d=True)
-    sf.write(str(tmp_path / "rag60.wav"), y[: 60 * sr], sr)
-    ref = read_song(tmp_path / "rag.mid")
-    tpb = ref.ticks_per_beat
-    shift = int(round((-pad * tpb) % tpb))
-    beats = np.asarray([ref.tempo_map.tick_to_seconds(shift + b * tpb) for b in range(130)])
+    wav, grid = _rag(tmp_path, "/usr/share/sounds/sf2/FluidR3_GM.sf2")
+    beats = np.asarray(grid)
 
     def heard(share):
         monkeypatch.setattr(listen, "BASS_SHARE", share)
         emu, drv = _ssc32()
         drv.open()
-        dance = listen.listen_file(tmp_path / "rag60.wav", drv, pace=0)
+        dance = listen.listen_file(wav, drv, pace=0)
         assert not emu.malformed
         land = np.asarray([c.land for c in dance.sent])
         land = land[(land > 8.0) & (land < 59.0)]

@@ -295,7 +295,7 @@ class LiveDance:
         self.pose = dict(self.robot.home)
         self.stream = BeatStream()
         self.beats = OnlineBeats(fps=bm.FPS * UPSAMPLE)
-        self.prev_act = 0.0
+        self.prev_obs = 0.0
         self.last_beat = -1e9
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
         self.predicted: list[float] = []  # every predicted beat that came due (s)
@@ -328,9 +328,9 @@ class LiveDance:
             obs = self._observation(f, a)
             for u in range(UPSAMPLE):
                 ahead, ivl, _ = self.beats.update(
-                    self.prev_act + (obs - self.prev_act) * (u + 1) / UPSAMPLE
+                    self.prev_obs + (obs - self.prev_obs) * (u + 1) / UPSAMPLE
                 )
-            self.prev_act = obs
+            self.prev_obs = obs
             t_frame = f / fps
             t_known = t_frame + LATENCY_S  # when this frame could be known
             self.acts.append(a)
@@ -370,9 +370,7 @@ class LiveDance:
         ``BASS_SHARE`` of it replaced by the bass's onset strength there (its flux over its
         largest in the last ``BASS_NORM_S``, or over ``BASS_FLOOR`` if that is larger, so that
         a quiet input's noise does not count as onsets); module docstring."""
-        bass = self.stream.bass
-        if f >= len(bass):
-            return act
+        bass = self.stream.bass  # filled with the frame's activations, in the same push
         top = max(max(bass[max(0, f - int(BASS_NORM_S * bm.FPS)) : f + 1]), BASS_FLOOR)
         return min(1.0, (1.0 - BASS_SHARE) * act + BASS_SHARE * bass[f] / top)
 
