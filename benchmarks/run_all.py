@@ -23,6 +23,8 @@ BENCHMARKS = [
     ("expressive planner scaling, 1k to 64k notes", "expressive_scaling.py", []),
     ("expression by ear: motion energy against the sound", "expression_by_ear.py", ["--real"]),
     ("studio under load: STOP, dispatch, 5xx, memory", "studio_load.py", []),
+    ("editor response: slider to pose, drag redraws", "editor_response.py", []),
+    ("live listening: landings against the beats, vs offline", "live_timing.py", []),
 ]
 
 
@@ -37,9 +39,12 @@ def main() -> int:
             args += ["--songs", "3"]
         if quick and script == "audio_accuracy.py":
             args += ["--pieces", "3"]
+        if quick and script == "live_timing.py":
+            args += ["--set", "tuned", "--no-five-minutes"]
         print(f"\n## {title}\n", flush=True)
         # these report, the table judges
-        check = [] if script in ("audio_accuracy.py", "expression_by_ear.py") else ["--check"]
+        report = ("audio_accuracy.py", "expression_by_ear.py", "live_timing.py")
+        check = [] if script in report else ["--check"]
         r = subprocess.run([sys.executable, str(HERE / script), *check, *args])
         if r.returncode:
             failed.append(script)

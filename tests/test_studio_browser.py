@@ -1,68 +1,26 @@
 """The studio in a real browser: Playwright driving Debian's Chromium, headless."""
 
-import socket
-import threading
-import time
-from importlib import resources
+import sys
 from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.browser
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from _browser import SONGS, chromium, studio_server  # noqa: E402
 
-SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
-ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM = "/usr/bin/chromium"
+pytestmark = pytest.mark.browser
 
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    import uvicorn
-
-    from melomotion.studio.app import create_app
-
-    data = tmp_path_factory.mktemp("studio")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    app = create_app(data, token="browser-token", hosts=[f"127.0.0.1:{port}"])
-    config = uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning")
-    srv = uvicorn.Server(config)
-    thread = threading.Thread(target=srv.run, daemon=True)
-    thread.start()
-    deadline = time.time() + 15
-    while not srv.started and time.time() < deadline:
-        time.sleep(0.05)
-    assert srv.started
-    yield f"http://127.0.0.1:{port}/?token=browser-token"
-    srv.should_exit = True
-    thread.join(timeout=5)
+    with studio_server(tmp_path_factory.mktemp("studio")) as url:
+        yield url
 
 
 @pytest.fixture(scope="module")
 def browser():
-    from playwright.sync_api import sync_playwright
-
-    assert Path(CHROMIUM).exists(), "the test command installs Debian's chromium"
-    with sync_playwright() as p:
-        b = p.chromium.launch(
-            executable_path=CHROMIUM,
-            headless=True,
-            args=[
-                "--no-sandbox",
-                "--disable-gpu",
-                "--disable-background-networking",
-                "--disable-quic",
-                "--no-first-run",
-                "--disable-component-update",
-                "--disable-sync",
-                "--use-angle=swiftshader",
-                "--enable-unsafe-swiftshader",
-                "--autoplay-policy=no-user-gesture-required",
-            ],
-        )
+    with chromium() as b:
         yield b
-        b.close()
 
 
 def test_build_save_reload_scenario(server, browser):

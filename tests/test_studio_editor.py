@@ -1,45 +1,34 @@
 """The studio's editor in a real browser (Playwright, Debian's Chromium, headless): seek, drag a
 keyframe, undo/redo, lock and regenerate, live drive on the sim driver, save and reload; and a
-keyframe drag on a 10-minute song, timed in the browser."""
+keyframe drag on a 10-minute song. How fast the page answers is benchmarks/editor_response.py's
+to measure (a wall-clock limit here would fail on a loaded machine, not on a slow studio)."""
 
 import json
 import re
-import statistics
+import sys
+from pathlib import Path
 
 import pytest
 from test_studio_browser import SONGS, browser, server  # noqa: F401 - the shared fixtures
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from _browser import (  # noqa: E402 - the page scripts editor_response.py times
+    DRAG,
+    KEY_XY,
+    PICK,
+    SLIDER_MOVES,
+    generate,
+    load_song,
+    open_page,
+    ten_minute_song,
+)
+
 pytestmark = pytest.mark.browser
 
-KEY_XY = """([i, j]) => {
-  const e = window.melomotionEditor, lane = e.lanes.find((l) => l.joint.name === j);
-  const c = e.cues[i], r = e.cv.getBoundingClientRect();
-  const sx = r.width / e.cv.width, sy = r.height / e.cv.height;
-  return [r.left + e.x(c.t) * sx, r.top + e.vy(lane, c.targets[j]) * sy];
-}"""
 T_XY = """([t, y]) => {
   const e = window.melomotionEditor, r = e.cv.getBoundingClientRect();
   return [r.left + e.x(t) * (r.width / e.cv.width), r.top + y * (r.height / e.cv.height)];
 }"""
-
-
-def _open(browser, server, height=1500):  # noqa: F811
-    page = browser.new_page(viewport={"width": 1400, "height": height}, bypass_csp=True)
-    errors = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(server)
-    page.wait_for_selector("body[data-ready='1']", timeout=60000)
-    return page, errors
-
-
-def _generate(page, timeout=60000):
-    page.click("#generate")
-    page.wait_for_function(
-        "document.getElementById('status').textContent.startsWith('performance')",
-        timeout=timeout,
-    )
-    page.locator("#editor").scroll_into_view_if_needed()
-    return page.evaluate("window.melomotionEditor.perf.id")
 
 
 def _saved(page, timeout=30000):
@@ -56,27 +45,15 @@ def _download(page, base, pid):
     return json.loads(r.text())
 
 
-def _pick(page, joint):
-    """A keyframe of ``joint`` well inside the view with room to move up."""
-    return page.evaluate(
-        """(j) => { const e = window.melomotionEditor, lane = e.lanes.find((l) => l.joint.name === j);
-          const span = lane.joint.max - lane.joint.min;
-          for (let i = 2; i < e.cues.length; i++) { const c = e.cues[i];
-            if (j in c.targets && c.targets[j] < lane.joint.max - 0.3 * span && c.t > 1) return i; }
-          return -1; }""",
-        joint,
-    )
-
-
 def test_edit_seek_drag_undo_lock_regenerate_drive_reload(server, browser):  # noqa: F811
     base = server.split("/?")[0]
-    page, errors = _open(browser, server)
+    page, errors = open_page(browser, server)
     # a fresh studio lists the bundled songs and has one loaded
     options = page.locator("#song option").all_inner_texts()
     assert "mozart_k545.mid" in options and "beethoven_5.mid" in options
     page.select_option("#song", "mozart_k545.mid")
     page.wait_for_function("window.melomotionEditor.analysis && window.melomotionEditor.wave")
-    pid = _generate(page)
+    pid = generate(page)
     n_cues = page.evaluate("window.melomotionEditor.cues.length")
     assert n_cues > 10
 
@@ -89,7 +66,7 @@ def test_edit_seek_drag_undo_lock_regenerate_drive_reload(server, browser):  # n
 
     # drag a keyframe of head_pan upwards: a new value, the same time and cue count
     joint = "head_pan"
-    i = _pick(page, joint)
+    i = page.evaluate(PICK, joint)
     assert i >= 0
     before = page.evaluate("(i) => structuredClone(window.melomotionEditor.cues[i])", i)
     x, y = page.evaluate(KEY_XY, [i, joint])
@@ -150,32 +127,14 @@ def test_edit_seek_drag_undo_lock_regenerate_drive_reload(server, browser):  # n
     assert outside_after != outside_before  # the rest is the thesis preset's now
     assert doc["preset"] == "thesis"
 
-    # live drive on the sim driver: the reported pose follows a slider within 100 ms (the median
-    # of three moves, so one stall of a loaded machine does not decide it; none may stick)
+    # live drive on the sim driver: the reported pose follows each slider move, none sticks
+    # (how soon it follows is measured by benchmarks/editor_response.py, target 100 ms median)
     page.select_option("#driver", "sim")
     page.click("#drive-connect")
     page.wait_for_selector("#drive-status[data-state='driving']")
-    times = page.evaluate(
-        """async () => {
-          const el = document.querySelector('#sliders input[data-joint="head_pan"]');
-          const out = [];
-          for (const target of [-4, 0, 4]) {
-            const t0 = performance.now();
-            let ms = null;
-            el.value = target; el.dispatchEvent(new Event('input'));
-            while (performance.now() - t0 < 3000) {
-              const p = JSON.parse(document.getElementById('drive-status').dataset.pose || '{}');
-              if (Math.abs((p.head_pan ?? 1e9) - target) < 0.51) { ms = performance.now() - t0; break; }
-              await new Promise((r) => setTimeout(r, 2));
-            }
-            out.push(ms);
-            await new Promise((r) => setTimeout(r, 150));
-          }
-          return out; }"""
-    )
+    times = page.evaluate(SLIDER_MOVES, [[-4, 0, 4], 3000])
     print(f"live drive: the sim pose followed in {times} ms")
-    assert all(ms is not None and ms <= 500 for ms in times), times
-    assert statistics.median(times) <= 100, times
+    assert all(ms is not None for ms in times), times
     assert json.loads(page.get_attribute("#pose", "data-pose"))["head_pan"] == pytest.approx(4)
     st = json.loads(page.request.get(f"{base}/api/drive").text())
     assert st["state"] == "driving" and st["pose"]["head_pan"] == pytest.approx(4, abs=0.5)
@@ -202,67 +161,28 @@ def test_edit_seek_drag_undo_lock_regenerate_drive_reload(server, browser):  # n
     page.close()
 
 
-def _ten_minute_song(path):
-    import mido
-
-    src = mido.MidiFile(str(SONGS / "mozart_k545.mid"))
-    out = mido.MidiFile(ticks_per_beat=src.ticks_per_beat)
-    length = src.length
-    reps = int(600 // length) + 1
-    for track in src.tracks:
-        t = mido.MidiTrack()
-        events = [m for m in track if not m.is_meta or m.type in ("set_tempo", "time_signature")]
-        body = [m for m in events if m.type != "end_of_track"]
-        for _ in range(reps):
-            t.extend(m.copy() for m in body)
-            t.append(mido.Message("note_off", note=60, velocity=0, time=src.ticks_per_beat))
-        t.append(mido.MetaMessage("end_of_track", time=0))
-        out.tracks.append(t)
-    out.save(str(path))
-    return reps * length
-
-
 def test_drag_stays_responsive_on_a_ten_minute_song(server, browser, tmp_path):  # noqa: F811
+    """A drag on a 10-minute song redraws the editor as the pointer moves and lands where it was
+    let go (its redraw rate is measured by benchmarks/editor_response.py, target 30 a second)."""
     song = tmp_path / "ten_minutes.mid"
-    seconds = _ten_minute_song(song)
-    assert seconds >= 600
-    page, errors = _open(browser, server)
-    page.set_input_files("#song-file", str(song))
-    page.wait_for_function(
-        "document.getElementById('status').textContent.includes('ten_minutes.mid')", timeout=120000
-    )
-    _generate(page, timeout=120000)
+    assert ten_minute_song(song) >= 600
+    page, errors = open_page(browser, server)
+    load_song(page, song)
+    generate(page, timeout=120000)
     assert page.evaluate("window.melomotionEditor.duration()") >= 600
     assert page.evaluate("window.melomotionEditor.cues.length") > 1000
     joint = "head_pan"
-    i = _pick(page, joint)
+    i = page.evaluate(PICK, joint)
+    before = page.evaluate("(i) => window.melomotionEditor.cues[i].targets['head_pan']", i)
     x, y = page.evaluate(KEY_XY, [i, joint])
     page.evaluate("window.melomotionEditor.stats.dragDraws = []")
-    # the drag's pointer events come once a frame from inside the page (as a hand's would), so
-    # the figure is the editor's redraw rate, not the test driver's round trips
-    page.evaluate(
-        """async ([x, y]) => {
-          const cv = document.getElementById('editor');
-          const ev = (type, dx, dy) => cv.dispatchEvent(new PointerEvent(type, { clientX: x + dx,
-            clientY: y + dy, pointerId: 1, bubbles: true, isPrimary: true, buttons: 1 }));
-          ev('pointerdown', 0, 0);
-          for (let k = 1; k <= 120; k++) {
-            await new Promise((r) => requestAnimationFrame(r));
-            ev('pointermove', k % 7, -k * 0.15);
-          }
-          await new Promise((r) => requestAnimationFrame(r));
-          ev('pointerup', 120 % 7, -18);
-        }""",
-        [x, y],
-    )
+    page.evaluate(DRAG, [x, y, 120])
     draws = page.evaluate("window.melomotionEditor.stats.dragDraws")
-    assert len(draws) >= 10
-    span_s = (draws[-1]["at"] - draws[0]["at"]) / 1000
-    fps = (len(draws) - 1) / span_s
-    median_ms = statistics.median(d["ms"] for d in draws)
-    print(f"10-minute song: drag redraws at {fps:.0f} fps, median draw {median_ms:.1f} ms")
-    assert fps >= 30, (fps, median_ms)
-    assert median_ms < 1000 / 30
+    # one redraw a pointer event at most, and at least one every few: the drag is drawn as it
+    # moves, not only at its end
+    assert 10 <= len(draws) <= 122, len(draws)
+    after = page.evaluate("(i) => window.melomotionEditor.cues[i].targets['head_pan']", i)
+    assert after > before + 1.0  # dragged up by 18 px, the keyframe's value rose
     assert not errors, errors
     page.close()
 
@@ -272,10 +192,10 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
     import sys
 
     base = server.split("/?")[0]
-    page, errors = _open(browser, server)
+    page, errors = open_page(browser, server)
     page.select_option("#song", "mozart_k545.mid")
     page.wait_for_function("window.melomotionEditor.analysis")
-    pid = _generate(page)
+    pid = generate(page)
     page.evaluate("document.getElementById('editor').scrollIntoView({block: 'start'})")
     ed = "window.melomotionEditor"
     n0 = page.evaluate(f"{ed}.cues.length")
@@ -438,7 +358,7 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
 
 def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, browser):  # noqa: F811
     base = server.split("/?")[0]
-    page, errors = _open(browser, server, height=1000)
+    page, errors = open_page(browser, server, height=1000)
     page.request.post(f"{base}/api/drive/stop")  # whatever an earlier test left connected
     page.select_option("#song", "mozart_k545.mid")
     page.wait_for_function("window.melomotionEditor.analysis")
@@ -501,7 +421,7 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
         y = soxr.resample(y, sr, 44100).astype(np.float32)
     fake_sound_input["audio"] = np.stack([np.zeros_like(y), y], axis=1)
     base = server.split("/?")[0]
-    page, errors = _open(browser, server, height=1000)
+    page, errors = open_page(browser, server, height=1000)
     page.request.post(f"{base}/api/drive/stop")  # whatever an earlier test left connected
     page.select_option("#driver", "sim")
     assert page.is_hidden("#listen-device")
