@@ -561,14 +561,11 @@ def test_the_bass_onsets_keep_a_rag_on_its_beat(tmp_path, monkeypatch):
     assert p95_0 > 0.060  # what the bass is there for
 
 
-@pytest.mark.slow  # a render, or a song streamed at real-time pace
-@pytest.mark.parametrize("piece", ["verdi/laDonnaEMobile", "bach/bwv57.8"])
-def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, piece):
-    """A corpus piece whose tempo rises by 10 % half-way (a set_tempo written into its MIDI
-    file), rendered, heard live: the landings, decoded from the emulator's bytes through the
-    servo model, are on the score's beats within 8 beats in a row from the 4th beat after the
-    change at the latest, and within 30 ms mean and 60 ms p95 after the 8 s warm-up (the
-    issue's measure, as ``benchmarks/live_timing.py`` takes it on these clips)."""
+def _heard_with_tempo_change(piece, tmp_path):
+    """``piece`` with its tempo raised by 10 % half-way (a set_tempo written into its MIDI
+    file), rendered and heard live; its landings (decoded from the emulator's bytes through
+    the servo model) scored against the score's beats as ``benchmarks/live_timing.py`` does:
+    (score, metrical level kept)."""
     import sys
     from pathlib import Path
 
@@ -592,12 +589,33 @@ def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, p
     assert len(land) == len(dance.sent) and not emu.malformed
     heard = [t for t in land if t >= 8.0]
     grid, level = at_level(beats, heard)
-    assert level == 1  # the score's beat, not a subdivision or every other beat
     r = score(land, list(grid), 8.0, change, last)
-    print(f"{piece} x1.1 at {change:.1f} s, heard live: {r}")
+    print(f"{piece} x1.1 at {change:.1f} s, heard live: {r}, level {level}")
+    return r, level
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+@pytest.mark.parametrize("piece", ["verdi/laDonnaEMobile", "bach/bwv57.8"])
+def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, piece):
+    """A corpus piece whose tempo rises by 10 % half-way, heard live: the landings are on the
+    score's beats within 8 beats in a row from the 4th beat after the change at the latest, and
+    within 30 ms mean and 60 ms p95 after the 8 s warm-up (the issue's measure)."""
+    r, level = _heard_with_tempo_change(piece, tmp_path)
+    assert level == 1  # the score's beat, not a subdivision or every other beat
     assert r["follow"] <= 4
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.9
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_tempo_change_is_followed_where_the_accompaniment_blurs_the_beat(tmp_path):
+    """Der Lindenbaum: the piano's even sextuplets sound on the beats and between them alike.
+    With the bass's onsets in the observation and the observation tempered, the 10 % tempo
+    change is followed within 4 beats (with the bass at 0.3 of it and untempered, it took 21)."""
+    r, level = _heard_with_tempo_change("schubert/Lindenbaum", tmp_path)
+    assert level == 1
+    assert r["follow"] <= 4
+    assert r["hit"] >= 0.8
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

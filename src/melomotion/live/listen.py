@@ -29,20 +29,34 @@ pass is what a live tracker can know (no look-ahead); as more frames come the pr
 beat is refined until the move for it leaves.
 
 **The bass's onsets in the observation** (:meth:`LiveDance._observation`): the tracker observes
-the network's beat probability with ``BASS_SHARE`` (0.3) of it replaced by the onset strength of
+the network's beat probability with ``BASS_SHARE`` (0.4) of it replaced by the onset strength of
 the bass, the spectral flux of the filterbank's bands centred below 120 Hz over its largest in
 the last 4 s: low-frequency onsets mark the beat where a melody's syncopations and ornaments
 blur it (Goto, "An audio-based real-time beat tracking system for music with or without
 drum-sounds", JNMR 30(2), 2001, whose tracker weighs onsets found in the bass and bass-drum
-range). Chosen on the first seven clips of ``benchmarks/live_timing.py`` (bands below 120 Hz
-against 170, 235 and 360 Hz; shares 0.2-0.4), then measured on all: the mean asynchrony of the
-six clips it follows fell by 6-56 % (Maple Leaf Rag 15.1 to 6.7 ms, La donna e mobile 8.3 to
-5.6, Clara Schumann 21.3 to 15.1; Corelli's p95 rose from 14.6 to 18.5), the 10 % tempo
-changes followed within 4 beats went from 4 to 5 of 10 (offline: 6), and the first minute of
-the rag rendered at 22,050 Hz with FluidR3, where the network alone put moves on the wrong
-beats (24 / 235 ms mean / p95), lands at 8 / 5 ms. The solo singing, which has no bass, is
-4-5 ms worse (94 / 236 ms against A1's onsets). The activations kept for the beat's salience
-(below) are the network's own.
+range). The activations kept for the beat's salience (below) are the network's own.
+
+**A tempered observation** (:meth:`OnlineBeats.update`): each frame's observation likelihood is
+raised to ``OBS_POWER`` (0.8) before it weighs the states, as speech recognisers scale their
+acoustic likelihoods against the transition model. The frames are not independent evidence
+(the network's activations are smooth over several frames, and a phrase of syncopations
+repeats the same off-beat peaks), so their product over-counts them; tempered, the posterior
+commits less to a run of off-beat peaks, and after a tempo change the new tempo takes over
+sooner.
+
+Both were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands below
+120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1), then measured on all. Against
+the network alone, untempered: the 10 % tempo changes followed within 4 beats went from 4 to 7
+of 10 (offline: 6; Der Lindenbaum from 21 beats to 3); the six clips that meet 30 / 60 ms land
+11-60 % closer (Maple Leaf Rag 15.1 to 6.1 ms mean, La donna e mobile 8.3 to 4.6, Clara
+Schumann 21.3 to 14.5), and on the bundled Beethoven 5 render, where the beat was lost, the robot
+lands on every second beat (37 / 100 ms); the first minute of the rag rendered at 22,050 Hz with
+FluidR3, where the network alone puts moves on the wrong beats (22 / 218 ms mean / p95), lands at
+5 / 5 ms. The solo singing, which has no bass, is 5 ms worse (95 / 236 ms against A1's onsets).
+Still failing, from the network's activations (they peak on the dotted rhythm's short notes of a
+hornpipe, and on a rag's syncopations lift the pulse of three sixteenths until it wins after a
+tempo change): those two, and the General MIDI string renders, where the audio hardly marks a
+beat.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -105,7 +119,8 @@ CLEAR_ABOVE = 1.8  # and over which it is found again
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
 BASS_HZ = 120.0  # the filterbank's bands centred below this are the bass's (module docstring)
-BASS_SHARE = 0.3  # of the tracker's observation that is the bass's onsets
+BASS_SHARE = 0.4  # of the tracker's observation that is the bass's onsets
+OBS_POWER = 0.8  # the observation likelihood is tempered by this power (module docstring)
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -245,7 +260,7 @@ class OnlineBeats:
         new[self.off] = a[self.last] @ self.trans
         p = min(max(float(act_beat), 1e-6), 1 - 1e-6)
         obs = np.where(self.beat_region, p, (1 - p) / (bm.OBS_LAMBDA - 1))
-        new *= obs
+        new *= obs**OBS_POWER
         s = new.sum()
         self.alpha = new / s if s > 0 else np.full(self.n, 1.0 / self.n)
         self.t += 1
