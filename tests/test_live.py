@@ -374,6 +374,36 @@ def rag_render(tmp_path_factory):
     return _rag(tmp_path_factory.mktemp("rag"))
 
 
+def test_a_tempo_change_hands_the_beat_to_the_supple_tracker():
+    """Beat probabilities that peak every 0.5 s for 30 s, then every 0.4545 s (10 % faster):
+    while the tempo holds, the stiff tempo model predicts the observations better and weighs
+    more; within two beats of the change the supple one takes over, and from the fourth beat on
+    every next beat predicted half a beat ahead is within 20 ms of the peak."""
+    import numpy as np
+
+    from melomotion.live.listen import TwoTempoBeats
+
+    fps = 100
+    peaks = [*np.arange(0, 30, 0.5), *(30 + np.arange(1, 34) * (0.5 / 1.1))]
+    act = np.full(46 * fps, 0.02)
+    for t in peaks:
+        i = int(round(t * fps))
+        act[i - 1 : i + 2] = 0.9
+    beats = TwoTempoBeats(fps)
+    weights, ahead = [], []
+    for a in act:
+        j, _ivl, _mass = beats.update(a)
+        weights.append(beats.weight)
+        ahead.append(j)
+    assert max(weights[10 * fps : 30 * fps]) < 0.5  # steady: the stiff model's
+    assert weights[31 * fps] > 0.8  # two beats after the change: the supple model's
+    after = [t for t in peaks if t > 30 + 4 * 0.4545]
+    for prev, nxt in zip(after, after[1:], strict=False):
+        k = int(round((prev + nxt) / 2 * fps))  # half a beat before the peak
+        predicted = (k + ahead[k]) / fps
+        assert abs(predicted - nxt) <= 0.02, (prev, predicted, nxt)
+
+
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_beat_stream_equals_the_offline_network_frame_for_frame(rag_render):
     import numpy as np
@@ -610,11 +640,14 @@ def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, p
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_a_tempo_change_is_followed_where_the_accompaniment_blurs_the_beat(tmp_path):
     """Der Lindenbaum: the piano's even sextuplets sound on the beats and between them alike.
-    With the bass's onsets in the observation and the observation tempered, the 10 % tempo
-    change is followed within 4 beats (with the bass at 0.3 of it and untempered, it took 21)."""
+    The 10 % tempo change is followed within 4 beats (with the bass at 0.3 of the observation
+    and untempered, it took 21) and the landings are within 30 ms mean, 60 ms p95 after the
+    warm-up (with one tracker, the offline one's tempo stiffness, 35 / 249 ms: the
+    introduction was danced on the off-beat)."""
     r, level = _heard_with_tempo_change("schubert/Lindenbaum", tmp_path)
     assert level == 1
     assert r["follow"] <= 4
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.8
 
 

@@ -36,7 +36,7 @@ blur it (Goto, "An audio-based real-time beat tracking system for music with or 
 drum-sounds", JNMR 30(2), 2001, whose tracker weighs onsets found in the bass and bass-drum
 range). The activations kept for the beat's salience (below) are the network's own.
 
-**A tempered observation** (:meth:`OnlineBeats.update`): each frame's observation likelihood is
+**A tempered observation** (:meth:`OnlineBeats.filter`): each frame's observation likelihood is
 raised to ``OBS_POWER`` (0.8) before it weighs the states, as speech recognisers scale their
 acoustic likelihoods against the transition model. The frames are not independent evidence
 (the network's activations are smooth over several frames, and a phrase of syncopations
@@ -44,19 +44,34 @@ repeats the same off-beat peaks), so their product over-counts them; tempered, t
 commits less to a run of off-beat peaks, and after a tempo change the new tempo takes over
 sooner.
 
-Both were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands below
-120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1), then measured on all. Against
-the network alone, untempered: the 10 % tempo changes followed within 4 beats went from 4 to 7
-of 10 (offline: 6; Der Lindenbaum from 21 beats to 3); the six clips that meet 30 / 60 ms land
-11-60 % closer (Maple Leaf Rag 15.1 to 6.1 ms mean, La donna e mobile 8.3 to 4.6, Clara
-Schumann 21.3 to 14.5), and on the bundled Beethoven 5 render, where the beat was lost, the robot
-lands on every second beat (37 / 100 ms); the first minute of the rag rendered at 22,050 Hz with
-FluidR3, where the network alone puts moves on the wrong beats (22 / 218 ms mean / p95), lands at
-5 / 5 ms. The solo singing, which has no bass, is 5 ms worse (95 / 236 ms against A1's onsets).
-Still failing, from the network's activations (they peak on the dotted rhythm's short notes of a
-hornpipe, and on a rag's syncopations lift the pulse of three sixteenths until it wins after a
-tempo change): those two, and the General MIDI string renders, where the audio hardly marks a
-beat.
+**Two tempo models** (:class:`TwoTempoBeats`): a stiff tempo holds the phase steady (a tempo
+that may wander lets the beat drift ahead and behind, and lets an accompaniment's off-beats
+pull it over), a supple one follows a tempo change; one tracker cannot do both (one at
+lambda 200-250 instead of 100: 2 more of the seven tuned clips within 30 / 60 ms, 1-2 fewer of
+their tempo changes followed).
+So two forward passes run on the same observations, at ``TEMPO_LAMBDAS`` (100, the offline
+decoder's, and 250), and the next beat is the argmax of their time-to-beat marginals averaged
+with weights ``sigmoid(d / MODEL_TEMPER)``, ``d`` the difference of their log predictive
+likelihoods (each frame's normaliser) summed over the last ``MODEL_WINDOW_S`` (4 s): the model
+that has lately predicted the music better leads, as in multiple-model adaptive estimation
+(Magill, "Optimal adaptive estimation of sampled stochastic processes", IEEE Trans. Automatic
+Control 10(4), 1965), over a window so that it can change its mind. While the tempo holds the
+stiff one leads; within two beats of a tempo change the supple one does.
+
+All three were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
+below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
+a heavy-tailed tempo change, two trackers by a switch or weighted, windows 2-8 s, tempering
+1-8), then measured on all. Against one untempered tracker with 0.3 of the bass (the previous
+release): clips within 30 / 60 ms (with at least 80 % of their beats landed on) 6 to 9 of 17
+(Haydn op. 1/1 25.7 / 90.4 ms to 17.6 / 45.7, Der Lindenbaum 43.2 / 249 to 16.1 / 52.6, the
+bundled Beethoven 5 render, whose beat was lost, 19.6 / 36.7 on every second beat); 10 % tempo
+changes followed within 4 beats 5 to 7 of 10 (offline: 6); the seven held-out clips, not used
+to choose: within 2 ms of before on the four they follow, 4 of 6 changes followed as before.
+The first minute of the rag rendered at 22,050 Hz with FluidR3, where the network alone puts
+moves on the wrong beats (21 / 213 ms mean / p95), lands at 5 / 5 ms. Still failing, from the
+network's activations (they peak on a hornpipe's dotted rhythm's short notes, and a rag's
+syncopations lift the pulse of three sixteenths until it wins after a tempo change): those two,
+and the General MIDI string renders, where the audio hardly marks a beat.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -121,6 +136,9 @@ SWAY_SHARE = 0.4  # of the loudness's displacement
 BASS_HZ = 120.0  # the filterbank's bands centred below this are the bass's (module docstring)
 BASS_SHARE = 0.4  # of the tracker's observation that is the bass's onsets
 OBS_POWER = 0.8  # the observation likelihood is tempered by this power (module docstring)
+TEMPO_LAMBDAS = (100.0, 250.0)  # the two trackers' tempo stiffness: the offline one's, stiffer
+MODEL_WINDOW_S = 4.0  # each tracker's predictive likelihood summed over the last 4 s
+MODEL_TEMPER = 4.0  # and their log-likelihood difference divided by this before the weights
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -225,9 +243,10 @@ def yin(
 
 
 class OnlineBeats:
-    """The forward pass of the beat-pointer model, one frame at a time (module docstring)."""
+    """The forward pass of the beat-pointer model, one frame at a time (module docstring).
+    ``tempo_lambda``: the tempo-change penalty, ``exp(-tempo_lambda |ratio - 1|)``."""
 
-    def __init__(self, fps: int = bm.FPS):
+    def __init__(self, fps: int = bm.FPS, tempo_lambda: float = bm.TEMPO_LAMBDA):
         import numpy as np
 
         self.fps = fps
@@ -241,17 +260,19 @@ class OnlineBeats:
         self.ivl = np.repeat(iv, iv)
         self.beat_region = self.phase < self.ivl / bm.OBS_LAMBDA
         self.last = self.off + iv - 1
-        trans = -bm.TEMPO_LAMBDA * np.abs(iv[None, :] / iv[:, None] - 1)
+        trans = -tempo_lambda * np.abs(iv[None, :] / iv[:, None] - 1)
         trans = np.exp(trans - trans.max(1, keepdims=True))
         self.trans = trans / trans.sum(1, keepdims=True)
         self.alpha = np.full(self.n, 1.0 / self.n)
         self.t = -1  # last frame seen
         self.ahead = (self.ivl - self.phase).astype(np.int64)  # each state's frames to its beat
         self.box = np.ones(2 * AHEAD_SMOOTH + 1)
+        self.loglik = 0.0  # log p(this frame's observation | the frames before), last update
+        self.mass = np.zeros(int(self.ahead.max()) + 1)  # posterior of the frames to the beat
 
-    def update(self, act_beat: float) -> tuple[float, float, float]:
-        """Take one frame's beat probability (beat or downbeat); return (frames to the next
-        beat, beat interval in frames, the posterior mass of that time)."""
+    def filter(self, act_beat: float) -> None:
+        """Take one frame's beat probability (beat or downbeat): the posterior, its marginal
+        of the frames to the next beat (:attr:`mass`) and the frame's :attr:`loglik`."""
         import numpy as np
 
         a = self.alpha
@@ -262,17 +283,63 @@ class OnlineBeats:
         obs = np.where(self.beat_region, p, (1 - p) / (bm.OBS_LAMBDA - 1))
         new *= obs**OBS_POWER
         s = new.sum()
+        self.loglik = float(np.log(s)) if s > 0 else -50.0
         self.alpha = new / s if s > 0 else np.full(self.n, 1.0 / self.n)
         self.t += 1
         # when the next beat comes: the likeliest time to it over all tempi (the posterior's
         # marginal, pooled over +-AHEAD_SMOOTH frames), not the likeliest single state: states
         # of nearby tempi that agree on the beat's time support it together
-        mass = np.convolve(np.bincount(self.ahead, weights=self.alpha), self.box, "same")
-        mass[0] = 0.0  # a beat is at least a frame ahead
-        j = int(np.argmax(mass))
+        self.mass = np.convolve(
+            np.bincount(self.ahead, weights=self.alpha, minlength=len(self.mass)), self.box, "same"
+        )
+        self.mass[0] = 0.0  # a beat is at least a frame ahead
+
+    def interval_at(self, j: int) -> float:
+        """The posterior's mean beat interval (frames) of the states ``j`` frames from a beat."""
+        import numpy as np
+
         near = np.abs(self.ahead - j) <= AHEAD_SMOOTH
         w = self.alpha[near]
-        ivl = float((self.ivl[near] * w).sum() / w.sum()) if w.sum() > 0 else float(self.ivl[0])
+        return float((self.ivl[near] * w).sum() / w.sum()) if w.sum() > 0 else float(self.ivl[0])
+
+    def update(self, act_beat: float) -> tuple[float, float, float]:
+        """Take one frame's beat probability; return (frames to the next beat, beat interval in
+        frames, the posterior mass of that time)."""
+        import numpy as np
+
+        self.filter(act_beat)
+        j = int(np.argmax(self.mass))
+        return float(j), self.interval_at(j), float(self.mass[j])
+
+
+class TwoTempoBeats:
+    """Two :class:`OnlineBeats` on the same observations, a supple and a stiff tempo
+    (``TEMPO_LAMBDAS``), their predictions of the next beat averaged with weights from how well
+    each predicted the last ``MODEL_WINDOW_S`` of observations (module docstring)."""
+
+    def __init__(self, fps: int = bm.FPS, lambdas=TEMPO_LAMBDAS):
+        from collections import deque
+
+        self.fps = fps
+        self.models = [OnlineBeats(fps, lam) for lam in lambdas]
+        self.diffs: deque[float] = deque(maxlen=int(MODEL_WINDOW_S * fps))
+        self.weight = 0.5  # the supple model's, after the last update
+
+    def update(self, act_beat: float) -> tuple[float, float, float]:
+        """As :meth:`OnlineBeats.update`, over the two models."""
+        import math
+
+        import numpy as np
+
+        supple, stiff = self.models
+        supple.filter(act_beat)
+        stiff.filter(act_beat)
+        self.diffs.append(supple.loglik - stiff.loglik)
+        d = max(-50.0, min(50.0, sum(self.diffs) / MODEL_TEMPER))
+        w = self.weight = 1.0 / (1.0 + math.exp(-d))
+        mass = w * supple.mass + (1.0 - w) * stiff.mass
+        j = int(np.argmax(mass))
+        ivl = w * supple.interval_at(j) + (1.0 - w) * stiff.interval_at(j)
         return float(j), ivl, float(mass[j])
 
 
@@ -309,7 +376,7 @@ class LiveDance:
         self.joints = list(self.robot.dance_joints)
         self.pose = dict(self.robot.home)
         self.stream = BeatStream()
-        self.beats = OnlineBeats(fps=bm.FPS * UPSAMPLE)
+        self.beats = TwoTempoBeats(fps=bm.FPS * UPSAMPLE)
         self.prev_obs = 0.0
         self.last_beat = -1e9
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
