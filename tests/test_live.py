@@ -404,6 +404,42 @@ def test_a_tempo_change_hands_the_beat_to_the_supple_tracker():
         assert abs(predicted - nxt) <= 0.02, (prev, predicted, nxt)
 
 
+def _click_beats(spans, fps=100):
+    """Beat probabilities with peaks of ``height`` every ``period`` s over each (start, end,
+    period, height) of ``spans``, 0.02 between."""
+    import numpy as np
+
+    act = np.full(int(max(e for _s, e, _p, _h in spans) * fps), 0.02)
+    for start, end, period, height in spans:
+        for t in np.arange(start, end, period):
+            i = int(round(t * fps))
+            act[max(0, i - 1) : i + 2] = np.maximum(act[max(0, i - 1) : i + 2], height)
+    return act
+
+
+def test_a_held_beat_resists_a_rival_pulse_but_follows_a_new_tempo():
+    """A beat every 0.5 s for 20 s; then for 12 s the beat goes on more softly and a stronger
+    pulse sounds every 0.375 s (a rag's syncopations, three sixteenths apart). While the beat is
+    held (heard and danced to), the tracker keeps the beat's tempo; not held, it takes the
+    rival's. A real change of tempo by a third (the old beat gone) is followed within 2 s even
+    while held."""
+    from melomotion.live.listen import TwoTempoBeats
+
+    fps = 100
+    rival = _click_beats([(0, 20, 0.5, 0.9), (20, 32, 0.5, 0.5), (20, 32, 0.375, 0.7)])
+
+    def intervals(act, hold):
+        beats = TwoTempoBeats(fps)
+        return [beats.update(a, hold=hold)[1] / fps for a in act]
+
+    held, free = intervals(rival, True), intervals(rival, False)
+    for t in (19, 25, 28, 31):
+        assert abs(held[t * fps] - 0.5) < 0.02, (t, held[t * fps])
+    assert abs(free[28 * fps] - 0.375) < 0.02, free[28 * fps]
+    jump = intervals(_click_beats([(0, 20, 0.5, 0.9), (20, 30, 0.375, 0.9)]), True)
+    assert all(abs(v - 0.375) < 0.02 for v in jump[22 * fps : 30 * fps])
+
+
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_beat_stream_equals_the_offline_network_frame_for_frame(rag_render):
     import numpy as np
@@ -625,7 +661,7 @@ def _heard_with_tempo_change(piece, tmp_path):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
-@pytest.mark.parametrize("piece", ["verdi/laDonnaEMobile", "bach/bwv57.8"])
+@pytest.mark.parametrize("piece", ["verdi/laDonnaEMobile", "bach/bwv57.8", "joplin/maple_leaf_rag"])
 def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, piece):
     """A corpus piece whose tempo rises by 10 % half-way, heard live: the landings are on the
     score's beats within 8 beats in a row from the 4th beat after the change at the latest, and

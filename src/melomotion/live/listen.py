@@ -58,20 +58,32 @@ that has lately predicted the music better leads, as in multiple-model adaptive 
 Control 10(4), 1965), over a window so that it can change its mind. While the tempo holds the
 stiff one leads; within two beats of a tempo change the supple one does.
 
-All three were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
+**A held tempo** (``hold`` in :meth:`OnlineBeats.filter`): once the beat has been heard and danced
+to for ``TEMPO_HOLD_AFTER_S`` (6 s; not while resting or lost), each frame the states whose tempo
+is more than ``TEMPO_BAND`` (1.2) from the posterior's mean (in log interval) keep only
+``TEMPO_DAMP`` (0.95) of their mass. Every state of every tempo carries some posterior, and a
+passage whose off-beat peaks fit a rival pulse better than the beat (a rag's syncopations, three
+sixteenths apart: 3/4 of the beat) lifts it by orders of magnitude in a few seconds; damped, a
+rival far from the held tempo must out-predict it by more than the damping to take over. A 10 %
+tempo change stays inside the band; a real change by a third, where the old beat no longer
+sounds, is still taken within about 2 s; silence or a lost beat releases the hold, so the next
+song starts free.
+
+All four were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
-a heavy-tailed tempo change, two trackers by a switch or weighted, windows 2-8 s, tempering
-1-8), then measured on all. Against one untempered tracker with 0.3 of the bass (the previous
-release): clips within 30 / 60 ms (with at least 80 % of their beats landed on) 6 to 9 of 17
-(Haydn op. 1/1 25.7 / 90.4 ms to 17.6 / 45.7, Der Lindenbaum 43.2 / 249 to 16.1 / 52.6, the
-bundled Beethoven 5 render, whose beat was lost, 19.6 / 36.7 on every second beat); 10 % tempo
-changes followed within 4 beats 5 to 7 of 10 (offline: 6); the seven held-out clips, not used
-to choose: within 2 ms of before on the four they follow, 4 of 6 changes followed as before.
-The first minute of the rag rendered at 22,050 Hz with FluidR3, where the network alone puts
-moves on the wrong beats (21 / 213 ms mean / p95), lands at 5 / 5 ms. Still failing, from the
-network's activations (they peak on a hornpipe's dotted rhythm's short notes, and a rag's
-syncopations lift the pulse of three sixteenths until it wins after a tempo change): those two,
-and the General MIDI string renders, where the audio hardly marks a beat.
+a heavy-tailed tempo change, two or three trackers by a switch or weighted, windows 2-8 s,
+tempering 1-8; bands 1.15-1.3 and damping 0.8-0.95, all alike), then measured on all.
+Against one untempered tracker with 0.3 of the bass (the previous release): clips within
+30 / 60 ms (with at least 80 % of their beats landed on) 6 to 10 of 17 (Maple Leaf Rag with
+its tempo change 34.7 / 112 ms on every other beat to 6.8 / 14.5 on every beat, Haydn op. 1/1
+25.7 / 90.4 to 17.4 / 45.7, Der Lindenbaum 43.2 / 249 to 16.1 / 52.6, the bundled Beethoven 5
+render, whose beat was lost, 19.6 / 36.7 on every second beat); 10 % tempo changes followed
+within 4 beats 5 to 7 of 10 (offline: 6); the seven held-out clips: within 1 ms of before on
+the four they follow, 4 of 6 changes followed as before. The first minute of the rag rendered
+at 22,050 Hz with FluidR3, where the network alone puts moves on the wrong beats (21 / 213 ms
+mean / p95), lands at 5 / 5 ms. Still failing, from the network's activations: the hornpipe
+(they peak on its dotted rhythm's short notes), and the General MIDI string renders, where the
+audio hardly marks a beat.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -139,6 +151,9 @@ OBS_POWER = 0.8  # the observation likelihood is tempered by this power (module 
 TEMPO_LAMBDAS = (100.0, 250.0)  # the two trackers' tempo stiffness: the offline one's, stiffer
 MODEL_WINDOW_S = 4.0  # each tracker's predictive likelihood summed over the last 4 s
 MODEL_TEMPER = 4.0  # and their log-likelihood difference divided by this before the weights
+TEMPO_BAND = 1.2  # while the beat is held: tempi further than this ratio from the mean ...
+TEMPO_DAMP = 0.95  # ... keep this share of their posterior each frame (module docstring)
+TEMPO_HOLD_AFTER_S = 6.0  # of a beat heard before it is held
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -269,10 +284,14 @@ class OnlineBeats:
         self.box = np.ones(2 * AHEAD_SMOOTH + 1)
         self.loglik = 0.0  # log p(this frame's observation | the frames before), last update
         self.mass = np.zeros(int(self.ahead.max()) + 1)  # posterior of the frames to the beat
+        self.log_ivl = np.log(self.ivl)
+        self.held = 0  # frames in a row the beat has been held
 
-    def filter(self, act_beat: float) -> None:
+    def filter(self, act_beat: float, hold: bool = False) -> None:
         """Take one frame's beat probability (beat or downbeat): the posterior, its marginal
-        of the frames to the next beat (:attr:`mass`) and the frame's :attr:`loglik`."""
+        of the frames to the next beat (:attr:`mass`) and the frame's :attr:`loglik`.
+        ``hold``: the beat is heard and danced to; after ``TEMPO_HOLD_AFTER_S`` of that, the
+        tempi far from the posterior's are damped (module docstring)."""
         import numpy as np
 
         a = self.alpha
@@ -286,6 +305,12 @@ class OnlineBeats:
         self.loglik = float(np.log(s)) if s > 0 else -50.0
         self.alpha = new / s if s > 0 else np.full(self.n, 1.0 / self.n)
         self.t += 1
+        self.held = self.held + 1 if hold else 0
+        if self.held >= TEMPO_HOLD_AFTER_S * self.fps:
+            centre = float(self.alpha @ self.log_ivl)
+            far = np.abs(self.log_ivl - centre) > math.log(TEMPO_BAND)
+            self.alpha[far] *= TEMPO_DAMP
+            self.alpha /= self.alpha.sum()
         # when the next beat comes: the likeliest time to it over all tempi (the posterior's
         # marginal, pooled over +-AHEAD_SMOOTH frames), not the likeliest single state: states
         # of nearby tempi that agree on the beat's time support it together
@@ -302,12 +327,12 @@ class OnlineBeats:
         w = self.alpha[near]
         return float((self.ivl[near] * w).sum() / w.sum()) if w.sum() > 0 else float(self.ivl[0])
 
-    def update(self, act_beat: float) -> tuple[float, float, float]:
+    def update(self, act_beat: float, hold: bool = False) -> tuple[float, float, float]:
         """Take one frame's beat probability; return (frames to the next beat, beat interval in
         frames, the posterior mass of that time)."""
         import numpy as np
 
-        self.filter(act_beat)
+        self.filter(act_beat, hold)
         j = int(np.argmax(self.mass))
         return float(j), self.interval_at(j), float(self.mass[j])
 
@@ -325,15 +350,13 @@ class TwoTempoBeats:
         self.diffs: deque[float] = deque(maxlen=int(MODEL_WINDOW_S * fps))
         self.weight = 0.5  # the supple model's, after the last update
 
-    def update(self, act_beat: float) -> tuple[float, float, float]:
+    def update(self, act_beat: float, hold: bool = False) -> tuple[float, float, float]:
         """As :meth:`OnlineBeats.update`, over the two models."""
-        import math
-
         import numpy as np
 
         supple, stiff = self.models
-        supple.filter(act_beat)
-        stiff.filter(act_beat)
+        supple.filter(act_beat, hold)
+        stiff.filter(act_beat, hold)
         self.diffs.append(supple.loglik - stiff.loglik)
         d = max(-50.0, min(50.0, sum(self.diffs) / MODEL_TEMPER))
         w = self.weight = 1.0 / (1.0 + math.exp(-d))
@@ -410,7 +433,8 @@ class LiveDance:
             obs = self._observation(f, a)
             for u in range(UPSAMPLE):
                 ahead, ivl, _ = self.beats.update(
-                    self.prev_obs + (obs - self.prev_obs) * (u + 1) / UPSAMPLE
+                    self.prev_obs + (obs - self.prev_obs) * (u + 1) / UPSAMPLE,
+                    hold=not (self.lost or self.resting),
                 )
             self.prev_obs = obs
             t_frame = f / fps
