@@ -374,6 +374,27 @@ def rag_render(tmp_path_factory):
     return _rag(tmp_path_factory.mktemp("rag"))
 
 
+def _beat_probabilities(peaks, seconds, fps=100):
+    """Beat probabilities over ``seconds``: a peak of ``height`` (3 frames) at each ``(time,
+    height)`` of ``peaks``, 0.02 between."""
+    import numpy as np
+
+    act = np.full(int(seconds * fps), 0.02)
+    for t, height in peaks:
+        i = int(round(t * fps))
+        act[max(0, i - 1) : i + 2] = np.maximum(act[max(0, i - 1) : i + 2], height)
+    return act
+
+
+def _click_beats(spans, fps=100):
+    """:func:`_beat_probabilities` with a peak of ``height`` every ``period`` s over each
+    ``(start, end, period, height)`` of ``spans``."""
+    import numpy as np
+
+    peaks = [(t, h) for start, end, period, h in spans for t in np.arange(start, end, period)]
+    return _beat_probabilities(peaks, max(e for _s, e, _p, _h in spans), fps)
+
+
 def test_a_tempo_change_hands_the_beat_to_the_supple_tracker():
     """Beat probabilities that peak every 0.5 s for 30 s, then every 0.4545 s (10 % faster):
     while the tempo holds, the stiff tempo model predicts the observations better and weighs
@@ -385,10 +406,7 @@ def test_a_tempo_change_hands_the_beat_to_the_supple_tracker():
 
     fps = 100
     peaks = [*np.arange(0, 30, 0.5), *(30 + np.arange(1, 34) * (0.5 / 1.1))]
-    act = np.full(46 * fps, 0.02)
-    for t in peaks:
-        i = int(round(t * fps))
-        act[i - 1 : i + 2] = 0.9
+    act = _beat_probabilities([(t, 0.9) for t in peaks], 46, fps)
     beats = TwoTempoBeats(fps)
     weights, ahead = [], []
     for a in act:
@@ -402,19 +420,6 @@ def test_a_tempo_change_hands_the_beat_to_the_supple_tracker():
         k = int(round((prev + nxt) / 2 * fps))  # half a beat before the peak
         predicted = (k + ahead[k]) / fps
         assert abs(predicted - nxt) <= 0.02, (prev, predicted, nxt)
-
-
-def _click_beats(spans, fps=100):
-    """Beat probabilities with peaks of ``height`` every ``period`` s over each (start, end,
-    period, height) of ``spans``, 0.02 between."""
-    import numpy as np
-
-    act = np.full(int(max(e for _s, e, _p, _h in spans) * fps), 0.02)
-    for start, end, period, height in spans:
-        for t in np.arange(start, end, period):
-            i = int(round(t * fps))
-            act[max(0, i - 1) : i + 2] = np.maximum(act[max(0, i - 1) : i + 2], height)
-    return act
 
 
 def test_a_held_beat_resists_a_rival_pulse_but_follows_a_new_tempo():

@@ -327,15 +327,6 @@ class OnlineBeats:
         w = self.alpha[near]
         return float((self.ivl[near] * w).sum() / w.sum()) if w.sum() > 0 else float(self.ivl[0])
 
-    def update(self, act_beat: float, hold: bool = False) -> tuple[float, float, float]:
-        """Take one frame's beat probability; return (frames to the next beat, beat interval in
-        frames, the posterior mass of that time)."""
-        import numpy as np
-
-        self.filter(act_beat, hold)
-        j = int(np.argmax(self.mass))
-        return float(j), self.interval_at(j), float(self.mass[j])
-
 
 class TwoTempoBeats:
     """Two :class:`OnlineBeats` on the same observations, a supple and a stiff tempo
@@ -345,13 +336,13 @@ class TwoTempoBeats:
     def __init__(self, fps: int = bm.FPS, lambdas=TEMPO_LAMBDAS):
         from collections import deque
 
-        self.fps = fps
         self.models = [OnlineBeats(fps, lam) for lam in lambdas]
         self.diffs: deque[float] = deque(maxlen=int(MODEL_WINDOW_S * fps))
         self.weight = 0.5  # the supple model's, after the last update
 
     def update(self, act_beat: float, hold: bool = False) -> tuple[float, float, float]:
-        """As :meth:`OnlineBeats.update`, over the two models."""
+        """Take one frame's beat probability (``hold``: :meth:`OnlineBeats.filter`); return
+        (frames to the next beat, beat interval in frames, the posterior mass of that time)."""
         import numpy as np
 
         supple, stiff = self.models
