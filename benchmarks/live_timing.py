@@ -9,8 +9,10 @@ Reference beats: for renders, the beats the score's time signatures name (a quar
 dotted quarter in 6/8, counted from a pickup's missing downbeat:
 ``audio_accuracy.meter_beats``); for real clips, the annotators' beats, and where a clip has
 only notes annotated (the solo singing, two annotators), their onsets: each landing against its
-nearest onset, at no other level, next to what landings at random times would score. Per clip,
-after an 8 s warm-up (the whole clip when it is shorter, marked):
+nearest onset, at no other level, next to what landings at random times would score and to two
+ceilings on the same terms (:func:`ceilings`): the other annotator's onsets as landings, and the
+best steady beat grid chosen in hindsight. Per clip, after an 8 s warm-up (the whole clip when
+it is shorter, marked):
 
 - live: mean absolute and p95 asynchrony of the landings to the nearest reference beat, twice:
   at the annotated level, and at the metrical level the robot keeps (the annotated beats, their
@@ -327,6 +329,27 @@ def chance(ref, start, end, n: int = 20000) -> dict:
     return {"mean_ms": float(e.mean() * 1e3), "p95_ms": float(np.percentile(e, 95) * 1e3)}
 
 
+def ceilings(ref, other, start, end) -> dict:
+    """What landing on ``ref`` (one annotator's onsets) could score at best, on the same span
+    and terms as the robot: ``other``, the second annotator's onsets, scored as landings (a
+    trained listener's own agreement), and the best constant beat grid chosen in hindsight
+    (every period 0.2-1.2 s in 2 ms steps, every phase in 5 ms steps; the lowest mean): a
+    robot that danced any steady beat, knowing the whole clip in advance."""
+    import numpy as np
+
+    r = np.asarray([t for t in ref if start <= t <= end + 0.1], float)
+    human = score(list(other), list(ref), start, end=end)
+    best = None
+    for period in np.arange(0.2, 1.2, 0.002):
+        for phase in np.arange(0.0, period, 0.005):
+            g = np.arange(start + phase, end + 0.1, period)
+            e = np.abs(g[:, None] - r[None, :]).min(1)
+            if best is None or e.mean() < best[0]:
+                best = (float(e.mean()), g)
+    grid = score(list(best[1]), list(ref), start, end=end)
+    return {"other annotator": human, "best steady grid in hindsight": grid}
+
+
 def lost_share(dance, start, end) -> float:
     """The share of ``start..end`` the robot spent with the beat lost (from its log's
     ``beat_lost`` / ``beat_found`` events, kept on the dance)."""
@@ -424,14 +447,16 @@ def main(argv=None) -> int:
             rows.append(("sample (real, 2.8 s)", run_clip(sample, beats)))
         sung = SET / "vocadito" / "vocadito_1.wav"
         if sung.is_file() and args.set != "held-out":
+            notes = {}
             for who in ("A1", "A2"):
                 text = (SET / "vocadito" / f"vocadito_1_notes{who}.csv").read_text()
-                onsets = sorted(float(x.split(",")[0]) for x in text.splitlines() if x.strip())
+                notes[who] = sorted(float(x.split(",")[0]) for x in text.splitlines() if x.strip())
+            for who, other in (("A1", "A2"), ("A2", "A1")):
+                onsets = notes[who]
+                r = run_clip(sung, onsets, end=onsets[-1], onsets=True)
+                r["ceilings"] = ceilings(onsets, notes[other], r["warmup"], onsets[-1])
                 rows.append(
-                    (
-                        f"vocadito_1 (real singing, 33 s), against {who}'s note onsets",
-                        run_clip(sung, onsets, end=onsets[-1], onsets=True),
-                    )
+                    (f"vocadito_1 (real singing, 33 s), against {who}'s note onsets", r)
                 )
         five = paced = None
         if not args.no_five_minutes:
@@ -468,6 +493,11 @@ def main(argv=None) -> int:
             print(
                 f"\n{label}: landings at random times would score {r['chance']['mean_ms']:.0f} / "
                 f"{r['chance']['p95_ms']:.0f} ms"
+            )
+        for what, c in r.get("ceilings", {}).items():
+            print(
+                f"  {what}, on the same terms: {c['mean_ms']:.1f} / {c['p95_ms']:.1f} ms, "
+                f"{c['hit']:.2f} of the onsets hit"
             )
     changes = [r for _label, r in rows if r["change"] is not None]
     print(
