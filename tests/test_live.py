@@ -445,6 +445,93 @@ def test_a_held_beat_resists_a_rival_pulse_but_follows_a_new_tempo():
     assert all(abs(v - 0.375) < 0.02 for v in jump[22 * fps : 30 * fps])
 
 
+def _dotted(seconds, accent, fps=100):
+    """A dotted rhythm's beat probabilities (long notes on the beats every 0.5 s at 0.7, the
+    short note a sixteenth, 0.125 s, before each at 0.75: the network's activation peaks on the
+    short notes as much or a little more) through :class:`TwoTempoBeats`, each long note accented as
+    :meth:`LiveDance._accent` does when ``accent``: the predicted beat half a beat before each
+    long note from 10 s on, against that note's time."""
+    import numpy as np
+
+    from melomotion.live.listen import ACCENT_GAIN, ACCENT_WIN_S, LONG_NOTE_S, TwoTempoBeats
+
+    longs = np.arange(0.5, seconds, 0.5)
+    peaks = [*[(t, 0.7) for t in longs], *[(t - 0.125, 0.75) for t in longs]]
+    act = _beat_probabilities(peaks, seconds, fps)
+    late = {int(round((t + LONG_NOTE_S) * fps)) for t in longs}
+    beats = TwoTempoBeats(fps)
+    ahead = []
+    for i, a in enumerate(act):
+        ahead.append(beats.update(a)[0])
+        if accent and i in late:
+            beats.accent(int(round(LONG_NOTE_S * fps)), ACCENT_GAIN, round(ACCENT_WIN_S * fps))
+    out = []
+    for t in longs[longs > 10]:
+        k = int(round((t - 0.25) * fps))
+        out.append((k + ahead[k]) / fps - t)
+    return np.asarray(out)
+
+
+def test_a_dotted_rhythm_is_danced_on_its_long_notes():
+    """Where a dotted rhythm's short notes peak as high as its long ones, the tracker alone
+    takes the short notes (a sixteenth early); the long notes' durational accent puts every
+    predicted beat on the long notes."""
+    import numpy as np
+
+    plain, accented = _dotted(20, False), _dotted(20, True)
+    assert np.all(np.abs(plain + 0.125) <= 0.02), plain  # the short notes
+    assert np.all(np.abs(accented) <= 0.02), accented
+
+
+def test_only_long_notes_are_accented(monkeypatch, tmp_path):
+    """Clicks in a dotted rhythm (a long note every 0.5 s, a short one 0.125 s before it)
+    heard live: the tracker is told of each long note 0.25 s after its onset, of no short
+    note, and of nothing where the onsets run every 0.125 s."""
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    sr = bm.SR
+    click = np.sin(2 * np.pi * 1000 * np.arange(int(0.02 * sr)) / sr) * np.hanning(
+        int(0.02 * sr)
+    )
+    y = np.zeros(16 * sr, np.float32)
+    longs = np.arange(1.0, 8.0, 0.5)
+    run = np.arange(8.0, 15.0, 0.125)
+    for t in [*longs, *(longs - 0.125), *run]:
+        i = int(t * sr)
+        y[i : i + len(click)] += 0.5 * click
+    calls = []
+    frames = [0]
+    update, accent = listen.TwoTempoBeats.update, listen.TwoTempoBeats.accent
+
+    def counting(self, *a, **k):
+        frames[0] += 1
+        return update(self, *a, **k)
+
+    def told(self, frames_ago, gain, win):
+        calls.append((frames[0] - 1 - frames_ago) / (bm.FPS * listen.UPSAMPLE))
+        return accent(self, frames_ago, gain, win)
+
+    monkeypatch.setattr(listen.TwoTempoBeats, "update", counting)
+    monkeypatch.setattr(listen.TwoTempoBeats, "accent", told)
+    sf.write(str(tmp_path / "dotted.wav"), y, sr)
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.listen_file(tmp_path / "dotted.wav", drv, pace=0)
+    heard = np.asarray([t for t, _flux in dance.onsets])
+    assert len(heard) >= len(longs) * 2 + len(run) - 2  # the clicks are heard
+    told = np.asarray(calls)
+    assert len(told) == len(set(np.round(told, 2)))  # once each
+    for t in longs:
+        assert np.min(np.abs(told - t)) <= 0.03, t
+    assert np.min(np.abs(told[:, None] - (longs - 0.125)[None, :])) > 0.06  # no short note
+    assert not np.any((told > 7.6) & (told < run[-1] - 0.01))  # nor the running notes
+    assert len(told) == len(longs) + 1  # and the run's last note, which silence follows
+
+
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_beat_stream_equals_the_offline_network_frame_for_frame(rag_render):
     import numpy as np
@@ -687,6 +774,19 @@ def test_a_tempo_change_is_followed_where_the_accompaniment_blurs_the_beat(tmp_p
     introduction was danced on the off-beat)."""
     r, level = _heard_with_tempo_change("schubert/Lindenbaum", tmp_path)
     assert level == 1
+    assert r["follow"] <= 4
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.8
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_hornpipe_is_danced_on_its_long_notes_not_its_short_ones(tmp_path):
+    """The Acrobat's Hornpipe (a fiddle tune in dotted rhythm) with its tempo raised by 10 %
+    half-way, heard live: within 30 ms mean and 60 ms p95 after the warm-up, on at least 80 % of
+    the beats (the half-bars) and the change followed within 4 beats. Without the long notes'
+    accent the robot danced a sixteenth early for seconds at a time (63.6 / 138 ms)."""
+    r, level = _heard_with_tempo_change("ryansMammoth/AcrobatsHornpipe", tmp_path)
+    assert level in (1 / 2, 1)  # the score's beat or its halves
     assert r["follow"] <= 4
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.8

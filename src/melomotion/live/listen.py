@@ -69,7 +69,24 @@ tempo change stays inside the band; a real change by a third, where the old beat
 sounds, is still taken within about 2 s; silence or a lost beat releases the hold, so the next
 song starts free.
 
-All four were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
+**Long notes are accented** (:meth:`LiveDance._accent`): a note that sounds on with no other
+onset for ``LONG_NOTE_S`` (0.25 s) after it is a long note, and a beat is likelier on it than on
+a short one: the durational accent of rhythm perception (Povel and Essens, "Perception of
+temporal patterns", Music Perception 2(4), 1985; Parncutt, "A perceptual model of pulse salience
+and metrical accent in musical rhythms", Music Perception 11(4), 1994: a tone is the more
+accented the longer the interval after it). The evidence comes ``LONG_NOTE_S`` late, when the
+note is known to be long, and is applied then to the states that had a beat within
+``ACCENT_WIN_S`` (30 ms) of its onset (in the beat-pointer model a state's phase then is its
+phase now less the frames since), as a likelihood ratio of ``ACCENT_GAIN`` (3). A dotted rhythm's
+short notes sound as often as its long ones, one sixteenth before each beat, and the network's
+activation peaks on them as much: without the accent the hornpipe was danced a sixteenth early
+for seconds at a time (63.6 / 138 ms), with it it lands at 4.2 / 10.6 ms. Where notes come no
+further apart than 0.25 s (running sixteenths, an accompaniment's chords) nothing is accented.
+Chosen on the seven tuned clips (gains 1.3-4, 0.22-0.3 s, windows 20-40 ms; a penalty on the
+short notes added nothing); the hornpipe gains at every gain from 2.5 on, Der Lindenbaum's
+introduction is danced on the beat only at 0.25 s (its p95 107 ms at 0.22 and at 0.27-0.3 s).
+
+All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
 a heavy-tailed tempo change, two or three trackers by a switch or weighted, windows 2-8 s,
 tempering 1-8; bands 1.15-1.3 and damping 0.8-0.95, all alike), then measured on all.
@@ -154,6 +171,9 @@ MODEL_TEMPER = 4.0  # and their log-likelihood difference divided by this before
 TEMPO_BAND = 1.2  # while the beat is held: tempi further than this ratio from the mean ...
 TEMPO_DAMP = 0.95  # ... keep this share of their posterior each frame (module docstring)
 TEMPO_HOLD_AFTER_S = 6.0  # of a beat heard before it is held
+LONG_NOTE_S = 0.25  # an onset with no other this long after it is a long note, accented
+ACCENT_GAIN = 3.0  # the likelihood ratio for a beat at a long note's onset
+ACCENT_WIN_S = 0.03  # within this of the onset
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -319,6 +339,16 @@ class OnlineBeats:
         )
         self.mass[0] = 0.0  # a beat is at least a frame ahead
 
+    def accent(self, frames_ago: int, gain: float, win: int) -> None:
+        """Weigh by ``gain`` the states that had a beat within ``win`` frames of the frame
+        ``frames_ago`` frames back (a long note's onset: :meth:`LiveDance._accent`). A state's
+        phase then was its phase now less ``frames_ago`` (modulo its interval: a tempo changes
+        only at a beat, and within a beat or two it has hardly changed). The time-to-beat
+        marginal follows at the next :meth:`filter`."""
+        at = (self.phase - frames_ago + win) % self.ivl <= 2 * win
+        self.alpha[at] *= gain
+        self.alpha /= self.alpha.sum()
+
     def interval_at(self, j: int) -> float:
         """The posterior's mean beat interval (frames) of the states ``j`` frames from a beat."""
         import numpy as np
@@ -355,6 +385,11 @@ class TwoTempoBeats:
         j = int(np.argmax(mass))
         ivl = w * supple.interval_at(j) + (1.0 - w) * stiff.interval_at(j)
         return float(j), ivl, float(mass[j])
+
+    def accent(self, frames_ago: int, gain: float, win: int) -> None:
+        """:meth:`OnlineBeats.accent` in both models."""
+        for m in self.models:
+            m.accent(frames_ago, gain, win)
 
 
 @dataclass
@@ -436,6 +471,7 @@ class LiveDance:
                 self._sway(f, t_known, send)
             self._onset(f, t_known)
             self._pitch(f, t_known)
+            self._accent(f)
             self.bpm = 60.0 * tfps / ivl
             beat, ivl_s = t_frame + ahead / tfps, ivl / tfps
             targets = self._targets(f)
@@ -492,6 +528,18 @@ class LiveDance:
         self.onsets.append((t_on, v))
         self._say("onset", t_on, strength=round(v, 3), known=round(t, 6))
         self._pending = (t_on, f + PITCH_FRAMES, [])
+
+    def _accent(self, f: int) -> None:
+        """A long note's onset accented in the tracker: the last onset heard was
+        ``LONG_NOTE_S`` ago to the frame and no other has come since (module docstring). It
+        weighs the frames after this one (the move for this frame's beat has been planned)."""
+        if not self.onsets:
+            return
+        g = int(round(self.onsets[-1][0] * bm.FPS))
+        if f - g != int(round(LONG_NOTE_S * bm.FPS)):
+            return
+        win = int(round(ACCENT_WIN_S * bm.FPS * UPSAMPLE))
+        self.beats.accent((f - g) * UPSAMPLE, ACCENT_GAIN, win)
 
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
