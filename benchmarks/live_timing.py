@@ -455,9 +455,7 @@ def main(argv=None) -> int:
                 onsets = notes[who]
                 r = run_clip(sung, onsets, end=onsets[-1], onsets=True)
                 r["ceilings"] = ceilings(onsets, notes[other], r["warmup"], onsets[-1])
-                rows.append(
-                    (f"vocadito_1 (real singing, 33 s), against {who}'s note onsets", r)
-                )
+                rows.append((f"vocadito_1 (real singing, 33 s), against {who}'s note onsets", r))
         five = paced = None
         if not args.no_five_minutes:
             mid = to_midi(FIVE_MINUTES, out)

@@ -494,9 +494,7 @@ def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     from melomotion.music import beat_model as bm
 
     sr = bm.SR
-    click = np.sin(2 * np.pi * 1000 * np.arange(int(0.02 * sr)) / sr) * np.hanning(
-        int(0.02 * sr)
-    )
+    click = np.sin(2 * np.pi * 1000 * np.arange(int(0.02 * sr)) / sr) * np.hanning(int(0.02 * sr))
     y = np.zeros(16 * sr, np.float32)
     longs = np.arange(1.0, 8.0, 0.5)
     run = np.arange(8.0, 15.0, 0.125)
