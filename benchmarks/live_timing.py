@@ -36,9 +36,10 @@ it is shorter, marked):
 Renders with tempo changes: a corpus piece with its tempo raised by 10 % half-way (a set_tempo
 event written into the MIDI file) and rendered with FluidSynth. The pieces after the first seven
 were added after the live path was built and are not used to tune it (``--set tuned`` or
-``--set held-out`` runs one group).
+``--set held-out`` runs one group); the last six (``--set fresh``) after the long notes'
+accent was chosen, to measure it on tunes no setting has seen.
 
-    python benchmarks/live_timing.py [--set all|tuned|held-out] [--no-five-minutes] [--paced]
+    python benchmarks/live_timing.py [--set all|tuned|held-out|fresh] [--no-five-minutes] [--paced]
 
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
@@ -77,6 +78,16 @@ HELD_OUT = [
     ("haydn/opus74no1/movement2", 1.10),
     ("verdi/laDonnaEMobile", 1.10),
     ("corelli/opus3no1/1grave", 1.10),
+]
+FRESH = [  # added after the long notes' accent was chosen, never tuned on: the next five
+    # hornpipes after the Acrobat's in the corpus's order, three in dotted rhythm, two even,
+    # and its first reel (its first jig's repeats do not expand)
+    ("ryansMammoth/AdmiralsHornpipe", 1.10),
+    ("ryansMammoth/AlbemarleHornpipe", 1.10),
+    ("ryansMammoth/AlmacksHornpipe", 1.10),
+    ("ryansMammoth/AmateurHornpipe", 1.10),
+    ("ryansMammoth/AmazonHornpipe", 1.10),
+    ("ryansMammoth/7thRegimentReel", 1.10),
 ]
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
@@ -415,11 +426,16 @@ def _level(k) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", choices=("all", "tuned", "held-out"), default="all")
+    ap.add_argument("--set", choices=("all", "tuned", "held-out", "fresh"), default="all")
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     args = ap.parse_args(argv)
-    pieces = {"all": PIECES + HELD_OUT, "tuned": PIECES, "held-out": HELD_OUT}[args.set]
+    pieces = {
+        "all": PIECES + HELD_OUT + FRESH,
+        "tuned": PIECES,
+        "held-out": HELD_OUT,
+        "fresh": FRESH,
+    }[args.set]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -434,6 +450,8 @@ def main(argv=None) -> int:
             )
             if (name, factor) in HELD_OUT:
                 label += " [held out]"
+            elif (name, factor) in FRESH:
+                label += " [fresh]"
             beats, last = ref_beats(mid, name)
             r = run_clip(wav, beats, change, end=last)
             if factor and r["change"] is None:
@@ -441,12 +459,12 @@ def main(argv=None) -> int:
             rows.append((label, r))
             print(f"  {label}: done", file=sys.stderr, flush=True)
         sample = SET / "madmom" / "sample.wav"
-        if sample.is_file() and args.set != "held-out":
+        if sample.is_file() and args.set in ("all", "tuned"):
             text = (SET / "madmom" / "sample.beats").read_text().splitlines()
             beats = [float(x.split()[0]) for x in text if x.strip() and not x.startswith("#")]
             rows.append(("sample (real, 2.8 s)", run_clip(sample, beats)))
         sung = SET / "vocadito" / "vocadito_1.wav"
-        if sung.is_file() and args.set != "held-out":
+        if sung.is_file() and args.set in ("all", "tuned"):
             notes = {}
             for who in ("A1", "A2"):
                 text = (SET / "vocadito" / f"vocadito_1_notes{who}.csv").read_text()
