@@ -87,8 +87,9 @@ short notes added nothing); the hornpipe gains at every gain from 2.5 on, Der Li
 introduction is danced on the beat only at 0.25 s (its p95 107 ms at 0.22 and at 0.27-0.3 s).
 On fresh tunes, added to the benchmark afterwards, it helps less: three dotted hornpipes land
 10-27 ms closer (mean) and follow their tempo changes 2-3x sooner, but stay at 57-67 / 131 ms,
-the warm-up still locking on the short notes for half the tune (a gain of 8 would fix one of
-them, and costs the tuned clips).
+the warm-up still locking on the short notes for half the tune (a gain of 8 fixes one of
+them; 4 already costs two tuned clips: Haydn op. 1/1's tempo change followed after 13 beats,
+the Beethoven 5 render's beat lost 61 % of the time).
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
