@@ -36,8 +36,8 @@ it is shorter, marked):
 Renders with tempo changes: a corpus piece with its tempo raised by 10 % half-way (a set_tempo
 event written into the MIDI file) and rendered with FluidSynth. The pieces after the first seven
 were added after the live path was built and are not used to tune it (``--set tuned`` or
-``--set held-out`` runs one group); the last six (``--set fresh``) after the long notes'
-accent was chosen, to measure it on tunes no setting has seen.
+``--set held-out`` runs one group); the last ten (``--set fresh``) after the long notes'
+accent was chosen, to measure it on tunes no setting has seen (ten: six, then four more).
 
     python benchmarks/live_timing.py [--set all|tuned|held-out|fresh] [--no-five-minutes] [--paced]
 
@@ -88,6 +88,12 @@ FRESH = [  # added after the long notes' accent was chosen, never tuned on: the 
     ("ryansMammoth/AmateurHornpipe", 1.10),
     ("ryansMammoth/AmazonHornpipe", 1.10),
     ("ryansMammoth/7thRegimentReel", 1.10),
+    # and, once these had been looked at, the next four in dotted rhythm (the ones whose ABC
+    # has at least 20 broken-rhythm marks, ">"), to check the accent where nothing was tried
+    ("ryansMammoth/AspinwallHornpipe", 1.10),
+    ("ryansMammoth/AutographHornpipe", 1.10),
+    ("ryansMammoth/BeesWingsHornpipe", 1.10),
+    ("ryansMammoth/BestShotHornpipe", 1.10),
 ]
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
