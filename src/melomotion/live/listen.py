@@ -103,13 +103,13 @@ render, whose beat was lost, 19.6 / 36.7 on every second beat); 10 % tempo chang
 within 4 beats 5 to 7 of 10 (offline: 6); the seven held-out clips: within 1 ms of before on
 the four they follow, 4 of 6 changes followed as before. The first minute of the rag rendered
 at 22,050 Hz with FluidR3, where the network alone puts moves on the wrong beats (21 / 213 ms
-mean / p95), lands at 5 / 5 ms. The long notes' accent, added last: the hornpipe 63.6 / 138 to
-4.2 / 10.6 ms and Der Lindenbaum 16.1 / 52.6 to 10.6 / 16.5, the median over the renders
-15.4 / 32.0 to 10.0 / 20.1 ms, still 10 of 17 within 30 / 60 ms (the hornpipe met, the bundled
-Beethoven 5 not: of its ten landings after the warm-up one more is danced, on the excerpt's last
-chord, which sounds off the score's beats, 154 ms from the nearest); the solo singing hits 0.41
-of its onsets instead of 0.25, at 111 / 445 ms instead of 102 / 245 (A1). Still failing: the
-General MIDI string renders, where the audio hardly marks a beat.
+mean / p95), lands at 5 / 5 ms. The long notes' accent, added last (figures above): the
+median over the renders 15.4 / 32.0 to 10.0 / 20.1 ms, still 10 of 17 within 30 / 60 ms (the
+hornpipe met, the bundled Beethoven 5 not: of its ten landings after the warm-up one more is
+danced, on the excerpt's last chord, which sounds off the score's beats, 154 ms from the
+nearest); the solo singing hits 0.41 of its onsets instead of 0.25, at 111 / 445 ms instead of
+102 / 245 (A1). Still failing: the General MIDI string renders, where the audio hardly marks a
+beat.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -542,13 +542,11 @@ class LiveDance:
         """A long note's onset accented in the tracker: the last onset heard was
         ``LONG_NOTE_S`` ago to the frame and no other has come since (module docstring). It
         weighs the frames after this one (the move for this frame's beat has been planned)."""
-        if not self.onsets:
-            return
-        g = int(round(self.onsets[-1][0] * bm.FPS))
-        if f - g != int(round(LONG_NOTE_S * bm.FPS)):
+        since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
+        if since != int(round(LONG_NOTE_S * bm.FPS)):
             return
         win = int(round(ACCENT_WIN_S * bm.FPS * UPSAMPLE))
-        self.beats.accent((f - g) * UPSAMPLE, ACCENT_GAIN, win)
+        self.beats.accent(since * UPSAMPLE, ACCENT_GAIN, win)
 
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
