@@ -445,26 +445,26 @@ def test_a_held_beat_resists_a_rival_pulse_but_follows_a_new_tempo():
     assert all(abs(v - 0.375) < 0.02 for v in jump[22 * fps : 30 * fps])
 
 
-def _dotted(seconds, accent, fps=100):
-    """A dotted rhythm's beat probabilities (long notes on the beats every 0.5 s at 0.7, the
-    short note a sixteenth, 0.125 s, before each at 0.75: the network's activation peaks on the
-    short notes as much or a little more) through :class:`TwoTempoBeats`, each long note accented as
-    :meth:`LiveDance._accent` does when ``accent``: the predicted beat half a beat before each
-    long note from 10 s on, against that note's time."""
+def _dotted(seconds, gain, fps=100, long=0.7, short=0.75):
+    """A dotted rhythm's beat probabilities (long notes on the beats every 0.5 s at ``long``,
+    the short note a sixteenth, 0.125 s, before each at ``short``: the network's activation
+    peaks on the short notes as much or more) through :class:`TwoTempoBeats`, each long note
+    accented by ``gain`` (none if 0) as :meth:`LiveDance._accent` does: the predicted beat half
+    a beat before each long note from 10 s on, against that note's time."""
     import numpy as np
 
-    from melomotion.live.listen import ACCENT_GAIN, ACCENT_WIN_S, LONG_NOTE_S, TwoTempoBeats
+    from melomotion.live.listen import ACCENT_WIN_S, LONG_NOTE_S, TwoTempoBeats
 
     longs = np.arange(0.5, seconds, 0.5)
-    peaks = [*[(t, 0.7) for t in longs], *[(t - 0.125, 0.75) for t in longs]]
+    peaks = [*[(t, long) for t in longs], *[(t - 0.125, short) for t in longs]]
     act = _beat_probabilities(peaks, seconds, fps)
     late = {int(round((t + LONG_NOTE_S) * fps)) for t in longs}
     beats = TwoTempoBeats(fps)
     ahead = []
     for i, a in enumerate(act):
         ahead.append(beats.update(a)[0])
-        if accent and i in late:
-            beats.accent(int(round(LONG_NOTE_S * fps)), ACCENT_GAIN, round(ACCENT_WIN_S * fps))
+        if gain and i in late:
+            beats.accent(int(round(LONG_NOTE_S * fps)), gain, round(ACCENT_WIN_S * fps))
     out = []
     for t in longs[longs > 10]:
         k = int(round((t - 0.25) * fps))
@@ -478,9 +478,25 @@ def test_a_dotted_rhythm_is_danced_on_its_long_notes():
     predicted beat on the long notes."""
     import numpy as np
 
-    plain, accented = _dotted(20, False), _dotted(20, True)
+    from melomotion.live.listen import ACCENT_GAIN
+
+    plain, accented = _dotted(20, 0), _dotted(20, ACCENT_GAIN)
     assert np.all(np.abs(plain + 0.125) <= 0.02), plain  # the short notes
     assert np.all(np.abs(accented) <= 0.02), accented
+
+
+def test_regular_long_notes_outweigh_louder_short_ones():
+    """Where the short notes peak well above the long ones (0.8 against 0.62, as in fresh
+    hornpipes' renders), a lone long note's accent is not enough; long notes that recur on the
+    beat, weighed by ``ACCENT_GAIN_REGULAR``, put the predicted beats on them."""
+    import numpy as np
+
+    from melomotion.live.listen import ACCENT_GAIN, ACCENT_GAIN_REGULAR
+
+    lone = _dotted(20, ACCENT_GAIN, long=0.62, short=0.8)
+    regular = _dotted(20, ACCENT_GAIN_REGULAR, long=0.62, short=0.8)
+    assert np.all(np.abs(lone + 0.125) <= 0.02), lone  # the short notes
+    assert np.all(np.abs(regular) <= 0.02), regular
 
 
 def test_only_long_notes_are_accented(monkeypatch, tmp_path):
@@ -501,7 +517,7 @@ def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     for t in [*longs, *(longs - 0.125), *run]:
         i = int(t * sr)
         y[i : i + len(click)] += 0.5 * click
-    calls = []
+    calls, gains = [], []
     frames = [0]
     update, accent = listen.TwoTempoBeats.update, listen.TwoTempoBeats.accent
 
@@ -511,6 +527,7 @@ def test_only_long_notes_are_accented(monkeypatch, tmp_path):
 
     def told(self, frames_ago, gain, win):
         calls.append((frames[0] - 1 - frames_ago) / (bm.FPS * listen.UPSAMPLE))
+        gains.append(gain)
         return accent(self, frames_ago, gain, win)
 
     monkeypatch.setattr(listen.TwoTempoBeats, "update", counting)
@@ -528,6 +545,10 @@ def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     assert np.min(np.abs(told[:, None] - (longs - 0.125)[None, :])) > 0.06  # no short note
     assert not np.any((told > 7.6) & (told < run[-1] - 0.01))  # nor the running notes
     assert len(told) == len(longs) + 1  # and the run's last note, which silence follows
+    # the first long note is a lone one; once the beat is heard, those a beat apart are
+    # regular; the run's last note, far from any long note's beat, is a lone one again
+    assert gains[0] == listen.ACCENT_GAIN and gains[-1] == listen.ACCENT_GAIN
+    assert all(g == listen.ACCENT_GAIN_REGULAR for g in gains[4:-1]), gains
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -786,6 +807,18 @@ def test_a_hornpipe_is_danced_on_its_long_notes_not_its_short_ones(tmp_path):
     r, level = _heard_with_tempo_change("ryansMammoth/AcrobatsHornpipe", tmp_path)
     assert level in (1 / 2, 1)  # the score's beat or its halves
     assert r["follow"] <= 4
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.8
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tmp_path):
+    """The Fantastic Hornpipe, whose rendered short notes the network hears as more beat-like
+    than its long ones, with its tempo raised by 10 % half-way, heard live: within 30 / 60 ms
+    on at least 80 % of the half-bars. With a lone long note's accent alone (no regular one)
+    the robot danced the short notes for the first half (24.6 / 131 ms)."""
+    r, level = _heard_with_tempo_change("ryansMammoth/FantasticHornpipe", tmp_path)
+    assert level in (1 / 2, 1)
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.8
 

@@ -85,11 +85,21 @@ further apart than 0.25 s (running sixteenths, an accompaniment's chords) nothin
 Chosen on the seven tuned clips (gains 1.3-4, 0.22-0.3 s, windows 20-40 ms; a penalty on the
 short notes added nothing); the hornpipe gains at every gain from 2.5 on, Der Lindenbaum's
 introduction is danced on the beat only at 0.25 s (its p95 107 ms at 0.22 and at 0.27-0.3 s).
-On fresh tunes, added to the benchmark afterwards, it helps less: three dotted hornpipes land
-10-27 ms closer (mean) and follow their tempo changes 2-3x sooner, but stay at 57-67 / 131 ms,
-the warm-up still locking on the short notes for half the tune (a gain of 8 fixes one of
-them; 4 already costs two tuned clips: Haydn op. 1/1's tempo change followed after 13 beats,
-the Beethoven 5 render's beat lost 61 % of the time).
+On fresh tunes, added to the benchmark afterwards, it helped less: three dotted hornpipes
+landed 10-27 ms closer (mean) but stayed at 57-67 / 131 ms, the warm-up still locking on the
+short notes for half the tune, where their renders' short notes peak well above the long ones
+(0.80 against 0.56). A larger gain for every long note costs the tuned clips (4 already: Haydn
+op. 1/1's tempo change followed after 13 beats, the Beethoven 5 render's beat lost 61 % of the
+time). So **a regular long note** weighs more: one a beat or two (at the tempo heard, to within
+``ACCENT_TOL_S``, 30 ms) after one of the last ``ACCENT_RECALL`` (4) long notes has
+``ACCENT_GAIN_REGULAR`` (20); in Povel and Essens's clock model, accents that recur at the
+clock's period are what induce it. Judged on dotted hornpipes no setting had seen (the
+benchmark's ``DOTTED``): the first ten met 30 / 60 ms 2 of 10 with the lone accent, 5 with a
+regular gain of 8; the next ten 3, 4 and 8 of 10 at none, 8 and 20. On all thirty fresh and
+dotted tunes, 15 meets 15 and 20 meets 18, and on the tuned clips 15 costs nothing while 20
+costs Haydn op. 1/1 its tempo change (followed after 15 beats, not 7: one move lands 353 ms
+early in it; it met neither way) and nothing else; 20 was kept. Limit: long notes that
+recur on the off-beat are taken for the beat, as a listener might.
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
@@ -145,6 +155,7 @@ four string clips and for 0-5 % of the others; the thresholds were chosen on the
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 from ..music import beat_model as bm
@@ -182,6 +193,9 @@ TEMPO_DAMP = 0.95  # ... keep this share of their posterior each frame (module d
 TEMPO_HOLD_AFTER_S = 6.0  # of a beat heard before it is held
 LONG_NOTE_S = 0.25  # an onset with no other this long after it is a long note, accented
 ACCENT_GAIN = 3.0  # the likelihood ratio for a beat at a long note's onset
+ACCENT_GAIN_REGULAR = 20.0  # and at one a beat or two after one of the last long notes ...
+ACCENT_TOL_S = 0.03  # ... to within this (module docstring)
+ACCENT_RECALL = 4  # the long notes it is compared with
 ACCENT_WIN_S = 0.03  # within this of the onset
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
@@ -442,6 +456,7 @@ class LiveDance:
         self.last_sway = -1e9
         self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
+        self.long_notes: deque[float] = deque(maxlen=ACCENT_RECALL)  # onsets (s) of long notes
         self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
         self._melody_t: list[float] = []  # their times, for a bisection
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
@@ -541,12 +556,21 @@ class LiveDance:
     def _accent(self, f: int) -> None:
         """A long note's onset accented in the tracker: the last onset heard was
         ``LONG_NOTE_S`` ago to the frame and no other has come since (module docstring). It
-        weighs the frames after this one (the move for this frame's beat has been planned)."""
+        weighs the frames after this one (the move for this frame's beat has been planned).
+        A long note one or two beats (at the tempo heard) after one of the last
+        ``ACCENT_RECALL`` long notes, to within ``ACCENT_TOL_S``, is a regular one, weighed by
+        ``ACCENT_GAIN_REGULAR``; any other by ``ACCENT_GAIN``."""
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
         if since != int(round(LONG_NOTE_S * bm.FPS)):
             return
+        t = self.last_onset / bm.FPS
+        ivl = 60.0 / self.bpm if self.bpm > 0 else 0.0
+        regular = ivl > 0 and any(
+            abs(t - p - k * ivl) <= ACCENT_TOL_S for p in self.long_notes for k in (1, 2)
+        )
+        self.long_notes.append(t)
         win = int(round(ACCENT_WIN_S * bm.FPS * UPSAMPLE))
-        self.beats.accent(since * UPSAMPLE, ACCENT_GAIN, win)
+        self.beats.accent(since * UPSAMPLE, ACCENT_GAIN_REGULAR if regular else ACCENT_GAIN, win)
 
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
