@@ -36,10 +36,13 @@ it is shorter, marked):
 Renders with tempo changes: a corpus piece with its tempo raised by 10 % half-way (a set_tempo
 event written into the MIDI file) and rendered with FluidSynth. The pieces after the first seven
 were added after the live path was built and are not used to tune it (``--set tuned`` or
-``--set held-out`` runs one group); the last ten (``--set fresh``) after the long notes'
-accent was chosen, to measure it on tunes no setting has seen (ten: six, then four more).
+``--set held-out`` runs one group); the next ten (``--set fresh``) after the long notes'
+accent was chosen, to measure it on tunes no setting had seen (ten: six, then four more); the
+last twenty (``--set dotted``) to judge the regular long notes' accent on dotted hornpipes
+none of its settings had seen (they have seen them since: ``DOTTED``).
 
-    python benchmarks/live_timing.py [--set all|tuned|held-out|fresh] [--no-five-minutes] [--paced]
+    python benchmarks/live_timing.py [--set all|tuned|held-out|fresh|dotted] [--no-five-minutes]
+        [--paced]
 
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
@@ -79,7 +82,8 @@ HELD_OUT = [
     ("verdi/laDonnaEMobile", 1.10),
     ("corelli/opus3no1/1grave", 1.10),
 ]
-FRESH = [  # added after the long notes' accent was chosen, never tuned on: the next five
+FRESH = [  # added after the long notes' accent was chosen (its regular gain has seen them
+    # since, with DOTTED: ACCENT_GAIN_REGULAR 20 over 15 on all thirty): the next five
     # hornpipes after the Acrobat's in the corpus's order, three in dotted rhythm, two even,
     # and its first reel (its first jig's repeats do not expand)
     ("ryansMammoth/AdmiralsHornpipe", 1.10),
@@ -94,6 +98,18 @@ FRESH = [  # added after the long notes' accent was chosen, never tuned on: the 
     ("ryansMammoth/AutographHornpipe", 1.10),
     ("ryansMammoth/BeesWingsHornpipe", 1.10),
     ("ryansMammoth/BestShotHornpipe", 1.10),
+]
+DOTTED = [  # the next twenty in dotted rhythm (same rule), added to judge the regular long
+    # notes' accent (listen.ACCENT_GAIN_REGULAR): the first ten chose 8 over none, the next
+    # ten 20 over 8; all twenty were then run at 15 and 20 (module docstring of listen)
+    *[
+        (f"ryansMammoth/{tune}Hornpipe", 1.10)
+        for tune in (
+            "Buckleys Carnival Centennial Champion ClearTheTrack Columbia Copenhagen "
+            "Cosmopolitan DickSands ElksFestival EveryBodys Fantastic FerryBridge Fijiyama "
+            "Flocktons FredWilsons GlobeTrotters GoAsYouPlease GoldenTresses Idyl"
+        ).split()
+    ]
 ]
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
@@ -432,15 +448,16 @@ def _level(k) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", choices=("all", "tuned", "held-out", "fresh"), default="all")
+    ap.add_argument("--set", choices=("all", "tuned", "held-out", "fresh", "dotted"), default="all")
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     args = ap.parse_args(argv)
     pieces = {
-        "all": PIECES + HELD_OUT + FRESH,
+        "all": PIECES + HELD_OUT + FRESH + DOTTED,
         "tuned": PIECES,
         "held-out": HELD_OUT,
         "fresh": FRESH,
+        "dotted": DOTTED,
     }[args.set]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -458,6 +475,8 @@ def main(argv=None) -> int:
                 label += " [held out]"
             elif (name, factor) in FRESH:
                 label += " [fresh]"
+            elif (name, factor) in DOTTED:
+                label += " [dotted]"
             beats, last = ref_beats(mid, name)
             r = run_clip(wav, beats, change, end=last)
             if factor and r["change"] is None:
