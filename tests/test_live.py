@@ -499,6 +499,38 @@ def test_regular_long_notes_outweigh_louder_short_ones():
     assert np.all(np.abs(regular) <= 0.02), regular
 
 
+def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
+    """A long note weighs ``ACCENT_GAIN_REGULAR`` a beat or two (at the tempo heard) after an
+    earlier one, or as far after the last as that was after the one before: a pulse of long
+    notes that the tracker's tempo has not caught up with; any other ``ACCENT_GAIN``."""
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.LiveDance(AL5A, drv)
+    told = []
+    dance.beats = type("Told", (), {"accent": lambda _s, _ago, gain, _w: told.append(gain)})()
+    late = int(round(listen.LONG_NOTE_S * bm.FPS))
+
+    def long_notes(*times, bpm=120.0):
+        told.clear()
+        dance.bpm = bpm
+        for t in times:
+            dance.last_onset = int(round(t * bm.FPS))
+            dance._accent(dance.last_onset + late - 1)  # not yet known to be long
+            dance._accent(dance.last_onset + late)
+        return [g == listen.ACCENT_GAIN_REGULAR for g in told]
+
+    assert long_notes(1.0, 1.5, 2.0, 3.0) == [False, True, True, True]  # a beat, two beats
+    # the tempo quickens by a fifth while the tracker still hears 120 bpm: the first long
+    # note at the new tempo is a lone one, the next ones a pulse
+    assert long_notes(3.4, 3.8, 4.2) == [False, True, True]
+    assert long_notes(4.54) == [False]  # off both the beat and the pulse
+    dance.long_notes.clear()
+    assert long_notes(10.0, 12.0, 14.0) == [False, False, False]  # slower than any beat
+
+
 def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     """Clicks in a dotted rhythm (a long note every 0.5 s, a short one 0.125 s before it)
     heard live: the tracker is told of each long note 0.25 s after its onset, of no short
@@ -819,6 +851,20 @@ def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tm
     the robot danced the short notes for the first half (24.6 / 131 ms)."""
     r, level = _heard_with_tempo_change("ryansMammoth/FantasticHornpipe", tmp_path)
     assert level in (1 / 2, 1)
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.8
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_dotted_hornpipes_tempo_change_is_followed_by_its_pulse_of_long_notes(tmp_path):
+    """The Fijiyama Hornpipe with its tempo raised by 10 % half-way, heard live: the change is
+    followed within 4 beats (the half-bars) and the tune danced within 30 / 60 ms. Right after
+    the change the network's activation peaks on the short notes; with long notes regular
+    only at the tempo the tracker heard, none after the change was, and the change was
+    followed after 8 beats (7.3 / 27.7 ms)."""
+    r, level = _heard_with_tempo_change("ryansMammoth/FijiyamaHornpipe", tmp_path)
+    assert level in (1 / 2, 1)
+    assert r["follow"] <= 4
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.8
 

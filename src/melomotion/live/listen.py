@@ -98,8 +98,16 @@ benchmark's ``DOTTED``): the first ten met 30 / 60 ms 2 of 10 with the lone acce
 regular gain of 8; the next ten 3, 4 and 8 of 10 at none, 8 and 20. On all thirty fresh and
 dotted tunes, 15 meets 15 and 20 meets 18, and on the tuned clips 15 costs nothing while 20
 costs Haydn op. 1/1 its tempo change (followed after 15 beats, not 7: one move lands 353 ms
-early in it; it met neither way) and nothing else; 20 was kept. Limit: long notes that
-recur on the off-beat are taken for the beat, as a listener might.
+early in it; it met neither way) and nothing else; 20 was kept. A long note is regular too
+when it comes as far after the last long note as that came after the one before (a pulse of
+long notes, at a beat's tempo), whatever the tracker's tempo: after a tempo change the
+network's activation peaks on the short notes for a few beats, and the long notes, no longer
+a beat apart at the tempo heard, were lone ones just when they were needed. On the thirty
+fresh and dotted tunes this follows 13 of their 30 tempo changes within 4 beats instead of 6
+and changes no clip's 30 / 60 ms; on ten more dotted hornpipes that neither rule had seen
+(``DOTTED``'s last ten) it follows 9 of 10 instead of 6, and both ways 8 of the 10 meet
+30 / 60 ms (the offline analyzer: none). Limit: long notes that recur on the off-beat are
+taken for the beat, as a listener might.
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
@@ -558,17 +566,26 @@ class LiveDance:
         ``LONG_NOTE_S`` ago to the frame and no other has come since (module docstring). It
         weighs the frames after this one (the move for this frame's beat has been planned).
         A long note one or two beats (at the tempo heard) after one of the last
-        ``ACCENT_RECALL`` long notes, to within ``ACCENT_TOL_S``, is a regular one, weighed by
-        ``ACCENT_GAIN_REGULAR``; any other by ``ACCENT_GAIN``."""
+        ``ACCENT_RECALL`` long notes, to within ``ACCENT_TOL_S``, or as far after the last one
+        as that was after the one before (at a beat's tempo: a pulse of long notes, which
+        holds through a tempo change the tracker has not yet followed), is a regular one,
+        weighed by ``ACCENT_GAIN_REGULAR``; any other by ``ACCENT_GAIN``."""
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
         if since != int(round(LONG_NOTE_S * bm.FPS)):
             return
         t = self.last_onset / bm.FPS
         ivl = 60.0 / self.bpm if self.bpm > 0 else 0.0
+        longs = self.long_notes
         regular = ivl > 0 and any(
-            abs(t - p - k * ivl) <= ACCENT_TOL_S for p in self.long_notes for k in (1, 2)
+            abs(t - p - k * ivl) <= ACCENT_TOL_S for p in longs for k in (1, 2)
         )
-        self.long_notes.append(t)
+        if not regular and len(longs) >= 2:  # or a pulse of long notes, at any beat's tempo
+            gap = t - longs[-1]
+            regular = (
+                60.0 / bm.MAX_BPM <= gap <= 60.0 / bm.MIN_BPM
+                and abs(gap - (longs[-1] - longs[-2])) <= ACCENT_TOL_S
+            )
+        longs.append(t)
         win = int(round(ACCENT_WIN_S * bm.FPS * UPSAMPLE))
         self.beats.accent(since * UPSAMPLE, ACCENT_GAIN_REGULAR if regular else ACCENT_GAIN, win)
 
