@@ -129,8 +129,8 @@ nearest); the solo singing hits 0.41 of its onsets instead of 0.25, at 111 / 445
 102 / 245 (A1). The regular long notes, added after that: 36 of the benchmark's 57 clips meet
 30 / 60 ms (the first 17: 10, as before), 28 of its 50 tempo changes are followed within 4
 beats (offline 17), the median over the renders is 7.0 / 16.7 ms (offline 92.3 / 132.9); the
-solo singing hits 0.50 of its onsets, at 143 / 489 ms (A1). Still failing: the General MIDI string renders, where the audio hardly marks a
-beat.
+solo singing hits 0.50 of its onsets, at 143 / 489 ms (A1). Still failing: the General MIDI
+string renders, where the audio hardly marks a beat.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
