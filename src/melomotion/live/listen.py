@@ -398,8 +398,6 @@ class TwoTempoBeats:
     each predicted the last ``MODEL_WINDOW_S`` of observations (module docstring)."""
 
     def __init__(self, fps: int = bm.FPS, lambdas=TEMPO_LAMBDAS):
-        from collections import deque
-
         self.models = [OnlineBeats(fps, lam) for lam in lambdas]
         self.diffs: deque[float] = deque(maxlen=int(MODEL_WINDOW_S * fps))
         self.weight = 0.5  # the supple model's, after the last update
