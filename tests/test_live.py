@@ -398,8 +398,9 @@ def _click_beats(spans, fps=100):
 def test_a_tempo_change_hands_the_beat_to_the_supple_tracker():
     """Beat probabilities that peak every 0.5 s for 30 s, then every 0.4545 s (10 % faster):
     while the tempo holds, the stiff tempo model predicts the observations better and weighs
-    more; within two beats of the change the supple one takes over, and from the fourth beat on
-    every next beat predicted half a beat ahead is within 20 ms of the peak."""
+    more; within two beats of the change the supple one leads (less than it would alone: the
+    stiff one, mixed with it, follows too), and from the fourth beat on every next beat
+    predicted half a beat ahead is within 20 ms of the peak."""
     import numpy as np
 
     from melomotion.live.listen import TwoTempoBeats
@@ -414,7 +415,7 @@ def test_a_tempo_change_hands_the_beat_to_the_supple_tracker():
         weights.append(beats.weight)
         ahead.append(j)
     assert max(weights[10 * fps : 30 * fps]) < 0.5  # steady: the stiff model's
-    assert weights[31 * fps] > 0.8  # two beats after the change: the supple model's
+    assert weights[31 * fps] > 0.6  # two beats after the change: the supple model's
     after = [t for t in peaks if t > 30 + 4 * 0.4545]
     for prev, nxt in zip(after, after[1:], strict=False):
         k = int(round((prev + nxt) / 2 * fps))  # half a beat before the peak
@@ -497,6 +498,36 @@ def test_regular_long_notes_outweigh_louder_short_ones():
     regular = _dotted(20, ACCENT_GAIN_REGULAR, long=0.62, short=0.8)
     assert np.all(np.abs(lone + 0.125) <= 0.02), lone  # the short notes
     assert np.all(np.abs(regular) <= 0.02), regular
+
+
+def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
+    """Interacting multiple models: each frame, each tempo model starts from its posterior
+    mixed with the other's by ``MODEL_SWITCH`` weighed by how far the other leads. Where the
+    supple model leads (weight 0.99) the stiff one takes up about a tenth of its posterior in
+    one frame; where neither leads (0.5), only ``MODEL_SWITCH`` of it; the leader hardly
+    changes."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    def after_one_frame(weight):
+        beats = listen.TwoTempoBeats(100)
+        supple, stiff = beats.models
+        fast = supple.ivl == supple.intervals[10]  # two tempi, every phase
+        slow = supple.ivl == supple.intervals[-10]
+        supple.alpha = np.where(fast, 1.0, 0.0) / fast.sum()
+        stiff.alpha = np.where(slow, 1.0, 0.0) / slow.sum()
+        beats.weight = weight
+        beats.update(1.0 / listen.bm.OBS_LAMBDA)  # the same likelihood at every phase
+        return stiff.alpha[fast].sum(), supple.alpha[slow].sum()
+
+    pi, w = listen.MODEL_SWITCH, 0.99
+    taken, given = after_one_frame(w)
+    share = pi * w / (pi * w + (1 - pi) * (1 - w))
+    assert abs(taken - share) < 0.01 and 0.08 < taken < 0.1, taken
+    assert given < 2 * pi * (1 - w), given
+    taken, _ = after_one_frame(0.5)
+    assert abs(taken - pi) < 2e-4, taken
 
 
 def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():

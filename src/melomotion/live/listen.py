@@ -56,7 +56,23 @@ likelihoods (each frame's normaliser) summed over the last ``MODEL_WINDOW_S`` (4
 that has lately predicted the music better leads, as in multiple-model adaptive estimation
 (Magill, "Optimal adaptive estimation of sampled stochastic processes", IEEE Trans. Automatic
 Control 10(4), 1965), over a window so that it can change its mind. While the tempo holds the
-stiff one leads; within two beats of a tempo change the supple one does.
+stiff one leads; within two beats of a tempo change the supple one does. **The two mix**, as
+interacting multiple models do (Blom and Bar-Shalom, "The interacting multiple model algorithm
+for systems with Markovian switching coefficients", IEEE Trans. Automatic Control 33(8),
+1988): before each frame each model's posterior is mixed with the other's in the share the
+music is likely to have switched to it, ``MODEL_SWITCH`` (0.001 a frame) weighed by the
+models' weights (the windowed ones above, standing for the models' probabilities). A model
+far behind takes up the leader's posterior quickly (a tenth a frame at weight 0.99), two that
+agree hardly mix. Unmixed, the stiff model, once a tempo change had left it drifting, kept
+its own posterior while the weights hovered near even, and the predicted beat flipped between
+the two (Haydn op. 1/1: no move for 2.2 s, the change followed after 15 beats; mixed, 7).
+Chosen among 0.0003, 0.001, 0.003 and 0.01 on the tuned clips and thirty fresh and dotted
+tunes: at 0.001, 15 of those thirty tempo changes followed within 4 beats instead of 13; the
+clips of the first seventeen that met still meet, as close or closer (Haydn op. 1/1 19.9 to
+17.7 ms mean), the bundled Beethoven 5 render lands 33.6 to 39.1 ms mean (it met neither way,
+its p95 95 ms); on ten dotted hornpipes it had not seen, the same tunes met 30 / 60 ms
+and the same number of changes were followed, a few landing closer (Old Tanglefoot 14.0 to
+13.1 ms).
 
 **A held tempo** (``hold`` in :meth:`OnlineBeats.filter`): once the beat has been heard and danced
 to for ``TEMPO_HOLD_AFTER_S`` (6 s; not while resting or lost), each frame the states whose tempo
@@ -199,6 +215,7 @@ OBS_POWER = 0.8  # the observation likelihood is tempered by this power (module 
 TEMPO_LAMBDAS = (100.0, 250.0)  # the two trackers' tempo stiffness: the offline one's, stiffer
 MODEL_WINDOW_S = 4.0  # each tracker's predictive likelihood summed over the last 4 s
 MODEL_TEMPER = 4.0  # and their log-likelihood difference divided by this before the weights
+MODEL_SWITCH = 0.001  # per tracker frame: the chance that the music switches model (IMM mixing)
 TEMPO_BAND = 1.2  # while the beat is held: tempi further than this ratio from the mean ...
 TEMPO_DAMP = 0.95  # ... keep this share of their posterior each frame (module docstring)
 TEMPO_HOLD_AFTER_S = 6.0  # of a beat heard before it is held
@@ -395,7 +412,8 @@ class OnlineBeats:
 class TwoTempoBeats:
     """Two :class:`OnlineBeats` on the same observations, a supple and a stiff tempo
     (``TEMPO_LAMBDAS``), their predictions of the next beat averaged with weights from how well
-    each predicted the last ``MODEL_WINDOW_S`` of observations (module docstring)."""
+    each predicted the last ``MODEL_WINDOW_S`` of observations, each starting every frame from
+    its posterior mixed with the other's by ``MODEL_SWITCH`` (module docstring)."""
 
     def __init__(self, fps: int = bm.FPS, lambdas=TEMPO_LAMBDAS):
         self.models = [OnlineBeats(fps, lam) for lam in lambdas]
@@ -408,6 +426,14 @@ class TwoTempoBeats:
         import numpy as np
 
         supple, stiff = self.models
+        # interacting multiple models: each model starts the frame from its own posterior
+        # mixed with the other's, as likely as the music is to have switched to it
+        w, pi = self.weight, MODEL_SWITCH
+        own_s, own_t = (1 - pi) * w, (1 - pi) * (1 - w)
+        mix_s, mix_t = pi * (1 - w), pi * w  # from the other model into each
+        a_s, a_t = supple.alpha, stiff.alpha
+        supple.alpha = (own_s * a_s + mix_s * a_t) / (own_s + mix_s)
+        stiff.alpha = (own_t * a_t + mix_t * a_s) / (own_t + mix_t)
         supple.filter(act_beat, hold)
         stiff.filter(act_beat, hold)
         self.diffs.append(supple.loglik - stiff.loglik)
