@@ -500,6 +500,22 @@ def test_regular_long_notes_outweigh_louder_short_ones():
     assert np.all(np.abs(regular) <= 0.02), regular
 
 
+def test_a_run_of_regular_long_notes_outweighs_much_louder_short_ones():
+    """Where the short notes peak far above the long ones (0.8 against 0.5: in some hornpipes'
+    renders the network hears the short notes as the beat, 0.9 against 0.3), a regular long
+    note's weight is not enough to take the beat off them; a run of regular long notes,
+    weighed by ``ACCENT_GAIN_STREAK``, puts every predicted beat from 10 s on on the long
+    notes."""
+    import numpy as np
+
+    from melomotion.live.listen import ACCENT_GAIN_REGULAR, ACCENT_GAIN_STREAK
+
+    regular = _dotted(20, ACCENT_GAIN_REGULAR, long=0.5, short=0.8)
+    run = _dotted(20, ACCENT_GAIN_STREAK, long=0.5, short=0.8)
+    assert np.all(np.abs(regular + 0.125) <= 0.02), regular  # the short notes
+    assert np.all(np.abs(run) <= 0.02), run
+
+
 def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
     """Interacting multiple models: each frame, each tempo model starts from its posterior
     mixed with the other's by ``MODEL_SWITCH`` weighed by how far the other leads. Where the
@@ -533,7 +549,8 @@ def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
 def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
     """A long note weighs ``ACCENT_GAIN_REGULAR`` a beat or two (at the tempo heard) after an
     earlier one, or as far after the last as that was after the one before: a pulse of long
-    notes that the tracker's tempo has not caught up with; any other ``ACCENT_GAIN``."""
+    notes that the tracker's tempo has not caught up with; a second regular one in a row and
+    those after it ``ACCENT_GAIN_STREAK``; any other ``ACCENT_GAIN``."""
     from melomotion.live import listen
     from melomotion.music import beat_model as bm
 
@@ -551,15 +568,21 @@ def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
             dance.last_onset = int(round(t * bm.FPS))
             dance._accent(dance.last_onset + late - 1)  # not yet known to be long
             dance._accent(dance.last_onset + late)
-        return [g == listen.ACCENT_GAIN_REGULAR for g in told]
+        kind = {
+            listen.ACCENT_GAIN: "lone",
+            listen.ACCENT_GAIN_REGULAR: "regular",
+            listen.ACCENT_GAIN_STREAK: "run",
+        }
+        return [kind[g] for g in told]
 
-    assert long_notes(1.0, 1.5, 2.0, 3.0) == [False, True, True, True]  # a beat, two beats
+    # a beat, a beat, two beats: regular, then a run
+    assert long_notes(1.0, 1.5, 2.0, 3.0) == ["lone", "regular", "run", "run"]
     # the tempo quickens by a fifth while the tracker still hears 120 bpm: the first long
-    # note at the new tempo is a lone one, the next ones a pulse
-    assert long_notes(3.4, 3.8, 4.2) == [False, True, True]
-    assert long_notes(4.54) == [False]  # off both the beat and the pulse
+    # note at the new tempo is a lone one (the run ends), the next ones a pulse
+    assert long_notes(3.4, 3.8, 4.2) == ["lone", "regular", "run"]
+    assert long_notes(4.54, 5.04) == ["lone", "regular"]  # off the beat and the pulse; a run anew
     dance.long_notes.clear()
-    assert long_notes(10.0, 12.0, 14.0) == [False, False, False]  # slower than any beat
+    assert long_notes(10.0, 12.0, 14.0) == ["lone"] * 3  # slower than any beat
 
 
 def test_only_long_notes_are_accented(monkeypatch, tmp_path):
@@ -610,8 +633,10 @@ def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     assert len(told) == len(longs) + 1  # and the run's last note, which silence follows
     # the first long note is a lone one; once the beat is heard, those a beat apart are
     # regular; the run's last note, far from any long note's beat, is a lone one again
-    assert gains[0] == listen.ACCENT_GAIN and gains[-1] == listen.ACCENT_GAIN
-    assert all(g == listen.ACCENT_GAIN_REGULAR for g in gains[4:-1]), gains
+    assert gains[-1] == listen.ACCENT_GAIN
+    # and from the second regular one in a row, a run
+    assert gains[0] == listen.ACCENT_GAIN and listen.ACCENT_GAIN_REGULAR in gains[1:4], gains
+    assert all(g == listen.ACCENT_GAIN_STREAK for g in gains[4:-1]), gains
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -881,6 +906,19 @@ def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tm
     on at least 80 % of the half-bars. With a lone long note's accent alone (no regular one)
     the robot danced the short notes for the first half (24.6 / 131 ms)."""
     r, level = _heard_with_tempo_change("ryansMammoth/FantasticHornpipe", tmp_path)
+    assert level in (1 / 2, 1)
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.8
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_hornpipe_the_network_hears_on_its_short_notes_is_danced_on_its_long_notes(tmp_path):
+    """The Old Tanglefoot Hornpipe, whose rendered short notes the network takes for the beat
+    (its activation 0.9 there, 0.3 at the long notes), with its tempo raised by 10 % half-way,
+    heard live: within 30 / 60 ms on at least 80 % of the half-bars from the warm-up on. With
+    a regular long note's weight alone (no run of them) the robot still danced the short
+    notes until 12 s (13.1 / 130 ms)."""
+    r, level = _heard_with_tempo_change("ryansMammoth/OldTanglefootHornpipe", tmp_path)
     assert level in (1 / 2, 1)
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.8

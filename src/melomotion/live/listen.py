@@ -122,8 +122,22 @@ a beat apart at the tempo heard, were lone ones just when they were needed. On t
 fresh and dotted tunes this follows 13 of their 30 tempo changes within 4 beats instead of 6
 and changes no clip's 30 / 60 ms; on ten more dotted hornpipes that neither rule had seen
 (``DOTTED``'s last ten) it follows 9 of 10 instead of 6, and both ways 8 of the 10 meet
-30 / 60 ms (the offline analyzer: none). Limit: long notes that recur on the off-beat are
-taken for the beat, as a listener might.
+30 / 60 ms (the offline analyzer: none). **A run of regular long notes** weighs more still:
+from the ``ACCENT_STREAK``-th (2nd) regular long note in a row, ``ACCENT_GAIN_STREAK`` (80).
+In some hornpipes' renders the network takes the short notes for the beat (Old Tanglefoot:
+its activation 0.9 at them, 0.3 at the long notes), and 20 a beat did not outweigh that in
+the first 12 s; 80 for every regular long note did, but cost Haydn op. 1/1 its tempo change
+(a move 353 ms early, then the beat "not clear" for 8 s) and the Beethoven 5 render, whose
+regular long notes come singly, where a hornpipe's come one after another (Povel and
+Essens's clock again: accents that keep recurring at its period). Chosen on the tuned clips,
+the thirty fresh and dotted tunes and ten more dotted hornpipes (80 or 200 from the 2nd or
+3rd in a row; 80 and 200 from the 2nd alike on the ten, 9 of them met instead of 4; 200 cost
+the even Admiral's Hornpipe 3.6 to 13.4 ms), and judged, with the mixing above, on eleven
+more no setting had seen: 8 of 11 met 30 / 60 ms instead of 4, 6 of their 11 tempo changes
+were followed within 4 beats instead of 5; the tuned clips as with the mixing alone. Cost:
+the Rialto Hornpipe, which failed either way, lost its beat to the off-beat (hit 0.35 to
+0.05). Limit: long notes that recur on the off-beat are taken for the beat, as a listener
+might.
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
@@ -224,6 +238,8 @@ ACCENT_GAIN = 3.0  # the likelihood ratio for a beat at a long note's onset
 ACCENT_GAIN_REGULAR = 20.0  # and at one a beat or two after one of the last long notes ...
 ACCENT_TOL_S = 0.03  # ... to within this (module docstring)
 ACCENT_RECALL = 4  # the long notes it is compared with
+ACCENT_STREAK = 2  # regular long notes in a row (this one too) that make a run ...
+ACCENT_GAIN_STREAK = 80.0  # ... and the likelihood ratio for a beat at a run's long note
 ACCENT_WIN_S = 0.03  # within this of the onset
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
@@ -492,6 +508,7 @@ class LiveDance:
         self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
         self.long_notes: deque[float] = deque(maxlen=ACCENT_RECALL)  # onsets (s) of long notes
+        self.streak = 0  # regular long notes in a row, the last one included
         self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
         self._melody_t: list[float] = []  # their times, for a bisection
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
@@ -596,7 +613,8 @@ class LiveDance:
         ``ACCENT_RECALL`` long notes, to within ``ACCENT_TOL_S``, or as far after the last one
         as that was after the one before (at a beat's tempo: a pulse of long notes, which
         holds through a tempo change the tracker has not yet followed), is a regular one,
-        weighed by ``ACCENT_GAIN_REGULAR``; any other by ``ACCENT_GAIN``."""
+        weighed by ``ACCENT_GAIN_REGULAR``, or by ``ACCENT_GAIN_STREAK`` from the
+        ``ACCENT_STREAK``-th regular one in a row (a run); any other by ``ACCENT_GAIN``."""
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
         if since != int(round(LONG_NOTE_S * bm.FPS)):
             return
@@ -613,8 +631,13 @@ class LiveDance:
                 and abs(gap - (longs[-1] - longs[-2])) <= ACCENT_TOL_S
             )
         longs.append(t)
+        self.streak = self.streak + 1 if regular else 0
+        if self.streak >= ACCENT_STREAK:
+            gain = ACCENT_GAIN_STREAK
+        else:
+            gain = ACCENT_GAIN_REGULAR if regular else ACCENT_GAIN
         win = int(round(ACCENT_WIN_S * bm.FPS * UPSAMPLE))
-        self.beats.accent(since * UPSAMPLE, ACCENT_GAIN_REGULAR if regular else ACCENT_GAIN, win)
+        self.beats.accent(since * UPSAMPLE, gain, win)
 
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
