@@ -38,8 +38,9 @@ event written into the MIDI file) and rendered with FluidSynth. The pieces after
 were added after the live path was built and are not used to tune it (``--set tuned`` or
 ``--set held-out`` runs one group); the next ten (``--set fresh``) after the long notes'
 accent was chosen, to measure it on tunes no setting had seen (ten: six, then four more); the
-last thirty (``--set dotted``) to judge the regular long notes' accent on dotted hornpipes
-none of its settings had seen (they have seen them since: ``DOTTED``).
+last fifty-one (``--set dotted``) to judge the regular long notes' accent and the runs of
+them on dotted hornpipes none of their settings had seen (they have seen them since:
+``DOTTED``).
 
     python benchmarks/live_timing.py [--set all|tuned|held-out|fresh|dotted] [--no-five-minutes]
         [--paced]
@@ -99,9 +100,9 @@ FRESH = [  # added after the long notes' accent was chosen (its regular gain has
     ("ryansMammoth/BeesWingsHornpipe", 1.10),
     ("ryansMammoth/BestShotHornpipe", 1.10),
 ]
-DOTTED = [  # the next thirty in dotted rhythm (same rule), added to judge the regular long
+DOTTED = [  # the next fifty-one in dotted rhythm (same rule), added to judge the regular long
     # notes' accent (listen.ACCENT_GAIN_REGULAR): the first ten chose 8 over none, the next
-    # ten 20 over 8; all twenty were then run at 15 and 20; the last ten judged the pulse of
+    # ten 20 over 8; all twenty were then run at 15 and 20; the next ten judged the pulse of
     # long notes (module docstring of listen)
     *[
         (f"ryansMammoth/{tune}Hornpipe", 1.10)
@@ -111,7 +112,14 @@ DOTTED = [  # the next thirty in dotted rhythm (same rule), added to judge the r
             "Flocktons FredWilsons GlobeTrotters GoAsYouPlease GoldenTresses Idyl "
             # and the next ten, unseen when the pulse of long notes was judged
             "JauntingCar JimmyLinns LePetres Lincolns Lockers MadameDelCaros MarshallHills "
-            "Mazeppa Mineapolis NationalGuards"
+            "Mazeppa Mineapolis NationalGuards "
+            # and the last twenty-one by the same rule: the first ten chose the gain of a run
+            # of regular long notes and the mixing of the two tempo models (80 and 200 alike,
+            # the smaller kept), the last eleven, unseen until then, judged them
+            "Norfolk NortonsFavorite Nymrod OldTanglefoot OliveBranch Olympic Palmetto "
+            "PeachBlossom PoppyLeaf Princess "
+            "RedCross Rialto Shunsters SouvenirDeVenice StBotolph StarOfTheEast Velocipede "
+            "Vendome Vestris Victoria VillageBells"
         ).split()
     ]
 ]
