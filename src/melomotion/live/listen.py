@@ -133,7 +133,7 @@ Essens's clock again: accents that keep recurring at its period). Chosen on the 
 the thirty fresh and dotted tunes and ten more dotted hornpipes (80 or 200 from the 2nd or
 3rd in a row; 80 and 200 from the 2nd alike on the ten, 9 of them met instead of 4; 200 cost
 the even Admiral's Hornpipe 3.6 to 13.4 ms), and judged, with the mixing above, on eleven
-more no setting had seen: 8 of 11 met 30 / 60 ms instead of 4, 6 of their 11 tempo changes
+more no setting had seen: 7 of 11 met 30 / 60 ms instead of 4, 6 of their 11 tempo changes
 were followed within 4 beats instead of 5; the tuned clips as with the mixing alone. Cost:
 the Rialto Hornpipe, which failed either way, lost its beat to the off-beat (hit 0.35 to
 0.05). Limit: long notes that recur on the off-beat are taken for the beat, as a listener
@@ -159,8 +159,12 @@ nearest); the solo singing hits 0.41 of its onsets instead of 0.25, at 111 / 445
 102 / 245 (A1). The regular long notes, added after that: 36 of the benchmark's 57 clips meet
 30 / 60 ms (the first 17: 10, as before), 28 of its 50 tempo changes are followed within 4
 beats (offline 17), the median over the renders is 7.0 / 16.7 ms (offline 92.3 / 132.9); the
-solo singing hits 0.50 of its onsets, at 143 / 489 ms (A1). Still failing: the General MIDI
-string renders, where the audio hardly marks a beat.
+solo singing hits 0.50 of its onsets, at 143 / 489 ms (A1). The models' mixing and the runs
+of long notes, added after that, with twenty-one more dotted hornpipes in the benchmark: 55 of
+its 78 clips meet 30 / 60 ms (the first 17: 10, as before; the 10 fresh: 7; the 51 dotted:
+38), 45 of its 71 tempo changes are followed within 4 beats (offline 22), the median over the
+renders is 5.5 / 10.7 ms (offline 97.9 / 134.3); the solo singing as before. Still failing:
+the General MIDI string renders, where the audio hardly marks a beat.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
