@@ -900,25 +900,16 @@ def test_a_hornpipe_is_danced_on_its_long_notes_not_its_short_ones(tmp_path):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
-def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tmp_path):
-    """The Fantastic Hornpipe, whose rendered short notes the network hears as more beat-like
-    than its long ones, with its tempo raised by 10 % half-way, heard live: within 30 / 60 ms
-    on at least 80 % of the half-bars. With a lone long note's accent alone (no regular one)
-    the robot danced the short notes for the first half (24.6 / 131 ms)."""
-    r, level = _heard_with_tempo_change("ryansMammoth/FantasticHornpipe", tmp_path)
-    assert level in (1 / 2, 1)
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
-
-
-@pytest.mark.slow  # a render, or a song streamed at real-time pace
-def test_a_hornpipe_the_network_hears_on_its_short_notes_is_danced_on_its_long_notes(tmp_path):
-    """The Old Tanglefoot Hornpipe, whose rendered short notes the network takes for the beat
-    (its activation 0.9 there, 0.3 at the long notes), with its tempo raised by 10 % half-way,
-    heard live: within 30 / 60 ms on at least 80 % of the half-bars from the warm-up on. With
-    a regular long note's weight alone (no run of them) the robot still danced the short
-    notes until 12 s (13.1 / 130 ms)."""
-    r, level = _heard_with_tempo_change("ryansMammoth/OldTanglefootHornpipe", tmp_path)
+@pytest.mark.parametrize("tune", ["FantasticHornpipe", "OldTanglefootHornpipe"])
+def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tmp_path, tune):
+    """A hornpipe whose rendered short notes the network hears as more beat-like than its long
+    ones, with its tempo raised by 10 % half-way, heard live: within 30 / 60 ms on at least
+    80 % of the half-bars from the warm-up on. The Fantastic: with a lone long note's accent
+    alone (no regular one) the robot danced the short notes for the first half (24.6 / 131
+    ms). Old Tanglefoot, where the network takes the short notes for the beat (its activation
+    0.9 there, 0.3 at the long notes): with a regular long note's weight alone (no run of
+    them) the robot still danced the short notes until 12 s (13.1 / 130 ms)."""
+    r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
     assert level in (1 / 2, 1)
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.8
