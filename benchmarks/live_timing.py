@@ -38,12 +38,13 @@ event written into the MIDI file) and rendered with FluidSynth. The pieces after
 were added after the live path was built and are not used to tune it (``--set tuned`` or
 ``--set held-out`` runs one group); the next ten (``--set fresh``) after the long notes'
 accent was chosen, to measure it on tunes no setting had seen (ten: six, then four more); the
-last fifty-one (``--set dotted``) to judge the regular long notes' accent and the runs of
+next fifty-one (``--set dotted``) to judge the regular long notes' accent and the runs of
 them on dotted hornpipes none of their settings had seen (they have seen them since:
-``DOTTED``).
+``DOTTED``); the last twenty (``--set dances``), clogs and strathspeys, to judge the short
+note's penalty and the salience of regular long notes, chosen on all the clips before them.
 
-    python benchmarks/live_timing.py [--set all|tuned|held-out|fresh|dotted] [--no-five-minutes]
-        [--paced]
+    python benchmarks/live_timing.py [--set all|tuned|held-out|fresh|dotted|dances]
+        [--no-five-minutes] [--paced]
 
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
@@ -122,6 +123,20 @@ DOTTED = [  # the next fifty-one in dotted rhythm (same rule), added to judge th
             "Vendome Vestris Victoria VillageBells"
         ).split()
     ]
+]
+DANCES = [  # the first twelve clogs and eight strathspeys of the corpus (in its order) whose ABC
+    # has at least 20 broken-rhythm marks, ">": none of the tunes above was one; added to judge
+    # the short note's penalty and the salience of regular long notes (module docstring of
+    # listen), which had seen only the sets above
+    (f"ryansMammoth/{tune}", 1.10)
+    for tune in (
+        "AvalancheLancashireClog BernadosFavoriteLancashireClog BlueStockingClog BlueVelvetClog "
+        "BobTaylorsClog BonnieAnnieClog CameronsFavoriteLancashireClog CincinnatiLancashireClog "
+        "CityLifeClog DickCarrolsClog DickieRogersPedestalClog EarlyMornLancashireClog "
+        "42dHighlandRegimentStrathspey AWillieWeHaveMissdYouStrathspey "
+        "AlistairMaclalastairStrathspey BonnieLassieStrathspey DuchessOfAtholsStrathspey "
+        "DuncanDavidsonStrathspey ImOerYoungToMarryYetStrathspey JarnovichesStrathspey"
+    ).split()
 ]
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
@@ -460,16 +475,19 @@ def _level(k) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", choices=("all", "tuned", "held-out", "fresh", "dotted"), default="all")
+    ap.add_argument(
+        "--set", choices=("all", "tuned", "held-out", "fresh", "dotted", "dances"), default="all"
+    )
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     args = ap.parse_args(argv)
     pieces = {
-        "all": PIECES + HELD_OUT + FRESH + DOTTED,
+        "all": PIECES + HELD_OUT + FRESH + DOTTED + DANCES,
         "tuned": PIECES,
         "held-out": HELD_OUT,
         "fresh": FRESH,
         "dotted": DOTTED,
+        "dances": DANCES,
     }[args.set]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -489,6 +507,8 @@ def main(argv=None) -> int:
                 label += " [fresh]"
             elif (name, factor) in DOTTED:
                 label += " [dotted]"
+            elif (name, factor) in DANCES:
+                label += " [dances]"
             beats, last = ref_beats(mid, name)
             r = run_clip(wav, beats, change, end=last)
             if factor and r["change"] is None:

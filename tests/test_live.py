@@ -446,11 +446,12 @@ def test_a_held_beat_resists_a_rival_pulse_but_follows_a_new_tempo():
     assert all(abs(v - 0.375) < 0.02 for v in jump[22 * fps : 30 * fps])
 
 
-def _dotted(seconds, gain, fps=100, long=0.7, short=0.75):
+def _dotted(seconds, gain, fps=100, long=0.7, short=0.75, penalty=0.0):
     """A dotted rhythm's beat probabilities (long notes on the beats every 0.5 s at ``long``,
     the short note a sixteenth, 0.125 s, before each at ``short``: the network's activation
     peaks on the short notes as much or more) through :class:`TwoTempoBeats`, each long note
-    accented by ``gain`` (none if 0) as :meth:`LiveDance._accent` does: the predicted beat half
+    accented by ``gain`` (none if 0) as :meth:`LiveDance._accent` does, and the short note
+    before it made ``penalty`` times less likely a beat (none if 0): the predicted beat half
     a beat before each long note from 10 s on, against that note's time."""
     import numpy as np
 
@@ -466,6 +467,9 @@ def _dotted(seconds, gain, fps=100, long=0.7, short=0.75):
         ahead.append(beats.update(a)[0])
         if gain and i in late:
             beats.accent(int(round(LONG_NOTE_S * fps)), gain, round(ACCENT_WIN_S * fps))
+        if penalty and i in late:
+            ago = int(round((LONG_NOTE_S + 0.125) * fps))
+            beats.accent(ago, 1.0 / penalty, round(ACCENT_WIN_S * fps))
     out = []
     for t in longs[longs > 10]:
         k = int(round((t - 0.25) * fps))
@@ -514,6 +518,21 @@ def test_a_run_of_regular_long_notes_outweighs_much_louder_short_ones():
     run = _dotted(20, ACCENT_GAIN_STREAK, long=0.5, short=0.8)
     assert np.all(np.abs(regular + 0.125) <= 0.02), regular  # the short notes
     assert np.all(np.abs(run) <= 0.02), run
+
+
+def test_the_short_note_before_a_runs_long_note_is_no_beat():
+    """Where the network hears the short notes as the beat (0.9 against 0.4 at the long
+    notes, as in the Dick Sands and Locker's Hornpipes' renders: 0.9 against 0.3-0.5), a run
+    of regular long notes alone leaves every predicted beat on the short notes; with the short
+    note before each long one ``SHORT_PENALTY`` times less likely a beat, on the long notes."""
+    import numpy as np
+
+    from melomotion.live.listen import ACCENT_GAIN_STREAK, SHORT_PENALTY
+
+    run = _dotted(20, ACCENT_GAIN_STREAK, long=0.4, short=0.9)
+    both = _dotted(20, ACCENT_GAIN_STREAK, long=0.4, short=0.9, penalty=SHORT_PENALTY)
+    assert np.all(np.abs(run + 0.125) <= 0.02), run  # the short notes
+    assert np.all(np.abs(both) <= 0.02), both
 
 
 def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
@@ -585,10 +604,50 @@ def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
     assert long_notes(10.0, 12.0, 14.0) == ["lone"] * 3  # slower than any beat
 
 
+def test_in_a_run_the_short_note_before_a_long_one_is_made_less_likely_a_beat():
+    """From a run's first long note (the second regular one in a row), the onset just before
+    each long note, if it came at most ``SHORT_BEFORE`` of a beat before it (a dotted
+    rhythm's short note), is made ``SHORT_PENALTY`` times less likely a beat, at its own
+    onset; not before a run, and not an even rhythm's note half a beat before."""
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.LiveDance(AL5A, drv)
+    told = []
+    dance.beats = type("Told", (), {"accent": lambda _s, ago, g, _w: told.append((ago, g))})()
+    late = int(round(listen.LONG_NOTE_S * bm.FPS))
+    dance.bpm = 120.0
+
+    def notes(before, *times):
+        """Long notes at ``times``, each ``before`` s after the note before it: the times (s)
+        made less likely a beat, and the long notes' gains."""
+        told.clear()
+        for t in times:
+            for on in (t - before, t):
+                dance.last_onset = int(round(on * bm.FPS))
+                dance.onsets.append((dance.last_onset / bm.FPS, 1.0))
+            dance._accent(dance.last_onset + late)
+        f = dance.last_onset + late
+        less = [round(f / bm.FPS - ago / (bm.FPS * listen.UPSAMPLE), 2) for ago, g in told if g < 1]
+        assert all(g == 1.0 / listen.SHORT_PENALTY for _ago, g in told if g < 1)
+        return less, [g for _ago, g in told if g >= 1]
+
+    less, gains = notes(0.125, 1.0, 1.5)  # lone, regular: no run yet
+    assert less == [] and gains == [listen.ACCENT_GAIN, listen.ACCENT_GAIN_REGULAR]
+    for t, short in ((2.0, 1.88), (2.5, 2.38)):  # a run: its short notes, each once
+        assert notes(0.125, t) == ([short], [listen.ACCENT_GAIN_STREAK])
+    # an even rhythm: the note before each long one half a beat before it
+    assert notes(0.25, 3.0)[0] == [] and notes(0.25, 3.5)[0] == []
+    assert dance.streak >= listen.ACCENT_STREAK  # a run all the same
+
+
 def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     """Clicks in a dotted rhythm (a long note every 0.5 s, a short one 0.125 s before it)
     heard live: the tracker is told of each long note 0.25 s after its onset, of no short
-    note, and of nothing where the onsets run every 0.125 s."""
+    note (but that a run's short notes are less likely beats), and of nothing where the onsets
+    run every 0.125 s."""
     import numpy as np
     import soundfile as sf
 
@@ -624,7 +683,13 @@ def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     dance = listen.listen_file(tmp_path / "dotted.wav", drv, pace=0)
     heard = np.asarray([t for t, _flux in dance.onsets])
     assert len(heard) >= len(longs) * 2 + len(run) - 2  # the clicks are heard
-    told = np.asarray(calls)
+    calls, gains = np.asarray(calls), np.asarray(gains)
+    # in the run of long notes, the short note before each is made less likely a beat
+    less = calls[gains < 1]
+    assert np.all(gains[gains < 1] == 1.0 / listen.SHORT_PENALTY)
+    assert len(less) == len(set(np.round(less, 2))) >= len(longs) - 5
+    assert np.max(np.min(np.abs(less[:, None] - (longs - 0.125)[None, :]), axis=1)) <= 0.03
+    told, gains = calls[gains > 1], list(gains[gains > 1])
     assert len(told) == len(set(np.round(told, 2)))  # once each
     for t in longs:
         assert np.min(np.abs(told - t)) <= 0.03, t
@@ -727,6 +792,39 @@ def test_a_beat_the_music_does_not_sound_is_said_and_the_robot_sways(tmp_path):
     limits = {j.name: (j.min, j.max) for j in drv.robot.joints}
     for r in sways:
         assert all(limits[k][0] <= v <= limits[k][1] for k, v in r["targets"].items())
+
+
+def test_a_beat_on_regular_long_notes_is_clear_where_the_network_peaks_elsewhere():
+    """The beat's salience, with the network's activation 0.9 at a dotted rhythm's short notes
+    and 0.15 at its long notes, the predicted beats on the long notes: by the activation alone
+    the beat is not clear (the robot would sway through a tune it dances right); a predicted
+    beat on a regular long note counts as heard, and the beat stays found."""
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    def salience(regular):
+        emu, drv = _ssc32()
+        drv.open()
+        dance = listen.LiveDance(AL5A, drv)
+        dance.resting = False
+        acts = [0.02] * (12 * bm.FPS)  # as traced on the Locker's Hornpipe's render
+        beats = [1.0 + 0.5 * k for k in range(20)]
+        for b in beats:
+            k, short = int(round(b * bm.FPS)), int(round((b - 0.125) * bm.FPS))
+            acts[short - 4 : short + 5] = [0.08, 0.17, 0.29, 0.47, 0.9, 0.54, 0.32, 0.12, 0.05]
+            acts[k] = 0.15
+        dance.acts = acts
+        dance.predicted = beats
+        if regular:
+            dance.regular_notes.extend(beats)
+        f = len(acts) - 1
+        dance._clarity(f, f / bm.FPS)
+        return dance.salience, dance.lost
+
+    plain, lost = salience(False)
+    assert plain < listen.UNCLEAR_BELOW and lost, plain
+    heard, lost = salience(True)
+    assert heard >= listen.CLEAR_ABOVE and not lost, heard
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -900,7 +998,7 @@ def test_a_hornpipe_is_danced_on_its_long_notes_not_its_short_ones(tmp_path):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
-@pytest.mark.parametrize("tune", ["FantasticHornpipe", "OldTanglefootHornpipe"])
+@pytest.mark.parametrize("tune", ["FantasticHornpipe", "OldTanglefootHornpipe", "LockersHornpipe"])
 def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tmp_path, tune):
     """A hornpipe whose rendered short notes the network hears as more beat-like than its long
     ones, with its tempo raised by 10 % half-way, heard live: within 30 / 60 ms on at least
@@ -908,7 +1006,11 @@ def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tm
     alone (no regular one) the robot danced the short notes for the first half (24.6 / 131
     ms). Old Tanglefoot, where the network takes the short notes for the beat (its activation
     0.9 there, 0.3 at the long notes): with a regular long note's weight alone (no run of
-    them) the robot still danced the short notes until 12 s (13.1 / 130 ms)."""
+    them) the robot still danced the short notes until 12 s (13.1 / 130 ms). The Locker's,
+    where the network hears the short notes as the beat more strongly still (0.9 against
+    0.15): with the run's weight alone the robot danced the short notes for half the tune
+    (44.3 / 131 ms); with their penalty too but the beat's salience measured by the network
+    alone, it landed right but called the beat "not clear" and swayed for 11 s (hit 0.79)."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
     assert level in (1 / 2, 1)
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60

@@ -245,6 +245,8 @@ ACCENT_RECALL = 4  # the long notes it is compared with
 ACCENT_STREAK = 2  # regular long notes in a row (this one too) that make a run ...
 ACCENT_GAIN_STREAK = 80.0  # ... and the likelihood ratio for a beat at a run's long note
 ACCENT_WIN_S = 0.03  # within this of the onset
+SHORT_PENALTY = 30.0  # in a run, a beat at the short note just before a long one: this less likely
+SHORT_BEFORE = 0.35  # a short note: at most this share of a beat before the long note
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -513,6 +515,7 @@ class LiveDance:
         self.last_onset = -(10**9)
         self.long_notes: deque[float] = deque(maxlen=ACCENT_RECALL)  # onsets (s) of long notes
         self.streak = 0  # regular long notes in a row, the last one included
+        self.regular_notes: deque[float] = deque(maxlen=2 * CLEAR_BEATS)  # their onsets (s)
         self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
         self._melody_t: list[float] = []  # their times, for a bisection
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
@@ -642,6 +645,13 @@ class LiveDance:
             gain = ACCENT_GAIN_REGULAR if regular else ACCENT_GAIN
         win = int(round(ACCENT_WIN_S * bm.FPS * UPSAMPLE))
         self.beats.accent(since * UPSAMPLE, gain, win)
+        if regular:
+            self.regular_notes.append(t)
+        if self.streak >= ACCENT_STREAK and len(self.onsets) >= 2 and ivl > 0:
+            short = self.onsets[-2][0]  # the onset before this long note's
+            if t - short <= SHORT_BEFORE * ivl:
+                ago = f - int(round(short * bm.FPS))
+                self.beats.accent(ago * UPSAMPLE, 1.0 / SHORT_PENALTY, win)
 
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
@@ -720,11 +730,15 @@ class LiveDance:
         if len(past) < CLEAR_BEATS // 2:
             return
         acts = self.acts
+        f0 = int(past[0] * fps)
+        top = max(acts[f0:f], default=0.0)
         peaks = []
         for b in past:
             k = int(round(b * fps))
-            peaks.append(max(acts[max(0, k - 1) : k + 2], default=0.0))
-        f0 = int(past[0] * fps)
+            peak = max(acts[max(0, k - 1) : k + 2], default=0.0)
+            if any(abs(b - r) <= ACCENT_TOL_S for r in self.regular_notes):
+                peak = top  # a beat on a regular long note is heard, whatever the network says
+            peaks.append(peak)
         mean = sum(acts[f0:f]) / max(1, f - f0)
         self.salience = (sum(peaks) / len(peaks)) / (mean + 1e-6)
         if not self.lost and self.salience < UNCLEAR_BELOW:
