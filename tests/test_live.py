@@ -535,6 +535,25 @@ def test_the_short_note_before_a_runs_long_note_is_no_beat():
     assert np.all(np.abs(both) <= 0.02), both
 
 
+def test_a_pulses_tempo_weighs_only_the_states_at_its_interval():
+    """:meth:`OnlineBeats.accent` with an interval: of the states that had a beat at the
+    note's onset, only those whose beat interval is within the tolerance of it are weighed."""
+    import numpy as np
+
+    from melomotion.live.listen import OnlineBeats
+
+    beats = OnlineBeats(100)
+    ago, win = 30, 3
+    at = (beats.phase - ago + win) % beats.ivl <= 2 * win
+    near = np.abs(beats.ivl / 45.0 - 1.0) <= 0.04
+    before = beats.alpha.copy()
+    beats.accent(ago, 300.0, win, 45.0, 0.04)
+    ratio = beats.alpha / before
+    assert np.allclose(ratio[at & near], 300.0 * ratio[~at].max())
+    assert np.allclose(ratio[at & ~near], ratio[~at].max())  # a beat there, another tempo
+    assert set(np.unique(beats.ivl[at & near])) == {44, 45, 46}
+
+
 def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
     """Interacting multiple models: each frame, each tempo model starts from its posterior
     mixed with the other's by ``MODEL_SWITCH`` weighed by how far the other leads. Where the
@@ -568,8 +587,9 @@ def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
 def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
     """A long note weighs ``ACCENT_GAIN_REGULAR`` a beat or two (at the tempo heard) after an
     earlier one, or as far after the last as that was after the one before: a pulse of long
-    notes that the tracker's tempo has not caught up with; a second regular one in a row and
-    those after it ``ACCENT_GAIN_STREAK``; any other ``ACCENT_GAIN``."""
+    notes that the tracker's tempo has not caught up with, whose tempo is told too (by
+    ``PULSE_GAIN``, at the pulse's interval); a second regular one in a row and those after it
+    ``ACCENT_GAIN_STREAK``; any other ``ACCENT_GAIN``."""
     from melomotion.live import listen
     from melomotion.music import beat_model as bm
 
@@ -577,8 +597,11 @@ def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
     drv.open()
     dance = listen.LiveDance(AL5A, drv)
     told = []
-    dance.beats = type("Told", (), {"accent": lambda _s, _ago, gain, _w: told.append(gain)})()
+    dance.beats = type(
+        "Told", (), {"accent": lambda _s, _ago, g, _w, ivl=0.0, tol=0.0: told.append((g, ivl, tol))}
+    )()
     late = int(round(listen.LONG_NOTE_S * bm.FPS))
+    tfps = bm.FPS * listen.UPSAMPLE
 
     def long_notes(*times, bpm=120.0):
         told.clear()
@@ -592,16 +615,25 @@ def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
             listen.ACCENT_GAIN_REGULAR: "regular",
             listen.ACCENT_GAIN_STREAK: "run",
         }
-        return [kind[g] for g in told]
+        pulses = [(g, round(ivl / tfps, 3), tol) for g, ivl, tol in told if ivl]
+        assert all(
+            g == listen.PULSE_GAIN and tol == listen.PULSE_TEMPO_TOL for g, _i, tol in pulses
+        )
+        return [kind[g] for g, ivl, _tol in told if not ivl], [i for _g, i, _tol in pulses]
 
-    # a beat, a beat, two beats: regular, then a run
-    assert long_notes(1.0, 1.5, 2.0, 3.0) == ["lone", "regular", "run", "run"]
+    # a beat, a beat, two beats: regular, then a run; the tracker's tempo, none told
+    assert long_notes(1.0, 1.5, 2.0, 3.0) == (["lone", "regular", "run", "run"], [])
     # the tempo quickens by a fifth while the tracker still hears 120 bpm: the first long
-    # note at the new tempo is a lone one (the run ends), the next ones a pulse
-    assert long_notes(3.4, 3.8, 4.2) == ["lone", "regular", "run"]
-    assert long_notes(4.54, 5.04) == ["lone", "regular"]  # off the beat and the pulse; a run anew
+    # note at the new tempo is a lone one (the run ends), the next ones a pulse, told at its
+    # own beat interval
+    assert long_notes(3.4, 3.8, 4.2) == (["lone", "regular", "run"], [0.4, 0.4])
+    # off the beat and the pulse; a run anew
+    assert long_notes(4.54, 5.04) == (["lone", "regular"], [])
     dance.long_notes.clear()
-    assert long_notes(10.0, 12.0, 14.0) == ["lone"] * 3  # slower than any beat
+    # two gaps 40 ms apart (each onset is known to a frame, 20 ms) still make a pulse
+    assert long_notes(6.0, 6.4, 6.84) == (["lone", "lone", "regular"], [0.42])
+    dance.long_notes.clear()
+    assert long_notes(10.0, 12.0, 14.0) == (["lone"] * 3, [])  # slower than any beat
 
 
 def test_in_a_run_the_short_note_before_a_long_one_is_made_less_likely_a_beat():
@@ -1018,13 +1050,15 @@ def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tm
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
-def test_a_dotted_hornpipes_tempo_change_is_followed_by_its_pulse_of_long_notes(tmp_path):
-    """The Fijiyama Hornpipe with its tempo raised by 10 % half-way, heard live: the change is
-    followed within 4 beats (the half-bars) and the tune danced within 30 / 60 ms. Right after
-    the change the network's activation peaks on the short notes; with long notes regular
-    only at the tempo the tracker heard, none after the change was, and the change was
-    followed after 8 beats (7.3 / 27.7 ms)."""
-    r, level = _heard_with_tempo_change("ryansMammoth/FijiyamaHornpipe", tmp_path)
+@pytest.mark.parametrize("tune", ["FijiyamaHornpipe", "NationalGuardsHornpipe"])
+def test_a_dotted_hornpipes_tempo_change_is_followed_by_its_pulse_of_long_notes(tmp_path, tune):
+    """A dotted hornpipe with its tempo raised by 10 % half-way, heard live: the change is
+    followed within 4 beats (the half-bars) and the tune danced within 30 / 60 ms. The
+    Fijiyama: right after the change the network's activation peaks on the short notes; with
+    long notes regular only at the tempo the tracker heard, none after the change was, and
+    the change was followed after 8 beats (7.3 / 27.7 ms). The National Guards: with the
+    pulse's long notes weighed but its tempo not told to the tracker, after 15 beats."""
+    r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
     assert level in (1 / 2, 1)
     assert r["follow"] <= 4
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60

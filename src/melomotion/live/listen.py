@@ -137,7 +137,37 @@ more no setting had seen: 7 of 11 met 30 / 60 ms instead of 4, 6 of their 11 tem
 were followed within 4 beats instead of 5; the tuned clips as with the mixing alone. Cost:
 the Rialto Hornpipe, which failed either way, lost its beat to the off-beat (hit 0.35 to
 0.05). Limit: long notes that recur on the off-beat are taken for the beat, as a listener
-might.
+might. **In a run, the short note before a long one is no beat**: from a run's first long
+note, the onset just before it, if it came at most ``SHORT_BEFORE`` (0.35) of a beat before
+(a dotted rhythm's short note, not an even rhythm's note half a beat before), is made
+``SHORT_PENALTY`` (30) times less likely a beat, at its own onset. In Povel and Essens's rule
+a two-tone cluster is accented on its second tone, not its first. Where the network hears
+the short notes as the beat far more strongly than 80 a beat outweighs (the Dick Sands and
+Locker's Hornpipes: 0.9 at them, 0.15-0.5 at the long notes), the robot danced the short
+notes for half the tune (20.9 / 131 and 44.3 / 131 ms); with the penalty, 3.8 / 10.5 and
+5.3 / 10.6. Chosen on the clips above (at a bound of half a beat, 10 and 100 met the same
+clips, and both cost the even Admiral's Hornpipe, whose note before a long one is half a beat
+before it, 3.6 to 40.3 ms or more; 30 at 0.35 costs it nothing), with the salience rule
+below: 59 of their 75 renders met 30 / 60 ms instead of 55, none fewer. Judged on twenty
+clogs and strathspeys that no setting had seen (the benchmark's ``DANCES``): 17 of 20 met
+either way, three landed closer (Dick Carrol's Clog 10.5 / 17.6 ms on 0.84 of its beats to
+9.1 / 10.4 on 0.97), none further. **A pulse's tempo is told** to the tracker: where the
+long notes make a pulse the tracker's tempo has not caught up with (above; two gaps equal to
+within ``PULSE_TOL_S``, 45 ms, as each onset is known only to a 20 ms frame), the states
+whose beat interval is within ``PULSE_TEMPO_TOL`` (4 %) of the pulse's, with a beat at its
+last note, are weighed by ``PULSE_GAIN`` (300). The beat-pointer model changes tempo only
+at a beat, at ``exp(-100 |ratio - 1|)``, a 10 % step 4.5e-5 in the supple model, and after a
+tempo change the network's activation lags for about 2 s: the beat drifted late by the old
+tempo's 45 ms a beat, five beats long, before it jumped (the Fantastic, Golden Tresses, St.
+Botolph, Norton's Favourite Hornpipes). This is tempo induction from the intervals between
+accented onsets (Dixon, "Automatic extraction of tempo and beat from expressive
+performances", JNMR 30(1), 2001), on the long notes only. Chosen on the 75 renders above
+(gains 30 and 300, tolerances 2 and 4 %): 52 of their 71 tempo changes followed within 4
+beats instead of 46 (the tolerance of 45 ms alone: 47), 60 met 30 / 60 ms instead of 59 (the
+Fred Wilson's Hornpipe, 11.2 / 82.4 to 8.7 / 52.7 ms), the National Guards' change followed
+at once, not after 15 beats. Judged on the twenty clogs and strathspeys: 12 of their 20
+changes followed within 4 beats either way, two sooner (Bernado's Favourite Clog after 0
+beats, not 4), the same 17 met.
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
@@ -194,7 +224,12 @@ Under ``UNCLEAR_BELOW`` the beat is lost, said with its salience, and the robot 
 the loudness (every ``SWAY_S``, no landing claimed) instead of dancing on guesses; over
 ``CLEAR_ABOVE`` it is found again. On those renders the robot has the beat lost for 83-100 % of the
 four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven clips
-(one string clip among them), the other three string clips are held out.
+(one string clip among them), the other three string clips are held out. A predicted beat on a
+regular long note (above) counts as heard, at the activation's largest since the first of those
+beats, whatever the network's activation there: where the network peaks on a dotted rhythm's
+short notes (0.9, against 0.15 at the long notes), the robot danced the long notes right and
+yet swayed for 11 s of the Locker's Hornpipe, the beat "not clear" (0.79 of its beats hit; with
+the rule 0.97).
 """
 
 from __future__ import annotations
@@ -245,6 +280,9 @@ ACCENT_RECALL = 4  # the long notes it is compared with
 ACCENT_STREAK = 2  # regular long notes in a row (this one too) that make a run ...
 ACCENT_GAIN_STREAK = 80.0  # ... and the likelihood ratio for a beat at a run's long note
 ACCENT_WIN_S = 0.03  # within this of the onset
+PULSE_TOL_S = 0.045  # two gaps between long notes equal to within this make a pulse of them
+PULSE_GAIN = 300.0  # a pulse's tempo (to within PULSE_TEMPO_TOL) with a beat at its last note
+PULSE_TEMPO_TOL = 0.04
 SHORT_PENALTY = 30.0  # in a run, a beat at the short note just before a long one: this less likely
 SHORT_BEFORE = 0.35  # a short note: at most this share of a beat before the long note
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
@@ -412,13 +450,20 @@ class OnlineBeats:
         )
         self.mass[0] = 0.0  # a beat is at least a frame ahead
 
-    def accent(self, frames_ago: int, gain: float, win: int) -> None:
+    def accent(
+        self, frames_ago: int, gain: float, win: int, interval: float = 0.0, tol: float = 0.0
+    ) -> None:
         """Weigh by ``gain`` the states that had a beat within ``win`` frames of the frame
-        ``frames_ago`` frames back (a long note's onset: :meth:`LiveDance._accent`). A state's
-        phase then was its phase now less ``frames_ago`` (modulo its interval: a tempo changes
-        only at a beat, and within a beat or two it has hardly changed). The time-to-beat
-        marginal follows at the next :meth:`filter`."""
+        ``frames_ago`` frames back (a long note's onset: :meth:`LiveDance._accent`); with an
+        ``interval`` (frames), only those whose beat interval is within ``tol`` (a share) of it.
+        A state's phase then was its phase now less ``frames_ago`` (modulo its interval: a tempo
+        changes only at a beat, and within a beat or two it has hardly changed). The
+        time-to-beat marginal follows at the next :meth:`filter`."""
+        import numpy as np
+
         at = (self.phase - frames_ago + win) % self.ivl <= 2 * win
+        if interval > 0:
+            at &= np.abs(self.ivl / interval - 1.0) <= tol
         self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
 
@@ -466,10 +511,12 @@ class TwoTempoBeats:
         ivl = w * supple.interval_at(j) + (1.0 - w) * stiff.interval_at(j)
         return float(j), ivl, float(mass[j])
 
-    def accent(self, frames_ago: int, gain: float, win: int) -> None:
+    def accent(
+        self, frames_ago: int, gain: float, win: int, interval: float = 0.0, tol: float = 0.0
+    ) -> None:
         """:meth:`OnlineBeats.accent` in both models."""
         for m in self.models:
-            m.accent(frames_ago, gain, win)
+            m.accent(frames_ago, gain, win, interval, tol)
 
 
 @dataclass
@@ -618,10 +665,14 @@ class LiveDance:
         weighs the frames after this one (the move for this frame's beat has been planned).
         A long note one or two beats (at the tempo heard) after one of the last
         ``ACCENT_RECALL`` long notes, to within ``ACCENT_TOL_S``, or as far after the last one
-        as that was after the one before (at a beat's tempo: a pulse of long notes, which
-        holds through a tempo change the tracker has not yet followed), is a regular one,
-        weighed by ``ACCENT_GAIN_REGULAR``, or by ``ACCENT_GAIN_STREAK`` from the
-        ``ACCENT_STREAK``-th regular one in a row (a run); any other by ``ACCENT_GAIN``."""
+        as that was after the one before, to within ``PULSE_TOL_S`` (at a beat's tempo: a pulse
+        of long notes, which holds through a tempo change the tracker has not yet followed), is
+        a regular one, weighed by ``ACCENT_GAIN_REGULAR``, or by ``ACCENT_GAIN_STREAK`` from the
+        ``ACCENT_STREAK``-th regular one in a row (a run); any other by ``ACCENT_GAIN``. A
+        pulse's tempo is told too: the states at its beat interval, to within
+        ``PULSE_TEMPO_TOL``, with a beat at this note, weighed by ``PULSE_GAIN``. In a run, the
+        onset before the long note, if ``SHORT_BEFORE`` of a beat or less before it, is made
+        ``SHORT_PENALTY`` times less likely a beat."""
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
         if since != int(round(LONG_NOTE_S * bm.FPS)):
             return
@@ -631,12 +682,14 @@ class LiveDance:
         regular = ivl > 0 and any(
             abs(t - p - k * ivl) <= ACCENT_TOL_S for p in longs for k in (1, 2)
         )
+        pulse = 0.0  # the beat interval (s) of a pulse of long notes the tracker has not heard
         if not regular and len(longs) >= 2:  # or a pulse of long notes, at any beat's tempo
             gap = t - longs[-1]
             regular = (
                 60.0 / bm.MAX_BPM <= gap <= 60.0 / bm.MIN_BPM
-                and abs(gap - (longs[-1] - longs[-2])) <= ACCENT_TOL_S
+                and abs(gap - (longs[-1] - longs[-2])) <= PULSE_TOL_S
             )
+            pulse = (t - longs[-2]) / 2 if regular else 0.0
         longs.append(t)
         self.streak = self.streak + 1 if regular else 0
         if self.streak >= ACCENT_STREAK:
@@ -645,6 +698,9 @@ class LiveDance:
             gain = ACCENT_GAIN_REGULAR if regular else ACCENT_GAIN
         win = int(round(ACCENT_WIN_S * bm.FPS * UPSAMPLE))
         self.beats.accent(since * UPSAMPLE, gain, win)
+        if pulse:  # and the pulse's tempo, with a beat on this note
+            tfps = bm.FPS * UPSAMPLE
+            self.beats.accent(since * UPSAMPLE, PULSE_GAIN, win, pulse * tfps, PULSE_TEMPO_TOL)
         if regular:
             self.regular_notes.append(t)
         if self.streak >= ACCENT_STREAK and len(self.onsets) >= 2 and ivl > 0:
