@@ -193,8 +193,17 @@ solo singing hits 0.50 of its onsets, at 143 / 489 ms (A1). The models' mixing a
 of long notes, added after that, with twenty-one more dotted hornpipes in the benchmark: 55 of
 its 78 clips meet 30 / 60 ms (the first 17: 10, as before; the 10 fresh: 7; the 51 dotted:
 38), 45 of its 71 tempo changes are followed within 4 beats (offline 22), the median over the
-renders is 5.5 / 10.7 ms (offline 97.9 / 134.3); the solo singing as before. Still failing:
-the General MIDI string renders, where the audio hardly marks a beat.
+renders is 5.5 / 10.7 ms (offline 97.9 / 134.3); the solo singing as before. The short
+note's penalty, the salience of regular long notes and the pulse's tempo, added after that,
+with the twenty clogs and strathspeys in the benchmark: 77 of its 98 clips meet 30 / 60 ms
+(the same 78 as before: 60, 55 before; the first 17: the same 10; the 51 dotted: 43, 38
+before; the 20 dances: 17), 64 of its 91 tempo changes are followed within 4 beats (the 71
+as before: 52, 45 before; offline 31 of 91), the median over the renders is 4.7 / 10.7 ms
+(offline 93.9 / 131.5); the solo singing 145.5 / 488 ms against A1 (142.6 / 489). Still
+failing: the General MIDI string renders, where the audio hardly marks a beat; the 2/4
+hornpipes written in sixteenths, whose long notes come every eighth (0.19 s, under
+``LONG_NOTE_S``), so that nothing in the rhythm tells the beat from the half-beat after it;
+two of the eight strathspeys, whose Scotch snaps put a short note on the beat.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
