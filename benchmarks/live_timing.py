@@ -41,7 +41,8 @@ accent was chosen, to measure it on tunes no setting had seen (ten: six, then fo
 next fifty-one (``--set dotted``) to judge the regular long notes' accent and the runs of
 them on dotted hornpipes none of their settings had seen (they have seen them since:
 ``DOTTED``); the last twenty (``--set dances``), clogs and strathspeys, to judge the short
-note's penalty and the salience of regular long notes, chosen on all the clips before them.
+note's penalty, the salience of regular long notes and the pulse's tempo, chosen on all the
+clips before them.
 
     python benchmarks/live_timing.py [--set all|tuned|held-out|fresh|dotted|dances]
         [--no-five-minutes] [--paced]
@@ -126,8 +127,8 @@ DOTTED = [  # the next fifty-one in dotted rhythm (same rule), added to judge th
 ]
 DANCES = [  # the first twelve clogs and eight strathspeys of the corpus (in its order) whose ABC
     # has at least 20 broken-rhythm marks, ">": none of the tunes above was one; added to judge
-    # the short note's penalty and the salience of regular long notes (module docstring of
-    # listen), which had seen only the sets above
+    # the short note's penalty, the salience of regular long notes and the pulse's tempo
+    # (module docstring of listen), which had seen only the sets above
     (f"ryansMammoth/{tune}", 1.10)
     for tune in (
         "AvalancheLancashireClog BernadosFavoriteLancashireClog BlueStockingClog BlueVelvetClog "

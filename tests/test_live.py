@@ -584,6 +584,23 @@ def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
     assert abs(taken - pi) < 2e-4, taken
 
 
+def _told_dance():
+    """A :class:`LiveDance` whose tracker only records what it is told: ``(frames_ago, gain,
+    interval, tol)`` for each :meth:`TwoTempoBeats.accent`."""
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.LiveDance(AL5A, drv)
+    told = []
+
+    def accent(_self, ago, gain, _win, interval=0.0, tol=0.0):
+        told.append((ago, gain, interval, tol))
+
+    dance.beats = type("Told", (), {"accent": accent})()
+    return dance, told
+
+
 def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
     """A long note weighs ``ACCENT_GAIN_REGULAR`` a beat or two (at the tempo heard) after an
     earlier one, or as far after the last as that was after the one before: a pulse of long
@@ -593,13 +610,7 @@ def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
     from melomotion.live import listen
     from melomotion.music import beat_model as bm
 
-    emu, drv = _ssc32()
-    drv.open()
-    dance = listen.LiveDance(AL5A, drv)
-    told = []
-    dance.beats = type(
-        "Told", (), {"accent": lambda _s, _ago, g, _w, ivl=0.0, tol=0.0: told.append((g, ivl, tol))}
-    )()
+    dance, told = _told_dance()
     late = int(round(listen.LONG_NOTE_S * bm.FPS))
     tfps = bm.FPS * listen.UPSAMPLE
 
@@ -615,11 +626,11 @@ def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
             listen.ACCENT_GAIN_REGULAR: "regular",
             listen.ACCENT_GAIN_STREAK: "run",
         }
-        pulses = [(g, round(ivl / tfps, 3), tol) for g, ivl, tol in told if ivl]
+        pulses = [(g, round(ivl / tfps, 3), tol) for _ago, g, ivl, tol in told if ivl]
         assert all(
             g == listen.PULSE_GAIN and tol == listen.PULSE_TEMPO_TOL for g, _i, tol in pulses
         )
-        return [kind[g] for g, ivl, _tol in told if not ivl], [i for _g, i, _tol in pulses]
+        return [kind[g] for _ago, g, ivl, _tol in told if not ivl], [i for _g, i, _t in pulses]
 
     # a beat, a beat, two beats: regular, then a run; the tracker's tempo, none told
     assert long_notes(1.0, 1.5, 2.0, 3.0) == (["lone", "regular", "run", "run"], [])
@@ -644,11 +655,7 @@ def test_in_a_run_the_short_note_before_a_long_one_is_made_less_likely_a_beat():
     from melomotion.live import listen
     from melomotion.music import beat_model as bm
 
-    emu, drv = _ssc32()
-    drv.open()
-    dance = listen.LiveDance(AL5A, drv)
-    told = []
-    dance.beats = type("Told", (), {"accent": lambda _s, ago, g, _w: told.append((ago, g))})()
+    dance, told = _told_dance()
     late = int(round(listen.LONG_NOTE_S * bm.FPS))
     dance.bpm = 120.0
 
@@ -662,9 +669,11 @@ def test_in_a_run_the_short_note_before_a_long_one_is_made_less_likely_a_beat():
                 dance.onsets.append((dance.last_onset / bm.FPS, 1.0))
             dance._accent(dance.last_onset + late)
         f = dance.last_onset + late
-        less = [round(f / bm.FPS - ago / (bm.FPS * listen.UPSAMPLE), 2) for ago, g in told if g < 1]
-        assert all(g == 1.0 / listen.SHORT_PENALTY for _ago, g in told if g < 1)
-        return less, [g for _ago, g in told if g >= 1]
+        less = [
+            round(f / bm.FPS - ago / (bm.FPS * listen.UPSAMPLE), 2) for ago, g, *_ in told if g < 1
+        ]
+        assert all(g == 1.0 / listen.SHORT_PENALTY for _ago, g, *_ in told if g < 1)
+        return less, [g for _ago, g, *_ in told if g >= 1]
 
     less, gains = notes(0.125, 1.0, 1.5)  # lone, regular: no run yet
     assert less == [] and gains == [listen.ACCENT_GAIN, listen.ACCENT_GAIN_REGULAR]
