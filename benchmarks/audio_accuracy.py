@@ -4,10 +4,10 @@ Each piece (music21 corpus, converted to MIDI by music21, plus the bundled songs
 audio with FluidSynth, read back with melomotion's audio reader, and scored with mir_eval:
 
 - onset F-measure (50 ms window) of the detected onsets against every note-on of the MIDI file;
-- beat F-measure (70 ms) of the tracked beats against the MIDI file's beat grid (quarter notes,
-  counted from the first bar's missing downbeat where the piece starts with a pickup: music21
-  writes a pickup's notes from tick 0), and against the beats its time signatures name (an eighth in 3/8, a half in 2/2: a quarter-note
-  grid is no metrical level of a 3/8 piece);
+- beat F-measure (70 ms) of the tracked beats against the score's quarter notes, and against the
+  beats its time signatures name (an eighth in 3/8, a half in 2/2: a quarter-note grid is no
+  metrical level of a 3/8 piece), each bar's counted from its own downbeat (:func:`bar_beats`;
+  music21 writes a pickup's notes from tick 0); a bundled song's from its MIDI file's grid;
 - pitch: the share of timed events (one per beat) whose pitch is within a semitone of a note of the
   MIDI melody track starting within 70 ms of it, over the events that have such a note;
 - speed: analysis time (decode + transcription + analysis) against the audio's length.
@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import subprocess
 import sys
@@ -102,7 +103,79 @@ def meter_beats(ref, pad: float = 0.0) -> list[float]:
     return [t for t in out if t <= ref.duration_s]
 
 
-def score_piece(mid: Path, wav: Path, analyzer: str | None = None, pad: float = 0.0) -> dict:
+def _beat_unit(ts) -> float:
+    """The beat of a time signature in quarter notes: its denominator's note, a dotted quarter in
+    6/8, 9/8 and 12/8 (as :func:`meter_beats`)."""
+    unit = 4.0 / ts.denominator
+    return unit * 3 if ts.denominator == 8 and ts.numerator in (6, 9, 12) else unit
+
+
+def bar_beats(name: str, unit: float | None = None, per: int = 1) -> list[float] | None:
+    """The beats of a corpus piece's bars, in quarter notes from the MIDI file's tick 0 (music21
+    writes the score from tick 0 with its repeats expanded); ``None`` for a bundled song.
+
+    Each bar's beats count from its own downbeat, every time signature's beat (``unit``
+    quarters where given), or ``per`` to each of them (a subdivision). A bar shorter than its time signature is a pickup, its downbeat
+    before it and missing, where it is the first, follows another short bar (the rest of a bar
+    that a section ended short, before a repeat) or starts a section (after a double bar); any
+    other ends early (a section's last bar, a bar written short). Counted so, the grid stays on
+    the notes where a tune's bars do not add up; run on from the first bar's pickup, or
+    restarted at each time-signature event (music21 writes one where a repeat starts again),
+    it drifts off them there (Norfolk Hornpipe, from its repeat on: an eighth). Of the parts,
+    the one with the fewest bars longer than their time signature (an encoding's miscount: one
+    violin of Haydn's op. 1/1 has a bar 23/24 of a quarter too long; the others and the MIDI
+    file's notes do not)."""
+    if name.startswith("bundled:"):
+        return None
+    from music21 import bar, corpus, stream
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = corpus.parse(name)
+        if isinstance(s, stream.Opus):
+            s = s.scores[0]
+        s = s.expandRepeats()
+
+    def bars(part):
+        out, ts = [], None
+        for m in part.getElementsByClass("Measure"):
+            ts = m.timeSignature or ts
+            full = ts.barDuration.quarterLength if ts is not None else 4.0
+            out.append((m, ts, float(full), float(m.duration.quarterLength)))
+        return out
+
+    def over(part) -> int:
+        return sum(dur > full + 1e-6 for _m, _ts, full, dur in bars(part))
+
+    beats: list[float] = []
+    prev_short, prev_bar = True, None
+    for m, ts, full, dur in bars(min(s.parts, key=over)):
+        short = dur < full - 1e-6
+        section = isinstance(m.leftBarline, bar.Repeat) or (
+            prev_bar is not None and prev_bar.type in ("double", "final", "light-heavy")
+        )
+        start = float(m.offset)
+        down = start - (full - dur) if short and (prev_short or section) else start
+        step = (unit or (_beat_unit(ts) if ts is not None else 1.0)) / per
+        k = math.ceil((start - down) / step - 1e-6)
+        while down + k * step < start + dur - 1e-6:
+            beats.append(down + k * step)
+            k += 1
+        prev_short, prev_bar = short, m.rightBarline
+    return beats
+
+
+def at_quarters(ref, quarters) -> list[float]:
+    """The times (s) of positions in quarter notes from tick 0 of a song read from MIDI, up to its
+    end."""
+    tpb = ref.ticks_per_beat
+    out = [ref.tempo_map.tick_to_seconds(int(round(q * tpb))) for q in quarters]
+    return [t for t in out if t <= ref.duration_s]
+
+
+def score_piece(
+    mid: Path, wav: Path, analyzer: str | None = None, pad: float = 0.0, name: str = ""
+) -> dict:
     import librosa
     import mir_eval
     import numpy as np
@@ -124,6 +197,11 @@ def score_piece(mid: Path, wav: Path, analyzer: str | None = None, pad: float = 
         ]
     )
     beats_ref = beats_ref[beats_ref <= end]
+    meter_ref = meter_beats(ref, pad)
+    quarters = bar_beats(name, unit=1.0) if name else None
+    if quarters is not None:  # a corpus piece: each bar's beats from its own downbeat
+        beats_ref = np.array(at_quarters(ref, quarters))
+        meter_ref = at_quarters(ref, bar_beats(name))
     t0 = time.perf_counter()
     song = read_song(wav, analyzer=analyzer)
     a = analyze(song)
@@ -134,9 +212,7 @@ def score_piece(mid: Path, wav: Path, analyzer: str | None = None, pad: float = 
         warnings.simplefilter("ignore")
         onset_f = mir_eval.onset.f_measure(onsets_ref, est_onsets, window=0.05)[0]
         beat_f = mir_eval.beat.f_measure(beats_ref, est_beats, f_measure_threshold=0.07)
-        meter_f = mir_eval.beat.f_measure(
-            np.array(meter_beats(ref, pad)), est_beats, f_measure_threshold=0.07
-        )
+        meter_f = mir_eval.beat.f_measure(np.array(meter_ref), est_beats, f_measure_threshold=0.07)
         y, sr = librosa.load(str(wav), sr=22050)
         base_on = librosa.onset.onset_detect(y=y, sr=sr, units="time")
         _, base_b = librosa.beat.beat_track(y=y, sr=sr, units="time")
@@ -190,7 +266,7 @@ def main() -> int:
         for name, kind in PIECES[: args.pieces]:
             mid = to_midi(name, out)
             wav = render(mid, args.font, out)
-            r = score_piece(mid, wav, args.analyzer, pickup(name))
+            r = score_piece(mid, wav, args.analyzer, pickup(name), name)
             rows.append({"piece": name.split(":")[-1], "kind": kind, **r})
             print(
                 f"  {name}: onset F {r['onset_f']:.3f}, beat F {r['beat_f']:.3f}, pitch {r['pitch']:.2f}",

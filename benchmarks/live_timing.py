@@ -5,9 +5,13 @@ listen_file`, on the clip's own clock) into an SSC-32 driver whose wire is the S
 emulator's decoded targets go through the servo model (each joint at its speed limit, after the
 bytes' transmit time and the robot's latency) to give each move's landing.
 
-Reference beats: for renders, the beats the score's time signatures name (a quarter in 4/4, a
-dotted quarter in 6/8, counted from a pickup's missing downbeat:
-``audio_accuracy.meter_beats``); for real clips, the annotators' beats, and where a clip has
+Reference beats: for renders of corpus pieces, the beats the score's bars name (a quarter in 4/4,
+a dotted quarter in 6/8), each bar's counted from its own downbeat and a pickup's from its
+missing one (``audio_accuracy.bar_beats``: where a tune's bars do not add up, at a repeat after a
+short last bar, a grid counted on from the first bar drifts off the notes; until December 2026
+the benchmark counted so, and scored eight tunes against beats an eighth or a sixteenth off the
+music from their repeat on); for the bundled song, its MIDI file's time signatures
+(``audio_accuracy.meter_beats``); for real clips, the annotators' beats, and where a clip has
 only notes annotated (the solo singing, two annotators), their onsets: each landing against its
 nearest onset, at no other level, next to what landings at random times would score and to two
 ceilings on the same terms (:func:`ceilings`): the other annotator's onsets as landings, and the
@@ -199,23 +203,33 @@ def render(mid: Path, out: Path) -> Path:
     return wav
 
 
-def ref_beats(mid: Path, name: str) -> tuple[list[float], float]:
-    """The beats the score's time signatures name (module docstring), and the last note's
-    onset: the scored span ends there (a final held chord has beats in the score, none to
-    hear)."""
-    from audio_accuracy import meter_beats
+def ref_beats(mid: Path, name: str, per: int = 1) -> tuple[list[float] | None, float]:
+    """The beats the score's bars name (module docstring), and the last note's onset: the
+    scored span ends there (a final held chord has beats in the score, none to hear); a beat
+    after it where it falls between two. ``per``: that many to each beat, its halves or thirds
+    counted in each bar (``None`` for the bundled song, which has no bars: :func:`at_level`
+    splits the gaps between its beats)."""
+    from audio_accuracy import at_quarters, bar_beats, meter_beats
 
     from melomotion.music import read_song
 
     song = read_song(mid)
     last = max(n.start_s for t in song.tracks for n in t.notes)
-    return meter_beats(song, pickup(name)), last
+    bars = bar_beats(name, per=per)
+    if bars is None:  # a bundled song: no score, its MIDI file's time signatures
+        return (meter_beats(song, pickup(name)) if per == 1 else None), last
+    beats = at_quarters(song, bars)
+    while len(beats) >= 2 and beats[-1] < last:  # a last note between the beats: the next one
+        beats.append(2 * beats[-1] - beats[-2])
+    return beats, last
 
 
-def at_level(ref, times):
+def at_level(ref, times, finer=None):
     """``(grid, k)``: the reference at the metrical level the ``times`` keep, ``k`` reference
     beats a grid beat (1/3, 1/2: subdivisions; 2, 3: every second or third beat, in the phase
-    the times sit nearest) (module docstring)."""
+    the times sit nearest) (module docstring). ``finer``: the subdivisions counted in the
+    score's bars, ``{2: halves, 3: thirds}``; without them the gaps between beats are split
+    evenly (across a bar that does not add up, a half falls between two notes)."""
     import numpy as np
 
     r = np.asarray(ref, float)
@@ -226,6 +240,8 @@ def at_level(ref, times):
     k = min((1 / 3, 1 / 2, 1, 2, 3), key=lambda c: abs(math.log(ratio / c)))
     if k < 1:
         n = round(1 / k)
+        if finer and finer.get(n) is not None:
+            return np.asarray(finer[n], float), k
         parts = [r[:-1] + (r[1:] - r[:-1]) * j / n for j in range(n)]
         return np.sort(np.concatenate([*parts, r[-1:]])), k
     if k > 1:
@@ -313,12 +329,19 @@ def score(times, ref, start, change=None, end=None):
 
 
 def run_clip(
-    path: Path, ref, change=None, max_s: float | None = MAX_S, end=None, onsets: bool = False
+    path: Path,
+    ref,
+    change=None,
+    max_s: float | None = MAX_S,
+    end=None,
+    onsets: bool = False,
+    finer=None,
 ):
     """One clip through the live path and the offline tracker. ``onsets``: ``ref`` is a clip's
     annotated note onsets, not a beat grid: each landing is scored against its nearest onset,
     with no metrical level (onsets are not a regular grid), and the chance figure (landings at
-    random times) is reported next to it."""
+    random times) is reported next to it. ``finer``: the reference's subdivisions
+    (:func:`at_level`)."""
     import resource
 
     import numpy as np
@@ -355,9 +378,11 @@ def run_clip(
     land = landings(dance, robot, wire, drv)
     start = WARMUP_S if dur > WARMUP_S + 4 else 0.0
     heard = [t for t in land if t >= start]
-    grid, k = (ref, 1) if onsets else at_level(ref, heard)
+    if finer:
+        finer = {n: [b for b in g if b <= dur] for n, g in finer.items() if g is not None}
+    grid, k = (ref, 1) if onsets else at_level(ref, heard, finer)
     off = list(beat_model.track_beats(y, sr).beats)
-    ogrid, ok = (ref, 1) if onsets else at_level(ref, [t for t in off if t >= start])
+    ogrid, ok = (ref, 1) if onsets else at_level(ref, [t for t in off if t >= start], finer)
     return {
         "duration_s": dur,
         "warmup": start,
@@ -511,7 +536,8 @@ def main(argv=None) -> int:
             elif (name, factor) in DANCES:
                 label += " [dances]"
             beats, last = ref_beats(mid, name)
-            r = run_clip(wav, beats, change, end=last)
+            finer = {n: ref_beats(mid, name, per=n)[0] for n in (2, 3)}
+            r = run_clip(wav, beats, change, end=last, finer=finer)
             if factor and r["change"] is None:
                 label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
             rows.append((label, r))

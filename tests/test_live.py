@@ -965,15 +965,64 @@ def test_the_bass_onsets_keep_a_rag_on_its_beat(tmp_path, monkeypatch):
     assert p95_0 > 0.060  # what the bass is there for
 
 
+def _benchmarks():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+
+@pytest.mark.parametrize("tune", ["RialtoHornpipe", "ClearTheTrackHornpipe"])
+def test_the_benchmarks_beats_count_each_bar_from_its_own_downbeat(tmp_path, tune):
+    """Both tunes end a section with a short bar and start the next with a pickup that does not
+    make it up (Rialto: 2.75 + 1.25 quarters where music21 restarts the time signature; Clear
+    the Track: a last bar written an eighth short). The reference beats of the live benchmark
+    (each bar's from its own downbeat) all fall on a note of the MIDI file; the grid of its time
+    signatures, as the benchmark counted it before, leaves the notes after the join."""
+    _benchmarks()
+    from _songs import to_midi
+    from audio_accuracy import meter_beats, pickup
+    from live_timing import ref_beats
+
+    from melomotion.music import read_song
+
+    mid = to_midi(f"ryansMammoth/{tune}", tmp_path)
+    beats, last = ref_beats(mid, f"ryansMammoth/{tune}")
+    song = read_song(mid)
+    notes = sorted({n.start_s for t in song.tracks for n in t.notes})
+
+    def off_notes(grid):
+        return sum(min(abs(b - n) for n in notes) > 0.02 for b in grid if b <= last)
+
+    assert len([b for b in beats if b <= last]) >= 60
+    assert off_notes(beats) == 0
+    assert off_notes(meter_beats(song, pickup(f"ryansMammoth/{tune}"))) >= 9
+
+
+def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
+    """Norfolk Hornpipe (2/4): an eighth's pickup, and a last bar of three eighths before the
+    repeat takes the pickup again, so its beats lie an eighth after each quarter throughout
+    (0.5, 1.5, ... quarters); music21 writes the time signature again where the repeat starts
+    (quarter 16), and a grid restarted there puts the beats on the quarters. A bar written
+    longer than its time signature in one part only (Haydn op. 1/1's first violin) does not
+    move the beats: the bars are the other parts'."""
+    _benchmarks()
+    from audio_accuracy import bar_beats
+
+    beats = bar_beats("ryansMammoth/NorfolkHornpipe")
+    assert len(beats) == 64
+    assert all(abs(b % 1.0 - 0.5) < 1e-9 for b in beats)
+    assert bar_beats("bundled:beethoven_5.mid") is None
+    haydn = bar_beats("haydn/opus1no1/movement3")
+    assert all(abs(b - round(b)) < 1e-9 for b in haydn[:60])  # 4/4 from the first bar
+
+
 def _heard_with_tempo_change(piece, tmp_path):
     """``piece`` with its tempo raised by 10 % half-way (a set_tempo written into its MIDI
     file), rendered and heard live; its landings (decoded from the emulator's bytes through
     the servo model) scored against the score's beats as ``benchmarks/live_timing.py`` does:
     (score, metrical level kept)."""
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    _benchmarks()
     from _songs import to_midi
     from live_timing import _wire, at_level, landings, ref_beats, render, score, with_tempo_change
 
@@ -992,7 +1041,8 @@ def _heard_with_tempo_change(piece, tmp_path):
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed
     heard = [t for t in land if t >= 8.0]
-    grid, level = at_level(beats, heard)
+    finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
+    grid, level = at_level(beats, heard, finer)
     r = score(land, list(grid), 8.0, change, last)
     print(f"{piece} x1.1 at {change:.1f} s, heard live: {r}, level {level}")
     return r, level
