@@ -9,7 +9,7 @@ Reference beats: for renders of corpus pieces, the beats the score's bars name (
 a dotted quarter in 6/8), each bar's counted from its own downbeat and a pickup's from its
 missing one (``audio_accuracy.bar_beats``: where a tune's bars do not add up, at a repeat after a
 short last bar, a grid counted on from the first bar drifts off the notes; until December 2026
-the benchmark counted so, and scored eight tunes against beats an eighth or a sixteenth off the
+the benchmark counted so, and scored ten tunes against beats an eighth or a sixteenth off the
 music from their repeat on); for the bundled song, its MIDI file's time signatures
 (``audio_accuracy.meter_beats``); for real clips, the annotators' beats, and where a clip has
 only notes annotated (the solo singing, two annotators), their onsets: each landing against its
@@ -44,11 +44,13 @@ were added after the live path was built and are not used to tune it (``--set tu
 accent was chosen, to measure it on tunes no setting had seen (ten: six, then four more); the
 next fifty-one (``--set dotted``) to judge the regular long notes' accent and the runs of
 them on dotted hornpipes none of their settings had seen (they have seen them since:
-``DOTTED``); the last twenty (``--set dances``), clogs and strathspeys, to judge the short
+``DOTTED``); the next twenty (``--set dances``), clogs and strathspeys, to judge the short
 note's penalty, the salience of regular long notes and the pulse's tempo, chosen on all the
-clips before them.
+clips before them; the last twelve (``--set later-dances``), more clogs and strathspeys, to
+judge the long note that is longer than the one before it, chosen on the clips before them.
 
-    python benchmarks/live_timing.py [--set all|tuned|held-out|fresh|dotted|dances]
+    python benchmarks/live_timing.py
+        [--set all|tuned|held-out|fresh|dotted|dances|later-dances]
         [--no-five-minutes] [--paced]
 
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
@@ -141,6 +143,17 @@ DANCES = [  # the first twelve clogs and eight strathspeys of the corpus (in its
         "42dHighlandRegimentStrathspey AWillieWeHaveMissdYouStrathspey "
         "AlistairMaclalastairStrathspey BonnieLassieStrathspey DuchessOfAtholsStrathspey "
         "DuncanDavidsonStrathspey ImOerYoungToMarryYetStrathspey JarnovichesStrathspey"
+    ).split()
+]
+LATER_DANCES = [  # the next eight clogs and four strathspeys by the same rule, added to judge the
+    # long note that is longer than the one before it (module docstring of listen), which had
+    # seen only the sets above
+    (f"ryansMammoth/{tune}", 1.10)
+    for tune in (
+        "EmpressClog FaganAndFentonsClog FishermansFrolicLancashireClog "
+        "FlyByNightLancashireClog GraysOperaHouseClog GreatWesternLancashireClog "
+        "JenningsChampionClog JohnieQueensClog LadyBairdsStrathspey LadyLoudensStrathspey "
+        "LadyMaryRamsaysStrathspey LassWithTheYellowCoateeStrathspey"
     ).split()
 ]
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
@@ -502,18 +515,21 @@ def _level(k) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
-        "--set", choices=("all", "tuned", "held-out", "fresh", "dotted", "dances"), default="all"
+        "--set",
+        choices=("all", "tuned", "held-out", "fresh", "dotted", "dances", "later-dances"),
+        default="all",
     )
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     args = ap.parse_args(argv)
     pieces = {
-        "all": PIECES + HELD_OUT + FRESH + DOTTED + DANCES,
+        "all": PIECES + HELD_OUT + FRESH + DOTTED + DANCES + LATER_DANCES,
         "tuned": PIECES,
         "held-out": HELD_OUT,
         "fresh": FRESH,
         "dotted": DOTTED,
         "dances": DANCES,
+        "later-dances": LATER_DANCES,
     }[args.set]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -535,6 +551,8 @@ def main(argv=None) -> int:
                 label += " [dotted]"
             elif (name, factor) in DANCES:
                 label += " [dances]"
+            elif (name, factor) in LATER_DANCES:
+                label += " [later dances]"
             beats, last = ref_beats(mid, name)
             finer = {n: ref_beats(mid, name, per=n)[0] for n in (2, 3)}
             r = run_clip(wav, beats, change, end=last, finer=finer)

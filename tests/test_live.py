@@ -684,6 +684,50 @@ def test_in_a_run_the_short_note_before_a_long_one_is_made_less_likely_a_beat():
     assert dance.streak >= listen.ACCENT_STREAK  # a run all the same
 
 
+def test_a_melodys_note_longer_than_the_one_before_is_a_long_note_sooner():
+    """Where most of the last onsets had a pitch (one line heard), a note ``LONG_RATIO`` times
+    longer than the one before it is accented as a long note, though it is shorter than
+    ``LONG_NOTE_S``: a 2/4 hornpipe's dotted pairs in sixteenths (0.18 s and 0.06 s) have their
+    long notes accented, not their short ones; a run of sixteenths (0.1 s) has its eighths
+    (0.22 s: the faster tempo after a 10 % change) accented. Without pitches (dense
+    polyphony, where the intervals between onsets interleave the voices) neither is."""
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    dance, told = _told_dance()
+    dance.bpm = 120.0
+
+    def accented(iois, voiced):
+        """The onsets (their indices) the tracker is told are long notes, ``iois`` frames
+        apart."""
+        told.clear()
+        for seq in (dance.onsets, dance.melody, dance._melody_t, dance.long_notes):
+            seq.clear()
+        dance.streak, f, out = 0, 50, []
+        for k, ioi in enumerate(iois):
+            dance.last_onset = f
+            dance.onsets.append((f / bm.FPS, 1.0))
+            if voiced:
+                dance.melody.append((f / bm.FPS, 69.0))
+                dance._melody_t.append(f / bm.FPS)
+            n = len(told)
+            for g in range(f + 1, f + ioi):  # the frames heard before the next onset
+                dance._accent(g)
+            if any(gain >= 1 for _ago, gain, *_ in told[n:]):
+                out.append(k)
+            f += ioi
+        return out
+
+    recent = listen.VOICED_RECENT
+    dotted = [9, 3] * 16
+    assert accented(dotted, True) == [k for k in range(recent - 1, len(dotted)) if k % 2 == 0]
+    assert accented(dotted, False) == []
+    eighths = [5] * recent + [5, 5, 5, 11] * 4
+    assert accented(eighths, True) == [k for k, ioi in enumerate(eighths) if ioi == 11]
+    assert accented(eighths, False) == []
+    assert 11 < round(listen.LONG_NOTE_S * bm.FPS)  # shorter than a long note on its own
+
+
 def test_only_long_notes_are_accented(monkeypatch, tmp_path):
     """Clicks in a dotted rhythm (a long note every 0.5 s, a short one 0.125 s before it)
     heard live: the tracker is told of each long note 0.25 s after its onset, of no short
@@ -1118,6 +1162,32 @@ def test_a_dotted_hornpipes_tempo_change_is_followed_by_its_pulse_of_long_notes(
     the change was followed after 8 beats (7.3 / 27.7 ms). The National Guards: with the
     pulse's long notes weighed but its tempo not told to the tracker, after 15 beats."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
+    assert level in (1 / 2, 1)
+    assert r["follow"] <= 4
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.8
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_2_4_clog_in_sixteenths_is_danced_on_its_beat(tmp_path):
+    """Bob Taylor's Clog (2/4, in dotted sixteenths: its long notes, 0.19 s, are shorter than a
+    long note on its own) with its tempo raised by 10 % half-way, heard live: within 30 / 60 ms
+    of the quarter-note beats on at least 80 % of them from the warm-up on. Without the long
+    note that is longer than the one before it, the robot danced the dotted pairs' short notes
+    or the off-beat for much of it (32.7 / 156 ms on 0.60 of the beats)."""
+    r, level = _heard_with_tempo_change("ryansMammoth/BobTaylorsClog", tmp_path)
+    assert level == 1
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.8
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_clogs_tempo_change_is_followed_on_its_dotted_pairs(tmp_path):
+    """The Empress Clog (dotted eighths, its short notes 0.125 s) with its tempo raised by 10 %
+    half-way, heard live: its long notes are known 0.2 s after their onsets, not 0.25 s, and
+    the change is followed within 4 beats (the half-bars), within 30 / 60 ms. Known at 0.25 s,
+    it was followed after 6."""
+    r, level = _heard_with_tempo_change("ryansMammoth/EmpressClog", tmp_path)
     assert level in (1 / 2, 1)
     assert r["follow"] <= 4
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60

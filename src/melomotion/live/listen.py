@@ -282,6 +282,10 @@ TEMPO_BAND = 1.2  # while the beat is held: tempi further than this ratio from t
 TEMPO_DAMP = 0.95  # ... keep this share of their posterior each frame (module docstring)
 TEMPO_HOLD_AFTER_S = 6.0  # of a beat heard before it is held
 LONG_NOTE_S = 0.25  # an onset with no other this long after it is a long note, accented
+LONG_RATIO = 1.6  # or sooner: this many times the interval before it (a dotted pair's long note)
+LONG_MIN_S = 0.12  # but never under this, ...
+VOICED_RECENT = 16  # ... and only where of the last this many onsets ...
+VOICED_SHARE = 0.5  # ... at least this share had a pitch (one line heard: module docstring)
 ACCENT_GAIN = 3.0  # the likelihood ratio for a beat at a long note's onset
 ACCENT_GAIN_REGULAR = 20.0  # and at one a beat or two after one of the last long notes ...
 ACCENT_TOL_S = 0.03  # ... to within this (module docstring)
@@ -670,7 +674,8 @@ class LiveDance:
 
     def _accent(self, f: int) -> None:
         """A long note's onset accented in the tracker: the last onset heard was
-        ``LONG_NOTE_S`` ago to the frame and no other has come since (module docstring). It
+        ``LONG_NOTE_S`` ago to the frame, or sooner where it is longer than the note before it
+        (:meth:`_long_after`), and no other has come since (module docstring). It
         weighs the frames after this one (the move for this frame's beat has been planned).
         A long note one or two beats (at the tempo heard) after one of the last
         ``ACCENT_RECALL`` long notes, to within ``ACCENT_TOL_S``, or as far after the last one
@@ -683,7 +688,7 @@ class LiveDance:
         onset before the long note, if ``SHORT_BEFORE`` of a beat or less before it, is made
         ``SHORT_PENALTY`` times less likely a beat."""
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
-        if since != int(round(LONG_NOTE_S * bm.FPS)):
+        if since != self._long_after():
             return
         t = self.last_onset / bm.FPS
         ivl = 60.0 / self.bpm if self.bpm > 0 else 0.0
@@ -717,6 +722,24 @@ class LiveDance:
             if t - short <= SHORT_BEFORE * ivl:
                 ago = f - int(round(short * bm.FPS))
                 self.beats.accent(ago * UPSAMPLE, 1.0 / SHORT_PENALTY, win)
+
+    def _long_after(self) -> int:
+        """The frames after the last onset, with no other, that make it a long note:
+        ``LONG_NOTE_S``, or ``LONG_RATIO`` times the interval before it where that is sooner
+        (never under ``LONG_MIN_S``), where at least ``VOICED_SHARE`` of the last
+        ``VOICED_RECENT`` onsets had a pitch: a melody's note longer than the one before it
+        (module docstring). Where few had one (dense polyphony), the intervals between onsets
+        interleave the voices, and one longer than the one before says nothing."""
+        from bisect import bisect_left
+
+        need = LONG_NOTE_S
+        if len(self.onsets) >= max(2, VOICED_RECENT):
+            since = self.onsets[-VOICED_RECENT][0]
+            voiced = len(self._melody_t) - bisect_left(self._melody_t, since)
+            if voiced >= VOICED_SHARE * VOICED_RECENT:
+                before = self.onsets[-1][0] - self.onsets[-2][0]
+                need = min(need, max(LONG_MIN_S, LONG_RATIO * before))
+        return int(round(need * bm.FPS))
 
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
