@@ -167,7 +167,28 @@ beats instead of 46 (the tolerance of 45 ms alone: 47), 60 met 30 / 60 ms instea
 Fred Wilson's Hornpipe, 11.2 / 82.4 to 8.7 / 52.7 ms), the National Guards' change followed
 at once, not after 15 beats. Judged on the twenty clogs and strathspeys: 12 of their 20
 changes followed within 4 beats either way, two sooner (Bernado's Favourite Clog after 0
-beats, not 4), the same 17 met.
+beats, not 4), the same 17 met. (Those figures, and all above, were measured against the
+benchmark's first reference grid, which lay an eighth or a sixteenth off the notes of ten tunes
+after their repeats; ``benchmarks/live_timing.py``. Against the bars' own beats the same code
+meets 30 / 60 ms on 61 of the 75 and 17 of the 20, and follows 53 and 13 of their changes.)
+**A melody's note longer than the one before it is a long note sooner**
+(:meth:`LiveDance._long_after`): after ``LONG_RATIO`` (1.6) times the interval before it, never
+under ``LONG_MIN_S`` (0.12 s), where at least ``VOICED_SHARE`` (half) of the last
+``VOICED_RECENT`` (16) onsets had a pitch. Durational accent is relative (Povel and Essens:
+the second tone of a two-tone cluster; Parncutt: the interval after a tone against its
+neighbours'): a 2/4 tune written in dotted sixteenths has long notes of 0.19 s, which
+``LONG_NOTE_S`` never took for long ones, and its eighths, 0.25 s, only just (0.23 s after a
+10 % change: never); a dotted eighth's long note was known 0.25 s after its onset, now 0.2 s.
+Where few onsets have a pitch (35 % of Haydn op. 1/1's, against 70-82 % in the fiddle tunes)
+the intervals between onsets interleave the voices, half of them 40-80 ms, and without the
+gate the rule cost Haydn its 30 / 60 ms (23.5 / 87.9 ms, its change followed after 14 beats);
+gated instead by the long note being regular, the gain was lost. Chosen on the 75 renders
+(ratios 2 and 1.6): 61 meet either way and 53 of 71 changes are followed within 4 beats
+either way, 22 sooner, 2 later (Haydn 17.6 / 41.3 to 20.3 / 58.3 ms). Judged on the twenty
+dances, seen before but not by this rule: 18 meet instead of 17 (Bob Taylor's Clog, 2/4 in
+sixteenths, 32.7 / 156 to 6.1 / 10.7 ms), 15 changes followed instead of 13; and on twelve
+more clogs and strathspeys no setting had seen (``LATER_DANCES``): 10 of 12 meet either way,
+7 changes followed instead of 5 (the Empress Clog after 3 beats, not 6), none later.
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
@@ -199,11 +220,20 @@ with the twenty clogs and strathspeys in the benchmark: 77 of its 98 clips meet 
 (the same 78 as before: 60, 55 before; the first 17: the same 10; the 51 dotted: 43, 38
 before; the 20 dances: 17), 64 of its 91 tempo changes are followed within 4 beats (the 71
 as before: 52, 45 before; offline 31 of 91), the median over the renders is 4.7 / 10.7 ms
-(offline 93.9 / 131.5); the solo singing 145.5 / 488 ms against A1 (142.6 / 489). Still
-failing: the General MIDI string renders, where the audio hardly marks a beat; the 2/4
-hornpipes written in sixteenths, whose long notes come every eighth (0.19 s, under
-``LONG_NOTE_S``), so that nothing in the rhythm tells the beat from the half-beat after it;
-two of the eight strathspeys, whose Scotch snaps put a short note on the beat.
+(offline 93.9 / 131.5); the solo singing 145.5 / 488 ms against A1 (142.6 / 489). The
+benchmark's reference counted in each bar, and the long note longer than the one before it,
+added after that, with twelve more clogs and strathspeys: 89 of its 110 clips meet 30 / 60 ms
+(the 98 before: 79; the first 17: the same 10; the 51 dotted: 44; the 20 dances: 18; the 12
+later dances: 10), 75 of its 103 tempo changes are followed within 4 beats (offline 32), the
+median over the renders is 4.5 / 10.7 ms (offline 95.2 / 138.2); the solo singing 145.1 /
+488 ms against A1. Still failing: the General MIDI string renders, where the audio hardly
+marks a beat; seven 2/4 fiddle tunes written in sixteenths (Albemarle, Aspinwall, Buckley's,
+Columbia, Norfolk, Red Cross, the 7th Regiment Reel), danced on the off-beat or on the short
+notes: their long notes come on the beat and on the half-beat after it alike, and the eighths
+that mark the beat are too few; Souvenir de Venice, Vendome (a section in triplets) and Clear
+the Track (a bar written an eighth short: the robot takes 3.5 s to find the beat again); two
+strathspeys of twenty-eight (Jarnovich's, 42d) and two of the later ones (Lady Louden's, the
+Lass with the Yellow Coatee) by a few beats each.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
