@@ -75,6 +75,13 @@ def pickup(name: str) -> float:
         return float(first.paddingLeft)
 
 
+def _beat_unit(ts) -> float:
+    """The beat of a time signature in quarter notes: its denominator's note, a dotted quarter in
+    6/8, 9/8 and 12/8."""
+    unit = 4.0 / ts.denominator
+    return unit * 3 if ts.denominator == 8 and ts.numerator in (6, 9, 12) else unit
+
+
 def meter_beats(ref, pad: float = 0.0) -> list[float]:
     """The beats the time signatures name: the denominator's note (a half in 2/2, an eighth in
     3/8), a dotted quarter in 6/8, 9/8 and 12/8; signatures from the last note on are ignored.
@@ -92,9 +99,7 @@ def meter_beats(ref, pad: float = 0.0) -> list[float]:
         sigs = [TimeSignature(0, 4, 4), *sigs]
     out = []
     for i, ts in enumerate(sigs):
-        unit = ref.ticks_per_beat * 4 // ts.denominator
-        if ts.denominator == 8 and ts.numerator in (6, 9, 12):
-            unit *= 3
+        unit = int(round(ref.ticks_per_beat * _beat_unit(ts)))
         stop = sigs[i + 1].tick if i + 1 < len(sigs) else ref.end_tick + 1
         start = ts.tick
         if i == 0 and pad:
@@ -103,22 +108,15 @@ def meter_beats(ref, pad: float = 0.0) -> list[float]:
     return [t for t in out if t <= ref.duration_s]
 
 
-def _beat_unit(ts) -> float:
-    """The beat of a time signature in quarter notes: its denominator's note, a dotted quarter in
-    6/8, 9/8 and 12/8 (as :func:`meter_beats`)."""
-    unit = 4.0 / ts.denominator
-    return unit * 3 if ts.denominator == 8 and ts.numerator in (6, 9, 12) else unit
-
-
 def bar_beats(name: str, unit: float | None = None, per: int = 1) -> list[float] | None:
     """The beats of a corpus piece's bars, in quarter notes from the MIDI file's tick 0 (music21
     writes the score from tick 0 with its repeats expanded); ``None`` for a bundled song.
 
     Each bar's beats count from its own downbeat, every time signature's beat (``unit``
-    quarters where given), or ``per`` to each of them (a subdivision). A bar shorter than its time signature is a pickup, its downbeat
-    before it and missing, where it is the first, follows another short bar (the rest of a bar
-    that a section ended short, before a repeat) or starts a section (after a double bar); any
-    other ends early (a section's last bar, a bar written short). Counted so, the grid stays on
+    quarters where given), or ``per`` to each of them (a subdivision). A bar shorter than its
+    time signature is a pickup, its downbeat before it and missing, where it is the first,
+    follows another short bar (the rest of a bar that a section ended short, before a repeat)
+    or starts a section (after a double bar); any other ends early (a section's last bar, a bar written short). Counted so, the grid stays on
     the notes where a tune's bars do not add up; run on from the first bar's pickup, or
     restarted at each time-signature event (music21 writes one where a repeat starts again),
     it drifts off them there (Norfolk Hornpipe, from its repeat on: an eighth). Of the parts,

@@ -274,6 +274,7 @@ the rule 0.97).
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -760,8 +761,6 @@ class LiveDance:
         ``VOICED_RECENT`` onsets had a pitch: a melody's note longer than the one before it
         (module docstring). Where few had one (dense polyphony), the intervals between onsets
         interleave the voices, and one longer than the one before says nothing."""
-        from bisect import bisect_left
-
         need = LONG_NOTE_S
         if len(self.onsets) >= max(2, VOICED_RECENT):
             since = self.onsets[-VOICED_RECENT][0]
@@ -793,8 +792,6 @@ class LiveDance:
     def height(self, t: float) -> float | None:
         """The melody's height, -1 (its lowest of the last 8 s) .. 1 (its highest): the pitch of
         the latest onset with one; ``None`` while none has a pitch."""
-        from bisect import bisect_left
-
         recent = [p for _at, p in self.melody[bisect_left(self._melody_t, t - PITCH_RANGE_S) :]]
         if not recent:
             return None
