@@ -584,9 +584,10 @@ def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
     assert abs(taken - pi) < 2e-4, taken
 
 
-def _told_dance():
+def _told_dance(tempi=None):
     """A :class:`LiveDance` whose tracker only records what it is told: ``(frames_ago, gain,
-    interval, tol)`` for each :meth:`TwoTempoBeats.accent`."""
+    interval, tol)`` for each :meth:`TwoTempoBeats.accent`, and into ``tempi`` (a list, if
+    given) ``(interval, tol, gain)`` for each :meth:`TwoTempoBeats.tempo`."""
     from melomotion.live import listen
 
     emu, drv = _ssc32()
@@ -597,7 +598,12 @@ def _told_dance():
     def accent(_self, ago, gain, _win, interval=0.0, tol=0.0):
         told.append((ago, gain, interval, tol))
 
-    dance.beats = type("Told", (), {"accent": accent})()
+    def tempo(_self, interval, tol, gain):
+        if tempi is None:
+            raise AssertionError("a tempo was told")
+        tempi.append((interval, tol, gain))
+
+    dance.beats = type("Told", (), {"accent": accent, "tempo": tempo})()
     return dance, told
 
 
@@ -726,6 +732,57 @@ def test_a_melodys_note_longer_than_the_one_before_is_a_long_note_sooner():
     assert accented(eighths, True) == [k for k, ioi in enumerate(eighths) if ioi == 11]
     assert accented(eighths, False) == []
     assert 11 < round(listen.LONG_NOTE_S * bm.FPS)  # shorter than a long note on its own
+
+
+def test_a_changed_tempo_is_heard_in_the_intervals_between_onsets():
+    """Of the onsets of the last three beats, the pairs a beat interval (or two) apart: where a
+    tempo 5-15 % from the tracker's has ``IOI_MIN_PAIRS`` of them and twice as many as the
+    tracker's (and one more), twice in a row, its states are weighed by ``IOI_GAIN``, whatever
+    their phase. A
+    strathspey's rhythm (dotted pairs and Scotch snaps) 10 % faster than the tracker's tempo is
+    told within three beats, at its beat interval; at the tracker's own tempo, 25 %
+    faster (out of reach: a dotted rhythm's 3/4 of a beat is no tempo change), or without
+    pitches (the intervals of interleaved voices), it is not; nor while resting or lost."""
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    tempi = []
+    dance, _told = _told_dance(tempi)
+    tfps = bm.FPS * listen.UPSAMPLE
+    # a bar of 4/4 in beats: long-short, snap (short-long), long-short, a quarter
+    bar = [0.0, 0.75, 1.0, 1.25, 2.0, 2.75, 3.0]
+
+    def heard(beat_s, voiced=True, bpm=120.0, beats=8, **state):
+        """The first onset (its time, s) at which a tempo is told, with what is told, for the
+        rhythm at ``beat_s`` a beat, the tracker at ``bpm``; ``None`` if none is."""
+        tempi.clear()
+        for seq in (dance.onsets, dance.melody, dance._melody_t):
+            seq.clear()
+        dance.bpm, dance.lost, dance.resting = bpm, False, False
+        for k, v in state.items():
+            setattr(dance, k, v)
+        at = [8.0 + beat_s * (4 * b + x) for b in range(beats // 4) for x in bar]
+        before = [8.0 - 0.25 * (listen.VOICED_RECENT - k) for k in range(listen.VOICED_RECENT)]
+        for t in before + at:  # the tune so far, at the tracker's tempo, then the rhythm
+            dance.onsets.append((t, 1.0))
+            if voiced:
+                dance.melody.append((t, 69.0))
+                dance._melody_t.append(t)
+            dance._interval_heard(t + listen.LATENCY_S)
+            if tempi:
+                return t, tempi[0]
+        return None
+
+    faster = 0.5 / 1.1
+    t, (interval, tol, gain) = heard(faster)
+    assert t - 8.0 <= 3 * faster  # within three beats of the change
+    assert interval / tfps == pytest.approx(faster, abs=0.01)
+    assert (tol, gain) == (listen.PULSE_TEMPO_TOL, listen.IOI_GAIN)
+    assert heard(0.5) is None  # the tempo it has
+    assert heard(0.5 / 1.25) is None  # out of reach
+    assert heard(faster, voiced=False) is None
+    assert heard(faster, lost=True) is None and heard(faster, resting=True) is None
+    assert heard(0.5 * 1.1, bpm=120.0) is not None  # slower is heard too
 
 
 def test_only_long_notes_are_accented(monkeypatch, tmp_path):
@@ -1189,6 +1246,20 @@ def test_a_clogs_tempo_change_is_followed_on_its_dotted_pairs(tmp_path):
     it was followed after 6."""
     r, level = _heard_with_tempo_change("ryansMammoth/EmpressClog", tmp_path)
     assert level in (1 / 2, 1)
+    assert r["follow"] <= 4
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= 0.8
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_strathspeys_tempo_change_is_heard_in_the_intervals_between_its_onsets(tmp_path):
+    """Lady Louden's Strathspey (dotted pairs and Scotch snaps) with its tempo raised by 10 %
+    half-way, heard live: the network's activation fades for beats after the change and its
+    long notes make no pulse, but the intervals between its onsets show the new tempo, which
+    the tracker is told; the change is followed within 4 beats, within 30 / 60 ms. Not told,
+    it was followed after 12 beats, at 16.1 / 100.5 ms."""
+    r, level = _heard_with_tempo_change("ryansMammoth/LadyLoudensStrathspey", tmp_path)
+    assert level == 1
     assert r["follow"] <= 4
     assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
     assert r["hit"] >= 0.8

@@ -189,6 +189,35 @@ dances, seen before but not by this rule: 18 meet instead of 17 (Bob Taylor's Cl
 sixteenths, 32.7 / 156 to 6.1 / 10.7 ms), 15 changes followed instead of 13; and on twelve
 more clogs and strathspeys no setting had seen (``LATER_DANCES``): 10 of 12 meet either way,
 7 changes followed instead of 5 (the Empress Clog after 3 beats, not 6), none later.
+**A changed tempo heard in the intervals between onsets** (:meth:`LiveDance._interval_heard`):
+after a tempo change the network's activation fades for a few beats (the Lass with the Yellow
+Coatee, 10 % faster: 0.94 at the beat before, 0.1-0.4 at the five after) and a strathspey's long
+notes, broken by its Scotch snaps, make no pulse, so the beat drifted late by the old tempo's
+45 ms a beat for five beats; yet its onsets were already a new beat apart. At each onset, of
+every pair of the onsets of the last ``IOI_WINDOW_S`` (1.5 s) or ``IOI_WINDOW_BEATS`` (3) beats,
+those within ``IOI_TOL_S`` (25 ms) of an interval or of twice it count for it (tempo induction
+from the intervals between all onsets, not only successive ones: Dixon 2001, above); where the
+interval 5-15 % (``IOI_NEAR``, ``IOI_FAR``) from the tracker's that most count for has at least
+``IOI_MIN_PAIRS`` (3), at least ``IOI_RATIO`` (2) times as many as the tracker's own interval
+and one more, and the one heard at the onset before agrees to within ``PULSE_TEMPO_TOL``, the
+states at it are weighed by ``IOI_GAIN`` (30), whatever their phase: the phase stays the
+network's and the long notes'. Only where one line is heard (the pitch gate of the long note
+longer than the one before it). Twice the interval counts too: a strathspey's 1.25-beat
+intervals (from its 0.75 to the next 2.0), 10 % faster, are 13.6 % slower than the old beat,
+and alone outnumbered the new beat's. Chosen on the 75 renders and the twenty dances, the idea
+taken from one of the later dances (the Lass), so both later sets have seen it: on all onsets,
+not gated, the rule cost Haydn op. 1/1 its 30 / 60 ms (36.2 / 154 ms: its interleaved voices
+at 60 bpm give three pairs by chance in 1.5 s), gated 23.3 / 67.3, confirmed by the onset before
+20.9 / 63.2, in a window of 3 beats too 20.3 / 58.3 (before: 20.4 / 58.3; its change followed
+after 10 beats, not 7); gains 30 and 300 alike; twice the mean count over the tempi tried
+kept Haydn's 7 beats but lost two changes on the renders. The 75 renders: 62 meet 30 / 60 ms
+instead of 61 (the Vendome Hornpipe 39.0 / 157 to 5.7 / 10.7 ms), 58 of their 71 tempo changes
+are followed within 4 beats instead of 53; the twenty dances 18 meet either way, 16 changes
+followed instead of 15; the twelve later ones 12 meet instead of 10 (Lady Louden's 16.1 / 100.5
+to 5.3 / 27.2 ms, the Lass 10.7 / 72.7 to 5.1 / 11.1), 10 followed instead of 7. Judged on
+twenty more clogs and strathspeys that nothing had seen (``NEXT_DANCES``): 17 of 20 meet instead
+of 15 (Lord Byron's Favourite 10.2 / 61.7 to 7.0 / 33.2 ms, Miss Stuart's 13.3 / 65.1 to 11.2 /
+40.0), 17 of their 20 changes followed within 4 beats instead of 12, none later, none further.
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
@@ -226,14 +255,21 @@ added after that, with twelve more clogs and strathspeys: 89 of its 110 clips me
 (the 98 before: 79; the first 17: the same 10; the 51 dotted: 44; the 20 dances: 18; the 12
 later dances: 10), 75 of its 103 tempo changes are followed within 4 beats (offline 32), the
 median over the renders is 4.5 / 10.7 ms (offline 95.2 / 138.2); the solo singing 145.1 /
-488 ms against A1. Still failing: the General MIDI string renders, where the audio hardly
-marks a beat; seven 2/4 fiddle tunes written in sixteenths (Albemarle, Aspinwall, Buckley's,
-Columbia, Norfolk, Red Cross, the 7th Regiment Reel), danced on the off-beat or on the short
-notes: their long notes come on the beat and on the half-beat after it alike, and the eighths
-that mark the beat are too few; Souvenir de Venice, Vendome (a section in triplets) and Clear
-the Track (a bar written an eighth short: the robot takes 3.5 s to find the beat again); two
-strathspeys of twenty-eight (Jarnovich's, 42d) and two of the later ones (Lady Louden's, the
-Lass with the Yellow Coatee) by a few beats each.
+488 ms against A1. The changed tempo heard in the intervals between onsets, added after that,
+with twenty more clogs and strathspeys: 109 of its 130 clips meet 30 / 60 ms (the 110 before:
+92; the first 17: the same 10; the 51 dotted: 45; the 20 dances: 18; the 12 later dances: 12;
+the 20 next dances: 17), 101 of its 123 tempo changes are followed within 4 beats (the 103
+before: 84; offline 38 of 123), the median over the renders is 4.3 / 10.7 ms (offline 93.7 /
+136.9); the solo singing as before. Still failing: the General MIDI string renders, where the
+audio hardly marks a beat; seven 2/4 fiddle tunes written in sixteenths (Albemarle, Aspinwall,
+Buckley's, Columbia, Norfolk, Red Cross, the 7th Regiment Reel), danced on the off-beat or on
+the short notes: their long notes come on the beat and on the half-beat after it alike, and the
+eighths that mark the beat are too few (in the Aspinwall's the network's activation is 0.05 at
+the beats and 0.73 at the half-beats, where its triplets start, medians over 8-16 s: far more
+than the long notes' accents outweigh); Souvenir de Venice and Clear the Track (a bar written an eighth short:
+the robot takes 3.5 s to find the beat again); and five strathspeys of forty by a few beats each
+(Jarnovich's, 42d, whose bar written a 32nd short the robot follows only after four beats, Lord
+Alexander Gordon's, Mr Worthland's, Push About the Jorum).
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -329,6 +365,14 @@ PULSE_GAIN = 300.0  # a pulse's tempo (to within PULSE_TEMPO_TOL) with a beat at
 PULSE_TEMPO_TOL = 0.04
 SHORT_PENALTY = 30.0  # in a run, a beat at the short note just before a long one: this less likely
 SHORT_BEFORE = 0.35  # a short note: at most this share of a beat before the long note
+IOI_WINDOW_S = 1.5  # the onsets of the last 1.5 s, or of the last IOI_WINDOW_BEATS if longer:
+IOI_WINDOW_BEATS = 3.0  # the intervals between every pair of them ...
+IOI_TOL_S = 0.025  # ... within this of a beat interval, or of twice it, count for it
+IOI_NEAR, IOI_FAR = 0.05, 0.15  # a tempo this far from the tracker's (a share), no further
+IOI_STEP_S = 0.005  # the beat intervals tried, this far apart
+IOI_MIN_PAIRS = 3  # a tempo is heard where at least this many pairs count for it ...
+IOI_RATIO = 2.0  # ... this many times as many (and one more) as for the tracker's interval,
+IOI_GAIN = 30.0  # and the last one heard agrees: its states weighed by this, whatever their phase
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -511,6 +555,14 @@ class OnlineBeats:
         self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
 
+    def tempo(self, interval: float, tol: float, gain: float) -> None:
+        """Weigh by ``gain`` the states whose beat interval is within ``tol`` (a share) of
+        ``interval`` (frames), whatever their phase (:meth:`LiveDance._interval_heard`)."""
+        import numpy as np
+
+        self.alpha[np.abs(self.ivl / interval - 1.0) <= tol] *= gain
+        self.alpha /= self.alpha.sum()
+
     def interval_at(self, j: int) -> float:
         """The posterior's mean beat interval (frames) of the states ``j`` frames from a beat."""
         import numpy as np
@@ -562,6 +614,11 @@ class TwoTempoBeats:
         for m in self.models:
             m.accent(frames_ago, gain, win, interval, tol)
 
+    def tempo(self, interval: float, tol: float, gain: float) -> None:
+        """:meth:`OnlineBeats.tempo` in both models."""
+        for m in self.models:
+            m.tempo(interval, tol, gain)
+
 
 @dataclass
 class LiveCommand:
@@ -611,6 +668,7 @@ class LiveDance:
         self._melody_t: list[float] = []  # their times, for a bisection
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
         self.bpm = 0.0
+        self._tempo_heard: tuple[float, float] | None = None  # the last (onset s, interval s)
         caps = self.driver.capabilities()
         self.latency = caps.latency
         self.tx = caps.tx_time([j.name for j in self.joints]) if caps.tx_time else 0.0
@@ -702,6 +760,60 @@ class LiveDance:
         self.onsets.append((t_on, v))
         self._say("onset", t_on, strength=round(v, 3), known=round(t, 6))
         self._pending = (t_on, f + PITCH_FRAMES, [])
+        self._interval_heard(t)
+
+    def _interval_heard(self, t: float) -> None:
+        """A changed tempo heard in the intervals between onsets (module docstring). Of every
+        pair of the onsets of the last ``IOI_WINDOW_S`` (or ``IOI_WINDOW_BEATS`` at the
+        tracker's tempo, if longer), those within ``IOI_TOL_S`` of a beat interval or of twice
+        it count for it; where the interval ``IOI_NEAR`` to ``IOI_FAR`` from the tracker's (a
+        share) that most count for has at least ``IOI_MIN_PAIRS`` and ``IOI_RATIO`` times as
+        many as the tracker's (and one more), and the last one heard, in the window, agrees
+        with it to within ``PULSE_TEMPO_TOL``, the tracker's states at it (their mean interval,
+        to ``PULSE_TEMPO_TOL``), whatever their phase, are weighed by ``IOI_GAIN``. Only while
+        a beat is danced to and one line is heard (:meth:`_one_line`)."""
+        if self.bpm <= 0 or self.lost or self.resting or not self._one_line():
+            return
+        import numpy as np
+
+        now, heard = self.onsets[-1][0], 60.0 / self.bpm
+        window = max(IOI_WINDOW_S, IOI_WINDOW_BEATS * heard)
+        recent = [o for o, _v in self.onsets[-128:] if o >= now - window]
+        if len(recent) < IOI_MIN_PAIRS + 1:
+            return
+        ts = np.asarray(recent)
+        gaps = (ts[None, :] - ts[:, None])[np.triu_indices(len(ts), 1)]
+
+        def support(ivl):  # the pairs an interval, or twice it, apart
+            near = np.abs(gaps[None, :] - np.atleast_1d(ivl)[:, None])
+            far = np.abs(gaps[None, :] - 2 * np.atleast_1d(ivl)[:, None])
+            return (near <= IOI_TOL_S).sum(1) + (far <= IOI_TOL_S).sum(1)
+
+        tried = np.arange(heard * (1 - IOI_FAR), heard * (1 + IOI_FAR) + 1e-9, IOI_STEP_S)
+        tried = tried[np.abs(tried / heard - 1) >= IOI_NEAR]
+        counts = support(tried)
+        # the most pairs; of as many, the nearest the tracker's tempo
+        best = max(range(len(tried)), key=lambda i: (counts[i], -abs(tried[i] - heard)))
+        if counts[best] < IOI_MIN_PAIRS or counts[best] < IOI_RATIO * support(heard)[0] + 1:
+            return
+        one, two = (gaps[np.abs(gaps - k * tried[best]) <= IOI_TOL_S] / k for k in (1, 2))
+        interval = float(np.concatenate([one, two]).mean())
+        last, self._tempo_heard = self._tempo_heard, (now, interval)
+        if last is None or now - last[0] > window or abs(interval / last[1] - 1) > PULSE_TEMPO_TOL:
+            return  # not yet confirmed by the one before
+        self.beats.tempo(interval * bm.FPS * UPSAMPLE, PULSE_TEMPO_TOL, IOI_GAIN)
+        pairs = int(counts[best])
+        self._say("tempo", now, bpm=round(60.0 / interval, 2), pairs=pairs, known=round(t, 6))
+
+    def _one_line(self) -> bool:
+        """At least ``VOICED_SHARE`` of the last ``VOICED_RECENT`` onsets had a pitch: one line
+        is heard, and the intervals between onsets are its rhythm's. Where few had one (dense
+        polyphony), they interleave the voices."""
+        if len(self.onsets) < max(2, VOICED_RECENT):
+            return False
+        since = self.onsets[-VOICED_RECENT][0]
+        voiced = len(self._melody_t) - bisect_left(self._melody_t, since)
+        return voiced >= VOICED_SHARE * VOICED_RECENT
 
     def _accent(self, f: int) -> None:
         """A long note's onset accented in the tracker: the last onset heard was
@@ -762,12 +874,9 @@ class LiveDance:
         (module docstring). Where few had one (dense polyphony), the intervals between onsets
         interleave the voices, and one longer than the one before says nothing."""
         need = LONG_NOTE_S
-        if len(self.onsets) >= max(2, VOICED_RECENT):
-            since = self.onsets[-VOICED_RECENT][0]
-            voiced = len(self._melody_t) - bisect_left(self._melody_t, since)
-            if voiced >= VOICED_SHARE * VOICED_RECENT:
-                before = self.onsets[-1][0] - self.onsets[-2][0]
-                need = min(need, max(LONG_MIN_S, LONG_RATIO * before))
+        if self._one_line():
+            before = self.onsets[-1][0] - self.onsets[-2][0]
+            need = min(need, max(LONG_MIN_S, LONG_RATIO * before))
         return int(round(need * bm.FPS))
 
     def _pitch(self, f: int, t: float) -> None:
