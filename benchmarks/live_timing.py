@@ -46,11 +46,13 @@ next fifty-one (``--set dotted``) to judge the regular long notes' accent and th
 them on dotted hornpipes none of their settings had seen (they have seen them since:
 ``DOTTED``); the next twenty (``--set dances``), clogs and strathspeys, to judge the short
 note's penalty, the salience of regular long notes and the pulse's tempo, chosen on all the
-clips before them; the last twelve (``--set later-dances``), more clogs and strathspeys, to
-judge the long note that is longer than the one before it, chosen on the clips before them.
+clips before them; the next twelve (``--set later-dances``), more clogs and strathspeys, to
+judge the long note that is longer than the one before it, chosen on the clips before them; the
+last twenty (``--set next-dances``), more clogs and strathspeys, to judge the tempo heard in the
+intervals between onsets, chosen on the clips before them.
 
     python benchmarks/live_timing.py
-        [--set all|tuned|held-out|fresh|dotted|dances|later-dances]
+        [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances]
         [--no-five-minutes] [--paced]
 
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
@@ -154,6 +156,19 @@ LATER_DANCES = [  # the next eight clogs and four strathspeys by the same rule, 
         "FlyByNightLancashireClog GraysOperaHouseClog GreatWesternLancashireClog "
         "JenningsChampionClog JohnieQueensClog LadyBairdsStrathspey LadyLoudensStrathspey "
         "LadyMaryRamsaysStrathspey LassWithTheYellowCoateeStrathspey"
+    ).split()
+]
+NEXT_DANCES = [  # the next twelve clogs and eight strathspeys by the same rule, added to judge the
+    # tempo heard in the intervals between onsets (module docstring of listen), which had seen
+    # only the sets above
+    (f"ryansMammoth/{tune}", 1.10)
+    for tune in (
+        "LadyTempletonsClog LarryONielsClog LeesDoubleClog LotusClubLancashireClog "
+        "LouisvilleClog MinnieFostersClog MinstrelsFancyClog MonarchClog MoneyInAdvanceClog "
+        "MunciesFavoriteLancashireClog NewOrleansLancashireClog NightingaleClog "
+        "LordAlexanderGordonsStrathspey LordByronsFavoriteStrathspey MaidOfIslaStrathspey "
+        "MarquisOfHuntlysStrathspey MissStuartsStrathspey MoneyMuskStrathspey "
+        "MrWorthlandsStrathspey PushAboutTheJorumStrathspey"
     ).split()
 ]
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
@@ -516,20 +531,30 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--set",
-        choices=("all", "tuned", "held-out", "fresh", "dotted", "dances", "later-dances"),
+        choices=(
+            "all",
+            "tuned",
+            "held-out",
+            "fresh",
+            "dotted",
+            "dances",
+            "later-dances",
+            "next-dances",
+        ),
         default="all",
     )
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     args = ap.parse_args(argv)
     pieces = {
-        "all": PIECES + HELD_OUT + FRESH + DOTTED + DANCES + LATER_DANCES,
+        "all": PIECES + HELD_OUT + FRESH + DOTTED + DANCES + LATER_DANCES + NEXT_DANCES,
         "tuned": PIECES,
         "held-out": HELD_OUT,
         "fresh": FRESH,
         "dotted": DOTTED,
         "dances": DANCES,
         "later-dances": LATER_DANCES,
+        "next-dances": NEXT_DANCES,
     }[args.set]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -553,6 +578,8 @@ def main(argv=None) -> int:
                 label += " [dances]"
             elif (name, factor) in LATER_DANCES:
                 label += " [later dances]"
+            elif (name, factor) in NEXT_DANCES:
+                label += " [next dances]"
             beats, last = ref_beats(mid, name)
             finer = {n: ref_beats(mid, name, per=n)[0] for n in (2, 3)}
             r = run_clip(wav, beats, change, end=last, finer=finer)
