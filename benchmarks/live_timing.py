@@ -133,44 +133,44 @@ DOTTED = [  # the next fifty-one in dotted rhythm (same rule), added to judge th
         ).split()
     ]
 ]
-DANCES = [  # the first twelve clogs and eight strathspeys of the corpus (in its order) whose ABC
-    # has at least 20 broken-rhythm marks, ">": none of the tunes above was one; added to judge
-    # the short note's penalty, the salience of regular long notes and the pulse's tempo
-    # (module docstring of listen), which had seen only the sets above
-    (f"ryansMammoth/{tune}", 1.10)
-    for tune in (
-        "AvalancheLancashireClog BernadosFavoriteLancashireClog BlueStockingClog BlueVelvetClog "
-        "BobTaylorsClog BonnieAnnieClog CameronsFavoriteLancashireClog CincinnatiLancashireClog "
-        "CityLifeClog DickCarrolsClog DickieRogersPedestalClog EarlyMornLancashireClog "
-        "42dHighlandRegimentStrathspey AWillieWeHaveMissdYouStrathspey "
-        "AlistairMaclalastairStrathspey BonnieLassieStrathspey DuchessOfAtholsStrathspey "
-        "DuncanDavidsonStrathspey ImOerYoungToMarryYetStrathspey JarnovichesStrathspey"
-    ).split()
-]
-LATER_DANCES = [  # the next eight clogs and four strathspeys by the same rule, added to judge the
-    # long note that is longer than the one before it (module docstring of listen), which had
-    # seen only the sets above
-    (f"ryansMammoth/{tune}", 1.10)
-    for tune in (
-        "EmpressClog FaganAndFentonsClog FishermansFrolicLancashireClog "
-        "FlyByNightLancashireClog GraysOperaHouseClog GreatWesternLancashireClog "
-        "JenningsChampionClog JohnieQueensClog LadyBairdsStrathspey LadyLoudensStrathspey "
-        "LadyMaryRamsaysStrathspey LassWithTheYellowCoateeStrathspey"
-    ).split()
-]
-NEXT_DANCES = [  # the next twelve clogs and eight strathspeys by the same rule, added to judge the
-    # tempo heard in the intervals between onsets (module docstring of listen), which had seen
-    # only the sets above
-    (f"ryansMammoth/{tune}", 1.10)
-    for tune in (
-        "LadyTempletonsClog LarryONielsClog LeesDoubleClog LotusClubLancashireClog "
-        "LouisvilleClog MinnieFostersClog MinstrelsFancyClog MonarchClog MoneyInAdvanceClog "
-        "MunciesFavoriteLancashireClog NewOrleansLancashireClog NightingaleClog "
-        "LordAlexanderGordonsStrathspey LordByronsFavoriteStrathspey MaidOfIslaStrathspey "
-        "MarquisOfHuntlysStrathspey MissStuartsStrathspey MoneyMuskStrathspey "
-        "MrWorthlandsStrathspey PushAboutTheJorumStrathspey"
-    ).split()
-]
+
+
+def _tunes(names: str) -> list[tuple[str, float]]:
+    """Ryan's Mammoth tunes (their corpus names, space-separated), each with its tempo raised
+    by 10 % half-way."""
+    return [(f"ryansMammoth/{tune}", 1.10) for tune in names.split()]
+
+
+# the first twelve clogs and eight strathspeys of the corpus (in its order) whose ABC has at
+# least 20 broken-rhythm marks, ">": none of the tunes above was one; added to judge the short
+# note's penalty, the salience of regular long notes and the pulse's tempo (module docstring of
+# listen), which had seen only the sets above
+DANCES = _tunes(
+    "AvalancheLancashireClog BernadosFavoriteLancashireClog BlueStockingClog BlueVelvetClog "
+    "BobTaylorsClog BonnieAnnieClog CameronsFavoriteLancashireClog CincinnatiLancashireClog "
+    "CityLifeClog DickCarrolsClog DickieRogersPedestalClog EarlyMornLancashireClog "
+    "42dHighlandRegimentStrathspey AWillieWeHaveMissdYouStrathspey "
+    "AlistairMaclalastairStrathspey BonnieLassieStrathspey DuchessOfAtholsStrathspey "
+    "DuncanDavidsonStrathspey ImOerYoungToMarryYetStrathspey JarnovichesStrathspey"
+)
+# the next eight clogs and four strathspeys by the same rule, added to judge the long note that
+# is longer than the one before it (module docstring of listen), which had seen only the above
+LATER_DANCES = _tunes(
+    "EmpressClog FaganAndFentonsClog FishermansFrolicLancashireClog "
+    "FlyByNightLancashireClog GraysOperaHouseClog GreatWesternLancashireClog "
+    "JenningsChampionClog JohnieQueensClog LadyBairdsStrathspey LadyLoudensStrathspey "
+    "LadyMaryRamsaysStrathspey LassWithTheYellowCoateeStrathspey"
+)
+# the next twelve clogs and eight strathspeys by the same rule, added to judge the tempo heard
+# in the intervals between onsets (module docstring of listen), which had seen only the above
+NEXT_DANCES = _tunes(
+    "LadyTempletonsClog LarryONielsClog LeesDoubleClog LotusClubLancashireClog "
+    "LouisvilleClog MinnieFostersClog MinstrelsFancyClog MonarchClog MoneyInAdvanceClog "
+    "MunciesFavoriteLancashireClog NewOrleansLancashireClog NightingaleClog "
+    "LordAlexanderGordonsStrathspey LordByronsFavoriteStrathspey MaidOfIslaStrathspey "
+    "MarquisOfHuntlysStrathspey MissStuartsStrathspey MoneyMuskStrathspey "
+    "MrWorthlandsStrathspey PushAboutTheJorumStrathspey"
+)
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
 MAX_S = 200.0  # longer renders are cut here (the tempo change lies before)
