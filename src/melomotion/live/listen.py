@@ -266,10 +266,10 @@ Buckley's, Columbia, Norfolk, Red Cross, the 7th Regiment Reel), danced on the o
 the short notes: their long notes come on the beat and on the half-beat after it alike, and the
 eighths that mark the beat are too few (in the Aspinwall's the network's activation is 0.05 at
 the beats and 0.73 at the half-beats, where its triplets start, medians over 8-16 s: far more
-than the long notes' accents outweigh); Souvenir de Venice and Clear the Track (a bar written an eighth short:
-the robot takes 3.5 s to find the beat again); and five strathspeys of forty by a few beats each
-(Jarnovich's, 42d, whose bar written a 32nd short the robot follows only after four beats, Lord
-Alexander Gordon's, Mr Worthland's, Push About the Jorum).
+than the long notes' accents outweigh); Souvenir de Venice and Clear the Track (a bar written
+an eighth short: the robot takes 3.5 s to find the beat again); and five strathspeys of forty by
+a few beats each (Jarnovich's, 42d, whose bar written a 32nd short the robot follows only after
+four beats, Lord Alexander Gordon's, Mr Worthland's, Push About the Jorum).
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
