@@ -116,13 +116,13 @@ def bar_beats(name: str, unit: float | None = None, per: int = 1) -> list[float]
     quarters where given), or ``per`` to each of them (a subdivision). A bar shorter than its
     time signature is a pickup, its downbeat before it and missing, where it is the first,
     follows another short bar (the rest of a bar that a section ended short, before a repeat)
-    or starts a section (after a double bar); any other ends early (a section's last bar, a bar written short). Counted so, the grid stays on
-    the notes where a tune's bars do not add up; run on from the first bar's pickup, or
-    restarted at each time-signature event (music21 writes one where a repeat starts again),
-    it drifts off them there (Norfolk Hornpipe, from its repeat on: an eighth). Of the parts,
-    the one with the fewest bars longer than their time signature (an encoding's miscount: one
-    violin of Haydn's op. 1/1 has a bar 23/24 of a quarter too long; the others and the MIDI
-    file's notes do not)."""
+    or starts a section (after a double bar); any other ends early (a section's last bar, a bar
+    written short). Counted so, the grid stays on the notes where a tune's bars do not add up;
+    run on from the first bar's pickup, or restarted at each time-signature event (music21
+    writes one where a repeat starts again), it drifts off them there (Norfolk Hornpipe, from
+    its repeat on: an eighth). Of the parts, the one with the fewest bars longer than their
+    time signature (an encoding's miscount: one violin of Haydn's op. 1/1 has a bar 23/24 of a
+    quarter too long; the others and the MIDI file's notes do not)."""
     if name.startswith("bundled:"):
         return None
     from music21 import bar, corpus, stream

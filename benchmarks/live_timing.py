@@ -171,6 +171,15 @@ NEXT_DANCES = _tunes(
     "MarquisOfHuntlysStrathspey MissStuartsStrathspey MoneyMuskStrathspey "
     "MrWorthlandsStrathspey PushAboutTheJorumStrathspey"
 )
+SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
+    "tuned": PIECES,
+    "held-out": HELD_OUT,
+    "fresh": FRESH,
+    "dotted": DOTTED,
+    "dances": DANCES,
+    "later-dances": LATER_DANCES,
+    "next-dances": NEXT_DANCES,
+}
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
 MAX_S = 200.0  # longer renders are cut here (the tempo change lies before)
@@ -531,31 +540,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--set",
-        choices=(
-            "all",
-            "tuned",
-            "held-out",
-            "fresh",
-            "dotted",
-            "dances",
-            "later-dances",
-            "next-dances",
-        ),
+        choices=("all", *SETS),
         default="all",
     )
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     args = ap.parse_args(argv)
-    pieces = {
-        "all": PIECES + HELD_OUT + FRESH + DOTTED + DANCES + LATER_DANCES + NEXT_DANCES,
-        "tuned": PIECES,
-        "held-out": HELD_OUT,
-        "fresh": FRESH,
-        "dotted": DOTTED,
-        "dances": DANCES,
-        "later-dances": LATER_DANCES,
-        "next-dances": NEXT_DANCES,
-    }[args.set]
+    pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -568,18 +559,9 @@ def main(argv=None) -> int:
             label = name.split(":")[-1] + (
                 f" (tempo x{factor:g} at {change:.0f} s)" if factor else ""
             )
-            if (name, factor) in HELD_OUT:
-                label += " [held out]"
-            elif (name, factor) in FRESH:
-                label += " [fresh]"
-            elif (name, factor) in DOTTED:
-                label += " [dotted]"
-            elif (name, factor) in DANCES:
-                label += " [dances]"
-            elif (name, factor) in LATER_DANCES:
-                label += " [later dances]"
-            elif (name, factor) in NEXT_DANCES:
-                label += " [next dances]"
+            group = next(g for g, members in SETS.items() if (name, factor) in members)
+            if group != "tuned":
+                label += f" [{group.replace('-', ' ')}]"
             beats, last = ref_beats(mid, name)
             finer = {n: ref_beats(mid, name, per=n)[0] for n in (2, 3)}
             r = run_clip(wav, beats, change, end=last, finer=finer)

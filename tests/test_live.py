@@ -1149,6 +1149,16 @@ def _heard_with_tempo_change(piece, tmp_path):
     return r, level
 
 
+def _meets(r, followed=True, hit=0.8):
+    """The issue's measure on a clip scored by :func:`_heard_with_tempo_change`: within 30 ms
+    mean and 60 ms p95 after the warm-up, on at least ``hit`` of the beats, and (``followed``)
+    its tempo change followed within 4 beats."""
+    if followed:
+        assert r["follow"] <= 4
+    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
+    assert r["hit"] >= hit
+
+
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
 @pytest.mark.parametrize("piece", ["verdi/laDonnaEMobile", "bach/bwv57.8", "joplin/maple_leaf_rag"])
 def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, piece):
@@ -1157,9 +1167,7 @@ def test_a_tempo_change_of_ten_percent_is_followed_within_four_beats(tmp_path, p
     within 30 ms mean and 60 ms p95 after the 8 s warm-up (the issue's measure)."""
     r, level = _heard_with_tempo_change(piece, tmp_path)
     assert level == 1  # the score's beat, not a subdivision or every other beat
-    assert r["follow"] <= 4
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.9
+    _meets(r, hit=0.9)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -1171,9 +1179,7 @@ def test_a_tempo_change_is_followed_where_the_accompaniment_blurs_the_beat(tmp_p
     introduction was danced on the off-beat)."""
     r, level = _heard_with_tempo_change("schubert/Lindenbaum", tmp_path)
     assert level == 1
-    assert r["follow"] <= 4
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
+    _meets(r)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -1184,9 +1190,7 @@ def test_a_hornpipe_is_danced_on_its_long_notes_not_its_short_ones(tmp_path):
     accent the robot danced a sixteenth early for seconds at a time (63.6 / 138 ms)."""
     r, level = _heard_with_tempo_change("ryansMammoth/AcrobatsHornpipe", tmp_path)
     assert level in (1 / 2, 1)  # the score's beat or its halves
-    assert r["follow"] <= 4
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
+    _meets(r)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -1205,8 +1209,7 @@ def test_a_hornpipe_whose_short_notes_peak_higher_is_danced_on_its_long_notes(tm
     alone, it landed right but called the beat "not clear" and swayed for 11 s (hit 0.79)."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
     assert level in (1 / 2, 1)
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
+    _meets(r, followed=False)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -1220,9 +1223,7 @@ def test_a_dotted_hornpipes_tempo_change_is_followed_by_its_pulse_of_long_notes(
     pulse's long notes weighed but its tempo not told to the tracker, after 15 beats."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
     assert level in (1 / 2, 1)
-    assert r["follow"] <= 4
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
+    _meets(r)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -1234,8 +1235,7 @@ def test_a_2_4_clog_in_sixteenths_is_danced_on_its_beat(tmp_path):
     or the off-beat for much of it (32.7 / 156 ms on 0.60 of the beats)."""
     r, level = _heard_with_tempo_change("ryansMammoth/BobTaylorsClog", tmp_path)
     assert level == 1
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
+    _meets(r, followed=False)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -1246,9 +1246,7 @@ def test_a_clogs_tempo_change_is_followed_on_its_dotted_pairs(tmp_path):
     it was followed after 6."""
     r, level = _heard_with_tempo_change("ryansMammoth/EmpressClog", tmp_path)
     assert level in (1 / 2, 1)
-    assert r["follow"] <= 4
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
+    _meets(r)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -1260,9 +1258,7 @@ def test_a_strathspeys_tempo_change_is_heard_in_the_intervals_between_its_onsets
     it was followed after 12 beats, at 16.1 / 100.5 ms."""
     r, level = _heard_with_tempo_change("ryansMammoth/LadyLoudensStrathspey", tmp_path)
     assert level == 1
-    assert r["follow"] <= 4
-    assert r["mean_ms"] <= 30 and r["p95_ms"] <= 60
-    assert r["hit"] >= 0.8
+    _meets(r)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

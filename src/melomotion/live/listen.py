@@ -547,21 +547,23 @@ class OnlineBeats:
         A state's phase then was its phase now less ``frames_ago`` (modulo its interval: a tempo
         changes only at a beat, and within a beat or two it has hardly changed). The
         time-to-beat marginal follows at the next :meth:`filter`."""
-        import numpy as np
-
         at = (self.phase - frames_ago + win) % self.ivl <= 2 * win
         if interval > 0:
-            at &= np.abs(self.ivl / interval - 1.0) <= tol
+            at &= self._at_interval(interval, tol)
         self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
 
     def tempo(self, interval: float, tol: float, gain: float) -> None:
         """Weigh by ``gain`` the states whose beat interval is within ``tol`` (a share) of
         ``interval`` (frames), whatever their phase (:meth:`LiveDance._interval_heard`)."""
+        self.alpha[self._at_interval(interval, tol)] *= gain
+        self.alpha /= self.alpha.sum()
+
+    def _at_interval(self, interval: float, tol: float):
+        """The states whose beat interval is within ``tol`` (a share) of ``interval`` (frames)."""
         import numpy as np
 
-        self.alpha[np.abs(self.ivl / interval - 1.0) <= tol] *= gain
-        self.alpha /= self.alpha.sum()
+        return np.abs(self.ivl / interval - 1.0) <= tol
 
     def interval_at(self, j: int) -> float:
         """The posterior's mean beat interval (frames) of the states ``j`` frames from a beat."""
@@ -785,9 +787,8 @@ class LiveDance:
         gaps = (ts[None, :] - ts[:, None])[np.triu_indices(len(ts), 1)]
 
         def support(ivl):  # the pairs an interval, or twice it, apart
-            near = np.abs(gaps[None, :] - np.atleast_1d(ivl)[:, None])
-            far = np.abs(gaps[None, :] - 2 * np.atleast_1d(ivl)[:, None])
-            return (near <= IOI_TOL_S).sum(1) + (far <= IOI_TOL_S).sum(1)
+            ivl = np.atleast_1d(ivl)[:, None]
+            return sum((np.abs(gaps - k * ivl) <= IOI_TOL_S).sum(1) for k in (1, 2))
 
         tried = np.arange(heard * (1 - IOI_FAR), heard * (1 + IOI_FAR) + 1e-9, IOI_STEP_S)
         tried = tried[np.abs(tried / heard - 1) >= IOI_NEAR]
