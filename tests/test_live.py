@@ -554,6 +554,62 @@ def test_a_pulses_tempo_weighs_only_the_states_at_its_interval():
     assert set(np.unique(beats.ivl[at & near])) == {44, 45, 46}
 
 
+def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
+    """:meth:`LiveDance._shortened`: the targets moved towards the pose so that the lead fits
+    the time left (each joint between where it is and its target, so within its limits), as
+    long as ``SHORTEN_MIN`` of the travel is left; with less, none (the beat is passed over)."""
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.LiveDance(AL5A, drv)
+    targets = {j.name: j.clamp(j.home + 25.0) for j in dance.joints}
+    full = dance._lead(targets) - dance.tx - dance.latency
+    assert full > 0.05
+    for share in (0.95, 0.7, listen.SHORTEN_MIN + 0.01):
+        time = dance.tx + dance.latency + share * full
+        short = dance._shortened(targets, time)
+        assert short is not None and dance._lead(short) == pytest.approx(time)
+        for n, v in short.items():
+            home, to = dance.pose[n], targets[n]
+            assert v == pytest.approx(home + share * (to - home))
+            assert min(home, to) - 1e-9 <= v <= max(home, to) + 1e-9
+    assert dance._shortened(targets, dance.tx + dance.latency + 0.5 * full) is None
+    assert dance._shortened(targets, dance.tx) is None
+    assert dance._shortened(dict(dance.pose), 1.0) is None  # no travel: nothing to shorten
+
+
+def test_a_tempo_heard_weighs_its_states_as_far_as_the_onsets_fall_on_their_beats():
+    """:meth:`OnlineBeats.tempo`: whatever their phase, the states at the interval (to within
+    the tolerance) weighed by the gain; with onsets, by one plus the gain less one times the
+    square of the share of those onsets on one of a state's beats (within ``win``): all three
+    on its beats, the whole gain; one of two, a quarter of it; none, nothing; other tempi never."""
+    import numpy as np
+
+    from melomotion.live.listen import OnlineBeats
+
+    def ratio(agos=(), win=3, gain=3000.0):
+        beats = OnlineBeats(100)
+        before = beats.alpha.copy()
+        beats.tempo(50.0, 0.04, gain, agos, win)
+        r = beats.alpha / before
+        return beats, r / r[np.abs(beats.ivl / 50.0 - 1.0) > 0.04].max()
+
+    beats, r = ratio()
+    near = np.abs(beats.ivl / 50.0 - 1.0) <= 0.04
+    assert np.allclose(r[near], 3000.0) and np.allclose(r[~near], 1.0)
+    ivl, phase = beats.ivl, beats.phase
+    _, r = ratio(agos=[0, 50, 100])  # a beat now, one and two beats ago
+    on_beat = near & (ivl == 50) & ((phase <= 3) | (phase >= 47))
+    assert np.allclose(r[on_beat], 3000.0) and np.allclose(r[~near], 1.0)
+    between = near & (ivl == 50) & (np.abs(phase - 25) <= 10)
+    assert np.allclose(r[between], 1.0)
+    _, r = ratio(agos=[0, 25])  # a beat now and one half a beat ago
+    half = near & (ivl == 50) & ((phase <= 3) | (np.abs(phase - 25) <= 3) | (phase >= 47))
+    assert np.allclose(r[half], 1.0 + 2999.0 / 4)
+    assert np.allclose(r[near & (ivl == 50) & ~half & (np.abs(phase - 12) <= 5)], 1.0)
+
+
 def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
     """Interacting multiple models: each frame, each tempo model starts from its posterior
     mixed with the other's by ``MODEL_SWITCH`` weighed by how far the other leads. Where the
@@ -587,7 +643,7 @@ def test_the_tempo_model_that_lags_takes_up_the_leaders_posterior():
 def _told_dance(tempi=None):
     """A :class:`LiveDance` whose tracker only records what it is told: ``(frames_ago, gain,
     interval, tol)`` for each :meth:`TwoTempoBeats.accent`, and into ``tempi`` (a list, if
-    given) ``(interval, tol, gain)`` for each :meth:`TwoTempoBeats.tempo`."""
+    given) ``(interval, tol, gain, agos, win)`` for each :meth:`TwoTempoBeats.tempo`."""
     from melomotion.live import listen
 
     emu, drv = _ssc32()
@@ -598,10 +654,10 @@ def _told_dance(tempi=None):
     def accent(_self, ago, gain, _win, interval=0.0, tol=0.0):
         told.append((ago, gain, interval, tol))
 
-    def tempo(_self, interval, tol, gain):
+    def tempo(_self, interval, tol, gain, agos=(), win=0):
         if tempi is None:
             raise AssertionError("a tempo was told")
-        tempi.append((interval, tol, gain))
+        tempi.append((interval, tol, gain, list(agos), win))
 
     dance.beats = type("Told", (), {"accent": accent, "tempo": tempo})()
     return dance, told
@@ -737,12 +793,14 @@ def test_a_melodys_note_longer_than_the_one_before_is_a_long_note_sooner():
 def test_a_changed_tempo_is_heard_in_the_intervals_between_onsets():
     """Of the onsets of the last three beats, the pairs a beat interval (or two) apart: where a
     tempo 5-15 % from the tracker's has ``IOI_MIN_PAIRS`` of them and twice as many as the
-    tracker's (and one more), twice in a row, its states are weighed by ``IOI_GAIN``, whatever
-    their phase. A
-    strathspey's rhythm (dotted pairs and Scotch snaps) 10 % faster than the tracker's tempo is
-    told within three beats, at its beat interval; at the tracker's own tempo, 25 %
-    faster (out of reach: a dotted rhythm's 3/4 of a beat is no tempo change), or without
-    pitches (the intervals of interleaved voices), it is not; nor while resting or lost."""
+    tracker's (and one more), twice in a row, its states are weighed: where nearly every onset
+    had a pitch (``IOI_PHASE_VOICED`` of the last 16), by ``IOI_PHASE_GAIN`` as far as the
+    onsets of those pairs fall on their beats; where fewer did, by ``IOI_GAIN``, whatever their
+    phase. A strathspey's rhythm (dotted pairs and Scotch snaps) 10 % faster than the tracker's
+    tempo is told within three beats, at its beat interval, with every onset of the pairs (and
+    no other); at the tracker's own tempo, 25 % faster (out of reach: a dotted rhythm's 3/4 of
+    a beat is no tempo change), or without pitches (the intervals of interleaved voices), it is
+    not; nor while resting or lost."""
     from melomotion.live import listen
     from melomotion.music import beat_model as bm
 
@@ -754,18 +812,19 @@ def test_a_changed_tempo_is_heard_in_the_intervals_between_onsets():
 
     def heard(beat_s, voiced=True, bpm=120.0, beats=8, **state):
         """The first onset (its time, s) at which a tempo is told, with what is told, for the
-        rhythm at ``beat_s`` a beat, the tracker at ``bpm``; ``None`` if none is."""
+        rhythm at ``beat_s`` a beat, the tracker at ``bpm``; ``None`` if none is. ``voiced``:
+        every onset has a pitch, or none, or (a number) every onset but each ``voiced``-th."""
         tempi.clear()
         for seq in (dance.onsets, dance.melody, dance._melody_t):
             seq.clear()
-        dance.bpm, dance.lost, dance.resting = bpm, False, False
+        dance.bpm, dance.lost, dance.resting, dance._tempo_heard = bpm, False, False, None
         for k, v in state.items():
             setattr(dance, k, v)
         at = [8.0 + beat_s * (4 * b + x) for b in range(beats // 4) for x in bar]
         before = [8.0 - 0.25 * (listen.VOICED_RECENT - k) for k in range(listen.VOICED_RECENT)]
-        for t in before + at:  # the tune so far, at the tracker's tempo, then the rhythm
-            dance.onsets.append((t, 1.0))
-            if voiced:
+        for n, t in enumerate(before + at):  # the tune so far, at the tracker's tempo, then
+            dance.onsets.append((t, 1.0))  # the rhythm
+            if voiced is True or (voiced and n % voiced):
                 dance.melody.append((t, 69.0))
                 dance._melody_t.append(t)
             dance._interval_heard(t + listen.LATENCY_S)
@@ -774,10 +833,24 @@ def test_a_changed_tempo_is_heard_in_the_intervals_between_onsets():
         return None
 
     faster = 0.5 / 1.1
-    t, (interval, tol, gain) = heard(faster)
+    t, (interval, tol, gain, agos, win) = heard(faster)
     assert t - 8.0 <= 3 * faster  # within three beats of the change
     assert interval / tfps == pytest.approx(faster, abs=0.01)
-    assert (tol, gain) == (listen.PULSE_TEMPO_TOL, listen.IOI_GAIN)
+    assert (tol, gain) == (listen.PULSE_TEMPO_TOL, listen.IOI_PHASE_GAIN)
+    assert win == round(listen.ACCENT_WIN_S * tfps)
+    # the onsets a beat (or two) apart at the new tempo, as frames before the last one
+    recent = [o for o, _v in dance.onsets if o >= t - max(1.5, 3 * 0.5)]
+    paired = [
+        o
+        for o in recent
+        if any(abs(abs(o - p) - k * interval / tfps) <= 0.025 for p in recent for k in (1, 2))
+    ]
+    assert 4 <= len(paired) < len(recent)
+    f = round(t * bm.FPS)
+    assert agos == [(f - round(o * bm.FPS)) * listen.UPSAMPLE for o in paired]
+    # one onset in four with no pitch: still one line, but too few to place the beat by
+    t4, (interval4, _tol, gain4, agos4, _win) = heard(faster, voiced=4)
+    assert (t4, interval4) == (t, interval) and (gain4, agos4) == (listen.IOI_GAIN, [])
     assert heard(0.5) is None  # the tempo it has
     assert heard(0.5 / 1.25) is None  # out of reach
     assert heard(faster, voiced=False) is None
@@ -1257,6 +1330,31 @@ def test_a_strathspeys_tempo_change_is_heard_in_the_intervals_between_its_onsets
     the tracker is told; the change is followed within 4 beats, within 30 / 60 ms. Not told,
     it was followed after 12 beats, at 16.1 / 100.5 ms."""
     r, level = _heard_with_tempo_change("ryansMammoth/LadyLoudensStrathspey", tmp_path)
+    assert level == 1
+    _meets(r)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_strathspeys_new_tempo_is_told_with_its_beat_where_its_onsets_pair(tmp_path):
+    """Lord Alexander Gordon's Strathspey with its tempo raised by 10 % half-way, heard live:
+    when the new tempo is first told, the tracker, late by the old tempo, still expects the
+    beat it has already missed, and the states at the new tempo with a beat where the onsets
+    of its pairs fall (one line: every onset has a pitch) are weighed, not those at every
+    phase; the change is followed within 4 beats, within 30 / 60 ms. At every phase, it was
+    followed after 5 beats, at 11.6 / 68.1 ms."""
+    r, level = _heard_with_tempo_change("ryansMammoth/LordAlexanderGordonsStrathspey", tmp_path)
+    assert level == 1
+    _meets(r)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_move_whose_lead_grows_at_the_last_frame_still_lands_on_its_beat(tmp_path):
+    """Sandy Buchanan's Strathspey with its tempo raised by 10 % half-way, heard live: a beat
+    after the new tempo is caught, a higher note heard at the frame before its move was due
+    made the move wider than the time left allows; shortened, it lands on its beat, and the
+    change is followed within 4 beats, within 30 / 60 ms. Passed over, the beat had no move
+    and the change was followed after 6 beats."""
+    r, level = _heard_with_tempo_change("ryansMammoth/SandyBuchanansStrathspey", tmp_path)
     assert level == 1
     _meets(r)
 

@@ -218,6 +218,33 @@ to 5.3 / 27.2 ms, the Lass 10.7 / 72.7 to 5.1 / 11.1), 10 followed instead of 7.
 twenty more clogs and strathspeys that nothing had seen (``NEXT_DANCES``): 17 of 20 meet instead
 of 15 (Lord Byron's Favourite 10.2 / 61.7 to 7.0 / 33.2 ms, Miss Stuart's 13.3 / 65.1 to 11.2 /
 40.0), 17 of their 20 changes followed within 4 beats instead of 12, none later, none further.
+**Its beat where the pairs' onsets fall**: where nearly every onset has a pitch
+(``IOI_PHASE_VOICED``, 14 of the last 16), the states at the tempo heard are weighed by
+``IOI_PHASE_GAIN`` (3000) times the square of the share of the pairs' onsets (those that lie
+the interval, or twice it, from another) on one of their beats, not by 30 at every phase. When
+the tempo is first told the tracker, late by the old tempo, still expects the beat it has
+already missed, and the states at the new tempo that already have the beat just heard hold
+almost none of the mass (Lord Alexander Gordon's Strathspey, 10 % faster: 1 % in the supple
+model, most of it at a phase 50 ms on), so at every phase, at 30 or 300, the tracker followed
+only when the network next marked a beat, a move after the old beat landing 201 ms late. The
+square, and the stricter gate, keep the rule off where the pairs' onsets lie on every
+sixteenth (Bob Taylor's Clog, 2/4: a beat a bar later danced on the off-beat, 6.8 / 19.0 to
+16.4 / 65.2 ms) and where the voices interleave (Haydn op. 1/1, 13 of 16 onsets with a pitch at
+most when it is told, 20.3 / 58.3 to 21.8 / 66.8 ms without the gate). Chosen on the 127
+renders of the sets above: 110 meet 30 / 60 ms instead of 109 (Lord Alexander Gordon's 11.6 /
+68.1 to 7.8 / 33.0 ms), 102 of their 123 tempo changes are followed within 4 beats instead of
+101, 15 sooner (Madame Del Caro's Hornpipe and Lady Mary Ramsay's Strathspey at once, not after
+3 beats), 2 later (Mr Worthland's 4 to 5, the 7th Regiment Reel, which misses either way, 22
+to 31). Judged on the last ten clogs and strathspeys (``LAST_DANCES``) and on the
+twenty next dances 10 % slower, not faster (``SLOWER``), which nothing had seen: the same to
+the millisecond (10 of 10 and 16 of 20 meet; 8 of 10 and 19 of 20 changes followed). Both of
+the last strathspeys are told the tempo, at their beat, within three beats, but were followed
+after 6: a move whose lead grew at the last frame (a higher note heard) passed over a beat. The
+move shortened instead (``SHORTEN_MIN``, below; one value, not tuned), added after that and
+built on Sandy Buchanan's alone, follows both after 3 beats, and on the clips it was not built
+on: 127 renders 110 meet as before, 111 of 123 changes followed within 4 beats instead of 102
+(the twenty dances 20 of 20, the twelve later ones 12 of 12, Bonnie Lassie after 3 beats, not
+11, the Centennial Hornpipe 3, not 9), the slower twenty unchanged (16 meet, 19 followed).
 
 All five were chosen on the first seven clips of ``benchmarks/live_timing.py`` (bass bands
 below 120 Hz against 170, 235 and 360 Hz; shares 0.2-0.5; powers 0.6-1; one tracker at 50-500,
@@ -260,16 +287,20 @@ with twenty more clogs and strathspeys: 109 of its 130 clips meet 30 / 60 ms (th
 92; the first 17: the same 10; the 51 dotted: 45; the 20 dances: 18; the 12 later dances: 12;
 the 20 next dances: 17), 101 of its 123 tempo changes are followed within 4 beats (the 103
 before: 84; offline 38 of 123), the median over the renders is 4.3 / 10.7 ms (offline 93.7 /
-136.9); the solo singing as before. Still failing: the General MIDI string renders, where the
-audio hardly marks a beat; seven 2/4 fiddle tunes written in sixteenths (Albemarle, Aspinwall,
-Buckley's, Columbia, Norfolk, Red Cross, the 7th Regiment Reel), danced on the off-beat or on
-the short notes: their long notes come on the beat and on the half-beat after it alike, and the
-eighths that mark the beat are too few (in the Aspinwall's the network's activation is 0.05 at
-the beats and 0.73 at the half-beats, where its triplets start, medians over 8-16 s: far more
-than the long notes' accents outweigh); Souvenir de Venice and Clear the Track (a bar written
-an eighth short: the robot takes 3.5 s to find the beat again); and five strathspeys of forty by
-a few beats each (Jarnovich's, 42d, whose bar written a 32nd short the robot follows only after
-four beats, Lord Alexander Gordon's, Mr Worthland's, Push About the Jorum).
+136.9); the solo singing as before. The beat placed where the pairs' onsets fall and the move
+shortened, added after that, with ten more clogs and strathspeys and the twenty next dances 10 %
+slower: 136 of its 160 clips meet 30 / 60 ms (the 130 before: 110), 140 of its 153 tempo changes are
+followed within 4 beats (the 123 before: 111). Still failing: the General MIDI string renders, where
+the audio hardly marks a beat; seven 2/4 fiddle tunes written in sixteenths (Albemarle, Aspinwall,
+Buckley's, Columbia, Norfolk, Red Cross, the 7th Regiment Reel), danced on the off-beat or on the
+short notes: their long notes come on the beat and on the half-beat after it alike, and the eighths
+that mark the beat are too few (in the Aspinwall's the network's activation is 0.05 at the beats and
+0.73 at the half-beats, where its triplets start, medians over 8-16 s: far more than the long notes'
+accents outweigh); Souvenir de Venice and Clear the Track (a bar written an eighth short: the robot
+takes 3.5 s to find the beat again); and five strathspeys of forty by a few beats each (Jarnovich's,
+42d, whose bar written a 32nd short the robot finds again only after four beats, Mr Worthland's,
+Push About the Jorum), and of the slower twenty, four (Miss Stuart's, Mr Worthland's and Push About
+the Jorum, strathspeys, and the Monarch Clog).
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -282,7 +313,10 @@ wire's transmit time and the robot's latency, so it lands on the beat;
 a prediction that moves later is absorbed by the next beat (moves are never re-sent). A move
 leaves no earlier than the wire is free and the last move has landed: where the lead is longer
 than a beat (a slow wire, a wide move at a fast tempo), the move goes to the first predicted beat
-it can still land on (``passed`` in the log counts the beats passed over), never late. Silence
+it can still land on (``passed`` in the log counts the beats passed over), never late. A move
+whose lead grew past its beat at the last frame (a louder beat or a higher note heard just
+before it was due) is shortened instead, towards where the servos are, if at least
+``SHORTEN_MIN`` (0.6) of its travel still fits (:meth:`LiveDance._shortened`). Silence
 (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
 stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move on a beat is
 sent until the activation comes back (the robot sways meanwhile, as below).
@@ -336,6 +370,7 @@ PITCH_VOICED = 3  # voiced frames whose median is the pitch
 CLEAR_BEATS = 12  # the latest predicted beats whose salience says whether a beat is heard
 UNCLEAR_BELOW = 1.5  # salience under which the beat is lost ("not clear")
 CLEAR_ABOVE = 1.8  # and over which it is found again
+SHORTEN_MIN = 0.6  # a move whose lead grew past its beat is shortened if this much still fits
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
 BASS_HZ = 120.0  # the filterbank's bands centred below this are the bass's (module docstring)
@@ -373,6 +408,8 @@ IOI_STEP_S = 0.005  # the beat intervals tried, this far apart
 IOI_MIN_PAIRS = 3  # a tempo is heard where at least this many pairs count for it ...
 IOI_RATIO = 2.0  # ... this many times as many (and one more) as for the tracker's interval,
 IOI_GAIN = 30.0  # and the last one heard agrees: its states weighed by this, whatever their phase
+IOI_PHASE_VOICED = 14  # where this many of the last VOICED_RECENT onsets had a pitch, instead ...
+IOI_PHASE_GAIN = 3000.0  # ... by 1 + (this - 1) share**2: share, the pairs' onsets on its beats
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -553,10 +590,21 @@ class OnlineBeats:
         self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
 
-    def tempo(self, interval: float, tol: float, gain: float) -> None:
+    def tempo(self, interval: float, tol: float, gain: float, agos=(), win: int = 0) -> None:
         """Weigh by ``gain`` the states whose beat interval is within ``tol`` (a share) of
-        ``interval`` (frames), whatever their phase (:meth:`LiveDance._interval_heard`)."""
-        self.alpha[self._at_interval(interval, tol)] *= gain
+        ``interval`` (frames), whatever their phase (:meth:`LiveDance._interval_heard`); with
+        onsets ``agos`` frames back, by ``1 + (gain - 1) share**2`` instead, ``share`` the
+        share of those onsets that were within ``win`` frames of one of the state's beats (a
+        state's phase then: :meth:`accent`)."""
+        import numpy as np
+
+        at = np.flatnonzero(self._at_interval(interval, tol))
+        if len(agos):
+            phase, ivl = self.phase[at], self.ivl[at]
+            on = sum(((phase - a + win) % ivl <= 2 * win).astype(float) for a in agos)
+            self.alpha[at] *= 1.0 + (gain - 1.0) * (on / len(agos)) ** 2
+        else:
+            self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
 
     def _at_interval(self, interval: float, tol: float):
@@ -616,10 +664,10 @@ class TwoTempoBeats:
         for m in self.models:
             m.accent(frames_ago, gain, win, interval, tol)
 
-    def tempo(self, interval: float, tol: float, gain: float) -> None:
+    def tempo(self, interval: float, tol: float, gain: float, agos=(), win: int = 0) -> None:
         """:meth:`OnlineBeats.tempo` in both models."""
         for m in self.models:
-            m.tempo(interval, tol, gain)
+            m.tempo(interval, tol, gain, agos, win)
 
 
 @dataclass
@@ -717,7 +765,14 @@ class LiveDance:
             served = beat - self.last_beat < 0.5 * ivl_s  # the next beat has had its move
             k = int(served)
             if earliest + lead > beat + k * ivl_s:
-                k = max(k, math.ceil((earliest + lead - beat) / ivl_s - 1e-9))
+                # a move that no longer fits before the beat it was waiting for (its lead grew
+                # at the last frame: a louder beat or a higher note heard) is made shorter, if
+                # SHORTEN_MIN of it still fits, rather than passing over the beat
+                short = self._shortened(targets, beat + k * ivl_s - earliest)
+                if short is not None:
+                    targets, lead = short, self._lead(short)
+                else:
+                    k = max(k, math.ceil((earliest + lead - beat) / ivl_s - 1e-9))
             target = beat + k * ivl_s
             if target - lead > t_known + 1.0 / fps:
                 continue  # not due yet: the prediction may still be refined
@@ -802,7 +857,16 @@ class LiveDance:
         last, self._tempo_heard = self._tempo_heard, (now, interval)
         if last is None or now - last[0] > window or abs(interval / last[1] - 1) > PULSE_TEMPO_TOL:
             return  # not yet confirmed by the one before
-        self.beats.tempo(interval * bm.FPS * UPSAMPLE, PULSE_TEMPO_TOL, IOI_GAIN)
+        tfps = bm.FPS * UPSAMPLE
+        if self._voiced() >= IOI_PHASE_VOICED:  # the tempo with a beat where its pairs' onsets are
+            apart = np.abs(ts[:, None] - ts[None, :])[..., None] - np.array([1, 2]) * tried[best]
+            paired = (np.abs(apart) <= IOI_TOL_S).any((1, 2))
+            f = int(round(now * bm.FPS))
+            agos = [(f - int(round(o * bm.FPS))) * UPSAMPLE for o in ts[paired]]
+            win = int(round(ACCENT_WIN_S * tfps))
+            self.beats.tempo(interval * tfps, PULSE_TEMPO_TOL, IOI_PHASE_GAIN, agos, win)
+        else:
+            self.beats.tempo(interval * tfps, PULSE_TEMPO_TOL, IOI_GAIN)
         pairs = int(counts[best])
         self._say("tempo", now, bpm=round(60.0 / interval, 2), pairs=pairs, known=round(t, 6))
 
@@ -810,11 +874,14 @@ class LiveDance:
         """At least ``VOICED_SHARE`` of the last ``VOICED_RECENT`` onsets had a pitch: one line
         is heard, and the intervals between onsets are its rhythm's. Where few had one (dense
         polyphony), they interleave the voices."""
+        return self._voiced() >= VOICED_SHARE * VOICED_RECENT
+
+    def _voiced(self) -> int:
+        """How many of the last ``VOICED_RECENT`` onsets had a pitch (none before as many)."""
         if len(self.onsets) < max(2, VOICED_RECENT):
-            return False
+            return 0
         since = self.onsets[-VOICED_RECENT][0]
-        voiced = len(self._melody_t) - bisect_left(self._melody_t, since)
-        return voiced >= VOICED_SHARE * VOICED_RECENT
+        return len(self._melody_t) - bisect_left(self._melody_t, since)
 
     def _accent(self, f: int) -> None:
         """A long note's onset accented in the tracker: the last onset heard was
@@ -1029,6 +1096,17 @@ class LiveDance:
                 v = j.home + amp * (reach if side > 0 else 0.35)
             out[j.name] = j.clamp(v)
         return out
+
+    def _shortened(self, targets, time: float) -> dict[str, float] | None:
+        """``targets`` moved towards the current pose so that the move's lead fits in ``time``
+        (s), or ``None`` where less than ``SHORTEN_MIN`` of its travel would be left (or none
+        is needed). Each joint stays between where it is and its target: within its limits."""
+        full = self._lead(targets) - self.tx - self.latency
+        left = time - self.tx - self.latency
+        if full <= 0.0 or left < SHORTEN_MIN * full:
+            return None
+        share = min(1.0, left / full)
+        return {n: self.pose[n] + share * (v - self.pose[n]) for n, v in targets.items()}
 
     def _lead(self, targets) -> float:
         """Travel from the current pose at the speed limits, the wire's time and the latency."""
