@@ -48,11 +48,15 @@ them on dotted hornpipes none of their settings had seen (they have seen them si
 note's penalty, the salience of regular long notes and the pulse's tempo, chosen on all the
 clips before them; the next twelve (``--set later-dances``), more clogs and strathspeys, to
 judge the long note that is longer than the one before it, chosen on the clips before them; the
-last twenty (``--set next-dances``), more clogs and strathspeys, to judge the tempo heard in the
-intervals between onsets, chosen on the clips before them.
+next twenty (``--set next-dances``), more clogs and strathspeys, to judge the tempo heard in the
+intervals between onsets, chosen on the clips before them; the last ten (``--set
+last-dances``), the corpus's last clogs and strathspeys by that rule, and the next twenty again
+with their tempo lowered by 10 %, not raised (``--set slower``), to judge the beat placed where
+the pairs of onsets fall, chosen on the clips before them.
 
     python benchmarks/live_timing.py
-        [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances]
+        [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
+         slower]
         [--no-five-minutes] [--paced]
 
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
@@ -171,6 +175,15 @@ NEXT_DANCES = _tunes(
     "MarquisOfHuntlysStrathspey MissStuartsStrathspey MoneyMuskStrathspey "
     "MrWorthlandsStrathspey PushAboutTheJorumStrathspey"
 )
+# the last eight clogs and two strathspeys by the same rule, and the twenty next dances with
+# their tempo lowered by 10 %, not raised (every set above is raised): added to judge the beat
+# placed where the pairs of onsets fall (module docstring of listen), which had seen the above
+LAST_DANCES = _tunes(
+    "NoveltyLancashireClog OldIronsidesLancashireClog OnTheRoadClog RememberanceOfDublinClog "
+    "SkipRopeClog SouvenirLancashireClog StatueClog TammanyRingClog "
+    "SandyBuchanansStrathspey WhatTheDeilAilsYouStrathspey"
+)
+SLOWER = [(name, 0.90) for name, _factor in NEXT_DANCES]
 SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
     "tuned": PIECES,
     "held-out": HELD_OUT,
@@ -179,6 +192,8 @@ SETS = {  # --set's groups, in the benchmark's order; a clip's row names its gro
     "dances": DANCES,
     "later-dances": LATER_DANCES,
     "next-dances": NEXT_DANCES,
+    "last-dances": LAST_DANCES,
+    "slower": SLOWER,
 }
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
