@@ -568,8 +568,8 @@ def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
     assert full > 0.05
     for share in (0.95, 0.7, listen.SHORTEN_MIN + 0.01):
         time = dance.tx + dance.latency + share * full
-        short = dance._shortened(targets, time)
-        assert short is not None and dance._lead(short) == pytest.approx(time)
+        short, kept = dance._shortened(targets, time)
+        assert kept == pytest.approx(share) and dance._lead(short) == pytest.approx(time)
         for n, v in short.items():
             home, to = dance.pose[n], targets[n]
             assert v == pytest.approx(home + share * (to - home))
@@ -1191,11 +1191,11 @@ def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
     assert all(abs(b - round(b)) < 1e-9 for b in haydn[:60])  # 4/4 from the first bar
 
 
-def _heard_with_tempo_change(piece, tmp_path):
+def _heard_with_tempo_change(piece, tmp_path, log=None):
     """``piece`` with its tempo raised by 10 % half-way (a set_tempo written into its MIDI
-    file), rendered and heard live; its landings (decoded from the emulator's bytes through
-    the servo model) scored against the score's beats as ``benchmarks/live_timing.py`` does:
-    (score, metrical level kept)."""
+    file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
+    (decoded from the emulator's bytes through the servo model) scored against the score's
+    beats as ``benchmarks/live_timing.py`` does: (score, metrical level kept)."""
     _benchmarks()
     from _songs import to_midi
     from live_timing import _wire, at_level, landings, ref_beats, render, score, with_tempo_change
@@ -1211,7 +1211,7 @@ def _heard_with_tempo_change(piece, tmp_path):
     drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=115200, serial=wire)
     drv.open()
     wire.writes.clear()
-    dance = listen_file(wav, drv, pace=0)
+    dance = listen_file(wav, drv, log=log, pace=0)
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed
     heard = [t for t in land if t >= 8.0]
@@ -1353,10 +1353,19 @@ def test_a_move_whose_lead_grows_at_the_last_frame_still_lands_on_its_beat(tmp_p
     after the new tempo is caught, a higher note heard at the frame before its move was due
     made the move wider than the time left allows; shortened, it lands on its beat, and the
     change is followed within 4 beats, within 30 / 60 ms. Passed over, the beat had no move
-    and the change was followed after 6 beats."""
-    r, level = _heard_with_tempo_change("ryansMammoth/SandyBuchanansStrathspey", tmp_path)
+    and the change was followed after 6 beats. The log says which moves were shortened, and
+    by how much."""
+    from melomotion.live import LiveLog
+    from melomotion.live.listen import SHORTEN_MIN
+
+    log = LiveLog()
+    r, level = _heard_with_tempo_change("ryansMammoth/SandyBuchanansStrathspey", tmp_path, log)
     assert level == 1
     _meets(r)
+    short = [x for x in log.records if x["kind"] == "command" and "shortened" in x]
+    assert short and all(SHORTEN_MIN <= x["shortened"] < 1.0 for x in short)
+    assert any(17.5 <= x["beat"] <= 19.5 for x in short)  # the beat after the tempo is caught
+    assert all(x["land"] == pytest.approx(x["beat"], abs=1e-6) for x in short)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

@@ -762,6 +762,7 @@ class LiveDance:
             # earlier than now, than the wire is free and than the last move has landed (a
             # lead longer than a beat, or a slow wire, passes over the beats it cannot make)
             earliest = max(t_known, self.wire_free, self.last_land)
+            shortened = 1.0
             served = beat - self.last_beat < 0.5 * ivl_s  # the next beat has had its move
             k = int(served)
             if earliest + lead > beat + k * ivl_s:
@@ -770,7 +771,7 @@ class LiveDance:
                 # SHORTEN_MIN of it still fits, rather than passing over the beat
                 short = self._shortened(targets, beat + k * ivl_s - earliest)
                 if short is not None:
-                    targets, lead = short, self._lead(short)
+                    (targets, shortened), lead = short, self._lead(short[0])
                 else:
                     k = max(k, math.ceil((earliest + lead - beat) / ivl_s - 1e-9))
             target = beat + k * ivl_s
@@ -780,7 +781,8 @@ class LiveDance:
             self._clarity(f, t_known)
             self.predicted.append(target)
             if not self.lost and not self.resting:
-                self._commit(target, max(target - lead, t_known), targets, send, passed)
+                at = max(target - lead, t_known)
+                self._commit(target, at, targets, send, passed, shortened)
             else:  # resting or lost: the beat is said, no move
                 self.last_beat = target
                 self._say(
@@ -1097,16 +1099,17 @@ class LiveDance:
             out[j.name] = j.clamp(v)
         return out
 
-    def _shortened(self, targets, time: float) -> dict[str, float] | None:
+    def _shortened(self, targets, time: float) -> tuple[dict[str, float], float] | None:
         """``targets`` moved towards the current pose so that the move's lead fits in ``time``
-        (s), or ``None`` where less than ``SHORTEN_MIN`` of its travel would be left (or none
-        is needed). Each joint stays between where it is and its target: within its limits."""
+        (s), with the share of the travel kept; ``None`` where less than ``SHORTEN_MIN`` of it
+        would be (or there is no travel). Each joint stays between where it is and its target:
+        within its limits."""
         full = self._lead(targets) - self.tx - self.latency
         left = time - self.tx - self.latency
         if full <= 0.0 or left < SHORTEN_MIN * full:
             return None
         share = min(1.0, left / full)
-        return {n: self.pose[n] + share * (v - self.pose[n]) for n, v in targets.items()}
+        return {n: self.pose[n] + share * (v - self.pose[n]) for n, v in targets.items()}, share
 
     def _lead(self, targets) -> float:
         """Travel from the current pose at the speed limits, the wire's time and the latency."""
@@ -1115,7 +1118,9 @@ class LiveDance:
         )
         return travel + self.tx + self.latency
 
-    def _commit(self, beat: float, at: float, targets, send, passed: int = 0) -> None:
+    def _commit(
+        self, beat: float, at: float, targets, send, passed: int = 0, shortened: float = 1.0
+    ) -> None:
         from ..drivers.base import Command
 
         data = self.driver.prepare(Command(at, targets))
@@ -1140,6 +1145,7 @@ class LiveDance:
             targets={k: round(v, 3) for k, v in targets.items()},
             bytes=len(data),
             **({"passed": passed} if passed else {}),
+            **({"shortened": round(shortened, 3)} if shortened < 1.0 else {}),
         )
 
     def _rest(self, t: float) -> None:

@@ -6,7 +6,8 @@ later line has ``t``, seconds on that clock, and a ``kind``: ``note`` (a MIDI no
 ``onset`` (an onset heard in audio, with ``known``: when it could be known), ``pitch`` (the
 melody's pitch at that onset, MIDI number), ``beat`` (a predicted beat, its tempo, and whether a
 move was sent for it), ``command`` (targets sent to the controller, with the bytes' count and,
-listening, the beat it lands on), ``tempo`` (a changed tempo heard in the intervals between
+listening, the beat it lands on, the beats it ``passed`` over and the share of its travel kept
+where it was ``shortened``), ``tempo`` (a changed tempo heard in the intervals between
 onsets, told to the tracker), ``sway`` (a slow move while the beat is lost), ``rest``,
 ``listening``, ``beat_lost``, ``beat_found``, ``cue`` (a show-control cue fired), ``stop``,
 ``home``, ``error``.
