@@ -1108,8 +1108,10 @@ def test_a_slow_wire_never_queues_moves_that_would_land_late(rag_render):
 def test_the_bass_onsets_keep_a_rag_on_its_beat(tmp_path, monkeypatch):
     """Maple Leaf Rag's first 60 s rendered with the full General MIDI font (FluidR3, which the
     test command installs): the network's beat activation alone puts moves on the wrong beats
-    here; with the left hand's bass onsets in the tracker's observation (``BASS_SHARE``) every
-    move after the warm-up lands within 30 ms mean and 60 ms p95 of the score's beats."""
+    here (4 of 105 more than 60 ms from any beat, since moves are shortened rather than passed
+    over; 7 before, a p95 of 235 ms); with the left hand's bass onsets in the tracker's
+    observation (``BASS_SHARE``) no move after the warm-up does, and they land within 30 ms
+    mean and 60 ms p95 of the score's beats."""
     import numpy as np
 
     from melomotion.live import listen
@@ -1126,17 +1128,18 @@ def test_the_bass_onsets_keep_a_rag_on_its_beat(tmp_path, monkeypatch):
         land = np.asarray([c.land for c in dance.sent])
         land = land[(land > 8.0) & (land < 59.0)]
         asyn = np.abs([t - beats[np.argmin(np.abs(beats - t))] for t in land])
-        return len(land), float(np.mean(asyn)), float(np.percentile(asyn, 95))
+        off = int(np.sum(asyn > 0.060))
+        return len(land), float(np.mean(asyn)), float(np.percentile(asyn, 95)), off
 
-    n, mean, p95 = heard(listen.BASS_SHARE)
-    n0, mean0, p95_0 = heard(0.0)
+    n, mean, p95, off = heard(listen.BASS_SHARE)
+    n0, mean0, p95_0, off0 = heard(0.0)
     print(
-        f"with the bass: {n} moves {mean * 1e3:.1f} / {p95 * 1e3:.1f} ms; network alone: "
-        f"{n0} moves {mean0 * 1e3:.1f} / {p95_0 * 1e3:.1f} ms"
+        f"with the bass: {n} moves {mean * 1e3:.1f} / {p95 * 1e3:.1f} ms, {off} off the beats; "
+        f"network alone: {n0} moves {mean0 * 1e3:.1f} / {p95_0 * 1e3:.1f} ms, {off0} off"
     )
     assert n >= 0.9 * np.sum((beats > 8.0) & (beats < 59.0))
-    assert mean <= 0.030 and p95 <= 0.060
-    assert p95_0 > 0.060  # what the bass is there for
+    assert mean <= 0.030 and p95 <= 0.060 and off == 0
+    assert off0 >= 3 and mean0 > 2 * mean  # what the bass is there for
 
 
 def _benchmarks():
