@@ -584,7 +584,7 @@ class OnlineBeats:
         A state's phase then was its phase now less ``frames_ago`` (modulo its interval: a tempo
         changes only at a beat, and within a beat or two it has hardly changed). The
         time-to-beat marginal follows at the next :meth:`filter`."""
-        at = (self.phase - frames_ago + win) % self.ivl <= 2 * win
+        at = self._beat_then(frames_ago, win)
         if interval > 0:
             at &= self._at_interval(interval, tol)
         self.alpha[at] *= gain
@@ -600,12 +600,17 @@ class OnlineBeats:
 
         at = np.flatnonzero(self._at_interval(interval, tol))
         if len(agos):
-            phase, ivl = self.phase[at], self.ivl[at]
-            on = sum(((phase - a + win) % ivl <= 2 * win).astype(float) for a in agos)
+            on = sum(self._beat_then(a, win, at).astype(float) for a in agos)
             self.alpha[at] *= 1.0 + (gain - 1.0) * (on / len(agos)) ** 2
         else:
             self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
+
+    def _beat_then(self, frames_ago: int, win: int, states=slice(None)):
+        """Which ``states`` (all, or an index) had a beat within ``win`` frames of the frame
+        ``frames_ago`` frames back (their phase now less ``frames_ago``, modulo their
+        interval: :meth:`accent`)."""
+        return (self.phase[states] - frames_ago + win) % self.ivl[states] <= 2 * win
 
     def _at_interval(self, interval: float, tol: float):
         """The states whose beat interval is within ``tol`` (a share) of ``interval`` (frames)."""
@@ -771,7 +776,8 @@ class LiveDance:
                 # SHORTEN_MIN of it still fits, rather than passing over the beat
                 short = self._shortened(targets, beat + k * ivl_s - earliest)
                 if short is not None:
-                    (targets, shortened), lead = short, self._lead(short[0])
+                    targets, shortened = short
+                    lead = self._lead(targets)
                 else:
                     k = max(k, math.ceil((earliest + lead - beat) / ivl_s - 1e-9))
             target = beat + k * ivl_s
