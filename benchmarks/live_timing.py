@@ -57,8 +57,12 @@ the pairs of onsets fall, chosen on the clips before them.
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
          slower]
-        [--no-five-minutes] [--paced]
+        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
 
+``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
+figure but the x-real-time column is the same as with one: the tracker is deterministic and each
+clip's CPU is its own process's); the real clips and the CPU clip then run alone. ``--clip``
+runs only the renders whose corpus name contains ``NAME``, to look at one tune.
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -551,6 +555,37 @@ def _level(k) -> str:
     return {1 / 3: "x3", 1 / 2: "x2", 1: "x1", 2: "x1/2", 3: "x1/3"}.get(k, f"x{1 / k:g}")
 
 
+def _one_thread() -> None:
+    """A worker process's numerical libraries on one thread each (``--jobs``)."""
+    try:
+        from threadpoolctl import threadpool_limits  # scikit-learn's, which librosa brings
+    except ImportError:
+        return
+    threadpool_limits(1)
+
+
+def _piece(job) -> tuple[str, dict]:
+    """One render with its tempo change through :func:`run_clip`: (its row's label, figures)."""
+    name, factor, out = job
+    out.mkdir(parents=True, exist_ok=True)
+    mid = to_midi(name, out)
+    change = None
+    if factor:
+        mid, change = with_tempo_change(mid, factor, out)
+    wav = render(mid, out)
+    label = name.split(":")[-1] + (f" (tempo x{factor:g} at {change:.0f} s)" if factor else "")
+    group = next(g for g, members in SETS.items() if (name, factor) in members)
+    if group != "tuned":
+        label += f" [{group.replace('-', ' ')}]"
+    beats, last = ref_beats(mid, name)
+    finer = {n: ref_beats(mid, name, per=n)[0] for n in (2, 3)}
+    r = run_clip(wav, beats, change, end=last, finer=finer)
+    if factor and r["change"] is None:
+        label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
+    print(f"  {label}: done", file=sys.stderr, flush=True)
+    return label, r
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -560,37 +595,42 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
+    ap.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="renders run side by side in this many processes (the CPU clip runs alone after)",
+    )
+    ap.add_argument(
+        "--clip", help="only the renders whose corpus name contains this (no real clips)"
+    )
     args = ap.parse_args(argv)
     pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]
+    if args.clip:
+        pieces = [p for p in pieces if args.clip.lower() in p[0].lower()]
+        if not pieces:
+            raise SystemExit(f"live_timing: no clip in --set {args.set} matches {args.clip!r}")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        for name, factor in pieces:
-            mid = to_midi(name, out)
-            change = None
-            if factor:
-                mid, change = with_tempo_change(mid, factor, out)
-            wav = render(mid, out)
-            label = name.split(":")[-1] + (
-                f" (tempo x{factor:g} at {change:.0f} s)" if factor else ""
-            )
-            group = next(g for g, members in SETS.items() if (name, factor) in members)
-            if group != "tuned":
-                label += f" [{group.replace('-', ' ')}]"
-            beats, last = ref_beats(mid, name)
-            finer = {n: ref_beats(mid, name, per=n)[0] for n in (2, 3)}
-            r = run_clip(wav, beats, change, end=last, finer=finer)
-            if factor and r["change"] is None:
-                label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
-            rows.append((label, r))
-            print(f"  {label}: done", file=sys.stderr, flush=True)
+        jobs = [(name, factor, out / f"{k:03d}") for k, (name, factor) in enumerate(pieces)]
+        if args.jobs > 1:
+            import multiprocessing
+
+            # one BLAS thread a process: two processes of two threads each on two cores run
+            # slower than one process
+            ctx = multiprocessing.get_context("fork")
+            with ctx.Pool(args.jobs, initializer=_one_thread) as pool:
+                rows = pool.map(_piece, jobs, chunksize=1)
+        else:
+            rows = [_piece(job) for job in jobs]
         sample = SET / "madmom" / "sample.wav"
-        if sample.is_file() and args.set in ("all", "tuned"):
+        if sample.is_file() and args.set in ("all", "tuned") and not args.clip:
             text = (SET / "madmom" / "sample.beats").read_text().splitlines()
             beats = [float(x.split()[0]) for x in text if x.strip() and not x.startswith("#")]
             rows.append(("sample (real, 2.8 s)", run_clip(sample, beats)))
         sung = SET / "vocadito" / "vocadito_1.wav"
-        if sung.is_file() and args.set in ("all", "tuned"):
+        if sung.is_file() and args.set in ("all", "tuned") and not args.clip:
             notes = {}
             for who in ("A1", "A2"):
                 text = (SET / "vocadito" / f"vocadito_1_notes{who}.csv").read_text()

@@ -1176,6 +1176,17 @@ def test_the_benchmarks_beats_count_each_bar_from_its_own_downbeat(tmp_path, tun
     assert off_notes(meter_beats(song, pickup(f"ryansMammoth/{tune}"))) >= 9
 
 
+
+def test_the_benchmarks_clip_filter_names_a_clip_it_cannot_find():
+    """``live_timing.py --clip`` picks renders by their corpus name; one that matches none is
+    said, with the set it looked in, before anything is rendered."""
+    _benchmarks()
+    from live_timing import SETS, main
+
+    with pytest.raises(SystemExit, match="no clip in --set dances matches 'Monarch'"):
+        main(["--set", "dances", "--clip", "Monarch", "--no-five-minutes"])
+    assert any("Monarch" in name for name, _f in SETS["next-dances"])
+
 def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
     """Norfolk Hornpipe (2/4): an eighth's pickup, and a last bar of three eighths before the
     repeat takes the pickup again, so its beats lie an eighth after each quarter throughout

@@ -301,6 +301,20 @@ takes 3.5 s to find the beat again); and five strathspeys of forty by a few beat
 42d, whose bar written a 32nd short the robot finds again only after four beats, Mr Worthland's,
 Push About the Jorum), and of the slower twenty, four (Miss Stuart's, Mr Worthland's and Push About
 the Jorum, strathspeys, and the Monarch Clog).
+Tried for them and rejected, on all or part of the 157 renders: a jump of the phase, each frame a
+share of every state's mass moved to the same tempo a quarter, a third, a half, two thirds or three
+quarters of a beat on (a bar written short moves the beat so; the tracker's tempo transitions
+cannot), at 1e-4 a frame the robot stops dancing on six of ten clips, at 1e-5 Clear the Track meets
+30 / 60 ms (14.4 / 52.8) but the rag's syncopations pull it off its beat (6.7 / 13.9 to 33.0 / 225;
+at 1e-6, 21.5 / 222), and where it is allowed only while one line is heard the strathspeys' snaps
+do (of twenty-four clips one met more, four fewer: Lord Alexander Gordon's 7.8 / 33.0 to 60.3 /
+250); the network's observation tempered further where one line is heard (powers 0.5 and 0.3
+instead of 0.8): 14 of 28 clips to 13 and 12, the Admiral's lost. The 2/4 tunes' regular long notes
+(the accents above) fall on the beat and on the half-beat alike in six of the seven (Red Cross 35
+and 31); only the Aspinwall's lean to the beat (35 to 8). In the scores of the fresh and dotted
+tunes (sixty), the interval after a note on the beat is the larger in 52 of them, by 0.1-3.0
+semitones (0.9, the median difference over the sixty): a cue far weaker than the network's off-beat
+peaks.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
