@@ -52,11 +52,13 @@ next twenty (``--set next-dances``), more clogs and strathspeys, to judge the te
 intervals between onsets, chosen on the clips before them; the last ten (``--set
 last-dances``), the corpus's last clogs and strathspeys by that rule, and the next twenty again
 with their tempo lowered by 10 %, not raised (``--set slower``), to judge the beat placed where
-the pairs of onsets fall, chosen on the clips before them.
+the pairs of onsets fall, chosen on the clips before them; the twenty reels and jigs (``--set reels-jigs``), the
+first of each in the corpus's order, to judge the held note's rule on dance families nothing had
+been chosen on.
 
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
-         slower]
+         slower|reels-jigs]
         [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
@@ -188,6 +190,17 @@ LAST_DANCES = _tunes(
     "SandyBuchanansStrathspey WhatTheDeilAilsYouStrathspey"
 )
 SLOWER = [(name, 0.90) for name, _factor in NEXT_DANCES]
+# the first ten reels and ten jigs of the corpus (in its order) in none of the sets above whose
+# repeats music21 can expand (it cannot for the Abitha Muggins' Favorite Reel and the Annie
+# Hughes' Jig), added to judge the held note's rule (module docstring of listen) on dance
+# families nothing had been chosen on: even eighths, and 6/8
+REELS_JIGS = _tunes(
+    "AcaciaReel AfterTheHareReel AlhambraReel AllAboardReel AllTheGoReel AllTheRageReel "
+    "AllTheWayToGalwayReel AllyCroakersFavoriteReel ArbanaReel ArkansasTravellerReel "
+    "BannocksOBarleyMealJig BarneyBrallagansJig BarneysGoatJig BattleTheCashJig "
+    "BelleOfTheKitchenJig BillyORourkesJig BillyPattersonsFavoriteJig "
+    "BillyTheBarberShavedHisFatherJig BirdOnTheWingJig BlackSheepJig"
+)
 SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
     "tuned": PIECES,
     "held-out": HELD_OUT,
@@ -198,6 +211,7 @@ SETS = {  # --set's groups, in the benchmark's order; a clip's row names its gro
     "next-dances": NEXT_DANCES,
     "last-dances": LAST_DANCES,
     "slower": SLOWER,
+    "reels-jigs": REELS_JIGS,
 }
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on

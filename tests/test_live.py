@@ -579,6 +579,46 @@ def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
     assert dance._shortened(dict(dance.pose), 1.0) is None  # no travel: nothing to shorten
 
 
+def test_a_held_note_of_one_line_says_nothing_of_the_beat():
+    """:meth:`LiveDance._observation`: while one line is heard and its last onset was more
+    than ``HELD_BEATS`` beats ago, a frame observes ``1 / OBS_LAMBDA``, which weighs every
+    state alike, whatever the network says; not within the beat, not at an onset, and not
+    where the onsets have few pitches (voices interleave: the network hears the others)."""
+    import numpy as np
+
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.LiveDance(AL5A, drv)
+    dance.bpm = 120.0  # a beat is 25 frames
+    times = [0.25 * k for k in range(16)]  # sixteen onsets, the last at frame 188
+    dance.onsets = [(t, 1.0) for t in times]
+    dance._melody_t = list(times)  # each with a pitch: one line
+    dance.last_onset = int(round(times[-1] * bm.FPS))
+    dance.stream.flux = [0.0] * 400
+    dance.stream.bass = [0.0] * 400
+    beat = 60.0 * bm.FPS / dance.bpm
+    within, after = dance.last_onset + int(beat), dance.last_onset + int(beat) + 2
+    assert dance._observation(within, 0.9) == pytest.approx(0.9 * (1 - listen.BASS_SHARE))
+    assert dance._observation(after, 0.9) == 1.0 / bm.OBS_LAMBDA
+    assert dance._observation(after, 0.01) == 1.0 / bm.OBS_LAMBDA
+    dance.stream.flux[after] = 5.0  # a new note's onset at that frame: heard as ever
+    assert dance._is_onset(after)
+    assert dance._observation(after, 0.9) == pytest.approx(0.9 * (1 - listen.BASS_SHARE))
+    dance.stream.flux[after] = 0.0
+    dance._melody_t = times[:6]  # six of the sixteen with a pitch: not one line
+    assert dance._observation(after, 0.9) == pytest.approx(0.9 * (1 - listen.BASS_SHARE))
+    beats = listen.OnlineBeats(100)
+    before = beats.alpha.copy()
+    beats.filter(1.0 / bm.OBS_LAMBDA)
+    shifted = np.empty_like(before)  # what the transitions alone make of the posterior
+    shifted[1:] = before[:-1]
+    shifted[beats.off] = before[beats.last] @ beats.trans
+    assert np.allclose(beats.alpha, shifted / shifted.sum())
+
+
 def test_a_tempo_heard_weighs_its_states_as_far_as_the_onsets_fall_on_their_beats():
     """:meth:`OnlineBeats.tempo`: whatever their phase, the states at the interval (to within
     the tolerance) weighed by the gain; with onsets, by one plus the gain less one times the
@@ -1176,7 +1216,6 @@ def test_the_benchmarks_beats_count_each_bar_from_its_own_downbeat(tmp_path, tun
     assert off_notes(meter_beats(song, pickup(f"ryansMammoth/{tune}"))) >= 9
 
 
-
 def test_the_benchmarks_clip_filter_names_a_clip_it_cannot_find():
     """``live_timing.py --clip`` picks renders by their corpus name; one that matches none is
     said, with the set it looked in, before anything is rendered."""
@@ -1186,6 +1225,7 @@ def test_the_benchmarks_clip_filter_names_a_clip_it_cannot_find():
     with pytest.raises(SystemExit, match="no clip in --set dances matches 'Monarch'"):
         main(["--set", "dances", "--clip", "Monarch", "--no-five-minutes"])
     assert any("Monarch" in name for name, _f in SETS["next-dances"])
+
 
 def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
     """Norfolk Hornpipe (2/4): an eighth's pickup, and a last bar of three eighths before the
@@ -1205,8 +1245,8 @@ def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
     assert all(abs(b - round(b)) < 1e-9 for b in haydn[:60])  # 4/4 from the first bar
 
 
-def _heard_with_tempo_change(piece, tmp_path, log=None):
-    """``piece`` with its tempo raised by 10 % half-way (a set_tempo written into its MIDI
+def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10):
+    """``piece`` with its tempo raised by 10 % half-way (``factor``) (a set_tempo written into its MIDI
     file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
     (decoded from the emulator's bytes through the servo model) scored against the score's
     beats as ``benchmarks/live_timing.py`` does: (score, metrical level kept)."""
@@ -1216,7 +1256,7 @@ def _heard_with_tempo_change(piece, tmp_path, log=None):
 
     from melomotion.live.listen import listen_file
 
-    mid, change = with_tempo_change(to_midi(piece, tmp_path), 1.10, tmp_path)
+    mid, change = with_tempo_change(to_midi(piece, tmp_path), factor, tmp_path)
     beats, last = ref_beats(mid, piece)
     assert 8.0 < change < last - 8.0
     wav = render(mid, tmp_path)
@@ -1232,7 +1272,7 @@ def _heard_with_tempo_change(piece, tmp_path, log=None):
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     grid, level = at_level(beats, heard, finer)
     r = score(land, list(grid), 8.0, change, last)
-    print(f"{piece} x1.1 at {change:.1f} s, heard live: {r}, level {level}")
+    print(f"{piece} x{factor:g} at {change:.1f} s, heard live: {r}, level {level}")
     return r, level
 
 
@@ -1380,6 +1420,18 @@ def test_a_move_whose_lead_grows_at_the_last_frame_still_lands_on_its_beat(tmp_p
     assert short and all(SHORTEN_MIN <= x["shortened"] < 1.0 for x in short)
     assert any(17.5 <= x["beat"] <= 19.5 for x in short)  # the beat after the tempo is caught
     assert all(x["land"] == pytest.approx(x["beat"], abs=1e-6) for x in short)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_clogs_held_notes_leave_its_beat_where_it_was(tmp_path):
+    """The Monarch Clog with its tempo lowered by 10 % half-way, heard live: through its notes
+    held for a beat and more (44.2-45.2 s), where the network's activation peaks off the
+    beat, the tracker keeps its beat, and the clip is within 30 / 60 ms with its change
+    followed within 4 beats. Observing the network there (``HELD_BEATS`` infinite), the beats
+    after the held note landed up to 175 ms late: 11.9 / 94.4 ms."""
+    r, level = _heard_with_tempo_change("ryansMammoth/MonarchClog", tmp_path, factor=0.90)
+    assert level == 1 / 2  # every eighth of its 2/4 bars' quarter beats
+    _meets(r)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

@@ -316,6 +316,21 @@ tunes (sixty), the interval after a note on the beat is the larger in 52 of them
 semitones (0.9, the median difference over the sixty): a cue far weaker than the network's off-beat
 peaks.
 
+**A held note says nothing of the beat** (:meth:`LiveDance._observation`): while one line is heard
+(:meth:`LiveDance._one_line`) and its note has been held for more than ``HELD_BEATS`` (one) beat at
+the tempo heard, with no onset since, each frame is observed as ``1 / OBS_LAMBDA``, which weighs
+every state alike: the tracker keeps its tempo and phase through the note, as a filter does with a
+missing observation, instead of taking the network's peaks there, which no note marks (the Monarch
+Clog 10 % slower: the beats after its held notes at 44.2-45.2 s landed up to 175 ms late, 11.9 /
+94.4 ms; with the rule 10.1 / 54.4). Built on that clip, at one beat (0.6 of a beat, the other
+value tried on 26 clips, put Push About the Jorum off its beat): on the 157 renders 138 meet 30 /
+60 ms instead of 136 (the Monarch Clog and Push About the Jorum, both slower), none fewer, 140 of
+153 tempo changes followed as before; on twenty reels and jigs nothing had seen (``REELS_JIGS``),
+the same 3 of 20 and 4 of 19 (within 4 ms of before on each). Those twenty fail for other reasons:
+the jigs' 6/8 is danced at two eighths, 120 beats a minute, a level the music does not have (at its
+dotted quarters, 80, it would be), the reels' even eighths on the off-beat half the time, as the
+2/4 hornpipes above.
+
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
@@ -424,6 +439,7 @@ IOI_RATIO = 2.0  # ... this many times as many (and one more) as for the tracker
 IOI_GAIN = 30.0  # and the last one heard agrees: its states weighed by this, whatever their phase
 IOI_PHASE_VOICED = 14  # where this many of the last VOICED_RECENT onsets had a pitch, instead ...
 IOI_PHASE_GAIN = 3000.0  # ... by 1 + (this - 1) share**2: share, the pairs' onsets on its beats
+HELD_BEATS = 1.0  # one line heard and no onset for over this many beats: the network says nothing
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -813,10 +829,34 @@ class LiveDance:
         """What the tracker observes at frame ``f``: the network's beat probability ``act``,
         ``BASS_SHARE`` of it replaced by the bass's onset strength there (its flux over its
         largest in the last ``BASS_NORM_S``, or over ``BASS_FLOOR`` if that is larger, so that
-        a quiet input's noise does not count as onsets); module docstring."""
+        a quiet input's noise does not count as onsets); module docstring. While one line is
+        heard (:meth:`_one_line`) and its note has been held for more than ``HELD_BEATS`` beats
+        (no onset since, none at this frame), the frame says nothing: an observation that weighs
+        every state alike (a held note, module docstring)."""
+        if self._held(f):
+            return 1.0 / bm.OBS_LAMBDA
         bass = self.stream.bass  # filled with the frame's activations, in the same push
         top = max(max(bass[max(0, f - int(BASS_NORM_S * bm.FPS)) : f + 1]), BASS_FLOOR)
         return min(1.0, (1.0 - BASS_SHARE) * act + BASS_SHARE * bass[f] / top)
+
+    def _held(self, f: int) -> bool:
+        """Frame ``f`` lies in one line's note held for more than ``HELD_BEATS`` beats (at the
+        tempo heard): no onset since the last, none at ``f`` (:meth:`_is_onset`)."""
+        if self.bpm <= 0 or f - self.last_onset <= HELD_BEATS * 60.0 * bm.FPS / self.bpm:
+            return False
+        return self._one_line() and not self._is_onset(f)
+
+    def _is_onset(self, f: int) -> bool:
+        """Whether frame ``f`` is an onset (:meth:`_onset`), with nothing kept."""
+        flux = self.stream.flux
+        v = flux[f]
+        if f - self.last_onset < ONSET_COMBINE or v <= 0.0:
+            return False
+        if v < max(flux[max(0, f - ONSET_MAX) : f + 1]):
+            return False
+        lo = max(0, f - ONSET_AVG)
+        mean = sum(flux[lo : f + 1]) / (f + 1 - lo)
+        return v >= mean + ONSET_DELTA * max(flux[max(0, f - 2 * bm.FPS) : f + 1])
 
     def _onset(self, f: int, t: float) -> None:
         """An onset at frame ``f`` when its spectral flux is no lower than the two frames before,
@@ -824,16 +864,9 @@ class LiveDance:
         no frame after it is needed (the online peak picking of madmom's onset detector, Boeck
         et al. 2012, its settings chosen on the real clips: module docstring). Its pitch is read
         in the frames that follow (:meth:`_pitch`)."""
-        flux = self.stream.flux
-        v = flux[f]
-        if f - self.last_onset < ONSET_COMBINE or v <= 0.0:
+        if not self._is_onset(f):
             return
-        if v < max(flux[max(0, f - ONSET_MAX) : f + 1]):
-            return
-        lo = max(0, f - ONSET_AVG)
-        mean = sum(flux[lo : f + 1]) / (f + 1 - lo)
-        if v < mean + ONSET_DELTA * max(flux[max(0, f - 2 * bm.FPS) : f + 1]):
-            return
+        v = self.stream.flux[f]
         self.last_onset = f
         t_on = f / bm.FPS
         self.onsets.append((t_on, v))
