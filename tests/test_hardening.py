@@ -393,3 +393,40 @@ def test_every_file_reader_refuses_a_fifo_a_directory_and_a_missing_file(tmp_pat
         with pytest.raises(InputError) as exc:
             fn(str(path))
         assert fact in str(exc.value) and str(path) in str(exc.value)
+
+
+def test_a_render_whose_process_is_killed_leaves_no_fluidsynth_writing(tmp_path):
+    """A note left sounding keeps FluidSynth rendering for ever (``synth._render`` stops it at
+    the song's end); when the process that started it is killed (SIGKILL: no ``finally``
+    runs), FluidSynth dies with it, and its file stops growing, instead of filling the disk."""
+    import shutil
+
+    import mido
+
+    from melomotion.music.synth import find_soundfont
+
+    font, exe = find_soundfont(), shutil.which("fluidsynth")
+    assert font and exe and shutil.which("setpriv")  # the test command installs them
+    mid = tmp_path / "held.mid"
+    f = mido.MidiFile()
+    t = mido.MidiTrack()
+    t += [mido.Message("program_change", program=19), mido.Message("note_on", note=60, velocity=90)]
+    t.append(mido.MetaMessage("end_of_track", time=480))  # the note is never released
+    f.tracks.append(t)
+    f.save(str(mid))
+    out = tmp_path / "held.wav"
+    code = (
+        "from pathlib import Path; from melomotion.music.synth import _render; "
+        f"_render({exe!r}, {str(font)!r}, Path({str(mid)!r}), Path({str(out)!r}), 36000.0)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.monotonic() + 60
+    while not (out.is_file() and out.stat().st_size > 10_000_000):  # rendering, past 60 s
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    time.sleep(0.5)
+    size = out.stat().st_size
+    time.sleep(1.0)
+    assert out.stat().st_size == size  # FluidSynth renders ~200x real time: 35 MB a second

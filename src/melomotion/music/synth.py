@@ -96,12 +96,16 @@ def _render(exe: str, font: str, midi: Path, out: Path, seconds: float) -> bool:
     """Render ``midi`` to the WAV file ``out`` with FluidSynth, stopped once it holds ``seconds``
     of sound: a voice left sounding (an overlapping note whose note-off went to its twin, a
     looped sample) keeps FluidSynth rendering for ever otherwise (a 517 s corpus piece reached
-    4,900 s in 20 s). False if FluidSynth fails."""
+    4,900 s in 20 s). False if FluidSynth fails. Where util-linux's ``setpriv`` is installed,
+    FluidSynth is killed when this process dies, whatever kills it: an orphan renders for ever
+    (one left by a killed benchmark wrote 62 GB in an hour)."""
     import time
 
     limit = 44 + int(seconds * SAMPLE_RATE) * 4  # 16-bit stereo after the header
+    guard = shutil.which("setpriv")  # the parent-death signal, set before FluidSynth is run
     proc = subprocess.Popen(
-        [exe, "-ni", "-q", "-r", str(SAMPLE_RATE), "-F", str(out), font, str(midi)],
+        ([guard, "--pdeathsig", "KILL", "--"] if guard else [])
+        + [exe, "-ni", "-q", "-r", str(SAMPLE_RATE), "-F", str(out), font, str(midi)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
