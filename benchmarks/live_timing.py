@@ -52,9 +52,9 @@ next twenty (``--set next-dances``), more clogs and strathspeys, to judge the te
 intervals between onsets, chosen on the clips before them; the last ten (``--set
 last-dances``), the corpus's last clogs and strathspeys by that rule, and the next twenty again
 with their tempo lowered by 10 %, not raised (``--set slower``), to judge the beat placed where
-the pairs of onsets fall, chosen on the clips before them; the twenty reels and jigs (``--set reels-jigs``), the
-first of each in the corpus's order, to judge the held note's rule on dance families nothing had
-been chosen on.
+the pairs of onsets fall, chosen on the clips before them; the twenty reels and jigs (``--set
+reels-jigs``), the first of each in the corpus's order, to judge the held note's rule on dance
+families nothing had been chosen on.
 
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|

@@ -299,8 +299,8 @@ that mark the beat are too few (in the Aspinwall's the network's activation is 0
 accents outweigh); Souvenir de Venice and Clear the Track (a bar written an eighth short: the robot
 takes 3.5 s to find the beat again); and five strathspeys of forty by a few beats each (Jarnovich's,
 42d, whose bar written a 32nd short the robot finds again only after four beats, Mr Worthland's,
-Push About the Jorum), and of the slower twenty, four (Miss Stuart's, Mr Worthland's and Push About
-the Jorum, strathspeys, and the Monarch Clog).
+Push About the Jorum), and of the slower twenty, two (Miss Stuart's and Mr Worthland's
+strathspeys; Push About the Jorum and the Monarch Clog too, until the held note's rule, below).
 Tried for them and rejected, on all or part of the 157 renders: a jump of the phase, each frame a
 share of every state's mass moved to the same tempo a quarter, a third, a half, two thirds or three
 quarters of a beat on (a bar written short moves the beat so; the tracker's tempo transitions
