@@ -16,6 +16,7 @@ BENCHMARKS = [
     ("pipeline speed vs pretty_midi, CLI wall time", "pipeline_speed.py", []),
     ("scheduler dispatch error vs the thesis loop", "dispatch_timing.py", []),
     ("video rendering vs real time", "render_speed.py", []),
+    ("servo model speed vs whole-robot stepping", "simulate_speed.py", []),
     ("batch throughput, 1 and 2 jobs", "batch_throughput.py", []),
     ("audio analysis accuracy and speed vs real time", "audio_accuracy.py", []),
     ("expressive preset vs thesis preset, AL5A", "expressive_vs_thesis.py", []),

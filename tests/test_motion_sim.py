@@ -348,3 +348,50 @@ def test_the_camera_keeps_the_whole_robot_in_the_picture(robot):
             assert is_robot.mean() > 0.02
     finally:
         r.close()
+
+
+@pytest.mark.parametrize("robot", [AL5A, KHR1], ids=["al5a", "khr1"])
+def test_the_joint_by_joint_model_is_the_whole_robot_model_to_the_bit(robot, corpus_midi):
+    """``follow`` integrates each joint alone and skips its rests; on a corpus piece, as the sim
+    and the ramp-sending ASC16 command it, and on interrupted moves carried into an end stop,
+    it gives what stepping every joint together gives (benchmarks/simulate_speed.py), bit for
+    bit: positions, speeds and every cue's reach."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from simulate_speed import reference_follow, same
+
+    from melomotion.cli import _capabilities
+    from melomotion.motion import follow
+    from melomotion.motion.commanded import IDEAL, SetPoint, plan_commands
+
+    a = analyze(read_song(corpus_midi["bach/bwv66.6"]))
+    perf = dance(a, robot, preset="expressive")
+    j = robot.joints[0]
+    hard = Performance(
+        robot,
+        "dance",
+        "thesis",
+        (Cue(0.2, {j.name: j.max}), Cue(0.3, {j.name: j.min}), Cue(0.4, {j.name: j.max})),
+        {"duration_s": 3.0},
+    )
+    # set-points as a wire may carry them: each interrupts the last at full speed, one at half
+    # speed, the last aims past the end stop (a joint's momentum then stops on its limit)
+    hard_sps = [
+        SetPoint(0.2, {j.name: j.max}, None, None, 0, True, 0.2),
+        SetPoint(0.3, {j.name: j.min}, {j.name: j.max_speed_dps / 2}, 20, 1, True, 0.3),
+        SetPoint(0.4, {j.name: j.max + 5}, None, None, 2, True, 0.4),
+    ]
+    asc16 = _capabilities("asc16", robot)
+    runs = (
+        (perf, plan_commands(perf, IDEAL).setpoints, 100.0),
+        (perf, plan_commands(perf, asc16).setpoints, 30.0),  # ramps of set-points
+        (hard, hard_sps, 1000.0),
+    )
+    for p, sps, rate in runs:
+        fast, ref = follow(p, sps, rate=rate), reference_follow(p, sps, rate=rate)
+        assert same(fast, ref), (p.mode, rate)
+        assert len(fast.report.reaches) > 0
+    tr = follow(hard, hard_sps, rate=1000)
+    assert [r.reached for r in tr.report.reaches] == [False, False, False]  # each cut short
+    assert tr.column(j.name).max() == j.max  # held by the end stop

@@ -339,8 +339,10 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
         """async () => { const el = document.querySelector('#sliders input[data-joint="l_knee"]');
           const times = [];
           for (const v of [10, 25, 40, 55, 70]) {
+            // the song's position as the slider moves (the drawn play head can lag it by a
+            // frame or more on a loaded machine; the keyframe belongs where the song is)
+            times.push(document.getElementById('audio').currentTime);
             el.value = v; el.dispatchEvent(new Event('input'));
-            times.push(parseFloat(document.getElementById('editor').dataset.playhead));
             await new Promise((r) => setTimeout(r, 150)); }
           return times; }"""
     )
@@ -348,7 +350,8 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
     rec = page.evaluate(f"{ed}.cues.filter((c) => 'l_knee' in c.targets)")
     assert [c["targets"]["l_knee"] for c in rec] == [10, 25, 40, 55, 70]
     assert all(c["cause"]["action"] == "recorded" for c in rec)
-    assert rec[0]["t"] == pytest.approx(played[0], abs=0.1) and rec[-1]["t"] > rec[0]["t"] + 0.4
+    assert [c["t"] for c in rec] == pytest.approx(played, abs=0.05)
+    assert rec[-1]["t"] > rec[0]["t"] + 0.4  # the song moved on while recording
     assert page.evaluate(f"{ed}.cues.length") <= n2 + 5
     page.click("#undo")  # one undo takes the whole take back
     assert page.evaluate(f"{ed}.cues.filter((c) => 'l_knee' in c.targets).length") == 0

@@ -9,7 +9,8 @@ into the next one (momentum can carry it past the old target, never past a joint
 stops hold it). The thesis's acceleration value (ASC16 units, 1..255; no visible difference above
 50, thesis 5.3.1.2.2) scales the ramp: ``a = max_accel_dps2 * min(acc, 50) / 50``.
 
-Integration runs at 1 kHz internally and is reported at ``rate`` Hz.
+Integration runs at 1 kHz internally, each joint on its own (they do not interact), and is
+reported at ``rate`` Hz.
 
 The model follows the **commanded trajectory** (:mod:`.commanded`): the set-points a show really
 sends, when they take effect, on the kind of controller given (``caps``; default: one command per
@@ -141,6 +142,11 @@ def follow(
     limit; its ``acceleration`` (ASC16 units) scales the ramp where given. A cue is reached on a
     joint when the joint arrives on the cue's target after its ``final`` set-point, before a later
     cue's set-point for that joint takes over (within 0.5 degrees then counts too).
+
+    The joints do not interact, so each is integrated on its own, step by step while it moves;
+    a joint at rest on its target stays there until its next set-point, and that span is filled
+    in without stepping (a dance's joints are still about three quarters of the time, which is
+    what makes a 10-minute song simulate in seconds rather than a minute).
     """
     import numpy as np
 
@@ -149,90 +155,120 @@ def follow(
     robot = perf.robot
     names = robot.joint_names
     idx = {n: i for i, n in enumerate(names)}
-    joints = robot.joints
     sps = sorted(setpoints, key=lambda s: s.t)
     start = min([0.0, *(s.t for s in sps)])
     end = max([perf.duration_s, *(c.t for c in perf.cues), *(s.t for s in sps)]) + tail
     dt = 1.0 / INTERNAL_RATE
     n_steps = int(math.ceil((end - start) / dt)) + 1
     every = max(1, int(round(INTERNAL_RATE / rate)))
-    pos = np.array([j.home for j in joints], float)
-    vel = np.zeros(len(joints))
-    target = pos.copy()
-    vmax = np.array([j.max_speed_dps for j in joints], float)
-    amax = np.array([j.max_accel_dps2 for j in joints], float)
-    acc = amax.copy()
-    lo = np.array([j.min for j in joints], float)
-    hi = np.array([j.max for j in joints], float)
-    # per joint: the cue it is heading for (cue, cue t, cue target, final set-point applied)
-    goal: dict[int, list] = {}
+    n_frames = (n_steps + every - 1) // every
+    out_t = start + np.arange(n_frames) * every * dt + dt  # the state after each reported step
+    out_q = np.empty((n_frames, len(names)))
+    out_v = np.empty((n_frames, len(names)))
+    # each joint's set-points, with the step at which each takes effect (sorted: stable by time)
+    events: list[list[tuple[int, SetPoint]]] = [[] for _ in names]
+    step = 0
+    for sp in sps:
+        while not sp.t <= start + step * dt + 1e-12:  # the first step with t + 1e-12 >= sp.t
+            step += 1
+        for name in sp.targets:
+            events[idx[name]].append((step, sp))
     report = ServoReport()
+    for i, joint in enumerate(robot.joints):
+        _follow_joint(
+            perf, joint, events[i], report, out_q[:, i], out_v[:, i], start, n_steps, every, end
+        )
+    report.reaches.sort(key=lambda r: (r.cue, r.joint))
+    return Trajectory(names, out_t, out_q, out_v, rate, report)
 
-    def close_goal(i: int, t: float, reached_now: bool) -> None:
-        k, ct, tg, _final = goal.pop(i)
-        near = abs(pos[i] - tg) <= REACH_TOL_DEG
-        reached = reached_now or near
+
+def _follow_joint(perf, joint, events, report, q_col, v_col, start, n_steps, every, end) -> None:
+    """One joint of :func:`follow`: its positions and velocities into ``q_col`` / ``v_col`` (one
+    entry every ``every`` steps), its cue reaches into ``report``."""
+    name = joint.name
+    dt = 1.0 / INTERNAL_RATE
+    pos = float(joint.home)
+    vel = 0.0
+    target = pos
+    vmax = float(joint.max_speed_dps)
+    acc = float(joint.max_accel_dps2)
+    adt = acc * dt  # the most the speed changes in a step
+    lo, hi = float(joint.min), float(joint.max)
+    sqrt, dt2 = math.sqrt, dt * dt
+    goal: list | None = None  # the cue it is heading for: [cue, cue t, cue target, final applied]
+
+    def close(g: list, t: float, reached_now: bool) -> None:
+        k, ct, tg, _final = g
+        reached = reached_now or abs(pos - tg) <= REACH_TOL_DEG
         report.reaches.append(
-            CueReach(k, names[i], ct, tg, reached, t - ct if reached else None, abs(pos[i] - tg), t)
+            CueReach(k, name, ct, tg, reached, t - ct if reached else None, abs(pos - tg), t)
         )
 
-    out_t, out_q, out_v = [], [], []
-    si = 0
-    for step in range(n_steps):
+    ei, n_ev = 0, len(events)
+    step = 0
+    while step < n_steps:
         t = start + step * dt
-        while si < len(sps) and sps[si].t <= t + 1e-12:
-            sp = sps[si]
+        while ei < n_ev and events[ei][0] == step:
+            sp = events[ei][1]
+            ei += 1
+            v = sp.targets[name]
             cue = perf.cues[sp.cue] if 0 <= sp.cue < len(perf.cues) else None
-            for name, v in sp.targets.items():
-                i = idx[name]
-                g = goal.get(i)
-                if g is not None and g[0] != sp.cue:
-                    close_goal(i, t, False)  # a later cue takes over before it got there
-                    g = None
-                if g is None and cue is not None and name in cue.targets:
-                    goal[i] = [sp.cue, cue.t, cue.targets[name], False]
-                if sp.final and i in goal:
-                    goal[i][3] = True
-                    goal[i][2] = v  # the target as commanded (the controller's rounding)
-                target[i] = v
-                j = joints[i]
-                want = (sp.speed or {}).get(name)
-                vmax[i] = min(j.max_speed_dps, want) if want else j.max_speed_dps
-                acc[i] = _accel(j, sp.acceleration)
-                if (
-                    i in goal
-                    and goal[i][3]
-                    and abs(pos[i] - goal[i][2]) <= ARRIVED_DEG
-                    and abs(vel[i]) < 1e-6
-                ):
-                    close_goal(i, t, True)
-            si += 1
+            if goal is not None and goal[0] != sp.cue:
+                close(goal, t, False)  # a later cue takes over before it got there
+                goal = None
+            if goal is None and cue is not None and name in cue.targets:
+                goal = [sp.cue, cue.t, cue.targets[name], False]
+            if sp.final and goal is not None:
+                goal[3] = True
+                goal[2] = v  # the target as commanded (the controller's rounding)
+            target = v
+            want = (sp.speed or {}).get(name)
+            vmax = float(min(joint.max_speed_dps, want) if want else joint.max_speed_dps)
+            acc = float(_accel(joint, sp.acceleration))
+            adt = acc * dt
+            if (
+                goal is not None
+                and goal[3]
+                and abs(pos - goal[2]) <= ARRIVED_DEG
+                and abs(vel) < 1e-6
+            ):
+                close(goal, t, True)
+                goal = None
+        if vel == 0.0 and pos == target and (goal is None or not goal[3]):
+            # at rest on its target: nothing changes until its next set-point
+            nxt = events[ei][0] if ei < n_ev else n_steps
+            f0, f1 = -(-step // every), -(-nxt // every)
+            q_col[f0:f1] = pos
+            v_col[f0:f1] = 0.0
+            step = nxt
+            continue
         err = target - pos
         # the fastest speed from which the joint can still stop on the target, in discrete time:
         # v dt + v^2 / (2 a) <= |e|
-        brake = acc * (-dt + np.sqrt(dt * dt + 2 * np.abs(err) / acc))
-        v_des = np.sign(err) * np.minimum(vmax, brake)
-        dv = np.clip(v_des - vel, -acc * dt, acc * dt)
-        vel = vel + dv
+        brake = acc * (-dt + sqrt(dt2 + 2 * abs(err) / acc))
+        sgn = (err > 0) - (err < 0)
+        v_des = sgn * min(vmax, brake)
+        dv = v_des - vel
+        vel = vel + (adt if dv > adt else -adt if dv < -adt else dv)
         new = pos + vel * dt
-        # arrive exactly instead of overshooting by a fraction of a step
-        crossed = np.sign(target - new) != np.sign(err)
-        new = np.where(crossed | (np.abs(target - new) < 1e-9), target, new)
-        vel = np.where(crossed, 0.0, vel)
+        rest = target - new
+        crossed = ((rest > 0) - (rest < 0)) != sgn
+        if crossed or abs(rest) < 1e-9:
+            new = target  # arrive exactly instead of overshooting by a fraction of a step
+        if crossed:
+            vel = 0.0
         # the servo's end stops: a move carried past a limit by its momentum stops there
-        stopped = (new < lo) | (new > hi)
-        new = np.clip(new, lo, hi)
-        vel = np.where(stopped, 0.0, vel)
+        if new < lo or new > hi:
+            new = min(max(new, lo), hi)
+            vel = 0.0
         pos = new
-        for i in list(goal):
-            if goal[i][3] and abs(pos[i] - goal[i][2]) <= ARRIVED_DEG:
-                close_goal(i, t + dt, True)
+        if goal is not None and goal[3] and abs(pos - goal[2]) <= ARRIVED_DEG:
+            close(goal, t + dt, True)
+            goal = None
         if step % every == 0:
-            out_t.append(t + dt)  # the state after this step
-            out_q.append(pos.copy())
-            out_v.append(vel.copy())
-    for i in list(goal):
-        k, ct, tg, _f = goal.pop(i)
-        report.reaches.append(CueReach(k, names[i], ct, tg, False, None, abs(pos[i] - tg), end))
-    report.reaches.sort(key=lambda r: (r.cue, r.joint))
-    return Trajectory(names, np.array(out_t), np.array(out_q), np.array(out_v), rate, report)
+            q_col[step // every] = pos
+            v_col[step // every] = vel
+        step += 1
+    if goal is not None:
+        k, ct, tg, _f = goal
+        report.reaches.append(CueReach(k, name, ct, tg, False, None, abs(pos - tg), end))
