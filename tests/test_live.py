@@ -582,8 +582,9 @@ def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
 def test_a_held_note_of_one_line_says_nothing_of_the_beat():
     """:meth:`LiveDance._observation`: while one line is heard and its last onset was more
     than ``HELD_BEATS`` beats ago, a frame observes ``1 / OBS_LAMBDA``, which weighs every
-    state alike, whatever the network says; not within the beat, not at an onset, and not
-    where the onsets have few pitches (voices interleave: the network hears the others)."""
+    state alike, whatever the network says; not within the beat, not at an onset, not once the
+    note has fallen 20 dB under its attack (a rest), and not where the onsets have few pitches
+    (voices interleave: the network hears the others)."""
     import numpy as np
 
     from melomotion.live import listen
@@ -599,11 +600,17 @@ def test_a_held_note_of_one_line_says_nothing_of_the_beat():
     dance.last_onset = int(round(times[-1] * bm.FPS))
     dance.stream.flux = [0.0] * 400
     dance.stream.bass = [0.0] * 400
+    dance.stream.rms = [0.2] * 400
     beat = 60.0 * bm.FPS / dance.bpm
     within, after = dance.last_onset + int(beat), dance.last_onset + int(beat) + 2
     assert dance._observation(within, 0.9) == pytest.approx(0.9 * (1 - listen.BASS_SHARE))
     assert dance._observation(after, 0.9) == 1.0 / bm.OBS_LAMBDA
     assert dance._observation(after, 0.01) == 1.0 / bm.OBS_LAMBDA
+    dance.stream.rms[after] = 0.2 * 10 ** (-19 / 20)  # fading, but still sounding
+    assert dance._observation(after, 0.9) == 1.0 / bm.OBS_LAMBDA
+    dance.stream.rms[after] = 0.2 * 10 ** (-21 / 20)  # 21 dB under its attack: a rest, heard
+    assert dance._observation(after, 0.9) == pytest.approx(0.9 * (1 - listen.BASS_SHARE))
+    dance.stream.rms[after] = 0.2
     dance.stream.flux[after] = 5.0  # a new note's onset at that frame: heard as ever
     assert dance._is_onset(after)
     assert dance._observation(after, 0.9) == pytest.approx(0.9 * (1 - listen.BASS_SHARE))

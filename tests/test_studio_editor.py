@@ -350,7 +350,9 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
     rec = page.evaluate(f"{ed}.cues.filter((c) => 'l_knee' in c.targets)")
     assert [c["targets"]["l_knee"] for c in rec] == [10, 25, 40, 55, 70]
     assert all(c["cause"]["action"] == "recorded" for c in rec)
-    assert [c["t"] for c in rec] == pytest.approx(played, abs=0.05)
+    # each keyframe where the song was, or on a keyframe already within 60 ms of it (setKey's
+    # window: a move recorded into it, not a second keyframe beside it)
+    assert [c["t"] for c in rec] == pytest.approx(played, abs=0.06 + 0.01)
     assert rec[-1]["t"] > rec[0]["t"] + 0.4  # the song moved on while recording
     assert page.evaluate(f"{ed}.cues.length") <= n2 + 5
     page.click("#undo")  # one undo takes the whole take back

@@ -318,18 +318,24 @@ peaks.
 
 **A held note says nothing of the beat** (:meth:`LiveDance._observation`): while one line is heard
 (:meth:`LiveDance._one_line`) and its note has been held for more than ``HELD_BEATS`` (one) beat at
-the tempo heard, with no onset since, each frame is observed as ``1 / OBS_LAMBDA``, which weighs
-every state alike: the tracker keeps its tempo and phase through the note, as a filter does with a
-missing observation, instead of taking the network's peaks there, which no note marks (the Monarch
-Clog 10 % slower: the beats after its held notes at 44.2-45.2 s landed up to 175 ms late, 11.9 /
-94.4 ms; with the rule 10.1 / 54.4). Built on that clip, at one beat (0.6 of a beat, the other
-value tried on 26 clips, put Push About the Jorum off its beat): on the 157 renders 138 meet 30 /
-60 ms instead of 136 (the Monarch Clog and Push About the Jorum, both slower), none fewer, 140 of
-153 tempo changes followed as before; on twenty reels and jigs nothing had seen (``REELS_JIGS``),
-the same 3 of 20 and 4 of 19 (within 4 ms of before on each). Those twenty fail for other reasons:
-the jigs' 6/8 is danced at two eighths, 120 beats a minute, a level the music does not have (at its
-dotted quarters, 80, it would be), the reels' even eighths on the off-beat half the time, as the
-2/4 hornpipes above.
+the tempo heard, with no onset since, and it still sounds (within ``HELD_SOUNDING_DB``, 20 dB, of
+its attack's level), each frame is observed as ``1 / OBS_LAMBDA``, which weighs every state alike:
+the tracker keeps its tempo and phase through the note, as a filter does with a missing observation,
+instead of taking the network's peaks there, which no note marks (the Monarch Clog 10 % slower: the
+beats after its held notes at 44.2-45.2 s landed up to 175 ms late, 11.9 / 94.4 ms; with the rule
+10.1 / 54.4). Built on that clip, at one beat (0.6 of a beat, the other value tried on 26 clips, put
+Push About the Jorum off its beat): on the 157 renders 138 meet 30 / 60 ms instead of 136 (the
+Monarch Clog and Push About the Jorum, both slower), none fewer, 140 of 153 tempo changes followed
+as before; on twenty reels and jigs nothing had seen (``REELS_JIGS``), the same 3 of 20 and 4 of 19
+(within 4 ms of before on each). Those twenty fail for other reasons: the jigs' 6/8 is danced at two
+eighths, 120 beats a minute, a level the music does not have (at its dotted quarters, 80, it would
+be), the reels' even eighths on the off-beat half the time, as the 2/4 hornpipes above. The level's
+gate came from the real singing (vocadito), which the rule first made worse: a sung note that ends
+before the next leaves a rest, not a held note, and the detector misses soft sung onsets, so the
+rule silenced frames that lay across notes (its moves within 50 ms of an annotated onset 0.50 to
+0.41 of them, A1; 0.52 to 0.43, A2). With the gate, 0.45 and 0.48 (146.7 / 488.4 ms, A1; chance 173
+/ 470); 12 dB lost both renders the rule had gained, 30 dB kept them and gave the singing 0.43. The
+renders are as with the rule ungated: 138 of 157, 140 of 153.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -440,6 +446,7 @@ IOI_GAIN = 30.0  # and the last one heard agrees: its states weighed by this, wh
 IOI_PHASE_VOICED = 14  # where this many of the last VOICED_RECENT onsets had a pitch, instead ...
 IOI_PHASE_GAIN = 3000.0  # ... by 1 + (this - 1) share**2: share, the pairs' onsets on its beats
 HELD_BEATS = 1.0  # one line heard and no onset for over this many beats: the network says nothing
+HELD_SOUNDING_DB = 20.0  # ... while the note still sounds: within this of its attack's level
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -841,10 +848,17 @@ class LiveDance:
 
     def _held(self, f: int) -> bool:
         """Frame ``f`` lies in one line's note held for more than ``HELD_BEATS`` beats (at the
-        tempo heard): no onset since the last, none at ``f`` (:meth:`_is_onset`)."""
+        tempo heard): no onset since the last, none at ``f`` (:meth:`_is_onset`), and the note
+        still sounds, its level within ``HELD_SOUNDING_DB`` of its attack's (the loudest of its
+        first ``PITCH_FRAMES`` frames). A rest is not a held note: a singer breathes there, and
+        the next phrase's onset may come at any time."""
         if self.bpm <= 0 or f - self.last_onset <= HELD_BEATS * 60.0 * bm.FPS / self.bpm:
             return False
-        return self._one_line() and not self._is_onset(f)
+        if not self._one_line() or self._is_onset(f):
+            return False
+        rms = self.stream.rms
+        attack = max(rms[self.last_onset : self.last_onset + PITCH_FRAMES], default=0.0)
+        return attack > 0.0 and rms[f] >= attack * 10.0 ** (-HELD_SOUNDING_DB / 20.0)
 
     def _is_onset(self, f: int) -> bool:
         """Whether frame ``f`` is an onset (:meth:`_onset`), with nothing kept."""

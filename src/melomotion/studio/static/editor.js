@@ -209,7 +209,8 @@ export class Editor {
     this.hooks.changed("add");
   }
   setKey(name, t, v, windowS = 0.06) {
-    // live-drive recording: the keyframe of joint `name` at time t (one within windowS is moved)
+    // live-drive recording: the keyframe of joint `name` at time t (written into one already
+    // within windowS of t, not a second beside it)
     v = this.clampV(name, v);
     let i = this.cues.findIndex((c) => Math.abs(c.t - t) <= windowS && name in c.targets);
     if (i < 0) i = this.cues.findIndex((c) => Math.abs(c.t - t) <= windowS);
