@@ -378,7 +378,7 @@ def test_the_joint_by_joint_model_is_the_whole_robot_model_to_the_bit(robot, cor
     # set-points as a wire may carry them: each interrupts the last at full speed, one at half
     # speed, the last aims past the end stop (a joint's momentum then stops on its limit)
     hard_sps = [
-        SetPoint(0.2, {j.name: j.max}, None, None, 0, True, 0.2),
+        SetPoint(0.2, {j.name: np.float64(j.max)}, None, None, 0, True, 0.2),  # numpy's, too
         SetPoint(0.3, {j.name: j.min}, {j.name: j.max_speed_dps / 2}, 20, 1, True, 0.3),
         SetPoint(0.4, {j.name: j.max + 5}, None, None, 2, True, 0.4),
     ]

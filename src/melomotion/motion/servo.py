@@ -211,7 +211,7 @@ def _follow_joint(perf, joint, events, report, q_col, v_col, start, n_steps, eve
         while ei < n_ev and events[ei][0] == step:
             sp = events[ei][1]
             ei += 1
-            v = sp.targets[name]
+            v = float(sp.targets[name])  # numpy's bools do not subtract (the signs below)
             cue = perf.cues[sp.cue] if 0 <= sp.cue < len(perf.cues) else None
             if goal is not None and goal[0] != sp.cue:
                 close(goal, t, False)  # a later cue takes over before it got there
