@@ -54,11 +54,13 @@ last-dances``), the corpus's last clogs and strathspeys by that rule, and the ne
 with their tempo lowered by 10 %, not raised (``--set slower``), to judge the beat placed where
 the pairs of onsets fall, chosen on the clips before them; the twenty reels and jigs (``--set
 reels-jigs``), the first of each in the corpus's order, to judge the held note's rule on dance
-families nothing had been chosen on.
+families nothing had been chosen on; and their ten jigs again at a dance's tempo, a dotted quarter
+at 116 (``--set jigs-at-dance-tempo``; music21 writes them at 80), on which the compound meter's
+rule was chosen.
 
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
-         slower|reels-jigs]
+         slower|reels-jigs|jigs-at-dance-tempo]
         [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
@@ -201,6 +203,11 @@ REELS_JIGS = _tunes(
     "BelleOfTheKitchenJig BillyORourkesJig BillyPattersonsFavoriteJig "
     "BillyTheBarberShavedHisFatherJig BirdOnTheWingJig BlackSheepJig"
 )
+# the ten jigs above at a dance's tempo, a dotted quarter at 116 beats a minute (music21 writes
+# them at a quarter of 120, a dotted quarter of 80, slower than jigs are danced: at that tempo
+# their eighths, 0.25 s, lie on the long note's threshold), added with the compound meter's
+# rule (module docstring of listen), which was chosen on them: seen
+JIGS_AT_DANCE_TEMPO = [(f"{name}@116", factor) for name, factor in REELS_JIGS if "Jig" in name]
 SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
     "tuned": PIECES,
     "held-out": HELD_OUT,
@@ -212,6 +219,7 @@ SETS = {  # --set's groups, in the benchmark's order; a clip's row names its gro
     "last-dances": LAST_DANCES,
     "slower": SLOWER,
     "reels-jigs": REELS_JIGS,
+    "jigs-at-dance-tempo": JIGS_AT_DANCE_TEMPO,
 }
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
@@ -258,6 +266,29 @@ def with_tempo_change(mid: Path, factor: float, out: Path) -> tuple[Path, float]
 
     s = read_song(path)
     return path, s.tempo_map.tick_to_seconds(half)
+
+
+def at_beat_tempo(mid: Path, bpm: float, out: Path) -> Path:
+    """``mid`` with every tempo scaled so that its first one puts the metrical beat of its first
+    time signature (a dotted quarter in 6/8, 9/8 and 12/8, else the denominator's note) at
+    ``bpm``."""
+    import mido
+
+    f = mido.MidiFile(str(mid))
+    msgs = [m for t in f.tracks for m in t]
+    tempo = next((m.tempo for m in msgs if m.type == "set_tempo"), 500000)
+    sig = next((m for m in msgs if m.type == "time_signature"), None)
+    quarters = 4 / sig.denominator if sig else 1.0  # the beat, in quarter notes
+    if sig and sig.denominator == 8 and sig.numerator in (6, 9, 12):
+        quarters = 1.5
+    scale = bpm / (60e6 / tempo / quarters)
+    for t in f.tracks:
+        for m in t:
+            if m.type == "set_tempo":
+                m.tempo = int(round(m.tempo / scale))
+    path = out / f"{mid.stem}_at{bpm:g}.mid"
+    f.save(str(path))
+    return path
 
 
 def render(mid: Path, out: Path) -> Path:
@@ -582,17 +613,21 @@ def _piece(job) -> tuple[str, dict]:
     """One render with its tempo change through :func:`run_clip`: (its row's label, figures)."""
     name, factor, out = job
     out.mkdir(parents=True, exist_ok=True)
-    mid = to_midi(name, out)
+    piece, _, bpm = name.partition("@")  # "@116": its beat at 116 a minute
+    mid = to_midi(piece, out)
+    if bpm:
+        mid = at_beat_tempo(mid, float(bpm), out)
     change = None
     if factor:
         mid, change = with_tempo_change(mid, factor, out)
     wav = render(mid, out)
-    label = name.split(":")[-1] + (f" (tempo x{factor:g} at {change:.0f} s)" if factor else "")
+    label = piece.split(":")[-1] + (f" at {bpm} bpm" if bpm else "")
+    label += f" (tempo x{factor:g} at {change:.0f} s)" if factor else ""
     group = next(g for g, members in SETS.items() if (name, factor) in members)
     if group != "tuned":
         label += f" [{group.replace('-', ' ')}]"
-    beats, last = ref_beats(mid, name)
-    finer = {n: ref_beats(mid, name, per=n)[0] for n in (2, 3)}
+    beats, last = ref_beats(mid, piece)
+    finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     r = run_clip(wav, beats, change, end=last, finer=finer)
     if factor and r["change"] is None:
         label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")

@@ -837,6 +837,123 @@ def test_a_melodys_note_longer_than_the_one_before_is_a_long_note_sooner():
     assert 11 < round(listen.LONG_NOTE_S * bm.FPS)  # shorter than a long note on its own
 
 
+def test_equal_notes_at_the_long_notes_threshold_are_alike():
+    """One line whose notes' intervals lie at the long note's threshold (eighths of 0.25 s, each
+    onset known to a 20 ms frame: 12 and 13 frames in turn): none of them is a long note, as
+    none is longer than the one before it; a quarter after them is. Without the rule every
+    13-frame eighth was accented, a beat every other eighth that the music does not have."""
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    dance, told = _told_dance()
+    dance.bpm = 120.0
+    threshold = round(listen.LONG_NOTE_S * bm.FPS)
+    assert threshold == 12  # the eighths below straddle it
+    iois = [12, 13] * listen.VOICED_RECENT + [25, 12, 13, 12, 13, 25, 12, 13]
+    f, accented = 50, []
+    for k, ioi in enumerate(iois):
+        dance.last_onset = f
+        dance.onsets.append((f / bm.FPS, 1.0))
+        dance.melody.append((f / bm.FPS, 69.0))
+        dance._melody_t.append(f / bm.FPS)
+        n = len(told)
+        for g in range(f, f + ioi):  # the onset's frame, then those heard before the next
+            dance._accent(g)
+        if any(gain >= 1 for _ago, gain, *_ in told[n:]):
+            accented.append(k)
+        f += ioi
+    quarters = [k for k, ioi in enumerate(iois) if ioi == 25]
+    assert accented[-2:] == quarters  # one line heard by then: only the quarters
+    assert all(iois[k] == 13 for k in accented[:-2])  # before, the threshold alone
+
+
+def _meter_dance(bpm, beats, voiced=True):
+    """:func:`_told_dance` at ``bpm``, its predicted beats ``beats`` (s) and sixteen onsets
+    before 10 s (with pitches if ``voiced``: one line), whose :meth:`TwoTempoBeats.reseed` calls
+    are kept as ``(interval, tol, frames_ago, win, share)`` in ``dance.reseeds``."""
+    from melomotion.live import listen
+
+    dance, _told = _told_dance()
+    reseeds = []
+    cls = type(dance.beats)
+    cls.reseed = lambda _self, *a: reseeds.append(a)
+    dance.reseeds = reseeds
+    dance.bpm, dance.resting = bpm, False  # dancing: not resting, not lost
+    dance.predicted = list(beats)
+    for k in range(listen.VOICED_RECENT):
+        t = 9.0 + k * 0.05
+        dance.onsets.append((t, 1.0))
+        if voiced:
+            dance.melody.append((t, 69.0))
+            dance._melody_t.append(t)
+    return dance
+
+
+def test_a_compound_meters_beat_is_heard_in_its_long_notes():
+    """:meth:`LiveDance._meter`: where one line is heard, the tracker hears two eighths of a
+    jig as its beat (120 bpm) and its last four long notes come a dotted quarter apart or two
+    (0.75 s), fewer than all on the tracker's beats, half the posterior is moved to that
+    tempo with a beat at the last long note, and the network is not heard for
+    ``METER_HOLD_S``, renewed by each long note on a predicted beat while the tracker keeps
+    that tempo. Not where the long notes are all on its beats, nor where they make a pulse
+    twice as fast (the beat's halves: a level the beat has), nor where no line is heard."""
+    import numpy as np
+
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    tfps = bm.FPS * listen.UPSAMPLE
+    duple = np.arange(0.0, 20.0, 0.5)
+
+    def heard(dance, *times, since=12):
+        for t in times:
+            dance._meter(t, since)
+        return dance.reseeds
+
+    dance = _meter_dance(120.0, duple)
+    assert heard(dance, 10.25, 11.0, 11.75) == []  # three long notes: not yet
+    (told,) = heard(dance, 13.25)  # 3, 2 dotted quarters after: 2 of 4 on the tracker's beats
+    interval, tol, ago, win, share = told
+    assert interval == pytest.approx(0.75 * tfps) and tol == listen.PULSE_TEMPO_TOL
+    assert ago == 12 * listen.UPSAMPLE and share == listen.METER_SHARE
+    assert win == round(listen.ACCENT_WIN_S * tfps)
+    assert dance.compound == (pytest.approx(0.75), 13.25 + listen.METER_HOLD_S)
+    f = int(16.0 * bm.FPS)
+    dance.last_onset = f  # no held note: only the meter keeps the network unheard
+    assert dance._observation(f, 0.9) == 1.0 / bm.OBS_LAMBDA
+    # the tracker now at the pulse's tempo, a long note on its beat renews the hold
+    dance.bpm, dance.predicted = 80.0, list(np.arange(13.25, 30.0, 0.75))
+    heard(dance, 14.0)
+    assert len(dance.reseeds) == 1 and dance.compound[1] == 14.0 + listen.METER_HOLD_S
+
+    assert heard(_meter_dance(120.0, duple), 10.0, 11.0, 12.0, 13.5) == []  # all on its beats
+    assert heard(_meter_dance(120.0, duple), 10.25, 10.5, 10.75, 11.0) == []  # its halves
+    off_line = _meter_dance(120.0, duple, voiced=False)
+    assert heard(off_line, 10.25, 11.0, 11.75, 13.25) == []
+
+
+def test_a_reseed_moves_a_share_of_the_posterior_to_a_tempo_and_phase():
+    """:meth:`OnlineBeats.reseed`: ``share`` of the posterior taken from every state and spread
+    evenly over the states at the interval (to its tolerance) that had a beat at the note's
+    onset; the posterior still sums to one and the held tempo is released."""
+    import numpy as np
+
+    from melomotion.live.listen import OnlineBeats
+
+    beats = OnlineBeats(100)
+    beats.alpha = np.random.default_rng(3).random(beats.n)
+    beats.alpha /= beats.alpha.sum()
+    beats.held = 900
+    ago, win = 30, 3
+    at = ((beats.phase - ago + win) % beats.ivl <= 2 * win) & (np.abs(beats.ivl / 75 - 1) <= 0.04)
+    before = beats.alpha.copy()
+    beats.reseed(75.0, 0.04, ago, win, 0.5)
+    assert beats.alpha.sum() == pytest.approx(1.0)
+    assert np.allclose(beats.alpha[~at], 0.5 * before[~at])
+    assert np.allclose(beats.alpha[at], 0.5 * before[at] + 0.5 / at.sum())
+    assert set(np.unique(beats.ivl[at])) == set(range(73, 78)) and beats.held == 0
+
+
 def test_a_changed_tempo_is_heard_in_the_intervals_between_onsets():
     """Of the onsets of the last three beats, the pairs a beat interval (or two) apart: where a
     tempo 5-15 % from the tracker's has ``IOI_MIN_PAIRS`` of them and twice as many as the
@@ -1252,18 +1369,31 @@ def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
     assert all(abs(b - round(b)) < 1e-9 for b in haydn[:60])  # 4/4 from the first bar
 
 
-def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10):
+def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10, beat_bpm=None):
     """``piece`` with its tempo raised by 10 % half-way (``factor``) (a set_tempo written into its MIDI
     file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
     (decoded from the emulator's bytes through the servo model) scored against the score's
-    beats as ``benchmarks/live_timing.py`` does: (score, metrical level kept)."""
+    beats as ``benchmarks/live_timing.py`` does: (score, metrical level kept). ``beat_bpm``:
+    its beat first put at this tempo (the benchmark's ``at_beat_tempo``)."""
     _benchmarks()
     from _songs import to_midi
-    from live_timing import _wire, at_level, landings, ref_beats, render, score, with_tempo_change
+    from live_timing import (
+        _wire,
+        at_beat_tempo,
+        at_level,
+        landings,
+        ref_beats,
+        render,
+        score,
+        with_tempo_change,
+    )
 
     from melomotion.live.listen import listen_file
 
-    mid, change = with_tempo_change(to_midi(piece, tmp_path), factor, tmp_path)
+    mid = to_midi(piece, tmp_path)
+    if beat_bpm:
+        mid = at_beat_tempo(mid, beat_bpm, tmp_path)
+    mid, change = with_tempo_change(mid, factor, tmp_path)
     beats, last = ref_beats(mid, piece)
     assert 8.0 < change < last - 8.0
     wav = render(mid, tmp_path)
@@ -1438,6 +1568,20 @@ def test_a_clogs_held_notes_leave_its_beat_where_it_was(tmp_path):
     after the held note landed up to 175 ms late: 11.9 / 94.4 ms."""
     r, level = _heard_with_tempo_change("ryansMammoth/MonarchClog", tmp_path, factor=0.90)
     assert level == 1 / 2  # every eighth of its 2/4 bars' quarter beats
+    _meets(r)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+@pytest.mark.parametrize("tune", ["BattleTheCashJig", "BillyORourkesJig"])
+def test_a_jig_is_danced_on_its_dotted_quarters_not_on_two_eighths(tmp_path, tune):
+    """A jig (6/8) at a dance's tempo, its dotted quarter at 116 bpm, with its tempo raised by
+    10 % half-way, heard live: the network hears two eighths as the beat (174 bpm, a level a
+    6/8 bar does not have), but the long notes come a dotted quarter apart or two, and the
+    robot dances the dotted quarters within 30 / 60 ms with the change followed within 4
+    beats. Without the compound meter's rule it danced two eighths all through: 56.2 / 92.7
+    ms (Battle the Cash) and 57.2 / 95.5 ms (Billy O'Rourke's) on a third of the beats."""
+    r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, beat_bpm=116)
+    assert level == 1  # the dotted quarter
     _meets(r)
 
 

@@ -337,6 +337,50 @@ rule silenced frames that lay across notes (its moves within 50 ms of an annotat
 / 470); 12 dB lost both renders the rule had gained, 30 dB kept them and gave the singing 0.43. The
 renders are as with the rule ungated: 138 of 157, 140 of 153.
 
+**A compound meter's beat, from the long notes** (:meth:`LiveDance._meter`): the network hears a
+jig's 6/8 as two eighths to the beat (174 bpm at a dotted quarter of 116), a level its bars do not
+have, as surely as it hears a reel's beat (Battle the Cash: 0.87 and 0.73 at the second and fourth
+eighths of its bars, 0.37 at their downbeats), and the tracker follows it. Yet a jig's long notes,
+the quarters of its quarter-eighth pairs, come a dotted quarter apart or two: the accents whose
+period induces the metre's clock (Povel and Essens, above; Longuet-Higgins and Lee, "The rhythmic
+interpretation of monophonic music", Music Perception 1(4), 1984: a long note starts a metrical unit
+at least as long as itself). So where most onsets have a pitch (``METER_VOICED``, 12 of the last
+16), at each long note the last ``METER_NOTES`` (4) are set against the tracker's predicted beats:
+where fewer than ``METER_ON_BEATS`` (0.85) of them lie on one (within 50 ms), every gap between them
+is a whole number of one pulse's beats (to 45 ms) and that pulse is 3 : 2 or 2 : 3 to the tracker's
+beat (to 6 %), half the posterior (``METER_SHARE``) is moved to the pulse's tempo with a beat at the
+note (:meth:`OnlineBeats.reseed`: the tempo transitions never reach a 50 % step), and for
+``METER_HOLD_S`` (3 s) the network is not heard (each frame weighs every state alike, as in a held
+note), renewed at each long note on a predicted beat while the tracker keeps the pulse's tempo: the
+long notes' accents carry the beat, which the network, heard, pulled back to two eighths within a
+beat. Other ratios are left alone: a pulse twice or half the beat is a level of the same metre,
+where the phase is in doubt, not the level (the 2/4 tunes above). **Equal notes at the threshold are
+alike**: a note as long as the one before it, to within a frame (``LONG_SAME_FRAMES``), where its
+threshold is within a frame of it too, is long only if that one was: at music21's tempo, a dotted
+quarter of 80, a jig's eighths are 0.25 s, 12 and 13 frames apart in turn as each onset falls to a
+frame, and every 13-frame one was a long note, an accent every other eighth that the music does not
+have. Chosen on the ten jigs of ``REELS_JIGS`` at a dance's tempo, a dotted quarter of 116
+(``benchmarks/live_timing.py``'s ``JIGS_AT_DANCE_TEMPO``, added for it): 4 of 10 meet 30 / 60 ms
+instead of 2 (Battle the Cash 56.2 / 92.7 to 11.2 / 28.5 ms, Billy O'Rourke's 57.2 / 95.5 to 11.6 /
+40.6), 5 of 8 tempo changes followed within 4 beats instead of 2. On the 157 renders: 139 meet 30 /
+60 ms instead of 138 (Push About the Jorum, 10 % faster, 17.3 / 75.6 to 11.3 / 48.3 ms, by the equal
+notes' rule), 140 of 153 tempo changes followed within 4 beats as before; Der Lindenbaum 5.8 / 18.5
+to 12.3 / 23.3 ms (it meets either way), the Avalanche Clog's change followed after 4 beats, not 3,
+and every other clip within 0.3 ms (mean) and 1 ms (p95) of before, the rule taking none to a new
+tempo.. The twenty reels and jigs at music21's tempo: 3 of 20 as before; five of its jigs land 10-24
+ms closer (mean), none met.. Tried and rejected: six long notes, not four (3 of the ten jigs); with
+six, the network still heard while the pulse is told (3 of 10 too, but at music21's tempo Battle the
+Cash went back to two eighths within a beat); onsets observed in the network's place (3 of 10, not
+4); the gate of one line (8 of 16 with a pitch: Haydn op. 1/1, 11 of 16 where the rule took it to
+103 bpm at 103 s, 20.3 / 58.3 to 37.0 / 195.6 ms) or of 14 (Billy O'Rourke's lost); a note shorter
+than 0.6 of the one before never a long note, which the jigs at 80 need (their eighths after a
+quarter are long notes still; with it Battle the Cash met there, 14.4 / 40.7 ms), but which cost
+eleven dotted hornpipes their tempo changes' prompt following (at once to after 3-4 beats) and Push
+About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2). Still failing: jigs whose long
+notes come once a bar, on the tracker's two-eighth beats as well as on the dotted quarters (Belle of
+the Kitchen's "three eighths, a quarter, an eighth"), where only the eighths' grouping in threes
+tells the metre.
+
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
@@ -447,6 +491,17 @@ IOI_PHASE_VOICED = 14  # where this many of the last VOICED_RECENT onsets had a 
 IOI_PHASE_GAIN = 3000.0  # ... by 1 + (this - 1) share**2: share, the pairs' onsets on its beats
 HELD_BEATS = 1.0  # one line heard and no onset for over this many beats: the network says nothing
 HELD_SOUNDING_DB = 20.0  # ... while the note still sounds: within this of its attack's level
+LONG_SAME_FRAMES = 1  # one line: a note as long as the one before, to within this (frames), is
+# long only if that one was, where its threshold is within as much of it (frame jitter)
+METER_VOICED = 12  # where this many of the last VOICED_RECENT onsets had a pitch, ...
+METER_NOTES = 4  # the last long notes whose pulse is compared with the tracker's beat ...
+METER_TOL_S = 0.045  # ... each gap between them a whole number of the pulse's, to within this
+METER_ON_BEATS = 0.85  # ... fewer than this share of them on the tracker's beats ...
+METER_RATIOS = (1.5, 2.0 / 3.0)  # ... and the pulse 3 : 2 or 2 : 3 to the tracker's beat ...
+METER_RATIO_TOL = 0.06  # ... to within this share: a compound meter's beat (module docstring)
+METER_BEAT_TOL_S = 0.05  # a long note on a predicted beat: within this of it
+METER_SHARE = 0.5  # of the posterior moved to the pulse's tempo, with a beat at the long note
+METER_HOLD_S = 3.0  # the network unheard for this long, renewed at each long note on the beat
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -643,6 +698,22 @@ class OnlineBeats:
             self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
 
+    def reseed(self, interval: float, tol: float, frames_ago: int, win: int, share: float) -> None:
+        """Move ``share`` of the posterior, evenly, onto the states whose beat interval is
+        within ``tol`` (a share) of ``interval`` (frames) and that had a beat within ``win``
+        frames of the frame ``frames_ago`` back (:meth:`accent`): a jump to a tempo the
+        transitions would never reach, a compound meter's beat (:meth:`LiveDance._meter`). The
+        held tempo (:meth:`filter`) is released."""
+        import numpy as np
+
+        at = self._at_interval(interval, tol) & self._beat_then(frames_ago, win)
+        if not at.any():
+            return
+        add = np.zeros_like(self.alpha)
+        add[at] = 1.0 / at.sum()
+        self.alpha = (1.0 - share) * self.alpha + share * add
+        self.held = 0
+
     def _beat_then(self, frames_ago: int, win: int, states=slice(None)):
         """Which ``states`` (all, or an index) had a beat within ``win`` frames of the frame
         ``frames_ago`` frames back (their phase now less ``frames_ago``, modulo their
@@ -711,6 +782,11 @@ class TwoTempoBeats:
         for m in self.models:
             m.tempo(interval, tol, gain, agos, win)
 
+    def reseed(self, interval: float, tol: float, frames_ago: int, win: int, share: float) -> None:
+        """:meth:`OnlineBeats.reseed` in both models."""
+        for m in self.models:
+            m.reseed(interval, tol, frames_ago, win, share)
+
 
 @dataclass
 class LiveCommand:
@@ -756,6 +832,10 @@ class LiveDance:
         self.long_notes: deque[float] = deque(maxlen=ACCENT_RECALL)  # onsets (s) of long notes
         self.streak = 0  # regular long notes in a row, the last one included
         self.regular_notes: deque[float] = deque(maxlen=2 * CLEAR_BEATS)  # their onsets (s)
+        self._prev_long = True  # whether the note before the last onset's was a long one
+        self._cur_long = False  # and the last onset's
+        self.meter_notes: deque[float] = deque(maxlen=METER_NOTES)  # onsets (s) of long notes
+        self.compound: tuple[float, float] | None = None  # (beat interval s, until s): _meter
         self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
         self._melody_t: list[float] = []  # their times, for a bisection
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
@@ -840,7 +920,7 @@ class LiveDance:
         heard (:meth:`_one_line`) and its note has been held for more than ``HELD_BEATS`` beats
         (no onset since, none at this frame), the frame says nothing: an observation that weighs
         every state alike (a held note, module docstring)."""
-        if self._held(f):
+        if self._held(f) or (self.compound is not None and f / bm.FPS < self.compound[1]):
             return 1.0 / bm.OBS_LAMBDA
         bass = self.stream.bass  # filled with the frame's activations, in the same push
         top = max(max(bass[max(0, f - int(BASS_NORM_S * bm.FPS)) : f + 1]), BASS_FLOOR)
@@ -968,8 +1048,11 @@ class LiveDance:
         onset before the long note, if ``SHORT_BEFORE`` of a beat or less before it, is made
         ``SHORT_PENALTY`` times less likely a beat."""
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
+        if since == 0:
+            self._prev_long, self._cur_long = self._cur_long, False
         if since != self._long_after():
             return
+        self._cur_long = True
         t = self.last_onset / bm.FPS
         ivl = 60.0 / self.bpm if self.bpm > 0 else 0.0
         longs = self.long_notes
@@ -1002,6 +1085,56 @@ class LiveDance:
             if t - short <= SHORT_BEFORE * ivl:
                 ago = f - int(round(short * bm.FPS))
                 self.beats.accent(ago * UPSAMPLE, 1.0 / SHORT_PENALTY, win)
+        self._meter(t, since)
+
+    def _meter(self, t: float, since: int) -> None:
+        """A compound meter's beat, from the long notes (module docstring): where most onsets
+        have a pitch (``METER_VOICED`` of the last ``VOICED_RECENT``) and of the last
+        ``METER_NOTES`` long notes (this one, ``since`` frames ago, at ``t`` s, the last) fewer
+        than ``METER_ON_BEATS`` lie on the tracker's predicted beats (within
+        ``METER_BEAT_TOL_S``), while every gap between them is a whole number of one pulse's
+        beats (the first gap, shortest first, in the tempo range that divides them all to
+        within ``METER_TOL_S``), and that pulse is 3 : 2 or 2 : 3 to the tracker's beat
+        (``METER_RATIOS``, to ``METER_RATIO_TOL``), ``METER_SHARE`` of the posterior is moved
+        to the pulse's tempo with a beat at this note (:meth:`TwoTempoBeats.reseed`), and the
+        network is unheard (:meth:`_observation`) for ``METER_HOLD_S``, renewed at each long
+        note on a predicted beat while the tracker keeps the pulse's tempo."""
+        import numpy as np
+
+        notes = self.meter_notes
+        notes.append(t)
+        if len(notes) < METER_NOTES or self.bpm <= 0 or self.lost or self.resting:
+            return
+        pred = self.predicted[-64:]
+        if self._voiced() < METER_VOICED or len(pred) < 4:
+            return
+        ivl = 60.0 / self.bpm
+        beats = np.asarray(pred)
+
+        def on_beat(x: float) -> bool:
+            return bool(np.min(np.abs(beats - x)) <= METER_BEAT_TOL_S)
+
+        comp = self.compound
+        if comp is not None and abs(ivl / comp[0] - 1) <= METER_RATIO_TOL and on_beat(t):
+            self.compound = (comp[0], t + METER_HOLD_S)
+        if sum(on_beat(x) for x in notes) > METER_ON_BEATS * len(notes):
+            return
+        gaps = np.diff(np.asarray(notes))
+        for g in sorted(gaps):
+            if not 60.0 / bm.MAX_BPM <= g <= 60.0 / bm.MIN_BPM:
+                continue
+            n = np.maximum(1, np.round(gaps / g))
+            if not np.all(np.abs(gaps - n * g) <= METER_TOL_S):
+                continue
+            pulse = float(np.sum(gaps) / np.sum(n))
+            if any(abs(pulse / ivl / k - 1) <= METER_RATIO_TOL for k in METER_RATIOS):
+                tfps = bm.FPS * UPSAMPLE
+                win = int(round(ACCENT_WIN_S * tfps))
+                share = METER_SHARE
+                self.beats.reseed(pulse * tfps, PULSE_TEMPO_TOL, since * UPSAMPLE, win, share)
+                self.compound = (pulse, t + METER_HOLD_S)
+                self._say("meter", t, bpm=round(60.0 / pulse, 2))
+            return
 
     def _long_after(self) -> int:
         """The frames after the last onset, with no other, that make it a long note:
@@ -1011,10 +1144,16 @@ class LiveDance:
         (module docstring). Where few had one (dense polyphony), the intervals between onsets
         interleave the voices, and one longer than the one before says nothing."""
         need = LONG_NOTE_S
-        if self._one_line():
-            before = self.onsets[-1][0] - self.onsets[-2][0]
-            need = min(need, max(LONG_MIN_S, LONG_RATIO * before))
-        return int(round(need * bm.FPS))
+        if not self._one_line():
+            return int(round(need * bm.FPS))
+        before = self.onsets[-1][0] - self.onsets[-2][0]
+        frames = int(round(min(need, max(LONG_MIN_S, LONG_RATIO * before)) * bm.FPS))
+        b = int(round(before * bm.FPS))
+        if not self._prev_long and abs(b - frames) <= LONG_SAME_FRAMES:
+            # as long as the note before, to a frame, at the threshold: long only if that was
+            # (each onset is known to a frame, and equal notes there were long every other)
+            frames = max(frames, b + LONG_SAME_FRAMES + 1)
+        return frames
 
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
