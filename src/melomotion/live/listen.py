@@ -352,34 +352,33 @@ beat (to 6 %), half the posterior (``METER_SHARE``) is moved to the pulse's temp
 note (:meth:`OnlineBeats.reseed`: the tempo transitions never reach a 50 % step), and for
 ``METER_HOLD_S`` (3 s) the network is not heard (each frame weighs every state alike, as in a held
 note), renewed at each long note on a predicted beat while the tracker keeps the pulse's tempo: the
-long notes' accents carry the beat, which the network, heard, pulled back to two eighths within a
-beat. Other ratios are left alone: a pulse twice or half the beat is a level of the same metre,
-where the phase is in doubt, not the level (the 2/4 tunes above). **Equal notes at the threshold are
-alike**: a note as long as the one before it, to within a frame (``LONG_SAME_FRAMES``), where its
-threshold is within a frame of it too, is long only if that one was: at music21's tempo, a dotted
-quarter of 80, a jig's eighths are 0.25 s, 12 and 13 frames apart in turn as each onset falls to a
-frame, and every 13-frame one was a long note, an accent every other eighth that the music does not
-have. Chosen on the ten jigs of ``REELS_JIGS`` at a dance's tempo, a dotted quarter of 116
-(``benchmarks/live_timing.py``'s ``JIGS_AT_DANCE_TEMPO``, added for it): 4 of 10 meet 30 / 60 ms
-instead of 2 (Battle the Cash 56.2 / 92.7 to 11.2 / 28.5 ms, Billy O'Rourke's 57.2 / 95.5 to 11.6 /
-40.6), 5 of 8 tempo changes followed within 4 beats instead of 2. On the 157 renders: 139 meet 30 /
-60 ms instead of 138 (Push About the Jorum, 10 % faster, 17.3 / 75.6 to 11.3 / 48.3 ms, by the equal
-notes' rule), 140 of 153 tempo changes followed within 4 beats as before; Der Lindenbaum 5.8 / 18.5
-to 12.3 / 23.3 ms (it meets either way), the Avalanche Clog's change followed after 4 beats, not 3,
-and every other clip within 0.3 ms (mean) and 1 ms (p95) of before, the rule taking none to a new
-tempo.. The twenty reels and jigs at music21's tempo: 3 of 20 as before; five of its jigs land 10-24
-ms closer (mean), none met.. Tried and rejected: six long notes, not four (3 of the ten jigs); with
-six, the network still heard while the pulse is told (3 of 10 too, but at music21's tempo Battle the
-Cash went back to two eighths within a beat); onsets observed in the network's place (3 of 10, not
-4); the gate of one line (8 of 16 with a pitch: Haydn op. 1/1, 11 of 16 where the rule took it to
-103 bpm at 103 s, 20.3 / 58.3 to 37.0 / 195.6 ms) or of 14 (Billy O'Rourke's lost); a note shorter
-than 0.6 of the one before never a long note, which the jigs at 80 need (their eighths after a
-quarter are long notes still; with it Battle the Cash met there, 14.4 / 40.7 ms), but which cost
-eleven dotted hornpipes their tempo changes' prompt following (at once to after 3-4 beats) and Push
-About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2). Still failing: jigs whose long
-notes come once a bar, on the tracker's two-eighth beats as well as on the dotted quarters (Belle of
-the Kitchen's "three eighths, a quarter, an eighth"), where only the eighths' grouping in threes
-tells the metre.
+long notes' accents carry the beat, not the network, which hears two eighths. Other ratios are left
+alone: a pulse twice or half the beat is a level of the same metre, where the phase is in doubt, not
+the level (the 2/4 tunes above). **Equal notes at the threshold are alike**: a note as long as the
+one before it, to within a frame (``LONG_SAME_FRAMES``), where its threshold is within a frame of it
+too, is long only if that one was: at music21's tempo, a dotted quarter of 80, a jig's eighths are
+0.25 s, 12 and 13 frames apart in turn as each onset falls to a frame, and every 13-frame one was a
+long note, an accent every other eighth that the music does not have. Chosen on the ten jigs of
+``REELS_JIGS`` at a dance's tempo, a dotted quarter of 116 (``benchmarks/live_timing.py``'s
+``JIGS_AT_DANCE_TEMPO``, added for it): 4 of 10 meet 30 / 60 ms instead of 2 (Battle the Cash 56.2 /
+92.7 to 11.2 / 28.5 ms, Billy O'Rourke's 57.2 / 95.5 to 11.6 / 40.6), 5 of 8 tempo changes followed
+within 4 beats instead of 2. On the 157 renders: 139 meet 30 / 60 ms instead of 138 (Push About the
+Jorum, 10 % faster, 17.3 / 75.6 to 11.3 / 48.3 ms, by the equal notes' rule), 140 of 153 tempo
+changes followed within 4 beats as before; Der Lindenbaum 5.8 / 18.5 to 12.3 / 23.3 ms (it meets
+either way), the Avalanche Clog's change followed after 4 beats, not 3, and every other clip within
+0.3 ms (mean) and 1 ms (p95) of before. The twenty reels and jigs at music21's tempo: 3 of 20 as
+before; five of its jigs land 10-24 ms closer (mean), none met. Tried and rejected: six long notes,
+not four (3 of the ten jigs); with six, the network still heard while the pulse is told (3 of 10
+too, but at music21's tempo Battle the Cash stayed on two eighths, 78.8 / 125.7 ms); onsets observed
+in the network's place (3 of 10, not 4); the gate of one line (8 of 16 with a pitch: Haydn op. 1/1,
+11 of 16 where the rule took it to 103 bpm at 103 s, 20.3 / 58.3 to 37.0 / 195.6 ms) or of 14 (Billy
+O'Rourke's lost); a note shorter than 0.6 of the one before never a long note, which the jigs at 80
+need (their eighths after a quarter are long notes still; with it Battle the Cash met there, 14.4 /
+40.7 ms), but which cost eleven dotted hornpipes their tempo changes' prompt following (at once to
+after 3-4 beats) and Push About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2).
+Still failing: jigs whose long notes come once a bar, on the tracker's two-eighth beats as well as
+on the dotted quarters (Belle of the Kitchen's "three eighths, a quarter, an eighth"), where only
+the eighths' grouping in threes tells the metre.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
