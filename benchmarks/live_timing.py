@@ -273,14 +273,13 @@ def at_beat_tempo(mid: Path, bpm: float, out: Path) -> Path:
     time signature (a dotted quarter in 6/8, 9/8 and 12/8, else the denominator's note) at
     ``bpm``."""
     import mido
+    from audio_accuracy import _beat_unit
 
     f = mido.MidiFile(str(mid))
     msgs = [m for t in f.tracks for m in t]
     tempo = next((m.tempo for m in msgs if m.type == "set_tempo"), 500000)
     sig = next((m for m in msgs if m.type == "time_signature"), None)
-    quarters = 4 / sig.denominator if sig else 1.0  # the beat, in quarter notes
-    if sig and sig.denominator == 8 and sig.numerator in (6, 9, 12):
-        quarters = 1.5
+    quarters = _beat_unit(sig) if sig else 1.0  # the beat, in quarter notes
     scale = bpm / (60e6 / tempo / quarters)
     for t in f.tracks:
         for m in t:

@@ -907,6 +907,7 @@ def test_a_compound_meters_beat_is_heard_in_its_long_notes():
 
     def heard(dance, *times, since=12):
         for t in times:
+            dance.long_notes.append(t)  # as LiveDance._accent keeps them, then asks
             dance._meter(t, since)
         return dance.reseeds
 

@@ -493,7 +493,7 @@ HELD_SOUNDING_DB = 20.0  # ... while the note still sounds: within this of its a
 LONG_SAME_FRAMES = 1  # one line: a note as long as the one before, to within this (frames), is
 # long only if that one was, where its threshold is within as much of it (frame jitter)
 METER_VOICED = 12  # where this many of the last VOICED_RECENT onsets had a pitch, ...
-METER_NOTES = 4  # the last long notes whose pulse is compared with the tracker's beat ...
+METER_NOTES = 4  # the last long notes (of ACCENT_RECALL kept) whose pulse is set against ...
 METER_TOL_S = 0.045  # ... each gap between them a whole number of the pulse's, to within this
 METER_ON_BEATS = 0.85  # ... fewer than this share of them on the tracker's beats ...
 METER_RATIOS = (1.5, 2.0 / 3.0)  # ... and the pulse 3 : 2 or 2 : 3 to the tracker's beat ...
@@ -833,7 +833,6 @@ class LiveDance:
         self.regular_notes: deque[float] = deque(maxlen=2 * CLEAR_BEATS)  # their onsets (s)
         self._prev_long = True  # whether the note before the last onset's was a long one
         self._cur_long = False  # and the last onset's
-        self.meter_notes: deque[float] = deque(maxlen=METER_NOTES)  # onsets (s) of long notes
         self.compound: tuple[float, float] | None = None  # (beat interval s, until s): _meter
         self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
         self._melody_t: list[float] = []  # their times, for a bisection
@@ -1100,8 +1099,7 @@ class LiveDance:
         note on a predicted beat while the tracker keeps the pulse's tempo."""
         import numpy as np
 
-        notes = self.meter_notes
-        notes.append(t)
+        notes = list(self.long_notes)[-METER_NOTES:]  # this one, at t, the last
         if len(notes) < METER_NOTES or self.bpm <= 0 or self.lost or self.resting:
             return
         pred = self.predicted[-64:]
