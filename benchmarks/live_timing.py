@@ -56,11 +56,13 @@ the pairs of onsets fall, chosen on the clips before them; the twenty reels and 
 reels-jigs``), the first of each in the corpus's order, to judge the held note's rule on dance
 families nothing had been chosen on; and their ten jigs again at a dance's tempo, a dotted quarter
 at 116 (``--set jigs-at-dance-tempo``; music21 writes them at 80), on which the compound meter's
-rule was chosen.
+rule was chosen; the next ten jigs at 116 (``--set next-jigs``), to judge that rule, on which its
+hold was then changed; and the ten after those (``--set later-jigs``), run once with the rule as
+it stands, chosen on nothing.
 
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
-         slower|reels-jigs|jigs-at-dance-tempo]
+         slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs]
         [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
@@ -208,6 +210,25 @@ REELS_JIGS = _tunes(
 # their eighths, 0.25 s, lie on the long note's threshold), added with the compound meter's
 # rule (module docstring of listen), which was chosen on them: seen
 JIGS_AT_DANCE_TEMPO = [(f"{name}@116", factor) for name, factor in REELS_JIGS if "Jig" in name]
+# the next ten jigs of the corpus (music21 cannot expand the Boss Jig's repeats) at the same
+# tempo, added to judge that rule on jigs it had not been chosen on: as it was, it met 0 of 10
+# (1 without it); its hold was then changed on them (module docstring of listen): seen
+NEXT_JIGS = [
+    (f"{name}@116", factor)
+    for name, factor in _tunes(
+        "BlivensFavoriteJig BloomingMeadowsJig BobChadducksJig BobbingForEelsJig "
+        "BostonCaledonianClubsJig BottleOfBrandyJig BoysOfBockhillJig BridalJig "
+        "BriskYoungLadsJig BrokenLanternJig"
+    )
+]
+# and the ten after those, run once with the rule as it stands, chosen on nothing: unseen
+LATER_JIGS = [
+    (f"{name}@116", factor)
+    for name, factor in _tunes(
+        "BullyForYouJig BundleAndGoJig ButcherBoyJig ButchersMarchJig ButterMilkAndPrateesJig "
+        "ButterMilkMarysJig CampMeetingJig CaptainHolmesJig CastleGardenJig CastlesInTheAirJig"
+    )
+]
 SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
     "tuned": PIECES,
     "held-out": HELD_OUT,
@@ -220,6 +241,8 @@ SETS = {  # --set's groups, in the benchmark's order; a clip's row names its gro
     "slower": SLOWER,
     "reels-jigs": REELS_JIGS,
     "jigs-at-dance-tempo": JIGS_AT_DANCE_TEMPO,
+    "next-jigs": NEXT_JIGS,
+    "later-jigs": LATER_JIGS,
 }
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
