@@ -894,8 +894,8 @@ def test_a_compound_meters_beat_is_heard_in_its_long_notes():
     jig as its beat (120 bpm) and its last four long notes come a dotted quarter apart or two
     (0.75 s), fewer than all on the tracker's beats, half the posterior is moved to that
     tempo with a beat at the last long note, and the network is not heard for
-    ``METER_HOLD_S``, renewed by each long note on a predicted beat while the tracker keeps
-    that tempo. Not where the long notes are all on its beats, nor where they make a pulse
+    ``METER_HOLD_S`` (longer than the tempo takes to be held), not renewed by the long notes
+    on the beat that follow, then heard again. Not where the long notes are all on its beats, nor where they make a pulse
     twice as fast (the beat's halves: a level the beat has), nor where no line is heard."""
     import numpy as np
 
@@ -922,10 +922,15 @@ def test_a_compound_meters_beat_is_heard_in_its_long_notes():
     f = int(16.0 * bm.FPS)
     dance.last_onset = f  # no held note: only the meter keeps the network unheard
     assert dance._observation(f, 0.9) == 1.0 / bm.OBS_LAMBDA
-    # the tracker now at the pulse's tempo, a long note on its beat renews the hold
+    assert listen.METER_HOLD_S > listen.TEMPO_HOLD_AFTER_S
+    # the tracker now at the pulse's tempo, a long note on its beat leaves the hold as it was
     dance.bpm, dance.predicted = 80.0, list(np.arange(13.25, 30.0, 0.75))
     heard(dance, 14.0)
-    assert len(dance.reseeds) == 1 and dance.compound[1] == 14.0 + listen.METER_HOLD_S
+    assert len(dance.reseeds) == 1 and dance.compound[1] == 13.25 + listen.METER_HOLD_S
+    after = int((13.25 + listen.METER_HOLD_S) * bm.FPS) + 1
+    dance.last_onset = after  # the hold over: the network is heard again
+    dance.stream.bass.extend([0.0] * (after + 1 - len(dance.stream.bass)))
+    assert dance._observation(after, 0.9) != 1.0 / bm.OBS_LAMBDA
 
     assert heard(_meter_dance(120.0, duple), 10.0, 11.0, 12.0, 13.5) == []  # all on its beats
     assert heard(_meter_dance(120.0, duple), 10.25, 10.5, 10.75, 11.0) == []  # its halves
@@ -1573,14 +1578,16 @@ def test_a_clogs_held_notes_leave_its_beat_where_it_was(tmp_path):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
-@pytest.mark.parametrize("tune", ["BattleTheCashJig", "BillyORourkesJig"])
+@pytest.mark.parametrize("tune", ["BattleTheCashJig", "BillyORourkesJig", "BloomingMeadowsJig"])
 def test_a_jig_is_danced_on_its_dotted_quarters_not_on_two_eighths(tmp_path, tune):
     """A jig (6/8) at a dance's tempo, its dotted quarter at 116 bpm, with its tempo raised by
     10 % half-way, heard live: the network hears two eighths as the beat (174 bpm, a level a
     6/8 bar does not have), but the long notes come a dotted quarter apart or two, and the
     robot dances the dotted quarters within 30 / 60 ms with the change followed within 4
     beats. Without the compound meter's rule it danced two eighths all through: 56.2 / 92.7
-    ms (Battle the Cash) and 57.2 / 95.5 ms (Billy O'Rourke's) on a third of the beats."""
+    ms (Battle the Cash) and 57.2 / 95.5 ms (Billy O'Rourke's) on a third of the beats. With
+    the network unheard while every long note on the beat renewed the rule's hold, Blooming
+    Meadows drifted late on the long notes alone and followed its change late: 18.0 / 71.8."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, beat_bpm=116)
     assert level == 1  # the dotted quarter
     _meets(r)

@@ -350,9 +350,10 @@ where fewer than ``METER_ON_BEATS`` (0.85) of them lie on one (within 50 ms), ev
 is a whole number of one pulse's beats (to 45 ms) and that pulse is 3 : 2 or 2 : 3 to the tracker's
 beat (to 6 %), half the posterior (``METER_SHARE``) is moved to the pulse's tempo with a beat at the
 note (:meth:`OnlineBeats.reseed`: the tempo transitions never reach a 50 % step), and for
-``METER_HOLD_S`` (3 s) the network is not heard (each frame weighs every state alike, as in a held
-note), renewed at each long note on a predicted beat while the tracker keeps the pulse's tempo: the
-long notes' accents carry the beat, not the network, which hears two eighths. Other ratios are left
+``METER_HOLD_S`` (7 s) the network is not heard (each frame weighs every state alike, as in a held
+note): the long notes' accents carry the beat, not the network, which hears two eighths, until the
+tracker has held the pulse's tempo (``TEMPO_HOLD_AFTER_S``), whose damping then keeps the network's
+two eighths away while it sets the phase again. Other ratios are left
 alone: a pulse twice or half the beat is a level of the same metre, where the phase is in doubt, not
 the level (the 2/4 tunes above). **Equal notes at the threshold are alike**: a note as long as the
 one before it, to within a frame (``LONG_SAME_FRAMES``), where its threshold is within a frame of it
@@ -376,9 +377,20 @@ O'Rourke's lost); a note shorter than 0.6 of the one before never a long note, w
 need (their eighths after a quarter are long notes still; with it Battle the Cash met there, 14.4 /
 40.7 ms), but which cost eleven dotted hornpipes their tempo changes' prompt following (at once to
 after 3-4 beats) and Push About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2).
-Still failing: jigs whose long notes come once a bar, on the tracker's two-eighth beats as well as
-on the dotted quarters (Belle of the Kitchen's "three eighths, a quarter, an eighth"), where only
-the eighths' grouping in threes tells the metre.
+The hold was first 3 s, renewed at each long note on a predicted beat while the tracker kept the
+pulse's tempo. Judged on the next ten jigs of the corpus at 116 (``NEXT_JIGS``), that met 0 of 10 (1
+without the rule): the renewals kept the network unheard for the rest of the tune, and the tracker,
+steered by the long notes alone, drifted and followed the tempo change late (Blooming Meadows 12.6 /
+41.3 ms without the rule, 18.0 / 71.8 with it). Held 7 s once: 2 of 10 meet, 5 of 10 changes
+followed, and the first ten 4 of 10 as before, closer (Battle the Cash 5.7 / 13.0 ms, Billy
+O'Rourke's 7.7 / 24.5); 4 s: 2 and 4, and 3 of the first ten; 6 s: 2 and 5, and 3; 8 s as 7; 10 s: 1
+of the ten. The 157 renders and the reels and jigs at music21's tempo as with 3 s renewed. On the
+ten after those (``LATER_JIGS``), run once, unseen: 3 of 10 meet, 1 without the rule (Bully for You
+40.6 / 86.0 to 14.6 / 48.9 ms, Butcher's March 56.5 / 95.5 to 7.5 / 23.3), 3 of 9 changes followed
+within 4 beats, 1 without it. Still failing: jigs in running eighths, or whose long notes come once
+a bar, on the tracker's two-eighth beats as well as on the dotted quarters (Belle of the Kitchen's
+"three eighths, a quarter, an eighth"; 13 of the 30 jigs at 116), where only the eighths' grouping
+in threes tells the metre; the network's downbeat output marks every other eighth there too.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -500,7 +512,7 @@ METER_RATIOS = (1.5, 2.0 / 3.0)  # ... and the pulse 3 : 2 or 2 : 3 to the track
 METER_RATIO_TOL = 0.06  # ... to within this share: a compound meter's beat (module docstring)
 METER_BEAT_TOL_S = 0.05  # a long note on a predicted beat: within this of it
 METER_SHARE = 0.5  # of the posterior moved to the pulse's tempo, with a beat at the long note
-METER_HOLD_S = 3.0  # the network unheard for this long, renewed at each long note on the beat
+METER_HOLD_S = 7.0  # the network unheard for this long: past TEMPO_HOLD_AFTER_S, the tempo held
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -1095,8 +1107,9 @@ class LiveDance:
         within ``METER_TOL_S``), and that pulse is 3 : 2 or 2 : 3 to the tracker's beat
         (``METER_RATIOS``, to ``METER_RATIO_TOL``), ``METER_SHARE`` of the posterior is moved
         to the pulse's tempo with a beat at this note (:meth:`TwoTempoBeats.reseed`), and the
-        network is unheard (:meth:`_observation`) for ``METER_HOLD_S``, renewed at each long
-        note on a predicted beat while the tracker keeps the pulse's tempo."""
+        network is unheard (:meth:`_observation`) for ``METER_HOLD_S``: longer than
+        ``TEMPO_HOLD_AFTER_S``, so that when it is heard again the pulse's tempo is held (the
+        held tempo's damping keeps the network's two eighths away) and it sets the phase."""
         import numpy as np
 
         notes = list(self.long_notes)[-METER_NOTES:]  # this one, at t, the last
@@ -1111,9 +1124,6 @@ class LiveDance:
         def on_beat(x: float) -> bool:
             return bool(np.min(np.abs(beats - x)) <= METER_BEAT_TOL_S)
 
-        comp = self.compound
-        if comp is not None and abs(ivl / comp[0] - 1) <= METER_RATIO_TOL and on_beat(t):
-            self.compound = (comp[0], t + METER_HOLD_S)
         if sum(on_beat(x) for x in notes) > METER_ON_BEATS * len(notes):
             return
         gaps = np.diff(np.asarray(notes))
