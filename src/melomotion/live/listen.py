@@ -376,7 +376,11 @@ in the network's place (3 of 10, not 4); the gate of one line (8 of 16 with a pi
 O'Rourke's lost); a note shorter than 0.6 of the one before never a long note, which the jigs at 80
 need (their eighths after a quarter are long notes still; with it Battle the Cash met there, 14.4 /
 40.7 ms), but which cost eleven dotted hornpipes their tempo changes' prompt following (at once to
-after 3-4 beats) and Push About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2).
+after 3-4 beats) and Push About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2);
+a longer threshold, ``LONG_NOTE_S`` 0.26 or 0.27 s, which gave the reels and jigs at music21's
+tempo 5 of 20, not 3 (Billy O'Rourke's 74.2 / 151.4 to 15.3 / 33.6 ms), but cost Der Lindenbaum
+its 30 / 60 ms (12.3 / 23.3 to 23.1 / 239.5; 0.26 Haydn op. 1/1's too) and the same eleven
+hornpipes their prompt following.
 The hold was first 3 s, renewed at each long note on a predicted beat while the tracker kept the
 pulse's tempo. Judged on the next ten jigs of the corpus at 116 (``NEXT_JIGS``), that met 0 of 10 (1
 without the rule): the renewals kept the network unheard for the rest of the tune, and the tracker,
