@@ -390,11 +390,13 @@ followed, and the first ten 4 of 10 as before, closer (Battle the Cash 5.7 / 13.
 O'Rourke's 7.7 / 24.5); 4 s: 2 and 4, and 3 of the first ten; 6 s: 2 and 5, and 3; 8 s as 7; 10 s: 1
 of the ten. The 157 renders and the reels and jigs at music21's tempo as with 3 s renewed. On the
 ten after those (``LATER_JIGS``), run once, unseen: 3 of 10 meet, 1 without the rule (Bully for You
-40.6 / 86.0 to 14.6 / 48.9 ms, Butcher's March 56.5 / 95.5 to 7.5 / 23.3), 3 of 9 changes followed
-within 4 beats, 1 without it. Still failing: jigs in running eighths, or whose long notes come once
-a bar, on the tracker's two-eighth beats as well as on the dotted quarters (Belle of the Kitchen's
-"three eighths, a quarter, an eighth"; 13 of the 30 jigs at 116), where only the eighths' grouping
-in threes tells the metre; the network's downbeat output marks every other eighth there too.
+40.6 / 86.0 to 14.6 / 48.9 ms, Butcher's March 56.5 / 95.5 to 7.5 / 23.3), 3 as with the hold
+renewed (Butcher's March 14.8 / 44.3, its change followed after 8 beats, not 3), 3 of 9 changes
+followed within 4 beats, 2 with the hold renewed, 1 without the rule. Still failing: jigs in running
+eighths, or whose long notes come once a bar, on the tracker's two-eighth beats as well as on the
+dotted quarters (Belle of the Kitchen's "three eighths, a quarter, an eighth"; 13 of the 30 jigs at
+116), where only the eighths' grouping in threes tells the metre; the network's downbeat output
+marks every other eighth there too.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
