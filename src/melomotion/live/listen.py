@@ -353,40 +353,39 @@ note (:meth:`OnlineBeats.reseed`: the tempo transitions never reach a 50 % step)
 ``METER_HOLD_S`` (7 s) the network is not heard (each frame weighs every state alike, as in a held
 note): the long notes' accents carry the beat, not the network, which hears two eighths, until the
 tracker has held the pulse's tempo (``TEMPO_HOLD_AFTER_S``), whose damping then keeps the network's
-two eighths away while it sets the phase again. Other ratios are left
-alone: a pulse twice or half the beat is a level of the same metre, where the phase is in doubt, not
-the level (the 2/4 tunes above). **Equal notes at the threshold are alike**: a note as long as the
-one before it, to within a frame (``LONG_SAME_FRAMES``), where its threshold is within a frame of it
-too, is long only if that one was: at music21's tempo, a dotted quarter of 80, a jig's eighths are
-0.25 s, 12 and 13 frames apart in turn as each onset falls to a frame, and every 13-frame one was a
-long note, an accent every other eighth that the music does not have. Chosen on the ten jigs of
-``REELS_JIGS`` at a dance's tempo, a dotted quarter of 116 (``benchmarks/live_timing.py``'s
-``JIGS_AT_DANCE_TEMPO``, added for it): 4 of 10 meet 30 / 60 ms instead of 2 (Battle the Cash 56.2 /
-92.7 to 11.2 / 28.5 ms, Billy O'Rourke's 57.2 / 95.5 to 11.6 / 40.6), 5 of 8 tempo changes followed
-within 4 beats instead of 2. On the 157 renders: 139 meet 30 / 60 ms instead of 138 (Push About the
-Jorum, 10 % faster, 17.3 / 75.6 to 11.3 / 48.3 ms, by the equal notes' rule), 140 of 153 tempo
-changes followed within 4 beats as before; Der Lindenbaum 5.8 / 18.5 to 12.3 / 23.3 ms (it meets
-either way), the Avalanche Clog's change followed after 4 beats, not 3, and every other clip within
-0.3 ms (mean) and 1 ms (p95) of before. The twenty reels and jigs at music21's tempo: 3 of 20 as
-before; five of its jigs land 10-24 ms closer (mean), none met. Tried and rejected: six long notes,
-not four (3 of the ten jigs); with six, the network still heard while the pulse is told (3 of 10
-too, but at music21's tempo Battle the Cash stayed on two eighths, 78.8 / 125.7 ms); onsets observed
-in the network's place (3 of 10, not 4); the gate of one line (8 of 16 with a pitch: Haydn op. 1/1,
-11 of 16 where the rule took it to 103 bpm at 103 s, 20.3 / 58.3 to 37.0 / 195.6 ms) or of 14 (Billy
-O'Rourke's lost); a note shorter than 0.6 of the one before never a long note, which the jigs at 80
-need (their eighths after a quarter are long notes still; with it Battle the Cash met there, 14.4 /
-40.7 ms), but which cost eleven dotted hornpipes their tempo changes' prompt following (at once to
-after 3-4 beats) and Push About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2);
-a longer threshold, ``LONG_NOTE_S`` 0.26 or 0.27 s, which gave the reels and jigs at music21's
-tempo 5 of 20, not 3 (Billy O'Rourke's 74.2 / 151.4 to 15.3 / 33.6 ms), but cost Der Lindenbaum
-its 30 / 60 ms (12.3 / 23.3 to 23.1 / 239.5; 0.26 Haydn op. 1/1's too) and the same eleven
-hornpipes their prompt following.
-The hold was first 3 s, renewed at each long note on a predicted beat while the tracker kept the
-pulse's tempo. Judged on the next ten jigs of the corpus at 116 (``NEXT_JIGS``), that met 0 of 10 (1
-without the rule): the renewals kept the network unheard for the rest of the tune, and the tracker,
-steered by the long notes alone, drifted and followed the tempo change late (Blooming Meadows 12.6 /
-41.3 ms without the rule, 18.0 / 71.8 with it). Held 7 s once: 2 of 10 meet, 5 of 10 changes
-followed, and the first ten 4 of 10 as before, closer (Battle the Cash 5.7 / 13.0 ms, Billy
+two eighths away while it sets the phase again. Other ratios are left alone: a pulse twice or half
+the beat is a level of the same metre, where the phase is in doubt, not the level (the 2/4 tunes
+above). **Equal notes at the threshold are alike**: a note as long as the one before it, to within a
+frame (``LONG_SAME_FRAMES``), where its threshold is within a frame of it too, is long only if that
+one was: at music21's tempo, a dotted quarter of 80, a jig's eighths are 0.25 s, 12 and 13 frames
+apart in turn as each onset falls to a frame, and every 13-frame one was a long note, an accent
+every other eighth that the music does not have. Chosen on the ten jigs of ``REELS_JIGS`` at a
+dance's tempo, a dotted quarter of 116 (``benchmarks/live_timing.py``'s ``JIGS_AT_DANCE_TEMPO``,
+added for it): 4 of 10 meet 30 / 60 ms instead of 2 (Battle the Cash 56.2 / 92.7 to 11.2 / 28.5 ms,
+Billy O'Rourke's 57.2 / 95.5 to 11.6 / 40.6), 5 of 8 tempo changes followed within 4 beats instead
+of 2. On the 157 renders: 139 meet 30 / 60 ms instead of 138 (Push About the Jorum, 10 % faster,
+17.3 / 75.6 to 11.3 / 48.3 ms, by the equal notes' rule), 140 of 153 tempo changes followed within 4
+beats as before; Der Lindenbaum 5.8 / 18.5 to 12.3 / 23.3 ms (it meets either way), the Avalanche
+Clog's change followed after 4 beats, not 3, and every other clip within 0.3 ms (mean) and 1 ms
+(p95) of before. The twenty reels and jigs at music21's tempo: 3 of 20 as before; five of its jigs
+land 10-24 ms closer (mean), none met. Tried and rejected: six long notes, not four (3 of the ten
+jigs); with six, the network still heard while the pulse is told (3 of 10 too, but at music21's
+tempo Battle the Cash stayed on two eighths, 78.8 / 125.7 ms); onsets observed in the network's
+place (3 of 10, not 4); the gate of one line (8 of 16 with a pitch: Haydn op. 1/1, 11 of 16 where
+the rule took it to 103 bpm at 103 s, 20.3 / 58.3 to 37.0 / 195.6 ms) or of 14 (Billy O'Rourke's
+lost); a note shorter than 0.6 of the one before never a long note, which the jigs at 80 need (their
+eighths after a quarter are long notes still; with it Battle the Cash met there, 14.4 / 40.7 ms),
+but which cost eleven dotted hornpipes their tempo changes' prompt following (at once to after 3-4
+beats) and Push About the Jorum, slower, its 30 / 60 ms (18.8 / 50.8 to 18.8 / 70.2); a longer
+threshold, ``LONG_NOTE_S`` 0.26 or 0.27 s, which gave the reels and jigs at music21's tempo 5 of 20,
+not 3 (Billy O'Rourke's 74.2 / 151.4 to 15.3 / 33.6 ms), but cost Der Lindenbaum its 30 / 60 ms
+(12.3 / 23.3 to 23.1 / 239.5; 0.26 Haydn op. 1/1's too) and the same eleven hornpipes their prompt
+following. The hold was first 3 s, renewed at each long note on a predicted beat while the tracker
+kept the pulse's tempo. Judged on the next ten jigs of the corpus at 116 (``NEXT_JIGS``), that met 0
+of 10 (1 without the rule): the renewals kept the network unheard for the rest of the tune, and the
+tracker, steered by the long notes alone, drifted and followed the tempo change late (Blooming
+Meadows 12.6 / 41.3 ms without the rule, 18.0 / 71.8 with it). Held 7 s once: 2 of 10 meet, 5 of 10
+changes followed, and the first ten 4 of 10 as before, closer (Battle the Cash 5.7 / 13.0 ms, Billy
 O'Rourke's 7.7 / 24.5); 4 s: 2 and 4, and 3 of the first ten; 6 s: 2 and 5, and 3; 8 s as 7; 10 s: 1
 of the ten. The 157 renders and the reels and jigs at music21's tempo as with 3 s renewed. On the
 ten after those (``LATER_JIGS``), run once, unseen: 3 of 10 meet, 1 without the rule (Bully for You
