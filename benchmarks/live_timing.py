@@ -155,6 +155,11 @@ def _tunes(names: str) -> list[tuple[str, float]]:
     return [(f"ryansMammoth/{tune}", 1.10) for tune in names.split()]
 
 
+def _at_tempo(tunes: list[tuple[str, float]], bpm: int = 116) -> list[tuple[str, float]]:
+    """``tunes`` with each one's beat at ``bpm`` (a piece name's ``@BPM``: :func:`_piece`)."""
+    return [(f"{name}@{bpm}", factor) for name, factor in tunes]
+
+
 # the first twelve clogs and eight strathspeys of the corpus (in its order) whose ABC has at
 # least 20 broken-rhythm marks, ">": none of the tunes above was one; added to judge the short
 # note's penalty, the salience of regular long notes and the pulse's tempo (module docstring of
@@ -209,26 +214,24 @@ REELS_JIGS = _tunes(
 # them at a quarter of 120, a dotted quarter of 80, slower than jigs are danced: at that tempo
 # their eighths, 0.25 s, lie on the long note's threshold), added with the compound meter's
 # rule (module docstring of listen), which was chosen on them: seen
-JIGS_AT_DANCE_TEMPO = [(f"{name}@116", factor) for name, factor in REELS_JIGS if "Jig" in name]
+JIGS_AT_DANCE_TEMPO = _at_tempo([tune for tune in REELS_JIGS if "Jig" in tune[0]])
 # the next ten jigs of the corpus (music21 cannot expand the Boss Jig's repeats) at the same
 # tempo, added to judge that rule on jigs it had not been chosen on: as it was, it met 0 of 10
 # (1 without it); its hold was then changed on them (module docstring of listen): seen
-NEXT_JIGS = [
-    (f"{name}@116", factor)
-    for name, factor in _tunes(
+NEXT_JIGS = _at_tempo(
+    _tunes(
         "BlivensFavoriteJig BloomingMeadowsJig BobChadducksJig BobbingForEelsJig "
         "BostonCaledonianClubsJig BottleOfBrandyJig BoysOfBockhillJig BridalJig "
         "BriskYoungLadsJig BrokenLanternJig"
     )
-]
+)
 # and the ten after those, run once with the rule as it stands, chosen on nothing: unseen
-LATER_JIGS = [
-    (f"{name}@116", factor)
-    for name, factor in _tunes(
+LATER_JIGS = _at_tempo(
+    _tunes(
         "BullyForYouJig BundleAndGoJig ButcherBoyJig ButchersMarchJig ButterMilkAndPrateesJig "
         "ButterMilkMarysJig CampMeetingJig CaptainHolmesJig CastleGardenJig CastlesInTheAirJig"
     )
-]
+)
 SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
     "tuned": PIECES,
     "held-out": HELD_OUT,
