@@ -960,6 +960,33 @@ def test_a_reseed_moves_a_share_of_the_posterior_to_a_tempo_and_phase():
     assert set(np.unique(beats.ivl[at])) == set(range(73, 78)) and beats.held == 0
 
 
+def test_a_compound_meters_reseed_moves_the_predicted_beat_to_the_pulse():
+    """After the tracker has followed two eighths (174 bpm) for 8 s, one reseed at the 3 : 2
+    pulse (``METER_SHARE``) with a beat at a long note 12 frames ago moves the next predicted
+    beat to the pulse: its interval, and one pulse after the note, while the network is
+    unheard (each frame weighing every state alike). With half the posterior moved the old
+    tempo's half, concentrated, kept the likeliest time to the beat, and the robot danced two
+    eighths until the rule fired again (the Broken Lantern Jig, 3 s later)."""
+    from melomotion.live import listen
+    from melomotion.live.listen import TwoTempoBeats
+    from melomotion.music import beat_model as bm
+
+    tfps = bm.FPS * listen.UPSAMPLE
+    beats = TwoTempoBeats(tfps)
+    fast = 60.0 * tfps / 174.0  # frames a beat
+    for f in range(8 * tfps):
+        d = f % fast
+        beats.update(0.9 if min(d, fast - d) < 1.0 else 0.02, hold=True)
+    pulse, ago = 1.5 * fast, 12
+    beats.reseed(pulse, listen.PULSE_TEMPO_TOL, ago, 3, listen.METER_SHARE)
+    seen = [beats.update(1.0 / bm.OBS_LAMBDA) for _ in range(int(fast))]
+    for k, (ahead, interval, _mass) in enumerate(seen):
+        assert interval == pytest.approx(pulse, rel=listen.PULSE_TEMPO_TOL)
+        assert ahead == pytest.approx(pulse - ago - 1 - k, abs=2) or ahead == pytest.approx(
+            2 * pulse - ago - 1 - k, abs=2
+        )
+
+
 def test_a_changed_tempo_is_heard_in_the_intervals_between_onsets():
     """Of the onsets of the last three beats, the pairs a beat interval (or two) apart: where a
     tempo 5-15 % from the tracker's has ``IOI_MIN_PAIRS`` of them and twice as many as the
@@ -1578,7 +1605,9 @@ def test_a_clogs_held_notes_leave_its_beat_where_it_was(tmp_path):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
-@pytest.mark.parametrize("tune", ["BattleTheCashJig", "BillyORourkesJig", "BloomingMeadowsJig"])
+@pytest.mark.parametrize(
+    "tune", ["BattleTheCashJig", "BillyORourkesJig", "BloomingMeadowsJig", "BrokenLanternJig"]
+)
 def test_a_jig_is_danced_on_its_dotted_quarters_not_on_two_eighths(tmp_path, tune):
     """A jig (6/8) at a dance's tempo, its dotted quarter at 116 bpm, with its tempo raised by
     10 % half-way, heard live: the network hears two eighths as the beat (174 bpm, a level a
@@ -1587,7 +1616,9 @@ def test_a_jig_is_danced_on_its_dotted_quarters_not_on_two_eighths(tmp_path, tun
     beats. Without the compound meter's rule it danced two eighths all through: 56.2 / 92.7
     ms (Battle the Cash) and 57.2 / 95.5 ms (Billy O'Rourke's) on a third of the beats. With
     the network unheard while every long note on the beat renewed the rule's hold, Blooming
-    Meadows drifted late on the long notes alone and followed its change late: 18.0 / 71.8."""
+    Meadows drifted late on the long notes alone and followed its change late: 18.0 / 71.8.
+    With half the posterior moved by the rule, the Broken Lantern's first move did not hold
+    and it danced two eighths for 3 s more: 37.2 / 174.8."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, beat_bpm=116)
     assert level == 1  # the dotted quarter
     _meets(r)

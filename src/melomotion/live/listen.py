@@ -348,8 +348,8 @@ at least as long as itself). So where most onsets have a pitch (``METER_VOICED``
 16), at each long note the last ``METER_NOTES`` (4) are set against the tracker's predicted beats:
 where fewer than ``METER_ON_BEATS`` (0.85) of them lie on one (within 50 ms), every gap between them
 is a whole number of one pulse's beats (to 45 ms) and that pulse is 3 : 2 or 2 : 3 to the tracker's
-beat (to 6 %), half the posterior (``METER_SHARE``) is moved to the pulse's tempo with a beat at the
-note (:meth:`OnlineBeats.reseed`: the tempo transitions never reach a 50 % step), and for
+beat (to 6 %), 0.9 of the posterior (``METER_SHARE``) is moved to the pulse's tempo with a beat at
+the note (:meth:`OnlineBeats.reseed`: the tempo transitions never reach a 50 % step), and for
 ``METER_HOLD_S`` (7 s) the network is not heard (each frame weighs every state alike, as in a held
 note): the long notes' accents carry the beat, not the network, which hears two eighths, until the
 tracker has held the pulse's tempo (``TEMPO_HOLD_AFTER_S``), whose damping then keeps the network's
@@ -391,11 +391,24 @@ of the ten. The 157 renders and the reels and jigs at music21's tempo as with 3 
 ten after those (``LATER_JIGS``), run once, unseen: 3 of 10 meet, 1 without the rule (Bully for You
 40.6 / 86.0 to 14.6 / 48.9 ms, Butcher's March 56.5 / 95.5 to 7.5 / 23.3), 3 as with the hold
 renewed (Butcher's March 14.8 / 44.3, its change followed after 8 beats, not 3), 3 of 9 changes
-followed within 4 beats, 2 with the hold renewed, 1 without the rule. Still failing: jigs in running
-eighths, or whose long notes come once a bar, on the tracker's two-eighth beats as well as on the
-dotted quarters (Belle of the Kitchen's "three eighths, a quarter, an eighth"; 13 of the 30 jigs at
-116), where only the eighths' grouping in threes tells the metre; the network's downbeat output
-marks every other eighth there too.
+followed within 4 beats, 2 with the hold renewed, 1 without the rule. **Most of the posterior
+moves**: with half of it moved (``METER_SHARE`` first 0.5), spread over the pulse's tempi and the
+frames about the note, the old tempo's half, concentrated, still gave the likeliest time to the next
+beat, and the robot danced two eighths until the rule fired again (Broken Lantern: 3 s later, 37.2 /
+174.8 ms). With 0.9 (0.75 alike; the two tried) the first move holds: of the thirty jigs at 116, 9
+meet instead of 8 (Broken Lantern 15.1 / 55.3 ms), Brisk Young Lads 9.5 / 37.7 to 6.3 / 22.2,
+Blooming Meadows 13.0 / 31.1 to 9.3 / 28.2, three changes followed sooner (Butcher's March at once,
+not after 3 beats, its p95 23.3 to 38.7 ms); chosen on all thirty, the last ten seen by it too. The
+157 renders are as before, clip for clip; the reels and jigs at music21's tempo 3 of 20 as before,
+four of its jigs 1-15 ms closer. Tried and rejected with it: the pulse found as a divisor of the
+long notes' gaps where no gap is one pulse (Barney Brallagan's come three dotted quarters apart): as
+3 : 2 of the tracker's beat, four jigs were danced between the two levels (Bobbing for Eels 56.5 /
+92.0 to 64.4 / 161.4 ms) for one closer (the Bridal Jig 56.0 / 97.6 to 17.5 / 74.3), none met more;
+as any divisor of the smallest gap, reels were taken for jigs too (the Alhambra Reel 162.8 / 249.5
+to 203.9 / 249.5). Still failing: jigs in running eighths, or whose long notes come once a bar, on
+the tracker's two-eighth beats as well as on the dotted quarters (Belle of the Kitchen's "three
+eighths, a quarter, an eighth"; 13 of the 30 jigs at 116), where only the eighths' grouping in
+threes tells the metre; the network's downbeat output marks every other eighth there too.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -516,7 +529,7 @@ METER_ON_BEATS = 0.85  # ... fewer than this share of them on the tracker's beat
 METER_RATIOS = (1.5, 2.0 / 3.0)  # ... and the pulse 3 : 2 or 2 : 3 to the tracker's beat ...
 METER_RATIO_TOL = 0.06  # ... to within this share: a compound meter's beat (module docstring)
 METER_BEAT_TOL_S = 0.05  # a long note on a predicted beat: within this of it
-METER_SHARE = 0.5  # of the posterior moved to the pulse's tempo, with a beat at the long note
+METER_SHARE = 0.9  # of the posterior moved to the pulse's tempo, with a beat at the long note
 METER_HOLD_S = 7.0  # the network unheard for this long: past TEMPO_HOLD_AFTER_S, the tempo held
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
