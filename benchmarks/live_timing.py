@@ -37,28 +37,28 @@ it is shorter, marked):
 - CPU: the process CPU time per second of audio (one core = 1.0), and for the whole of a
   5-minute render.
 
-Renders with tempo changes: a corpus piece with its tempo raised by 10 % half-way (a set_tempo
-event written into the MIDI file) and rendered with FluidSynth. The pieces after the first seven
-were added after the live path was built and are not used to tune it (``--set tuned`` or
-``--set held-out`` runs one group); the next ten (``--set fresh``) after the long notes'
-accent was chosen, to measure it on tunes no setting had seen (ten: six, then four more); the
-next fifty-one (``--set dotted``) to judge the regular long notes' accent and the runs of
-them on dotted hornpipes none of their settings had seen (they have seen them since:
-``DOTTED``); the next twenty (``--set dances``), clogs and strathspeys, to judge the short
-note's penalty, the salience of regular long notes and the pulse's tempo, chosen on all the
-clips before them; the next twelve (``--set later-dances``), more clogs and strathspeys, to
-judge the long note that is longer than the one before it, chosen on the clips before them; the
-next twenty (``--set next-dances``), more clogs and strathspeys, to judge the tempo heard in the
-intervals between onsets, chosen on the clips before them; the last ten (``--set
-last-dances``), the corpus's last clogs and strathspeys by that rule, and the next twenty again
-with their tempo lowered by 10 %, not raised (``--set slower``), to judge the beat placed where
-the pairs of onsets fall, chosen on the clips before them; the twenty reels and jigs (``--set
-reels-jigs``), the first of each in the corpus's order, to judge the held note's rule on dance
-families nothing had been chosen on; and their ten jigs again at a dance's tempo, a dotted quarter
-at 116 (``--set jigs-at-dance-tempo``; music21 writes them at 80), on which the compound meter's
-rule was chosen; the next ten jigs at 116 (``--set next-jigs``), to judge that rule, on which its
-hold was then changed; and the ten after those (``--set later-jigs``), run once with the rule as
-it stands, chosen on nothing.
+Renders with tempo changes: a corpus piece with its tempo raised by 10 % half-way (a set_tempo event
+written into the MIDI file) and rendered with FluidSynth. The pieces after the first seven were
+added after the live path was built and are not used to tune it (``--set tuned`` or ``--set
+held-out`` runs one group); the next ten (``--set fresh``) after the long notes' accent was chosen,
+to measure it on tunes no setting had seen (ten: six, then four more); the next fifty-one (``--set
+dotted``) to judge the regular long notes' accent and the runs of them on dotted hornpipes none of
+their settings had seen (they have seen them since: ``DOTTED``); the next twenty (``--set dances``),
+clogs and strathspeys, to judge the short note's penalty, the salience of regular long notes and the
+pulse's tempo, chosen on all the clips before them; the next twelve (``--set later-dances``), more
+clogs and strathspeys, to judge the long note that is longer than the one before it, chosen on the
+clips before them; the next twenty (``--set next-dances``), more clogs and strathspeys, to judge the
+tempo heard in the intervals between onsets, chosen on the clips before them; the last ten (``--set
+last-dances``), the corpus's last clogs and strathspeys by that rule, and the next twenty again with
+their tempo lowered by 10 %, not raised (``--set slower``), to judge the beat placed where the pairs
+of onsets fall, chosen on the clips before them; the twenty reels and jigs (``--set reels-jigs``),
+the first of each in the corpus's order, to judge the held note's rule on dance families nothing had
+been chosen on (the metre's long notes were later built on its jigs: seen); and their ten jigs again
+at a dance's tempo, a dotted quarter at 116 (``--set jigs-at-dance-tempo``; music21 writes them at
+80), on which the compound meter's rule was chosen; the next ten jigs at 116 (``--set next-jigs``),
+to judge that rule, on which its hold was then changed; and the ten after those (``--set
+later-jigs``), run once with the rule as it stood, chosen on nothing (its reseed's share was later
+chosen on all thirty: seen).
 
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
@@ -202,7 +202,8 @@ SLOWER = [(name, 0.90) for name, _factor in NEXT_DANCES]
 # the first ten reels and ten jigs of the corpus (in its order) in none of the sets above whose
 # repeats music21 can expand (it cannot for the Abitha Muggins' Favorite Reel and the Annie
 # Hughes' Jig), added to judge the held note's rule (module docstring of listen) on dance
-# families nothing had been chosen on: even eighths, and 6/8
+# families nothing had been chosen on: even eighths, and 6/8 (the metre's long notes, in listen,
+# were later built on its ten jigs)
 REELS_JIGS = _tunes(
     "AcaciaReel AfterTheHareReel AlhambraReel AllAboardReel AllTheGoReel AllTheRageReel "
     "AllTheWayToGalwayReel AllyCroakersFavoriteReel ArbanaReel ArkansasTravellerReel "
@@ -225,7 +226,8 @@ NEXT_JIGS = _at_tempo(
         "BriskYoungLadsJig BrokenLanternJig"
     )
 )
-# and the ten after those, run once with the rule as it stands, chosen on nothing: unseen
+# and the ten after those, run once with the rule as it stood, chosen on nothing (the share of
+# its reseed was later chosen on all thirty jigs at 116: seen)
 LATER_JIGS = _at_tempo(
     _tunes(
         "BullyForYouJig BundleAndGoJig ButcherBoyJig ButchersMarchJig ButterMilkAndPrateesJig "

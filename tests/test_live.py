@@ -867,6 +867,45 @@ def test_equal_notes_at_the_long_notes_threshold_are_alike():
     assert all(iois[k] == 13 for k in accented[:-2])  # before, the threshold alone
 
 
+def test_a_note_much_shorter_than_the_one_before_is_no_long_note_for_the_metre():
+    """One line in a jig's quarter-eighth pairs at music21's tempo (a dotted quarter of 80: a
+    quarter 25 frames, an eighth 12 or 13): the 13-frame eighths after the quarters are long
+    notes (``LONG_NOTE_S``), accented, but not the metre's (:meth:`LiveDance._meter_after`:
+    never sooner than ``METER_AFTER_SHARE`` of the quarter before); the quarters are both, the
+    metre asked at the same frame as the accent. With the eighths among them the metre's long
+    notes came an eighth apart, no pulse of the jig's, and the rule never fired there (Barney's
+    Goat danced two eighths: 56.9 / 125.6 ms)."""
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    dance, told = _told_dance()
+    dance.bpm = 120.0
+    asked = []
+    dance._meter = lambda t, since: asked.append((round(t * bm.FPS), since))
+    iois = [12, 13] * listen.VOICED_RECENT + [25, 13, 25, 12, 25, 13, 25]
+    f, accented, onsets = 50, {}, []
+    for ioi in iois:
+        dance.last_onset = f
+        dance.onsets.append((f / bm.FPS, 1.0))
+        dance.melody.append((f / bm.FPS, 69.0))
+        dance._melody_t.append(f / bm.FPS)
+        for g in range(f, f + ioi):  # the onset's frame, then those heard before the next
+            n = len(told)
+            dance._accent(g)
+            if any(gain >= 1 for _ago, gain, *_ in told[n:]):
+                accented.setdefault(f, g - f)  # the frame its accent came, after its onset
+        onsets.append(f)
+        f += ioi
+    tail = len(iois) - 7
+    quarters = [onsets[k] for k in range(tail, len(iois)) if iois[k] == 25]
+    eighths = [onsets[k] for k in range(tail, len(iois)) if iois[k] == 13]
+    assert set(eighths) <= set(accented) and set(quarters) <= set(accented)
+    assert [(a, since) for a, since in asked if a >= onsets[tail]] == [
+        (q, accented[q]) for q in quarters
+    ]
+    assert listen.METER_AFTER_SHARE * 25 > 13  # the eighth after a quarter is never one
+
+
 def _meter_dance(bpm, beats, voiced=True):
     """:func:`_told_dance` at ``bpm``, its predicted beats ``beats`` (s) and sixteen onsets
     before 10 s (with pitches if ``voiced``: one line), whose :meth:`TwoTempoBeats.reseed` calls
@@ -892,8 +931,8 @@ def _meter_dance(bpm, beats, voiced=True):
 def test_a_compound_meters_beat_is_heard_in_its_long_notes():
     """:meth:`LiveDance._meter`: where one line is heard, the tracker hears two eighths of a jig
     as its beat (120 bpm) and its last four long notes come a dotted quarter apart or two (0.75
-    s), fewer than all on the tracker's beats, half the posterior is moved to that tempo with a
-    beat at the last long note, and the network is not heard for ``METER_HOLD_S`` (longer than
+    s), fewer than all on the tracker's beats, ``METER_SHARE`` of the posterior is moved to that
+    tempo with a beat at the last long note, and the network is not heard for ``METER_HOLD_S`` (longer than
     the tempo takes to be held), not renewed by the long notes on the beat that follow, then
     heard again. Not where the long notes are all on its beats, nor where they make a pulse
     twice as fast (the beat's halves: a level the beat has), nor where no line is heard."""
@@ -907,7 +946,7 @@ def test_a_compound_meters_beat_is_heard_in_its_long_notes():
 
     def heard(dance, *times, since=12):
         for t in times:
-            dance.long_notes.append(t)  # as LiveDance._accent keeps them, then asks
+            dance.meter_notes.append(t)  # as LiveDance._accent keeps them, then asks
             dance._meter(t, since)
         return dance.reseeds
 
@@ -1620,6 +1659,20 @@ def test_a_jig_is_danced_on_its_dotted_quarters_not_on_two_eighths(tmp_path, tun
     With half the posterior moved by the rule, the Broken Lantern's first move did not hold
     and it danced two eighths for 3 s more: 37.2 / 174.8."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, beat_bpm=116)
+    assert level == 1  # the dotted quarter
+    _meets(r)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+@pytest.mark.parametrize("tune", ["BarneysGoatJig", "BarneyBrallagansJig"])
+def test_a_jig_at_music21s_tempo_is_danced_on_its_dotted_quarters(tmp_path, tune):
+    """A jig as music21 writes it (a dotted quarter of 80), its tempo raised by 10 % half-way,
+    heard live: its eighths (0.25 s) are long notes by ``LONG_NOTE_S``, but an eighth after a
+    quarter is not one of the metre's, and the compound meter's rule finds the dotted quarters
+    in the quarters: within 30 / 60 ms, its change followed within 4 beats. With the eighths
+    counted the rule never fired and the robot danced two eighths all through: 56.9 / 125.6 ms
+    (Barney's Goat), 55.7 / 125.6 (Barney Brallagan's)."""
+    r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
     assert level == 1  # the dotted quarter
     _meets(r)
 

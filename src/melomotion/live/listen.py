@@ -408,7 +408,21 @@ as any divisor of the smallest gap, reels were taken for jigs too (the Alhambra 
 to 203.9 / 249.5). Still failing: jigs in running eighths, or whose long notes come once a bar, on
 the tracker's two-eighth beats as well as on the dotted quarters (Belle of the Kitchen's "three
 eighths, a quarter, an eighth"; 13 of the 30 jigs at 116), where only the eighths' grouping in
-threes tells the metre; the network's downbeat output marks every other eighth there too.
+threes tells the metre; the network's downbeat output marks every other eighth there too. **A note
+much shorter than the one before is no long note for the metre** (:meth:`LiveDance._meter_after`):
+the rule's long notes are the accent's, but each only once it has sounded ``METER_AFTER_SHARE``
+(0.6) of the interval before it, with no other onset (a quarter after an eighth at once, an eighth
+after a quarter never). At music21's tempo, a dotted quarter of 80, a jig's eighths (0.25 s) are
+long notes by ``LONG_NOTE_S``, so the rule's last four came an eighth apart, no pulse of the jig's,
+and it never fired. Povel and Essens's accent falls on the second of a two-tone cluster, not on a
+short note after a long one; as a rule for every long note this cost eleven hornpipes their prompt
+following (above), for the metre's alone nothing: the 157 renders and the thirty jigs at 116 are as
+before, clip for clip. The ten jigs at 80 (``REELS_JIGS``), on which it was built: 2 of 10 meet 30 /
+60 ms instead of none (Barney Brallagan's 55.7 / 125.6 to 8.3 / 17.2 ms, Barney's Goat 56.9 / 125.6
+to 9.0 / 25.9), 7 of 10 are danced at the dotted quarter instead of 2 (Battle the Cash 54.7 / 125.9
+to 31.4 / 249.3 ms on 0.93 of its beats: for a beat or two after each hold ends it goes back to two
+eighths), 3 of 9 changes followed within 4 beats instead of none; 0.75 alike, 0.5 two fewer (the
+eighths of 0.25 s, 0.5 of the quarter before, counted again).
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -531,6 +545,7 @@ METER_RATIO_TOL = 0.06  # ... to within this share: a compound meter's beat (mod
 METER_BEAT_TOL_S = 0.05  # a long note on a predicted beat: within this of it
 METER_SHARE = 0.9  # of the posterior moved to the pulse's tempo, with a beat at the long note
 METER_HOLD_S = 7.0  # the network unheard for this long: past TEMPO_HOLD_AFTER_S, the tempo held
+METER_AFTER_SHARE = 0.6  # a long note for the metre only once this share of the one before
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -859,6 +874,7 @@ class LiveDance:
         self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
         self.long_notes: deque[float] = deque(maxlen=ACCENT_RECALL)  # onsets (s) of long notes
+        self.meter_notes: deque[float] = deque(maxlen=METER_NOTES)  # and of the metre's ones
         self.streak = 0  # regular long notes in a row, the last one included
         self.regular_notes: deque[float] = deque(maxlen=2 * CLEAR_BEATS)  # their onsets (s)
         self._prev_long = True  # whether the note before the last onset's was a long one
@@ -1078,8 +1094,17 @@ class LiveDance:
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
         if since == 0:
             self._prev_long, self._cur_long = self._cur_long, False
-        if since != self._long_after():
             return
+        if since == self._long_after():
+            self._long_note(f, since)
+        if since == self._meter_after():  # a long note for the metre too (module docstring)
+            t = self.last_onset / bm.FPS
+            self.meter_notes.append(t)
+            self._meter(t, since)
+
+    def _long_note(self, f: int, since: int) -> None:
+        """The last onset, ``since`` frames before frame ``f``, is a long note: its accent
+        (:meth:`_accent`)."""
         self._cur_long = True
         t = self.last_onset / bm.FPS
         ivl = 60.0 / self.bpm if self.bpm > 0 else 0.0
@@ -1113,24 +1138,34 @@ class LiveDance:
             if t - short <= SHORT_BEFORE * ivl:
                 ago = f - int(round(short * bm.FPS))
                 self.beats.accent(ago * UPSAMPLE, 1.0 / SHORT_PENALTY, win)
-        self._meter(t, since)
+
+    def _meter_after(self) -> int:
+        """The frames after the last onset, with no other, that make it a long note for the
+        metre (:meth:`_meter`): those of :meth:`_long_after`, and never fewer than
+        ``METER_AFTER_SHARE`` of the interval before it: a note much shorter than the one before
+        it is no accent of the metre's, whatever its length (module docstring)."""
+        frames = self._long_after()
+        if len(self.onsets) < 2:
+            return frames
+        before = self.onsets[-1][0] - self.onsets[-2][0]
+        return max(frames, math.ceil(METER_AFTER_SHARE * before * bm.FPS - 1e-9))
 
     def _meter(self, t: float, since: int) -> None:
-        """A compound meter's beat, from the long notes (module docstring): where most onsets
-        have a pitch (``METER_VOICED`` of the last ``VOICED_RECENT``) and of the last
-        ``METER_NOTES`` long notes (this one, ``since`` frames ago, at ``t`` s, the last) fewer
-        than ``METER_ON_BEATS`` lie on the tracker's predicted beats (within
-        ``METER_BEAT_TOL_S``), while every gap between them is a whole number of one pulse's
-        beats (the first gap, shortest first, in the tempo range that divides them all to
-        within ``METER_TOL_S``), and that pulse is 3 : 2 or 2 : 3 to the tracker's beat
-        (``METER_RATIOS``, to ``METER_RATIO_TOL``), ``METER_SHARE`` of the posterior is moved
-        to the pulse's tempo with a beat at this note (:meth:`TwoTempoBeats.reseed`), and the
-        network is unheard (:meth:`_observation`) for ``METER_HOLD_S``: longer than
-        ``TEMPO_HOLD_AFTER_S``, so that when it is heard again the pulse's tempo is held (the
-        held tempo's damping keeps the network's two eighths away) and it sets the phase."""
+        """A compound meter's beat, from the long notes (module docstring): where most onsets have a
+        pitch (``METER_VOICED`` of the last ``VOICED_RECENT``) and of the last ``METER_NOTES`` long
+        notes for the metre (:meth:`_meter_after`; this one, ``since`` frames ago, at ``t`` s, the
+        last) fewer than ``METER_ON_BEATS`` lie on the tracker's predicted beats (within
+        ``METER_BEAT_TOL_S``), while every gap between them is a whole number of one pulse's beats
+        (the first gap, shortest first, in the tempo range that divides them all to within
+        ``METER_TOL_S``), and that pulse is 3 : 2 or 2 : 3 to the tracker's beat (``METER_RATIOS``,
+        to ``METER_RATIO_TOL``), ``METER_SHARE`` of the posterior is moved to the pulse's tempo with
+        a beat at this note (:meth:`TwoTempoBeats.reseed`), and the network is unheard
+        (:meth:`_observation`) for ``METER_HOLD_S``: longer than ``TEMPO_HOLD_AFTER_S``, so that
+        when it is heard again the pulse's tempo is held (the held tempo's damping keeps the
+        network's two eighths away) and it sets the phase."""
         import numpy as np
 
-        notes = list(self.long_notes)[-METER_NOTES:]  # this one, at t, the last
+        notes = list(self.meter_notes)[-METER_NOTES:]  # this one, at t, the last
         if len(notes) < METER_NOTES or self.bpm <= 0 or self.lost or self.resting:
             return
         pred = self.predicted[-64:]
