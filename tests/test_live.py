@@ -909,14 +909,16 @@ def test_a_note_much_shorter_than_the_one_before_is_no_long_note_for_the_metre()
 def _meter_dance(bpm, beats, voiced=True):
     """:func:`_told_dance` at ``bpm``, its predicted beats ``beats`` (s) and sixteen onsets
     before 10 s (with pitches if ``voiced``: one line), whose :meth:`TwoTempoBeats.reseed` calls
-    are kept as ``(interval, tol, frames_ago, win, share)`` in ``dance.reseeds``."""
+    are kept as ``(interval, tol, frames_ago, win, share)`` in ``dance.reseeds`` (and the
+    damping it is told, in ``dance.dampings``)."""
     from melomotion.live import listen
 
     dance, _told = _told_dance()
-    reseeds = []
+    reseeds, dampings = [], []
     cls = type(dance.beats)
     cls.reseed = lambda _self, *a: reseeds.append(a)
-    dance.reseeds = reseeds
+    cls.damping = lambda _self, share: dampings.append(share)
+    dance.reseeds, dance.dampings = reseeds, dampings
     dance.bpm, dance.resting = bpm, False  # dancing: not resting, not lost
     dance.predicted = list(beats)
     for k in range(listen.VOICED_RECENT):
@@ -958,6 +960,7 @@ def test_a_compound_meters_beat_is_heard_in_its_long_notes():
     assert ago == 12 * listen.UPSAMPLE and share == listen.METER_SHARE
     assert win == round(listen.ACCENT_WIN_S * tfps)
     assert dance.compound == (pytest.approx(0.75), 13.25 + listen.METER_HOLD_S)
+    assert dance.dampings == [listen.METER_DAMP] and listen.METER_DAMP < listen.TEMPO_DAMP
     f = int(16.0 * bm.FPS)
     dance.last_onset = f  # no held note: only the meter keeps the network unheard
     assert dance._observation(f, 0.9) == 1.0 / bm.OBS_LAMBDA
@@ -975,6 +978,40 @@ def test_a_compound_meters_beat_is_heard_in_its_long_notes():
     assert heard(_meter_dance(120.0, duple), 10.25, 10.5, 10.75, 11.0) == []  # its halves
     off_line = _meter_dance(120.0, duple, voiced=False)
     assert heard(off_line, 10.25, 11.0, 11.75, 13.25) == []
+
+
+def test_a_compound_meters_firmer_damping_ends_with_the_song():
+    """Once the compound meter's rule has fired, far tempi keep ``METER_DAMP`` of their
+    posterior a frame while the beat is held, not ``TEMPO_DAMP``: in both tempo models, which
+    damp by it (:meth:`OnlineBeats.filter`). A silence (the song over: the robot rests) drops
+    the metre and the firmer damping, so that the next song starts free."""
+    import math
+
+    import numpy as np
+
+    from melomotion.live import listen
+    from melomotion.music import beat_model as bm
+
+    beats = listen.OnlineBeats(100)
+    beats.alpha = np.full(beats.n, 1.0 / beats.n)
+    beats.held = int(listen.TEMPO_HOLD_AFTER_S * 100)
+    beats.damp = 0.5
+    beats.filter(1.0 / bm.OBS_LAMBDA, hold=True)  # every state alike: only the damping acts
+    centre = float(np.exp(beats.alpha @ beats.log_ivl))
+    far = np.abs(np.log(beats.ivl / centre)) > math.log(listen.TEMPO_BAND)
+    near_state, far_state = np.flatnonzero(~far)[0], np.flatnonzero(far)[0]
+    assert beats.alpha[far_state] == pytest.approx(0.5 * beats.alpha[near_state], rel=0.05)
+
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.LiveDance(AL5A, drv)
+    dance.resting = False
+    dance.compound = (0.5, 3.0)
+    dance.beats.damping(listen.METER_DAMP)
+    assert [m.damp for m in dance.beats.models] == [listen.METER_DAMP] * 2
+    dance.feed(np.zeros(int(2.0 * bm.SR), np.float32), 2.0)  # 2 s of silence
+    assert dance.resting and dance.compound is None
+    assert [m.damp for m in dance.beats.models] == [listen.TEMPO_DAMP] * 2
 
 
 def test_a_reseed_moves_a_share_of_the_posterior_to_a_tempo_and_phase():
@@ -1664,14 +1701,16 @@ def test_a_jig_is_danced_on_its_dotted_quarters_not_on_two_eighths(tmp_path, tun
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
-@pytest.mark.parametrize("tune", ["BarneysGoatJig", "BarneyBrallagansJig"])
+@pytest.mark.parametrize("tune", ["BarneysGoatJig", "BarneyBrallagansJig", "BattleTheCashJig"])
 def test_a_jig_at_music21s_tempo_is_danced_on_its_dotted_quarters(tmp_path, tune):
     """A jig as music21 writes it (a dotted quarter of 80), its tempo raised by 10 % half-way,
     heard live: its eighths (0.25 s) are long notes by ``LONG_NOTE_S``, but an eighth after a
     quarter is not one of the metre's, and the compound meter's rule finds the dotted quarters
     in the quarters: within 30 / 60 ms, its change followed within 4 beats. With the eighths
     counted the rule never fired and the robot danced two eighths all through: 56.9 / 125.6 ms
-    (Barney's Goat), 55.7 / 125.6 (Barney Brallagan's)."""
+    (Barney's Goat), 55.7 / 125.6 (Barney Brallagan's). With the held tempo damped as before the
+    rule (``METER_DAMP`` at ``TEMPO_DAMP``), Battle the Cash went back to two eighths for a beat
+    or two after each hold ended: 31.4 / 249.3 ms."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path)
     assert level == 1  # the dotted quarter
     _meets(r)

@@ -422,7 +422,14 @@ before, clip for clip. The ten jigs at 80 (``REELS_JIGS``), on which it was buil
 to 9.0 / 25.9), 7 of 10 are danced at the dotted quarter instead of 2 (Battle the Cash 54.7 / 125.9
 to 31.4 / 249.3 ms on 0.93 of its beats: for a beat or two after each hold ends it goes back to two
 eighths), 3 of 9 changes followed within 4 beats instead of none; 0.75 alike, 0.5 two fewer (the
-eighths of 0.25 s, 0.5 of the quarter before, counted again).
+eighths of 0.25 s, 0.5 of the quarter before, counted again). **Once the rule has fired, far tempi
+are damped harder** (``METER_DAMP``: 0.8 of their posterior kept a frame while the beat is held, not
+``TEMPO_DAMP``'s 0.95), until a silence sends the robot home (the next song starts free): when the
+hold ended and the network was heard again, its two eighths, 1.5 times the pulse's tempo and so far
+from it, still took the beat for a beat or two (Battle the Cash at 80, 31.4 / 249.3 ms). Of the ten
+jigs at 80: 3 meet 30 / 60 ms instead of 2 (Battle the Cash 15.7 / 19.6 ms), 5 of 9 changes followed
+within 4 beats instead of 3, the Belle of the Kitchen 81.5 / 250.9 to 20.1 / 65.4 ms; 0.5 alike. The
+157 renders and the thirty jigs at 116 as before, clip for clip.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -546,6 +553,7 @@ METER_BEAT_TOL_S = 0.05  # a long note on a predicted beat: within this of it
 METER_SHARE = 0.9  # of the posterior moved to the pulse's tempo, with a beat at the long note
 METER_HOLD_S = 7.0  # the network unheard for this long: past TEMPO_HOLD_AFTER_S, the tempo held
 METER_AFTER_SHARE = 0.6  # a long note for the metre only once this share of the one before
+METER_DAMP = 0.8  # once the rule has fired, far tempi keep this share a frame (TEMPO_DAMP's)
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 
@@ -678,6 +686,7 @@ class OnlineBeats:
         self.mass = np.zeros(int(self.ahead.max()) + 1)  # posterior of the frames to the beat
         self.log_ivl = np.log(self.ivl)
         self.held = 0  # frames in a row the beat has been held
+        self.damp = TEMPO_DAMP  # the share a far tempo keeps each frame while the beat is held
 
     def filter(self, act_beat: float, hold: bool = False) -> None:
         """Take one frame's beat probability (beat or downbeat): the posterior, its marginal
@@ -701,7 +710,7 @@ class OnlineBeats:
         if self.held >= TEMPO_HOLD_AFTER_S * self.fps:
             centre = float(self.alpha @ self.log_ivl)
             far = np.abs(self.log_ivl - centre) > math.log(TEMPO_BAND)
-            self.alpha[far] *= TEMPO_DAMP
+            self.alpha[far] *= self.damp
             self.alpha /= self.alpha.sum()
         # when the next beat comes: the likeliest time to it over all tempi (the posterior's
         # marginal, pooled over +-AHEAD_SMOOTH frames), not the likeliest single state: states
@@ -830,6 +839,12 @@ class TwoTempoBeats:
         """:meth:`OnlineBeats.reseed` in both models."""
         for m in self.models:
             m.reseed(interval, tol, frames_ago, win, share)
+
+    def damping(self, share: float) -> None:
+        """The share of its posterior a tempo far from the held one keeps each frame, in both
+        models (:meth:`OnlineBeats.filter`)."""
+        for m in self.models:
+            m.damp = share
 
 
 @dataclass
@@ -1193,6 +1208,7 @@ class LiveDance:
                 share = METER_SHARE
                 self.beats.reseed(pulse * tfps, PULSE_TEMPO_TOL, since * UPSAMPLE, win, share)
                 self.compound = (pulse, t + METER_HOLD_S)
+                self.beats.damping(METER_DAMP)
                 self._say("meter", t, bpm=round(60.0 / pulse, 2))
             return
 
@@ -1252,6 +1268,9 @@ class LiveDance:
         if silent and not self.resting:
             self.resting = True
             self._rest(t)
+            if self.compound is not None:  # the next song starts free: no metre kept
+                self.compound = None
+                self.beats.damping(TEMPO_DAMP)
         elif not silent and self.resting and 20 * math.log10(rms) >= SILENCE_DB:
             self.resting = False
             self._say("listening", t)
