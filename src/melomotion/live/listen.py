@@ -1177,7 +1177,8 @@ class LiveDance:
         a beat at this note (:meth:`TwoTempoBeats.reseed`), and the network is unheard
         (:meth:`_observation`) for ``METER_HOLD_S``: longer than ``TEMPO_HOLD_AFTER_S``, so that
         when it is heard again the pulse's tempo is held (the held tempo's damping keeps the
-        network's two eighths away) and it sets the phase."""
+        network's two eighths away) and it sets the phase. From then on, until a silence, far
+        tempi are damped by ``METER_DAMP`` (:meth:`TwoTempoBeats.damping`)."""
         import numpy as np
 
         notes = list(self.meter_notes)[-METER_NOTES:]  # this one, at t, the last
