@@ -395,8 +395,8 @@ followed within 4 beats, 2 with the hold renewed, 1 without the rule. **Most of 
 moves**: with half of it moved (``METER_SHARE`` first 0.5), spread over the pulse's tempi and the
 frames about the note, the old tempo's half, concentrated, still gave the likeliest time to the next
 beat, and the robot danced two eighths until the rule fired again (Broken Lantern: 3 s later, 37.2 /
-174.8 ms). With 0.9 (0.75 alike; the two tried) the first move holds: of the thirty jigs at 116, 9
-meet instead of 8 (Broken Lantern 15.1 / 55.3 ms), Brisk Young Lads 9.5 / 37.7 to 6.3 / 22.2,
+174.8 ms). With 0.9 (0.75 alike; the two tried) the first move holds: of the thirty jigs at 116, 10
+meet instead of 9 (Broken Lantern 15.1 / 55.3 ms), Brisk Young Lads 9.5 / 37.7 to 6.3 / 22.2,
 Blooming Meadows 13.0 / 31.1 to 9.3 / 28.2, three changes followed sooner (Butcher's March at once,
 not after 3 beats, its p95 23.3 to 38.7 ms); chosen on all thirty, the last ten seen by it too. The
 157 renders are as before, clip for clip; the reels and jigs at music21's tempo 3 of 20 as before,
