@@ -429,7 +429,12 @@ hold ended and the network was heard again, its two eighths, 1.5 times the pulse
 from it, still took the beat for a beat or two (Battle the Cash at 80, 31.4 / 249.3 ms). Of the ten
 jigs at 80: 3 meet 30 / 60 ms instead of 2 (Battle the Cash 15.7 / 19.6 ms), 5 of 9 changes followed
 within 4 beats instead of 3, the Belle of the Kitchen 81.5 / 250.9 to 20.1 / 65.4 ms; 0.5 alike. The
-157 renders and the thirty jigs at 116 as before, clip for clip.
+157 renders and the thirty jigs at 116 as before, clip for clip. Still left: once the hold has
+ended, the network's two-eighth peaks fall on each of a dotted quarter's three eighth phases once a
+bar, so they add noise to the phase and nothing to it (Belle of the Kitchen and Billy the Barber at
+80 move an eighth off for a beat after the hold: 20.1 / 65.4 and 18.5 / 78.2 ms); the network's
+observation drawn towards the flat one after the hold (0.3 or 0.6 of its contrast kept) met no more
+clips, and at 0.3 lost Broken Lantern (14.2 / 60.4 ms).
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
