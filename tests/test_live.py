@@ -931,13 +931,13 @@ def _meter_dance(bpm, beats, voiced=True):
 
 
 def test_a_compound_meters_beat_is_heard_in_its_long_notes():
-    """:meth:`LiveDance._meter`: where one line is heard, the tracker hears two eighths of a jig
-    as its beat (120 bpm) and its last four long notes come a dotted quarter apart or two (0.75
-    s), fewer than all on the tracker's beats, ``METER_SHARE`` of the posterior is moved to that
-    tempo with a beat at the last long note, and the network is not heard for ``METER_HOLD_S`` (longer than
-    the tempo takes to be held), not renewed by the long notes on the beat that follow, then
-    heard again. Not where the long notes are all on its beats, nor where they make a pulse
-    twice as fast (the beat's halves: a level the beat has), nor where no line is heard."""
+    """:meth:`LiveDance._meter`: where one line is heard, the tracker hears two eighths of a jig as
+    its beat (120 bpm) and its last four long notes come a dotted quarter apart or two (0.75 s),
+    fewer than all on the tracker's beats, ``METER_SHARE`` of the posterior is moved to that tempo
+    with a beat at the last long note, and the network is not heard for ``METER_HOLD_S`` (longer
+    than the tempo takes to be held), not renewed by the long notes on the beat that follow, then
+    heard again. Not where the long notes are all on its beats, nor where they make a pulse twice as
+    fast (the beat's halves: a level the beat has), nor where no line is heard."""
     import numpy as np
 
     from melomotion.live import listen

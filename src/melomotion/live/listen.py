@@ -1115,9 +1115,10 @@ class LiveDance:
         if since == 0:
             self._prev_long, self._cur_long = self._cur_long, False
             return
-        if since == self._long_after():
+        long_after = self._long_after()
+        if since == long_after:
             self._long_note(f, since)
-        if since == self._meter_after():  # a long note for the metre too (module docstring)
+        if since == self._meter_after(long_after):  # a long note for the metre too (module doc)
             t = self.last_onset / bm.FPS
             self.meter_notes.append(t)
             self._meter(t, since)
@@ -1159,16 +1160,15 @@ class LiveDance:
                 ago = f - int(round(short * bm.FPS))
                 self.beats.accent(ago * UPSAMPLE, 1.0 / SHORT_PENALTY, win)
 
-    def _meter_after(self) -> int:
+    def _meter_after(self, long_after: int) -> int:
         """The frames after the last onset, with no other, that make it a long note for the
-        metre (:meth:`_meter`): those of :meth:`_long_after`, and never fewer than
-        ``METER_AFTER_SHARE`` of the interval before it: a note much shorter than the one before
-        it is no accent of the metre's, whatever its length (module docstring)."""
-        frames = self._long_after()
+        metre (:meth:`_meter`): ``long_after``, those of :meth:`_long_after`, and never fewer
+        than ``METER_AFTER_SHARE`` of the interval before it: a note much shorter than the one
+        before it is no accent of the metre's, whatever its length (module docstring)."""
         if len(self.onsets) < 2:
-            return frames
+            return long_after
         before = self.onsets[-1][0] - self.onsets[-2][0]
-        return max(frames, math.ceil(METER_AFTER_SHARE * before * bm.FPS - 1e-9))
+        return max(long_after, math.ceil(METER_AFTER_SHARE * before * bm.FPS - 1e-9))
 
     def _meter(self, t: float, since: int) -> None:
         """A compound meter's beat, from the long notes (module docstring): where most onsets have a
