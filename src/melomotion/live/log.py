@@ -1,16 +1,15 @@
 """The live log: JSON lines on one clock, so anyone can check what was heard against what was sent.
 
 The first line states the clock: ``{"kind": "clock", "t0_unix": ..., "clock": "monotonic"}``, the
-Unix time of the log's zero (the moment the input's first sample or message was taken in). Every
-later line has ``t``, seconds on that clock, and a ``kind``: ``note`` (a MIDI note heard),
-``onset`` (an onset heard in audio, with ``known``: when it could be known), ``pitch`` (the
-melody's pitch at that onset, MIDI number), ``beat`` (a predicted beat, its tempo, and whether a
-move was sent for it), ``command`` (targets sent to the controller, with the bytes' count and,
-listening, the beat it lands on, the beats it ``passed`` over and the share of its travel kept
-where it was ``shortened``), ``tempo`` (a changed tempo heard in the intervals between
-onsets, told to the tracker), ``sway`` (a slow move while the beat is lost), ``rest``,
-``listening``, ``beat_lost``, ``beat_found``, ``cue`` (a show-control cue fired), ``stop``,
-``home``, ``error``.
+Unix time of the log's zero (the moment the input's first sample was taken in, or the first message
+or cue arrived). Every later line has ``t``, seconds on that clock, and a ``kind``: ``note`` (a MIDI
+note heard), ``onset`` (an onset heard in audio, with ``known``: when it could be known), ``pitch``
+(the melody's pitch at that onset, MIDI number), ``beat`` (a predicted beat, its tempo, and whether
+a move was sent for it), ``command`` (targets sent to the controller, with the bytes' count and,
+listening, the beat it lands on, the beats it ``passed`` over and the share of its travel kept where
+it was ``shortened``), ``tempo`` (a changed tempo heard in the intervals between onsets, told to the
+tracker), ``sway`` (a slow move while the beat is lost), ``rest``, ``listening``, ``beat_lost``,
+``beat_found``, ``cue`` (a show-control cue fired), ``stop``, ``home``, ``error``.
 """
 
 from __future__ import annotations
@@ -22,21 +21,41 @@ from pathlib import Path
 
 
 class LiveLog:
-    """A thread-safe JSON-lines writer; ``path=None`` keeps the records in memory only."""
+    """A thread-safe JSON-lines writer; ``path=None`` keeps the records in memory only.
+
+    The clock's zero is set once, by :meth:`zero`: a listener calls it when the input's first
+    sample is taken in, so that every time it logs on the input's clock (an onset, a command's
+    send time) is a time since ``t0_unix``. A log whose source sets none is zeroed by its first
+    record (a MIDI note's arrival, a cue), and its records are stamped on that clock.
+    """
 
     def __init__(self, path: str | Path | None = None, *, keep: bool = True):
-        self.t0 = time.monotonic()
-        self.t0_unix = time.time()
+        self.t0: float | None = None  # time.monotonic() at the zero
+        self.t0_unix: float | None = None
         self.lock = threading.Lock()
         self.records: list[dict] = []
         self.keep = keep
         self.file = open(path, "w", encoding="utf-8") if path is not None else None  # noqa: SIM115
+
+    def zero(self, at: float | None = None) -> None:
+        """Set the clock's zero to ``at`` (a ``time.monotonic()`` reading; default: now) and
+        write the clock line, unless it has been set already."""
+        with self.lock:
+            if self.t0 is not None:
+                return
+            mono = time.monotonic()
+            self.t0 = mono if at is None else at
+            self.t0_unix = time.time() - (mono - self.t0)
         self.write({"kind": "clock", "t0_unix": self.t0_unix, "clock": "monotonic"}, stamp=False)
 
     def now(self) -> float:
+        if self.t0 is None:
+            self.zero()
         return time.monotonic() - self.t0
 
     def write(self, record: dict, *, stamp: bool = True) -> dict:
+        if self.t0 is None:
+            self.zero()
         if stamp and "t" not in record:
             record = {"t": round(self.now(), 6), **record}
         with self.lock:

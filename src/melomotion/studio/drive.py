@@ -144,7 +144,8 @@ class ListenSession:
         beats = [r["beat"] for r in moves][-9:]
         gaps = sorted(b - a for a, b in zip(beats, beats[1:], strict=False))
         tempo = 60.0 / gaps[len(gaps) // 2] if gaps else None
-        t = time.monotonic() - self.t0
+        # on the input's clock, as the beats are (the log's zero: its first sample taken in)
+        t = time.monotonic() - (self.log.t0 if self.log.t0 is not None else self.t0)
         pose = dict(self.robot.home)
         for r in moves:
             pose.update(r["targets"])
