@@ -309,10 +309,30 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         (("--robot", "al5a", "--midi-in", "x", "--seconds", "0"), "--seconds"),
         (("--robot", "al5a", "--midi-in", "x", "--driver", "ssc32"), "needs --port"),
         (("--robot", "al5a", "--osc", "127.0.0.1:9", "--midi-in", "x"), "give --cues FILE too"),
+        (
+            ("--robot", "al5a", "--input-file", tmp_path / "x.wav", "--midi-in", "x"),
+            "give one source to listen to, not --input-file and --midi-in",
+        ),
+        (("--robot", "al5a", "--midi-in", "x", "--channel", "2"), "--channel picks an audio"),
+        (("--robot", "al5a", "--device", "0", "--channel", "0"), "counted from 1, not 0"),
     ):
         code, _out, err = cli("listen", *args)
         assert code == 2, (args, err)
         assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_listen_to_a_channel_the_recording_lacks_is_a_one_line_error(cli, tmp_path):
+    import numpy as np
+    import soundfile as sf
+
+    wav = tmp_path / "stereo.wav"
+    sf.write(str(wav), np.zeros((22050, 2), np.float32), 22050)
+    log = tmp_path / "log.jsonl"
+    code, _out, err = cli(
+        "listen", "--robot", "al5a", "--input-file", wav, "--channel", "3", "--log", log
+    )
+    assert code == 2 and "stereo.wav: has channels 1..2, not 3" in err, err
+    assert len(err.strip().splitlines()) == 1 and not log.exists()  # nothing written
 
 
 # ---- listening to audio ------------------------------------------------------------------------
@@ -1237,6 +1257,65 @@ def test_moves_land_on_the_beats_of_a_render_heard_live(rag_render):
     # every move was sent before its beat, by its lead, and reached the wire decoded
     assert all(c.send < c.beat for c in dance.sent)
     assert not emu.malformed and len(emu.received) >= len(dance.sent)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_only_the_chosen_channel_of_a_recording_is_heard(rag_render, tmp_path):
+    """A rehearsal recording with the band on its second channel and a silent first one: the
+    robot dances to the second when told to, rests on the first, and hears the mix by default."""
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live.listen import listen_file
+
+    y, sr = sf.read(str(rag_render[0]), dtype="float32", always_2d=True)
+    band = y[: 16 * sr].mean(axis=1)
+    stereo = tmp_path / "rehearsal.wav"
+    sf.write(str(stereo), np.stack([np.zeros_like(band), band], axis=1), sr)
+    heard = {}
+    for channel in (None, 1, 2):
+        _emu, drv = _ssc32()
+        drv.open()
+        heard[channel] = listen_file(stereo, drv, pace=0, channel=channel)
+    assert heard[1].onsets == [] and heard[1].sent == []  # a silent channel: the robot rests
+    assert len(heard[2].onsets) >= 40 and len(heard[2].sent) >= 15
+    # the mix is the band at half its level (6 dB lower: the log spectrum's flux differs a
+    # little): nearly the same onsets
+    assert abs(len(heard[None].onsets) - len(heard[2].onsets)) <= 0.05 * len(heard[2].onsets)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_the_logs_clock_is_the_clips_however_long_the_set_up_takes(rag_render, tmp_path):
+    """The log is opened, then the robot's port and the clip take a while (here 0.4 s); its
+    clock line still states the moment the clip's first sample was taken in: every command's
+    logged send time, on that clock, is when its bytes were written, to the wall clock."""
+    import json
+    import time
+
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live.listen import listen_file
+
+    y, sr = sf.read(str(rag_render[0]), dtype="float32")
+    clip = tmp_path / "rag_9s.wav"
+    sf.write(str(clip), y[: 9 * sr], sr)
+    path = tmp_path / "live.jsonl"
+    log = LiveLog(path, keep=False)
+    time.sleep(0.4)  # opening the robot's port, decoding a long recording
+    _emu, drv = _ssc32()
+    drv.open()
+    written = []
+    write = drv.write
+    drv.write = lambda data, at=None: (written.append(time.time()), write(data, at))[1]
+    dance = listen_file(clip, drv, log=log, pace=1.0)
+    log.close()
+    lines = [json.loads(x) for x in path.read_text().splitlines()]
+    assert lines[0]["kind"] == "clock" and [r["kind"] for r in lines].count("clock") == 1
+    sent = [lines[0]["t0_unix"] + r["t"] for r in lines if r["kind"] == "command"]
+    assert len(sent) == len(dance.sent) == len(written) >= 8
+    late = np.asarray(written) - np.asarray(sent)  # a command leaves within 2 ms of its time
+    assert np.all(np.abs(late) <= 0.015), late
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

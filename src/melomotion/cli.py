@@ -1435,19 +1435,46 @@ def _show_progress(console, *, pose: bool = False):
 
 
 def _listen_checks(
-    midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, port_url, driver, input_file, device
+    midi_in,
+    midi_file,
+    cues,
+    osc,
+    msc_in,
+    seconds,
+    baud,
+    port,
+    port_url,
+    driver,
+    input_file,
+    device,
+    channel=None,
 ):
     """``listen``'s arguments checked before anything opens: (driver class, OSC address)."""
     from .drivers import check_port, get_driver
     from .errors import InputError
 
-    sources = [x for x in (midi_in, midi_file, cues, input_file, device) if x is not None]
-    if len(sources) != 1:
+    given = {
+        "--input-file": input_file,
+        "--device": device,
+        "--midi-in": midi_in,
+        "--midi-file": midi_file,
+        "--cues": cues,
+    }
+    sources = [name for name, x in given.items() if x is not None]
+    if not sources:
         raise InputError(
             None,
             "give one of --input-file FILE, --device NAME, --midi-in PORT, --midi-file FILE "
             "or --cues FILE",
         )
+    if len(sources) > 1:
+        raise InputError(None, f"give one source to listen to, not {' and '.join(sources)}")
+    if channel is not None and not (input_file or device):
+        raise InputError(
+            None, "--channel picks an audio input's channel: give --device or --input-file"
+        )
+    if channel is not None and channel < 1:
+        raise InputError(None, f"an input channel is counted from 1, not {channel}")
     if (osc or msc_in) and cues is None:
         raise InputError(None, "--osc and --msc-in fire cues: give --cues FILE too")
     if cues is not None and not (osc or msc_in):
@@ -1498,7 +1525,14 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         str | None,
         typer.Option("--device", help="Listen to a sound-card input (name or number)."),
     ] = None,
-    channel: Annotated[int, typer.Option("--channel", help="Input channel, from 1.")] = 1,
+    channel: Annotated[
+        int | None,
+        typer.Option(
+            "--channel",
+            help="Input channel, from 1 (a sound card: default 1; --input-file: default all "
+            "channels mixed).",
+        ),
+    ] = None,
     pace: Annotated[
         float,
         typer.Option("--pace", help="With --input-file: x real time (0: as fast as it computes)."),
@@ -1580,6 +1614,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         driver,
         input_file,
         device,
+        channel,
     )
     if not 0 <= pace <= 100:
         raise InputError(None, f"--pace must be 0..100, got {pace:g}")
@@ -1617,6 +1652,19 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             raise InputError(
                 None, f"cannot open MIDI input {name!r}: {str(exc).splitlines()[0]}"
             ) from None
+    # a missing input or a bad file is a one-line error before anything moves or is written
+    if device is not None:
+        from .live.listen import check_input
+
+        check_input(device, channel or 1)
+    elif input_file is not None:
+        from .live.listen import read_clip
+
+        read_clip(input_file, channel)
+    elif midi_file is not None:
+        from .music import read_song
+
+        read_song(midi_file)
     err = _console(stderr=True)
     log = LiveLog(log_file, keep=False)
     stop = threading.Event()
@@ -1653,20 +1701,17 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 workers.append(lambda: run_msc(control, midi_port, device=msc_device, stop=stop))
                 err.print(f"MSC: device {msc_device} on {msc_in}")
         elif input_file is not None or device is not None:
-            from .live.listen import check_input, listen_device, listen_file
+            from .live.listen import listen_device, listen_file
 
-            if device is not None:  # a missing input is a one-line error before anything moves
-                check_input(device, channel)
             drv = make()
             drv.open()
             if input_file is not None:
-                from .live.listen import read_clip
-
-                read_clip(input_file)  # a bad file is a one-line error before anything moves
 
                 def hear():
                     try:
-                        heard["dance"] = listen_file(input_file, drv, log=log, pace=pace, stop=stop)
+                        heard["dance"] = listen_file(
+                            input_file, drv, log=log, pace=pace, stop=stop, channel=channel
+                        )
                     finally:
                         stop.set()
             else:
@@ -1674,7 +1719,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 def hear():
                     try:
                         heard["dance"] = listen_device(
-                            drv, device=device, channel=channel, log=log, stop=stop
+                            drv, device=device, channel=channel or 1, log=log, stop=stop
                         )
                     finally:
                         stop.set()
@@ -1698,9 +1743,6 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                     finally:
                         port_.close()
 
-                from .music import read_song
-
-                read_song(midi_file)  # a bad file is a one-line error before anything moves
                 workers.append(feed)
                 source = port_
             else:

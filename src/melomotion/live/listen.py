@@ -1450,17 +1450,21 @@ class LiveDance:
         self._say("rest", t, message="silence: the robot rests at home")
 
 
-def read_clip(path) -> tuple:
-    """A recording as mono float32 at 22,050 Hz (the analyzers' reader)."""
+def read_clip(path, channel: int | None = None) -> tuple:
+    """A recording as mono float32 at 22,050 Hz (the analyzers' reader): its channels mixed, or
+    only ``channel`` (from 1)."""
     from ..music.audio import read_audio
 
-    y, sr, _info = read_audio(path, bm.SR)
+    y, sr, _info = read_audio(path, bm.SR, channel=channel)
     return y, sr
 
 
-def listen_file(path, driver, *, log=None, pace: float = 1.0, block: int = 220, stop=None):
+def listen_file(
+    path, driver, *, log=None, pace: float = 1.0, block: int = 220, stop=None, channel=None
+):
     """Stream a recording through the live path (:class:`LiveDance`) at ``pace`` x real time
     (``0``: as fast as it computes, on the clip's own clock); returns the :class:`LiveDance`.
+    ``channel`` (from 1): hear only that channel of the recording (default: all, mixed).
 
     At real-time pace each command leaves at its time on the wall clock (the input clock is the
     clip's sample clock, started when the first block is taken in); faster, the commands are
@@ -1468,9 +1472,11 @@ def listen_file(path, driver, *, log=None, pace: float = 1.0, block: int = 220, 
     """
     import time
 
-    y, sr = read_clip(path)
+    y, sr = read_clip(path, channel)
     dance = LiveDance(driver.robot, driver, log=log)
-    t0 = time.monotonic()
+    t0 = time.monotonic()  # the clip's sample 0 is taken in now: the log's zero
+    if log is not None:
+        log.zero(t0)
     queue: list[tuple[float, bytes]] = []
 
     def send(at, data):
@@ -1544,6 +1550,8 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
     blocks: queue.Queue = queue.Queue()
 
     def callback(indata, frames, _time, _status):
+        if log is not None and log.t0 is None:  # the first block: its first sample, the zero
+            log.zero(time.monotonic() - frames / rate)
         blocks.put(indata[:, channel - 1].copy())
 
     dance = LiveDance(driver.robot, driver, log=log)

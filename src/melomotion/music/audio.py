@@ -87,14 +87,16 @@ def _compiled_before() -> bool:
     return any(next(p.rglob("*.nbi"), None) is not None for p in places if p.is_dir())
 
 
-def read_audio(path: str | os.PathLike, sr: int = SR):
-    """Decode ``path`` to mono float32 at ``sr`` Hz; ``(y, sr, info)``.
+def read_audio(path: str | os.PathLike, sr: int = SR, channel: int | None = None):
+    """Decode ``path`` to mono float32 at ``sr`` Hz; ``(y, sr, info)``: its channels mixed, or
+    only ``channel`` (counted from 1), e.g. the band's microphone of a rehearsal recording whose
+    other channel holds a click.
 
     Raises
     ------
     InputError
         Not audio, empty, too short, or undecodable (a broken MP3 frame that the decoder cannot
-        skip).
+        skip), or it has no ``channel``.
     """
     import numpy as np
 
@@ -117,6 +119,8 @@ def read_audio(path: str | os.PathLike, sr: int = SR):
         raise InputError(p, "audio file has no samples")
     if info.frames / info.samplerate > MAX_AUDIO_SECONDS:
         raise InputError(p, f"audio is longer than {MAX_AUDIO_SECONDS // 3600} hours")
+    if channel is not None and not 1 <= channel <= info.channels:
+        raise InputError(p, f"has channels 1..{info.channels}, not {channel}")
     blocks = []
     try:
         with sf.SoundFile(str(p)) as f:
@@ -124,7 +128,7 @@ def read_audio(path: str | os.PathLike, sr: int = SR):
                 block = f.read(BLOCK, dtype="float32", always_2d=True)
                 if not len(block):
                     break
-                blocks.append(block.mean(axis=1))
+                blocks.append(block.mean(axis=1) if channel is None else block[:, channel - 1])
     except Exception as exc:  # noqa: BLE001
         if not blocks:
             raise InputError(p, f"cannot decode audio ({_first_line(exc)})") from None
