@@ -208,13 +208,17 @@ def fake_sound_input(monkeypatch):
     2 channels at 44,100 Hz, as PortAudio describes a device. An ``InputStream`` on it calls its
     callback with the test's audio (``state["audio"]``, frames x 2) in 441-frame blocks at
     ``state["pace"]`` x real time, then sets ``state["done"]``; any other device is refused as
-    PortAudio refuses it. ``state["streams"]`` keeps each stream's arguments."""
+    PortAudio refuses it. ``state["streams"]`` keeps each stream's arguments. ``state["drop"]``,
+    ``(from s, seconds)``: the blocks then are lost, as in an input overflow, and the next one
+    says so (its status's ``input_overflow``); each block's ``inputBufferAdcTime`` is its first
+    sample's time on the stream's clock, or 0 (unknown) where ``state["adc"]`` is false."""
     import sys
     import threading
     import time
     import types
 
-    state = {"audio": None, "pace": 4.0, "streams": [], "done": threading.Event()}
+    state = {"audio": None, "pace": 4.0, "streams": [], "done": threading.Event(), "drop": None}
+    state["adc"] = True
     info = {"name": "Fake In", "max_input_channels": 2, "default_samplerate": 44100.0}
 
     def query_devices(device=None, kind=None):
@@ -237,11 +241,20 @@ def fake_sound_input(monkeypatch):
 
         def _run(self):
             y, t0 = state["audio"], time.monotonic()
+            lost = False
             for a in range(0, len(y), 441):
                 if self.halt.is_set():
                     return
                 block = y[a : a + 441, : self.channels]
-                self.callback(block, len(block), None, None)
+                drop = state["drop"]
+                if drop is not None and drop[0] <= a / 44100 < drop[0] + drop[1]:
+                    lost = True
+                else:
+                    adc = 50.0 + a / 44100 if state["adc"] else 0.0
+                    info = types.SimpleNamespace(inputBufferAdcTime=adc)
+                    status = types.SimpleNamespace(input_overflow=lost)
+                    self.callback(block, len(block), info, status)
+                    lost = False
                 wait = t0 + (a + 441) / 44100 / state["pace"] - time.monotonic()
                 if wait > 0:
                     time.sleep(wait)

@@ -1432,6 +1432,49 @@ def test_a_sound_card_input_is_heard_on_its_channel(fake_sound_input, rag_render
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_input_the_sound_card_dropped_is_heard_as_silence_and_the_beat_stays_on_time(
+    fake_sound_input, rag_render
+):
+    """An input overflow loses 0.3 s of the rag at 12 s (the machine was busy). Counted only by
+    the samples that came, the input clock would run 0.3 s behind the music from then on and
+    every later move land that much off its beat; filled with silence, as long as the next
+    block's capture time says, the moves after it land on the rag's beats. Where the host
+    gives no capture time, the blocks' arrival tells the gap (at real-time pace)."""
+    import threading
+
+    import numpy as np
+    import soxr
+
+    from melomotion.live.listen import listen_device, read_clip
+
+    y, sr = read_clip(rag_render[0])
+    y = soxr.resample(y[: 24 * sr], sr, 44100).astype(np.float32)
+
+    def hear(audio, drop, adc, pace):
+        fake_sound_input.update(audio=audio, drop=drop, adc=adc, pace=pace)
+        fake_sound_input["done"].clear()
+        stop = threading.Event()
+        threading.Thread(
+            target=lambda: (fake_sound_input["done"].wait(60), stop.set()), daemon=True
+        ).start()
+        _emu, drv = _ssc32()
+        drv.open()
+        log = LiveLog()
+        return listen_device(drv, device="Fake In", channel=1, stop=stop, log=log), log
+
+    dance, log = hear(y[:, None], (12.0, 0.3), True, 4.0)
+    assert dance.dropped_s == pytest.approx(0.3, abs=0.011)
+    [said] = [r for r in log.records if r["kind"] == "dropped"]
+    assert said["ms"] == pytest.approx(300, abs=11) and said["t"] == pytest.approx(12.0, abs=0.011)
+    ref = np.asarray([b for b in rag_render[1] if 14.0 < b < 23.0])
+    land = np.asarray([c.land for c in dance.sent if 14.0 < c.land < 23.0])
+    asyn = np.abs([t - ref[np.argmin(np.abs(ref - t))] for t in land])
+    assert len(land) >= 0.8 * len(ref) and np.mean(asyn) <= 0.030, (len(land), np.mean(asyn))
+    dance, _log = hear(y[: 6 * 44100, None], (3.0, 0.3), False, 1.0)
+    assert dance.dropped_s == pytest.approx(0.3, abs=0.03)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_a_slow_wire_never_queues_moves_that_would_land_late(rag_render):
     """An SSC-32 at 300 baud: one move takes longer on the wire than a beat of the rag lasts.
     No move may leave while the last is still being sent or moving: each goes to the first

@@ -1809,6 +1809,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             f"on predicted beats, {d.sways} sways while the beat was lost, last tempo "
             f"{d.bpm:.0f} bpm"
         )
+        if d.dropped_s > 0:
+            err.print(
+                f"warning: the sound card dropped {d.dropped_s:.2f} s of input (the machine was "
+                "busy); it was heard as silence, so the beat stayed on time"
+            )
     err.print("done: the robot is home")
 
 

@@ -561,6 +561,7 @@ METER_AFTER_SHARE = 0.6  # a long note for the metre only once this share of the
 METER_DAMP = 0.8  # once the rule has fired, far tempi keep this share a frame (TEMPO_DAMP's)
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
+DROP_FILL_MAX_S = 10.0  # samples a sound card dropped are filled with silence, at most this long
 
 
 class BeatStream:
@@ -880,6 +881,7 @@ class LiveDance:
     lost_events: list = field(default_factory=list)  # (time s, "beat_lost" | "beat_found")
     resting: bool = True
     loudest: float = 1e-6
+    dropped_s: float = 0.0  # input the sound card dropped, heard as silence (listen_device)
 
     def __post_init__(self):
         self.joints = list(self.robot.dance_joints)
@@ -1539,7 +1541,13 @@ def check_input(device=None, channel: int = 1) -> tuple:
 def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None, seconds=None):
     """Listen to a sound-card input (``sounddevice``; ``device`` by name or number, ``channel``
     counted from 1: :func:`check_input`) until ``stop`` is set or ``seconds`` pass; returns the
-    :class:`LiveDance`. The input clock is the stream's sample count since the first block."""
+    :class:`LiveDance`. The input clock is the stream's sample count since the first block.
+
+    Samples the sound card dropped (PortAudio's input overflow: the machine was too busy to
+    take a block in time) would put that clock behind the music for the rest of the show, every
+    move late by as much; they are filled with silence, as many as the block's capture time
+    (PortAudio's ``inputBufferAdcTime``, or its arrival where the host gives none) says are
+    missing, at most ``DROP_FILL_MAX_S``, and each gap is logged (``dropped``)."""
     import queue
     import time
 
@@ -1549,13 +1557,19 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
     device, channel, rate = check_input(device, channel)
     blocks: queue.Queue = queue.Queue()
 
-    def callback(indata, frames, _time, _status):
+    def callback(indata, frames, time_info, status):
+        now = time.monotonic()
         if log is not None and log.t0 is None:  # the first block: its first sample, the zero
-            log.zero(time.monotonic() - frames / rate)
-        blocks.put(indata[:, channel - 1].copy())
+            log.zero(now - frames / rate)
+        adc = getattr(time_info, "inputBufferAdcTime", 0.0) or 0.0  # 0: the host cannot tell
+        overflow = bool(getattr(status, "input_overflow", False))
+        blocks.put(
+            (adc if adc > 0 else None, now - frames / rate, overflow, indata[:, channel - 1].copy())
+        )
 
     dance = LiveDance(driver.robot, driver, log=log)
     heard = 0
+    first = None  # the first block's (capture time, arrival time less its length)
     t_end = None if seconds is None else time.monotonic() + seconds
     resample = None
     if rate != bm.SR:  # one stream, so the blocks' edges join with no click
@@ -1566,9 +1580,28 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
     with sd.InputStream(device=device, channels=channel, samplerate=rate, callback=callback):
         while (stop is None or not stop.is_set()) and (t_end is None or time.monotonic() < t_end):
             try:
-                y = blocks.get(timeout=0.1)
+                adc, arrived, overflow, y = blocks.get(timeout=0.1)
             except queue.Empty:
                 continue
+            if first is None:
+                first = (adc, arrived)
+            elif overflow:  # samples lost before this block: as many as its time says
+                if adc is not None and first[0] is not None:
+                    since = adc - first[0]
+                else:
+                    since = arrived - first[1]
+                gap = min(int(round(since * rate)) - heard, int(DROP_FILL_MAX_S * rate))
+                if gap > 0:
+                    dance.dropped_s += gap / rate
+                    if log is not None:
+                        log.write(
+                            {
+                                "t": round(heard / rate, 6),
+                                "kind": "dropped",
+                                "ms": round(gap / rate * 1e3, 1),
+                            }
+                        )
+                    y = np.concatenate([np.zeros(gap, np.float32), y])
             heard += len(y)
             if resample is not None:
                 y = resample.resample_chunk(np.asarray(y, np.float32))
