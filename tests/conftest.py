@@ -211,14 +211,17 @@ def fake_sound_input(monkeypatch):
     PortAudio refuses it. ``state["streams"]`` keeps each stream's arguments. ``state["drop"]``,
     ``(from s, seconds)``: the blocks then are lost, as in an input overflow, and the next one
     says so (its status's ``input_overflow``); each block's ``inputBufferAdcTime`` is its first
-    sample's time on the stream's clock, or 0 (unknown) where ``state["adc"]`` is false."""
+    sample's time on the stream's clock, or 0 (unknown) where ``state["adc"]`` is false, and
+    each block comes ``state["latency"]`` s after its last sample was captured (its
+    ``currentTime`` says so; the stream's ``latency`` is that). ``state["t0"]``: the monotonic
+    time at which the stream's first sample was captured."""
     import sys
     import threading
     import time
     import types
 
     state = {"audio": None, "pace": 4.0, "streams": [], "done": threading.Event(), "drop": None}
-    state["adc"] = True
+    state.update(adc=True, latency=0.0, t0=None)
     info = {"name": "Fake In", "max_input_channels": 2, "default_samplerate": 44100.0}
 
     def query_devices(device=None, kind=None):
@@ -232,6 +235,7 @@ def fake_sound_input(monkeypatch):
             assert 1 <= channels <= 2 and samplerate == 44100
             self.callback, self.channels = callback, channels
             self.halt = threading.Event()
+            self.latency = state["latency"]
             state["streams"].append({"device": device, "channels": channels, "rate": samplerate})
 
         def __enter__(self):
@@ -241,23 +245,26 @@ def fake_sound_input(monkeypatch):
 
         def _run(self):
             y, t0 = state["audio"], time.monotonic()
-            lost = False
+            state["t0"] = t0
+            lost, late = False, state["latency"]
             for a in range(0, len(y), 441):
                 if self.halt.is_set():
                     return
                 block = y[a : a + 441, : self.channels]
+                end = (a + len(block)) / 44100
+                wait = t0 + end / state["pace"] + late - time.monotonic()
+                if wait > 0:
+                    time.sleep(wait)  # the block's last sample captured, then its delay
                 drop = state["drop"]
                 if drop is not None and drop[0] <= a / 44100 < drop[0] + drop[1]:
                     lost = True
-                else:
-                    adc = 50.0 + a / 44100 if state["adc"] else 0.0
-                    info = types.SimpleNamespace(inputBufferAdcTime=adc)
-                    status = types.SimpleNamespace(input_overflow=lost)
-                    self.callback(block, len(block), info, status)
-                    lost = False
-                wait = t0 + (a + 441) / 44100 / state["pace"] - time.monotonic()
-                if wait > 0:
-                    time.sleep(wait)
+                    continue
+                adc = 50.0 + a / 44100 if state["adc"] else 0.0
+                cur = 50.0 + end + late if state["adc"] else 0.0
+                info = types.SimpleNamespace(inputBufferAdcTime=adc, currentTime=cur)
+                status = types.SimpleNamespace(input_overflow=lost)
+                self.callback(block, len(block), info, status)
+                lost = False
             state["done"].set()
 
         def __exit__(self, *exc):

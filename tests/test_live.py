@@ -1475,6 +1475,80 @@ def test_input_the_sound_card_dropped_is_heard_as_silence_and_the_beat_stays_on_
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
+def test_a_sound_cards_delay_is_made_up_so_moves_land_on_the_beat_on_the_wall_clock(
+    fake_sound_input, rag_render
+):
+    """A sound card whose blocks come 60 ms after their samples were captured (PortAudio's
+    input latency), in real time: the robot must move on the music's beats as they sounded,
+    not 60 ms after. Each command is written at its time (the wall clock, read at each write),
+    and moves from there by its lead; the landings are set against the rag's beats as the
+    stream captured them."""
+    import threading
+    import time
+
+    import numpy as np
+    import soxr
+
+    from melomotion.live.listen import listen_device, read_clip
+
+    y, sr = read_clip(rag_render[0])
+    y = soxr.resample(y[: 15 * sr], sr, 44100).astype(np.float32)
+    fake_sound_input.update(audio=y[:, None], pace=1.0, latency=0.06)
+    stop = threading.Event()
+    threading.Thread(
+        target=lambda: (fake_sound_input["done"].wait(60), stop.set()), daemon=True
+    ).start()
+    _emu, drv = _ssc32()
+    drv.open()
+    written = []
+    write = drv.write
+    drv.write = lambda data, at=None: (written.append(time.monotonic()), write(data, at))[1]
+    dance = listen_device(drv, device="Fake In", channel=1, stop=stop)
+    assert len(written) == len(dance.sent) >= 20
+    assert 0.055 <= dance.input_delay <= 0.09  # the card's 60 ms, and the analysis's own
+    t0 = fake_sound_input["t0"]
+    land = np.asarray(
+        [w - t0 + (c.land - c.send) for w, c in zip(written, dance.sent, strict=True)]
+    )
+    ref = np.asarray([b for b in rag_render[1] if 8.0 < b < 14.5])
+    land = land[(land > 8.0) & (land < 14.5)]
+    asyn = np.asarray([t - ref[np.argmin(np.abs(ref - t))] for t in land])
+    assert len(land) >= 0.8 * len(ref)
+    assert np.mean(np.abs(asyn)) <= 0.030 and abs(np.mean(asyn)) <= 0.015, asyn
+
+
+def test_stop_wins_over_moves_still_waiting_for_their_time(tmp_path, monkeypatch, fake_sound_input):
+    """A move decided for a beat a second ahead, then STOP: whether the robot hears a recording
+    or a sound card, the move waiting for its time is never sent."""
+    import threading
+
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live import listen
+
+    wav = tmp_path / "two_seconds.wav"
+    sf.write(str(wav), np.zeros(2 * 22050, np.float32), 22050)
+    fake_sound_input.update(audio=np.zeros((2 * 44100, 1), np.float32), pace=1.0)
+    for hear in (
+        lambda drv, stop: listen.listen_file(wav, drv, pace=1.0, stop=stop),
+        lambda drv, stop: listen.listen_device(drv, device="Fake In", stop=stop),
+    ):
+        stop = threading.Event()
+
+        def feed(self, y, now, send=None, stop=stop):
+            if not stop.is_set():
+                send(now + 1.0, b"#0 P1500 T100\r")  # a move for a second from now
+                stop.set()
+
+        monkeypatch.setattr(listen.LiveDance, "feed", feed)
+        emu, drv = _ssc32()
+        drv.open()
+        hear(drv, stop)
+        assert stop.is_set() and emu.received == []
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_a_slow_wire_never_queues_moves_that_would_land_late(rag_render):
     """An SSC-32 at 300 baud: one move takes longer on the wire than a beat of the rag lasts.
     No move may leave while the last is still being sent or moving: each goes to the first

@@ -562,6 +562,7 @@ METER_DAMP = 0.8  # once the rule has fired, far tempi keep this share a frame (
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 DROP_FILL_MAX_S = 10.0  # samples a sound card dropped are filled with silence, at most this long
+CLOCK_BLOCKS = 100  # a sound card's blocks over which its clock is tied to the wall clock
 
 
 class BeatStream:
@@ -882,6 +883,7 @@ class LiveDance:
     resting: bool = True
     loudest: float = 1e-6
     dropped_s: float = 0.0  # input the sound card dropped, heard as silence (listen_device)
+    input_delay: float = 0.0  # s from a sample's capture to its block's analysis (listen_device)
 
     def __post_init__(self):
         self.joints = list(self.robot.dance_joints)
@@ -934,7 +936,9 @@ class LiveDance:
                 )
             self.prev_obs = obs
             t_frame = f / fps
-            t_known = t_frame + LATENCY_S  # when this frame could be known
+            # when this frame could be known: its last sample in, and not before the samples
+            # it came with (a block, a resampler's delay), then the input's own delay
+            t_known = max(t_frame + LATENCY_S, now) + self.input_delay
             self.acts.append(a)
             self._watch(f, t_known)
             if self.lost and not self.resting and t_known - self.last_sway >= SWAY_S:
@@ -1502,7 +1506,12 @@ def listen_file(
                     break
             queue.pop(0)
             driver.write(data, at)
-    for at, data in queue:
+    for at, data in queue:  # the clip has ended: the last moves at their times; STOP wins
+        if stop is not None and stop.is_set():
+            break
+        wait = t0 + at / pace - time.monotonic() if pace > 0 else 0.0
+        if wait > 0 and (stop.wait(wait) if stop is not None else time.sleep(wait)):
+            break
         driver.write(data, at)
     return dance
 
@@ -1543,67 +1552,101 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
     counted from 1: :func:`check_input`) until ``stop`` is set or ``seconds`` pass; returns the
     :class:`LiveDance`. The input clock is the stream's sample count since the first block.
 
-    Samples the sound card dropped (PortAudio's input overflow: the machine was too busy to
-    take a block in time) would put that clock behind the music for the rest of the show, every
+    The input clock is tied to the wall clock at each block: its last sample was captured as
+    long before the block arrived as PortAudio says (``currentTime - inputBufferAdcTime``, or
+    the stream's latency where the host gives no times), and of the last ``CLOCK_BLOCKS``
+    blocks the earliest such tie is kept (a block that arrives late, not early, is the jitter),
+    so the tie follows the sound card's clock with no drift. With it, a sample is heard on the
+    music's clock, not when its block arrived: the dance knows each frame that much later
+    (:attr:`LiveDance.input_delay`, the median of the last ``CLOCK_BLOCKS``), so that its moves
+    still leave by their leads, and each command is written at its time on that clock, as
+    :func:`listen_file` writes them, not when it was decided (up to a frame early). The log's
+    zero is the capture of sample 0.
+
+    Samples the sound card dropped (PortAudio's input overflow: the machine was too busy to take
+    a block in time) would put the input clock behind the music for the rest of the show, every
     move late by as much; they are filled with silence, as many as the block's capture time
-    (PortAudio's ``inputBufferAdcTime``, or its arrival where the host gives none) says are
-    missing, at most ``DROP_FILL_MAX_S``, and each gap is logged (``dropped``)."""
+    says are missing, at most ``DROP_FILL_MAX_S``, and each gap is logged (``dropped``)."""
     import queue
     import time
+    from collections import deque as ring
 
     import numpy as np
     import sounddevice as sd
 
     device, channel, rate = check_input(device, channel)
     blocks: queue.Queue = queue.Queue()
+    latency = [0.0]  # the stream's, once open: where the host gives no capture times
 
     def callback(indata, frames, time_info, status):
         now = time.monotonic()
-        if log is not None and log.t0 is None:  # the first block: its first sample, the zero
-            log.zero(now - frames / rate)
         adc = getattr(time_info, "inputBufferAdcTime", 0.0) or 0.0  # 0: the host cannot tell
+        cur = getattr(time_info, "currentTime", 0.0) or 0.0
+        # the first sample's age at the callback, and the stream's time of its capture
+        age = cur - adc if adc > 0 and cur >= adc else latency[0] + frames / rate
         overflow = bool(getattr(status, "input_overflow", False))
-        blocks.put(
-            (adc if adc > 0 else None, now - frames / rate, overflow, indata[:, channel - 1].copy())
-        )
+        blocks.put((now, age, adc if adc > 0 else None, overflow, indata[:, channel - 1].copy()))
 
     dance = LiveDance(driver.robot, driver, log=log)
     heard = 0
-    first = None  # the first block's (capture time, arrival time less its length)
+    first = None  # the first block's (stream capture time, monotonic capture time)
+    ties: ring = ring(maxlen=CLOCK_BLOCKS)  # monotonic time less input clock, per block
+    delays: ring = ring(maxlen=CLOCK_BLOCKS)
+    queued: list[tuple[float, bytes]] = []  # (input clock s, bytes) not yet due
+
+    def send(at, data):
+        queued.append((at, data))
+
+    def due() -> None:
+        while queued and time.monotonic() >= queued[0][0] + min(ties) - 0.002:
+            at, data = queued.pop(0)
+            driver.write(data, at)
+
     t_end = None if seconds is None else time.monotonic() + seconds
     resample = None
     if rate != bm.SR:  # one stream, so the blocks' edges join with no click
         import soxr
 
         resample = soxr.ResampleStream(rate, bm.SR, 1, dtype="float32")
-    # the stream opens the channels up to the one listened to
-    with sd.InputStream(device=device, channels=channel, samplerate=rate, callback=callback):
+    # the stream opens the channels up to the one listened to; low latency: heard sooner
+    with sd.InputStream(
+        device=device, channels=channel, samplerate=rate, callback=callback, latency="low"
+    ) as stream:
+        latency[0] = float(getattr(stream, "latency", 0.0) or 0.0)
         while (stop is None or not stop.is_set()) and (t_end is None or time.monotonic() < t_end):
+            wait = 0.1
+            if queued and ties:
+                wait = min(wait, max(0.0, queued[0][0] + min(ties) - time.monotonic()))
             try:
-                adc, arrived, overflow, y = blocks.get(timeout=0.1)
+                arrived, age, adc, overflow, y = blocks.get(timeout=wait)
             except queue.Empty:
+                if ties:
+                    due()
                 continue
+            captured = arrived - age  # the block's first sample, on the monotonic clock
             if first is None:
-                first = (adc, arrived)
+                first = (adc, captured)
+                if log is not None:
+                    log.zero(captured)
             elif overflow:  # samples lost before this block: as many as its time says
-                if adc is not None and first[0] is not None:
-                    since = adc - first[0]
-                else:
-                    since = arrived - first[1]
+                since = adc - first[0] if adc is not None and first[0] is not None else None
+                if since is None:
+                    since = captured - first[1]
                 gap = min(int(round(since * rate)) - heard, int(DROP_FILL_MAX_S * rate))
                 if gap > 0:
                     dance.dropped_s += gap / rate
                     if log is not None:
-                        log.write(
-                            {
-                                "t": round(heard / rate, 6),
-                                "kind": "dropped",
-                                "ms": round(gap / rate * 1e3, 1),
-                            }
-                        )
+                        ms = round(gap / rate * 1e3, 1)
+                        log.write({"t": round(heard / rate, 6), "kind": "dropped", "ms": ms})
                     y = np.concatenate([np.zeros(gap, np.float32), y])
+                    captured -= gap / rate
+            ties.append(captured - heard / rate)
             heard += len(y)
+            delays.append(time.monotonic() - (heard / rate + min(ties)))
+            dance.input_delay = max(0.0, float(np.median(delays)))
             if resample is not None:
                 y = resample.resample_chunk(np.asarray(y, np.float32))
-            dance.feed(y, heard / rate)
+            dance.feed(y, heard / rate, send)
+            due()
+    # what is still queued is dropped: STOP (or the time asked for) has ended the listening
     return dance
