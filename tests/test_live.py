@@ -297,6 +297,65 @@ def test_listen_rehearses_a_midi_file_and_logs_on_one_clock(cli, tmp_path, corpu
     assert [r["t"] for r in lines[1:]] == sorted(r["t"] for r in lines[1:])
 
 
+def test_osc_is_heard_only_from_the_desks_allowed_and_a_flood_cannot_pile_up(cue_list):
+    """OSC has no login: a server that allows only another desk ignores this machine's GO (and
+    logs the address once), while STOP from an allowed desk always gets through. A flood of
+    GOs from an allowed desk is handled a few at a time (each may wait for the running cue to
+    home), the rest dropped, never one thread each."""
+    from pythonosc.udp_client import SimpleUDPClient
+
+    from melomotion.live import show_control
+
+    log = LiveLog()
+    control = ShowControl(CueList.load(cue_list), lambda: _ssc32()[1], log=log, realtime=False)
+    server = serve_osc(control, "127.0.0.1", 0, allow=["10.1.2.3"])
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    client = SimpleUDPClient("127.0.0.1", server.server_address[1])
+    try:
+        for _ in range(3):
+            client.send_message("/melomotion/go", "1")
+        time.sleep(0.3)
+        assert not control.running() and control.current is None
+        said = [r for r in log.records if r["kind"] == "error"]
+        assert [r["message"] for r in said] == ["OSC from 127.0.0.1 ignored: not a desk"]
+    finally:
+        server.shutdown()
+    busy = threading.Event()
+    handle, most, now = control.handle, [0], [0]
+    lock = threading.Lock()
+
+    def slow_handle(command, cue, received=None):  # a GO that waits for a cue to home
+        with lock:
+            now[0] += 1
+            most[0] = max(most[0], now[0])
+        try:
+            if command == "go":
+                busy.wait(1.0)
+            return handle(command, cue)
+        finally:
+            with lock:
+                now[0] -= 1
+
+    control.handle = slow_handle
+    server = serve_osc(control, "127.0.0.1", 0)  # this machine's desk: heard
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    client = SimpleUDPClient("127.0.0.1", server.server_address[1])
+    try:
+        threads = threading.active_count()
+        for _ in range(200):
+            client.send_message("/melomotion/go", "1")
+        time.sleep(0.2)
+        assert most[0] <= show_control.OSC_IN_FLIGHT + 1
+        assert threading.active_count() <= threads + show_control.OSC_IN_FLIGHT + 2
+        client.send_message("/melomotion/stop", [])  # taken though every slot is busy
+        time.sleep(0.2)
+        assert any(r["kind"] == "stop" for r in log.records)
+        busy.set()
+    finally:
+        server.shutdown()
+        control.close()
+
+
 def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
     for args, needle in (
         (("--robot", "al5a"), "give one of --input-file FILE, --device NAME, --midi-in"),
@@ -304,6 +363,15 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         (("--robot", "al5a", "--input-file", tmp_path / "x.wav", "--pace", "-1"), "--pace"),
         (("--robot", "al5a", "--cues", cue_list), "--cues needs --osc"),
         (("--robot", "al5a", "--cues", cue_list, "--osc", "nowhere"), "--osc takes HOST:PORT"),
+        (
+            ("--robot", "al5a", "--cues", cue_list, "--osc", "0.0.0.0:9000"),
+            "--osc 0.0.0.0 is open to the network and OSC has no login: give --osc-allow",
+        ),
+        (
+            ("--robot", "al5a", "--cues", cue_list, "--osc", "0.0.0.0:9", "--osc-allow", "desk"),
+            "--osc-allow takes IP addresses, got 'desk'",
+        ),
+        (("--robot", "al5a", "--midi-in", "x", "--osc-allow", "10.0.0.2"), "give --osc HOST:PORT"),
         (("--robot", "khr1", "--cues", cue_list, "--osc", "127.0.0.1:9"), "not 'khr1'"),
         (("--robot", "al5a", "--midi-file", tmp_path / "none.mid"), "none.mid"),
         (("--robot", "al5a", "--midi-in", "x", "--seconds", "0"), "--seconds"),

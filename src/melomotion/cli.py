@@ -1499,6 +1499,39 @@ def _listen_checks(
     return cls, osc_addr
 
 
+def _osc_desks(osc_addr, osc_allow) -> list[str] | None:
+    """``--osc-allow``'s addresses checked: ``None`` (this machine only) or the desks' IPs. OSC
+    has no login and a GO moves the robot, so a port open to the network needs them."""
+    import ipaddress
+
+    from .errors import InputError
+
+    if osc_allow is not None and osc_addr is None:
+        raise InputError(None, "--osc-allow says whose OSC is heard: give --osc HOST:PORT too")
+    if osc_allow is None:
+        host = osc_addr[0] if osc_addr else "127.0.0.1"
+        try:
+            local = host == "localhost" or ipaddress.ip_address(host).is_loopback
+        except ValueError:
+            local = False
+        if not local:
+            raise InputError(
+                None,
+                f"--osc {host} is open to the network and OSC has no login: give --osc-allow "
+                "with the desks' IP addresses",
+            )
+        return None
+    desks = [a.strip() for a in osc_allow.split(",") if a.strip()]
+    for a in desks:
+        try:
+            ipaddress.ip_address(a)
+        except ValueError:
+            raise InputError(None, f"--osc-allow takes IP addresses, got {a!r:.60}") from None
+    if not desks or len(desks) > 64:
+        raise InputError(None, "--osc-allow takes 1 to 64 IP addresses")
+    return desks
+
+
 @app.command()
 def listen(  # noqa: C901 - one command wiring four live sources; each branch is a few lines
     robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")],
@@ -1568,6 +1601,14 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         str | None,
         typer.Option("--osc", help="With --cues: listen for OSC on HOST:PORT (/melomotion/go N)."),
     ] = None,
+    osc_allow: Annotated[
+        str | None,
+        typer.Option(
+            "--osc-allow",
+            help="With --osc: the desks' IP addresses (comma-separated) whose OSC is heard "
+            "(default: this machine only).",
+        ),
+    ] = None,
     msc_in: Annotated[
         str | None,
         typer.Option("--msc-in", help="With --cues: MIDI input port for MIDI Show Control."),
@@ -1591,6 +1632,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
 
     Examples: melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --midi-in "KeyStep"
     melomotion listen --robot khr1 --cues show.yaml --osc 127.0.0.1:9000 --log show.jsonl
+    melomotion listen --robot khr1 --cues show.yaml --osc 0.0.0.0:53000 --osc-allow 10.0.0.20
     Ctrl-C (or /melomotion/stop, MSC STOP) homes the robot slowly.
     """
     import threading
@@ -1616,6 +1658,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         device,
         channel,
     )
+    desks = _osc_desks(osc_addr, osc_allow) if (osc_addr or osc_allow) else None
     if not 0 <= pace <= 100:
         raise InputError(None, f"--pace must be 0..100, got {pace:g}")
     if log_file is not None:
@@ -1685,7 +1728,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 from .live.show_control import serve_osc
 
                 try:
-                    server = serve_osc(control, *osc_addr)
+                    server = serve_osc(control, *osc_addr, allow=desks)
                 except OSError as exc:
                     raise InputError(
                         None, f"cannot listen for OSC on {osc}: {exc.strerror or exc}"
@@ -1693,7 +1736,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 workers.append(server.serve_forever)
                 err.print(
                     "OSC: /melomotion/go N, /stop, /resume N, /home on "
-                    f"{server.server_address[0]}:{server.server_address[1]}"
+                    f"{server.server_address[0]}:{server.server_address[1]}, heard from "
+                    + (", ".join(desks) if desks else "this machine only")
                 )
             if midi_port is not None:
                 from .live.show_control import run_msc

@@ -250,12 +250,60 @@ def _from(perf, offset: float):
     return Performance(perf.robot, perf.mode, perf.preset, cues, src, perf.parameters)
 
 
-def serve_osc(control: ShowControl, host: str, port: int):
+OSC_IN_FLIGHT = 8  # GO / RESUME messages handled at once; more are dropped (STOP, HOME never)
+
+
+def serve_osc(control: ShowControl, host: str, port: int, allow=None):
     """An OSC server (UDP) on ``host:port`` driving ``control``; returns it (``serve_forever``
-    in a thread of the caller's choosing, ``shutdown`` to end)."""
+    in a thread of the caller's choosing, ``shutdown`` to end).
+
+    OSC has no login, and a GO moves the robot: only the desks in ``allow`` (their IP
+    addresses; by default this machine's loopback only) are heard, as QLab's OSC access limits
+    who may fire cues; a message from any other address is dropped before it is parsed, and
+    the first from each is logged (``error``). At most ``OSC_IN_FLIGHT`` GO or RESUME messages
+    are handled at once (each may wait for the running cue to stop and home), so a flood
+    cannot pile up threads; STOP and HOME are always taken."""
+    import ipaddress
+
     from pythonosc.dispatcher import Dispatcher
     from pythonosc.osc_server import ThreadingOSCUDPServer
 
+    allowed = {ipaddress.ip_address(a) for a in allow} if allow else None
+    refused: set[str] = set()
+    slots = threading.BoundedSemaphore(OSC_IN_FLIGHT)
+
+    def heard(address: str) -> bool:
+        try:
+            ip = ipaddress.ip_address(address)
+        except ValueError:
+            return False
+        ip = getattr(ip, "ipv4_mapped", None) or ip
+        return ip.is_loopback if allowed is None else ip in allowed
+
+    class DeskServer(ThreadingOSCUDPServer):
+        daemon_threads = True
+
+        def verify_request(self, request, client_address):
+            if not heard(client_address[0]):
+                if client_address[0] not in refused and len(refused) < 64:
+                    refused.add(client_address[0])
+                    control._say("error", f"OSC from {client_address[0]} ignored: not a desk")
+                return False
+            data = request[0] if isinstance(request, tuple) else b""
+            if data.startswith((b"/melomotion/stop", b"/melomotion/home")):
+                return True
+            if not slots.acquire(blocking=False):
+                return False  # too many at once: dropped
+            request_slots.add(id(request))
+            return True
+
+        def shutdown_request(self, request):
+            if id(request) in request_slots:
+                request_slots.discard(id(request))
+                slots.release()
+            super().shutdown_request(request)
+
+    request_slots: set[int] = set()
     d = Dispatcher()
 
     def cue_of(args):
@@ -265,7 +313,7 @@ def serve_osc(control: ShowControl, host: str, port: int):
     d.map("/melomotion/resume", lambda _a, *args: control.handle("resume", cue_of(args)))
     d.map("/melomotion/stop", lambda _a, *args: control.handle("stop", None))
     d.map("/melomotion/home", lambda _a, *args: control.handle("home", None))
-    return ThreadingOSCUDPServer((host, port), d)
+    return DeskServer((host, port), d)
 
 
 def run_msc(control: ShowControl, port, *, device: int = 0x7F, stop=None) -> None:
