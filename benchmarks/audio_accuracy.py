@@ -64,13 +64,11 @@ def pickup(name: str) -> float:
         return 0.0
     import warnings
 
-    from music21 import corpus, stream
+    from _songs import corpus_score
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = corpus.parse(name)
-        if isinstance(s, stream.Opus):
-            s = s.scores[0]
+        s = corpus_score(name)
         first = s.parts[0].getElementsByClass("Measure")[0]
         return float(first.paddingLeft)
 
@@ -125,14 +123,12 @@ def bar_beats(name: str, unit: float | None = None, per: int = 1) -> list[float]
     quarter too long; the others and the MIDI file's notes do not)."""
     if name.startswith("bundled:"):
         return None
-    from music21 import bar, corpus, stream
+    from _songs import corpus_score
+    from music21 import bar
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = corpus.parse(name)
-        if isinstance(s, stream.Opus):
-            s = s.scores[0]
-        s = s.expandRepeats()
+        s = corpus_score(name).expandRepeats()
 
     def bars(part):
         out, ts = [], None

@@ -58,11 +58,14 @@ at a dance's tempo, a dotted quarter at 116 (``--set jigs-at-dance-tempo``; musi
 80), on which the compound meter's rule was chosen; the next ten jigs at 116 (``--set next-jigs``),
 to judge that rule, on which its hold was then changed; and the ten after those (``--set
 later-jigs``), run once with the rule as it stood, chosen on nothing (its reseed's share was later
-chosen on all thirty: seen).
+chosen on all thirty: seen); the ten after those (``--set new-jigs``) and ten tunes in three-four
+from O'Neill's 1850 at 150 quarters a minute (``--set triple``: running eighths with a long note a
+bar, the check on every compound-meter rule), added to judge a rule for a jig heard at two eighths
+that did not land: chosen on nothing.
 
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
-         slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs]
+         slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple]
         [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
@@ -234,6 +237,29 @@ LATER_JIGS = _at_tempo(
         "ButterMilkMarysJig CampMeetingJig CaptainHolmesJig CastleGardenJig CastlesInTheAirJig"
     )
 )
+# and the ten after those, added to judge a rule for a jig's bars of three two-eighth beats
+# that did not land (it changed none of them, and misjudged three-four below); two of their
+# traces were read, nothing was chosen on them
+NEW_JIGS = _at_tempo(
+    _tunes(
+        "CatInTheHopperJig CatchClubJig CatholicBillsJig CatholicBoysJig CherishTheLadiesJig "
+        "ChorusJig CloseToTheFloorJig CockAndTheHenJig ComeToTheRaffleJig ComeUnderMyDimityJig"
+    )
+)
+# three-four, the check on every compound-meter rule: the first ten tunes of O'Neill's 1850
+# (its files in order; a second setting of a tune skipped) in 3/4 with at least half their
+# notes eighths and repeats music21 can expand, at a waltz's 150 quarters a minute: running
+# eighths with a long note a bar, as in a jig heard at two eighths, but a beat of a quarter
+TRIPLE = _at_tempo(
+    [
+        (f"oneills1850/{tune}", 1.10)
+        for tune in (
+            "0001-0050#11 0001-0050#30 0001-0050#35 0051-0100#19 0051-0100#24 0101-0200#17 "
+            "0101-0200#22 0101-0200#28 0101-0200#37 0101-0200#60"
+        ).split()
+    ],
+    150,
+)
 SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
     "tuned": PIECES,
     "held-out": HELD_OUT,
@@ -248,6 +274,8 @@ SETS = {  # --set's groups, in the benchmark's order; a clip's row names its gro
     "jigs-at-dance-tempo": JIGS_AT_DANCE_TEMPO,
     "next-jigs": NEXT_JIGS,
     "later-jigs": LATER_JIGS,
+    "new-jigs": NEW_JIGS,
+    "triple": TRIPLE,
 }
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on

@@ -1713,6 +1713,32 @@ def test_the_benchmarks_beats_count_each_bar_from_its_own_downbeat(tmp_path, tun
     assert off_notes(meter_beats(song, pickup(f"ryansMammoth/{tune}"))) >= 9
 
 
+def test_the_benchmark_takes_one_tune_of_a_collection_by_its_number(tmp_path):
+    """``oneills1850/0001-0050#11`` is that opus's twelfth tune (The Red Haired Girl, in 3/4),
+    not its first: its MIDI file and its reference beats, a quarter apart, are that tune's."""
+    _benchmarks()
+    from _songs import corpus_score, to_midi
+    from live_timing import ref_beats
+
+    from melomotion.music import read_song
+
+    name = "oneills1850/0001-0050#11"
+    assert corpus_score(name).metadata.title == "The Red Haired Girl"
+    assert corpus_score("oneills1850/0001-0050").metadata.title != "The Red Haired Girl"
+    mid = to_midi(name, tmp_path)
+    beats, last = ref_beats(mid, name)
+    song = read_song(mid)
+    notes = sorted({n.start_s for t in song.tracks for n in t.notes})
+    quarter = next(
+        m.tempo for t in mido.MidiFile(str(mid)).tracks for m in t if m.type == "set_tempo"
+    )
+    gaps = sorted(b - a for a, b in zip(beats, beats[1:], strict=False))
+    assert gaps[len(gaps) // 2] == pytest.approx(quarter / 1e6, rel=0.01)  # 3/4: a quarter
+    scored = [b for b in beats if b <= last]
+    off = sum(min(abs(b - n) for n in notes) > 0.02 for b in scored)  # a beat in a held note
+    assert len(notes) >= 60 and len(scored) >= 40 and off <= 0.1 * len(scored)
+
+
 def test_the_benchmarks_clip_filter_names_a_clip_it_cannot_find():
     """``live_timing.py --clip`` picks renders by their corpus name; one that matches none is
     said, with the set it looked in, before anything is rendered."""
