@@ -434,7 +434,16 @@ ended, the network's two-eighth peaks fall on each of a dotted quarter's three e
 bar, so they add noise to the phase and nothing to it (Belle of the Kitchen and Billy the Barber at
 80 move an eighth off for a beat after the hold: 20.1 / 65.4 and 18.5 / 78.2 ms); the network's
 observation drawn towards the flat one after the hold (0.3 or 0.6 of its contrast kept) met no more
-clips, and at 0.3 lost Broken Lantern (14.2 / 60.4 ms).
+clips, and at 0.3 lost Broken Lantern (14.2 / 60.4 ms). Tried and rejected for the jigs in running
+eighths: long notes every three two-eighth beats (an odd number of them at least once: a bar of
+three, not two bars of duple time) over onsets half a beat apart, taken as a bar of two dotted
+quarters; 2 of the 30 jigs at 116 met (Belle of the Kitchen 57.2 / 92.7 to 10.2 / 23.7 ms, Bottle of
+Brandy 55.9 / 89.2 to 14.7 / 45.0), none of ten more (``--set new-jigs``) changed, and it cost 3 of
+ten tunes in three-four (``--set triple``: O'Neill's airs at 150 quarters, running eighths with a
+long note a bar; 7 meet, 4 with it), which look the same to it. The compound meter's rule as it
+stands misjudges one of them too (The Brown Thorn: fired at 5.4 s, 46.7 / 168.7 ms). Also rejected:
+that rule's pulse checked as the mean of the gaps, not the shortest gap, against each of them; it
+took strathspeys' dotted gaps (0.36, 0.64 s) for a compound pulse and lost 12 of them.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
