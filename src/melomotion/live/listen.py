@@ -440,10 +440,13 @@ three, not two bars of duple time) over onsets half a beat apart, taken as a bar
 quarters; 2 of the 30 jigs at 116 met (Belle of the Kitchen 57.2 / 92.7 to 10.2 / 23.7 ms, Bottle of
 Brandy 55.9 / 89.2 to 14.7 / 45.0), none of ten more (``--set new-jigs``) changed, and it cost 3 of
 ten tunes in three-four (``--set triple``: O'Neill's airs at 150 quarters, running eighths with a
-long note a bar; 7 meet, 4 with it), which look the same to it. The compound meter's rule as it
-stands misjudges one of them too (The Brown Thorn: fired at 5.4 s, 46.7 / 168.7 ms). Also rejected:
-that rule's pulse checked as the mean of the gaps, not the shortest gap, against each of them; it
-took strathspeys' dotted gaps (0.36, 0.64 s) for a compound pulse and lost 12 of them.
+long note a bar; 7 meet, 4 with it), which look the same to it. On one of them the compound meter's
+rule as it stands fires rightly (The Brown Thorn: at 5.4 s, the tracker from 101.5 to the quarter's
+150), but its hold keeps the network unheard through the tempo change at 9.8 s, heard only at 12 s
+in the onsets' intervals (46.7 / 168.7 ms). Also rejected: that rule's pulse checked as the mean of
+the gaps, not the shortest gap, against each of them; it took strathspeys' dotted gaps (0.36, 0.64
+s) for a compound pulse: with the rule above, 12 strathspeys no longer met (the one traced, A Willie
+We Have Miss'd You, by this).
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
