@@ -1462,30 +1462,38 @@ def test_a_beat_on_regular_long_notes_is_clear_where_the_network_peaks_elsewhere
     assert heard >= listen.CLEAR_ABOVE and not lost, heard
 
 
+def _hear_card(fake, channel=1, log=None, wrap=None):
+    """``listen_device`` on the stand-in card until its audio ends: (emulator, driver, dance).
+    ``wrap(driver)`` is called once the driver is open, before anything is heard."""
+    from melomotion.live.listen import listen_device
+
+    fake["done"].clear()
+    stop = threading.Event()
+    threading.Thread(target=lambda: (fake["done"].wait(60), stop.set()), daemon=True).start()
+    emu, drv = _ssc32()
+    drv.open()
+    if wrap is not None:
+        wrap(drv)
+    return emu, drv, listen_device(drv, device="Fake In", channel=channel, stop=stop, log=log)
+
+
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_a_sound_card_input_is_heard_on_its_channel(fake_sound_input, rag_render):
     """``listen --device``'s path on a sound card's input (a stand-in: this machine has none):
     the rag on channel 2 of a 44,100 Hz stereo input, silence on channel 1. The moves land on
     the rag's beats on the input's clock, so the channel, the rate and the resampling are right;
     a missing device or channel is a one-line error."""
-    import threading
 
     import numpy as np
     import soxr
 
     from melomotion.errors import InputError
-    from melomotion.live.listen import check_input, listen_device, read_clip
+    from melomotion.live.listen import check_input, read_clip
 
     y, sr = read_clip(rag_render[0])
     y = soxr.resample(y[: 24 * sr], sr, 44100).astype(np.float32)
     fake_sound_input["audio"] = np.stack([np.zeros_like(y), y], axis=1)
-    stop = threading.Event()
-    threading.Thread(
-        target=lambda: (fake_sound_input["done"].wait(60), stop.set()), daemon=True
-    ).start()
-    emu, drv = _ssc32()
-    drv.open()
-    dance = listen_device(drv, device="Fake In", channel=2, stop=stop)
+    emu, _drv, dance = _hear_card(fake_sound_input, channel=2)
     assert fake_sound_input["streams"] == [{"device": "Fake In", "channels": 2, "rate": 44100}]
     ref = np.asarray([b for b in rag_render[1] if 8.0 < b < 23.0])
     land = np.asarray([c.land for c in dance.sent if 8.0 < c.land < 23.0])
@@ -1508,27 +1516,19 @@ def test_input_the_sound_card_dropped_is_heard_as_silence_and_the_beat_stays_on_
     every later move land that much off its beat; filled with silence, as long as the next
     block's capture time says, the moves after it land on the rag's beats. Where the host
     gives no capture time, the blocks' arrival tells the gap (at real-time pace)."""
-    import threading
 
     import numpy as np
     import soxr
 
-    from melomotion.live.listen import listen_device, read_clip
+    from melomotion.live.listen import read_clip
 
     y, sr = read_clip(rag_render[0])
     y = soxr.resample(y[: 24 * sr], sr, 44100).astype(np.float32)
 
     def hear(audio, drop, adc, pace):
         fake_sound_input.update(audio=audio, drop=drop, adc=adc, pace=pace)
-        fake_sound_input["done"].clear()
-        stop = threading.Event()
-        threading.Thread(
-            target=lambda: (fake_sound_input["done"].wait(60), stop.set()), daemon=True
-        ).start()
-        _emu, drv = _ssc32()
-        drv.open()
         log = LiveLog()
-        return listen_device(drv, device="Fake In", channel=1, stop=stop, log=log), log
+        return _hear_card(fake_sound_input, log=log)[2], log
 
     dance, log = hear(y[:, None], (12.0, 0.3), True, 4.0)
     assert dance.dropped_s == pytest.approx(0.3, abs=0.011)
@@ -1551,27 +1551,23 @@ def test_a_sound_cards_delay_is_made_up_so_moves_land_on_the_beat_on_the_wall_cl
     not 60 ms after. Each command is written at its time (the wall clock, read at each write),
     and moves from there by its lead; the landings are set against the rag's beats as the
     stream captured them."""
-    import threading
     import time
 
     import numpy as np
     import soxr
 
-    from melomotion.live.listen import listen_device, read_clip
+    from melomotion.live.listen import read_clip
 
     y, sr = read_clip(rag_render[0])
     y = soxr.resample(y[: 15 * sr], sr, 44100).astype(np.float32)
     fake_sound_input.update(audio=y[:, None], pace=1.0, latency=0.06)
-    stop = threading.Event()
-    threading.Thread(
-        target=lambda: (fake_sound_input["done"].wait(60), stop.set()), daemon=True
-    ).start()
-    _emu, drv = _ssc32()
-    drv.open()
     written = []
-    write = drv.write
-    drv.write = lambda data, at=None: (written.append(time.monotonic()), write(data, at))[1]
-    dance = listen_device(drv, device="Fake In", channel=1, stop=stop)
+
+    def stamped(drv):  # each write's wall-clock time
+        write = drv.write
+        drv.write = lambda data, at=None: (written.append(time.monotonic()), write(data, at))[1]
+
+    _emu, _drv, dance = _hear_card(fake_sound_input, wrap=stamped)
     assert len(written) == len(dance.sent) >= 20
     assert 0.055 <= dance.input_delay <= 0.09  # the card's 60 ms, and the analysis's own
     t0 = fake_sound_input["t0"]

@@ -1435,19 +1435,7 @@ def _show_progress(console, *, pose: bool = False):
 
 
 def _listen_checks(
-    midi_in,
-    midi_file,
-    cues,
-    osc,
-    msc_in,
-    seconds,
-    baud,
-    port,
-    port_url,
-    driver,
-    input_file,
-    device,
-    channel=None,
+    midi_in, midi_file, cues, osc, msc_in, seconds, baud, port, port_url, driver, input_file, device
 ):
     """``listen``'s arguments checked before anything opens: (driver class, OSC address)."""
     from .drivers import check_port, get_driver
@@ -1469,12 +1457,6 @@ def _listen_checks(
         )
     if len(sources) > 1:
         raise InputError(None, f"give one source to listen to, not {' and '.join(sources)}")
-    if channel is not None and not (input_file or device):
-        raise InputError(
-            None, "--channel picks an audio input's channel: give --device or --input-file"
-        )
-    if channel is not None and channel < 1:
-        raise InputError(None, f"an input channel is counted from 1, not {channel}")
     if (osc or msc_in) and cues is None:
         raise InputError(None, "--osc and --msc-in fire cues: give --cues FILE too")
     if cues is not None and not (osc or msc_in):
@@ -1656,8 +1638,13 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         driver,
         input_file,
         device,
-        channel,
     )
+    if channel is not None and not (input_file or device):
+        raise InputError(
+            None, "--channel picks an audio input's channel: give --device or --input-file"
+        )
+    if channel is not None and channel < 1:
+        raise InputError(None, f"an input channel is counted from 1, not {channel}")
     desks = _osc_desks(osc_addr, osc_allow) if (osc_addr or osc_allow) else None
     if not 0 <= pace <= 100:
         raise InputError(None, f"--pace must be 0..100, got {pace:g}")
