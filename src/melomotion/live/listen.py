@@ -1620,11 +1620,13 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
         import soxr
 
         resample = soxr.ResampleStream(rate, bm.SR, 1, dtype="float32")
-    # the stream opens the channels up to the one listened to; low latency: heard sooner
-    with sd.InputStream(
+    # the stream opens the channels up to the one listened to; low latency: heard sooner. Its
+    # latency is known once it is open, before it starts (the first block's callback)
+    stream = sd.InputStream(
         device=device, channels=channel, samplerate=rate, callback=callback, latency="low"
-    ) as stream:
-        latency[0] = float(getattr(stream, "latency", 0.0) or 0.0)
+    )
+    latency[0] = float(getattr(stream, "latency", 0.0) or 0.0)
+    with stream:
         while (stop is None or not stop.is_set()) and (t_end is None or time.monotonic() < t_end):
             wait = 0.1
             if queued and ties:
