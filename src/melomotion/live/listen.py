@@ -1477,6 +1477,19 @@ def read_clip(path, channel: int | None = None) -> tuple:
     return y, sr
 
 
+def _write_due(queue: list, driver, due_at) -> None:
+    """Write the ``(input clock s, bytes)`` commands of ``queue`` whose moment has come, in
+    order: ``due_at(at)``, that moment on ``time.monotonic()``'s clock (``None``: at once)."""
+    import time
+
+    while queue:
+        at, data = queue[0]
+        if due_at is not None and time.monotonic() < due_at(at) - 0.002:
+            return
+        queue.pop(0)
+        driver.write(data, at)
+
+
 def listen_file(
     path, driver, *, log=None, pace: float = 1.0, block: int = 220, stop=None, channel=None
 ):
@@ -1510,14 +1523,7 @@ def listen_file(
                 time.sleep(wait)
         dance.feed(y[a : a + block], now, send)
         # every command waits for its moment on the input clock
-        while queue:
-            at, data = queue[0]
-            if pace > 0:
-                wait = t0 + at / pace - time.monotonic()
-                if wait > 0.002:
-                    break
-            queue.pop(0)
-            driver.write(data, at)
+        _write_due(queue, driver, (lambda at: t0 + at / pace) if pace > 0 else None)
     for at, data in queue:  # the clip has ended: the last moves at their times; STOP wins
         if stop is not None and stop.is_set():
             break
@@ -1610,9 +1616,7 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
         queued.append((at, data))
 
     def due() -> None:
-        while queued and time.monotonic() >= queued[0][0] + min(ties) - 0.002:
-            at, data = queued.pop(0)
-            driver.write(data, at)
+        _write_due(queued, driver, lambda at: at + min(ties))
 
     t_end = None if seconds is None else time.monotonic() + seconds
     resample = None
@@ -1643,8 +1647,9 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
                 if log is not None:
                     log.zero(captured)
             elif overflow:  # samples lost before this block: as many as its time says
-                since = adc - first[0] if adc is not None and first[0] is not None else None
-                if since is None:
+                if adc is not None and first[0] is not None:
+                    since = adc - first[0]
+                else:
                     since = captured - first[1]
                 gap = min(int(round(since * rate)) - heard, int(DROP_FILL_MAX_S * rate))
                 if gap > 0:
