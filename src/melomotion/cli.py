@@ -1609,10 +1609,13 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         float | None, typer.Option("--seconds", help="Stop after this long (default: Ctrl-C).")
     ] = None,
 ) -> None:
-    """Perform live: notes from a MIDI input move the robot as they are played, or a show-control
-    desk (OSC, MIDI Show Control) fires prepared performances from a cue list.
+    """Perform live: the robot dances to music as it is heard (a sound-card input, or a recording
+    streamed at real-time pace), plays the notes of a MIDI input as they come, or lets a
+    show-control desk (OSC, MIDI Show Control) fire prepared performances by cue number.
 
-    Examples: melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --midi-in "KeyStep"
+    Examples: melomotion listen --robot al5a --input-file song.wav --log live.jsonl
+    melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --device 2 --channel 1
+    melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --midi-in "KeyStep"
     melomotion listen --robot khr1 --cues show.yaml --osc 127.0.0.1:9000 --log show.jsonl
     melomotion listen --robot khr1 --cues show.yaml --osc 0.0.0.0:53000 --osc-allow 10.0.0.20
     Ctrl-C (or /melomotion/stop, MSC STOP) homes the robot slowly.
