@@ -446,7 +446,18 @@ rule as it stands fires rightly (The Brown Thorn: at 5.4 s, the tracker from 101
 in the onsets' intervals (46.7 / 168.7 ms). Also rejected: that rule's pulse checked as the mean of
 the gaps, not the shortest gap, against each of them; it took strathspeys' dotted gaps (0.36, 0.64
 s) for a compound pulse: with the rule above, 12 strathspeys no longer met (the one traced, A Willie
-We Have Miss'd You, by this).
+We Have Miss'd You, by this). Ending the compound rule's hold once the onsets' intervals hear a
+new tempo does not help The Brown Thorn (tried on it alone): they hear it at 12.0 s, 0.4 s before
+the hold ends (41.2 / 156.3 ms).
+
+**Hysteresis on the beat, rejected.** Haydn op. 1/1 follows its tempo change after 10 beats
+because the predicted beat recedes: the next beat is predicted right (88.68 s), then later and
+later as no peak comes, until the beat passes unserved. Keeping the beat predicted at the last
+frame while it is due within 1 s and its pooled posterior is at least 0.8 of the argmax's made
+Haydn 18.4 / 54.7 ms (from 20.3 / 58.3), but a spurious peak 0.4 s before the next beat (89.18 s)
+still carried the beat past it, so the change was followed no sooner; over all 227 renders it
+gained one (Belle of the Kitchen at 80, 20.1 / 65.4 to 11.1 / 28.2 ms) and lost one (Miss
+Stuart's Strathspey 11.2 / 40.0 to 15.7 / 63.9), the three-four and new jigs unchanged.
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
