@@ -61,11 +61,14 @@ later-jigs``), run once with the rule as it stood, chosen on nothing (its reseed
 chosen on all thirty: seen); the ten after those (``--set new-jigs``) and ten tunes in three-four
 from O'Neill's 1850 at 150 quarters a minute (``--set triple``: running eighths with a long note a
 bar, the check on every compound-meter rule), added to judge a rule for a jig heard at two eighths
-that did not land: chosen on nothing.
+that did not land: chosen on nothing; and twenty of O'Neill's 1850 dances (``--set oneills-dances``:
+ten reels in 2/2, ten hornpipes), added to judge the long notes regular four beats apart: chosen on
+nothing.
 
     python benchmarks/live_timing.py
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
-         slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple]
+         slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple|
+         oneills-dances]
         [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
@@ -260,6 +263,19 @@ TRIPLE = _at_tempo(
     ],
     150,
 )
+# O'Neill's 1850 dance music, in none of the sets above: its first ten reels in 2/2 (its file
+# 1276-1375 in order; a second setting of a tune and tunes written in 1/4 or 1/8 skipped) and
+# its first ten hornpipes (1625-1700, a second setting skipped), at music21's tempo, added to
+# judge the long notes regular four beats apart (module docstring of listen), chosen on the
+# sets above: unseen when it was judged
+ONEILLS_DANCES = [
+    (f"oneills1850/{tune}", 1.10)
+    for tune in (
+        "1276-1375#0 1276-1375#1 1276-1375#3 1276-1375#4 1276-1375#5 1276-1375#8 1276-1375#9 "
+        "1276-1375#10 1276-1375#11 1276-1375#12 1625-1700#0 1625-1700#1 1625-1700#2 "
+        "1625-1700#3 1625-1700#4 1625-1700#6 1625-1700#7 1625-1700#8 1625-1700#9 1625-1700#10"
+    ).split()
+]
 SETS = {  # --set's groups, in the benchmark's order; a clip's row names its group but the first
     "tuned": PIECES,
     "held-out": HELD_OUT,
@@ -276,6 +292,7 @@ SETS = {  # --set's groups, in the benchmark's order; a clip's row names its gro
     "later-jigs": LATER_JIGS,
     "new-jigs": NEW_JIGS,
     "triple": TRIPLE,
+    "oneills-dances": ONEILLS_DANCES,
 }
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
