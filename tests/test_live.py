@@ -799,8 +799,8 @@ def _told_dance(tempi=None):
 
 
 def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
-    """A long note weighs ``ACCENT_GAIN_REGULAR`` a beat or two (at the tempo heard) after an
-    earlier one, or as far after the last as that was after the one before: a pulse of long
+    """A long note weighs ``ACCENT_GAIN_REGULAR`` a beat, two or four (at the tempo heard) after
+    an earlier one, or as far after the last as that was after the one before: a pulse of long
     notes that the tracker's tempo has not caught up with, whose tempo is told too (by
     ``PULSE_GAIN``, at the pulse's interval); a second regular one in a row and those after it
     ``ACCENT_GAIN_STREAK``; any other ``ACCENT_GAIN``."""
@@ -841,7 +841,13 @@ def test_long_notes_are_regular_on_the_beat_or_in_a_pulse():
     # two gaps 40 ms apart (each onset is known to a frame, 20 ms) still make a pulse
     assert long_notes(6.0, 6.4, 6.84) == (["lone", "lone", "regular"], [0.42])
     dance.long_notes.clear()
-    assert long_notes(10.0, 12.0, 14.0) == (["lone"] * 3, [])  # slower than any beat
+    # four beats apart (a phrase's long note two 2/4 bars on): regular, then a run; three
+    # beats or six (slower than any beat, so no pulse either) are not
+    assert long_notes(10.0, 12.0, 14.0) == (["lone", "regular", "run"], [])
+    dance.long_notes.clear()
+    assert long_notes(20.0, 21.5, 23.0) == (["lone"] * 3, [])
+    dance.long_notes.clear()
+    assert long_notes(30.0, 33.0, 36.0) == (["lone"] * 3, [])
 
 
 def test_in_a_run_the_short_note_before_a_long_one_is_made_less_likely_a_beat():
@@ -1963,6 +1969,21 @@ def test_a_clogs_held_notes_leave_its_beat_where_it_was(tmp_path):
     after the held note landed up to 175 ms late: 11.9 / 94.4 ms."""
     r, level = _heard_with_tempo_change("ryansMammoth/MonarchClog", tmp_path, factor=0.90)
     assert level == 1 / 2  # every eighth of its 2/4 bars' quarter beats
+    _meets(r)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+@pytest.mark.parametrize(
+    "tune, factor", [("MissStuartsStrathspey", 0.90), ("BelleOfTheKitchenJig", 1.10)]
+)
+def test_long_notes_four_beats_apart_are_regular_too(tmp_path, tune, factor):
+    """Miss Stuart's Strathspey with its tempo lowered by 10 % half-way, and the Belle of the
+    Kitchen Jig (at music21's tempo) with its tempo raised by 10 %, heard live: a long note
+    four beats after one of the last long notes (two bars of 2/4, a bar of 4/4) is a regular
+    one too, and both are within 30 / 60 ms with their change followed within 4 beats. With
+    long notes regular only a beat or two apart: 38.9 / 151.3 ms and 20.1 / 65.4 ms."""
+    r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, factor=factor)
+    assert level == 1
     _meets(r)
 
 

@@ -108,12 +108,12 @@ short notes for half the tune, where their renders' short notes peak well above 
 op. 1/1's tempo change followed after 13 beats, the Beethoven 5 render's beat lost 61 % of the
 time). So **a regular long note** weighs more: one a beat or two (at the tempo heard, to within
 ``ACCENT_TOL_S``, 30 ms) after one of the last ``ACCENT_RECALL`` (4) long notes has
-``ACCENT_GAIN_REGULAR`` (20); in Povel and Essens's clock model, accents that recur at the
-clock's period are what induce it. Judged on dotted hornpipes no setting had seen (the
-benchmark's ``DOTTED``): the first ten met 30 / 60 ms 2 of 10 with the lone accent, 5 with a
-regular gain of 8; the next ten 3, 4 and 8 of 10 at none, 8 and 20. On all thirty fresh and
-dotted tunes, 15 meets 15 and 20 meets 18, and on the tuned clips 15 costs nothing while 20
-costs Haydn op. 1/1 its tempo change (followed after 15 beats, not 7: one move lands 353 ms
+``ACCENT_GAIN_REGULAR`` (20); in Povel and Essens's clock model, accents that recur at the clock's
+period are what induce it (four beats on too: ``ACCENT_BEATS``, below). Judged on dotted hornpipes
+no setting had seen (the benchmark's ``DOTTED``): the first ten met 30 / 60 ms 2 of 10 with the lone
+accent, 5 with a regular gain of 8; the next ten 3, 4 and 8 of 10 at none, 8 and 20. On all thirty
+fresh and dotted tunes, 15 meets 15 and 20 meets 18, and on the tuned clips 15 costs nothing while
+20 costs Haydn op. 1/1 its tempo change (followed after 15 beats, not 7: one move lands 353 ms
 early in it; it met neither way) and nothing else; 20 was kept. A long note is regular too
 when it comes as far after the last long note as that came after the one before (a pulse of
 long notes, at a beat's tempo), whatever the tracker's tempo: after a tempo change the
@@ -459,6 +459,18 @@ still carried the beat past it, so the change was followed no sooner; over all 2
 gained one (Belle of the Kitchen at 80, 20.1 / 65.4 to 11.1 / 28.2 ms) and lost one (Miss
 Stuart's Strathspey 11.2 / 40.0 to 15.7 / 63.9), the three-four and new jigs unchanged.
 
+**Long notes four beats apart are regular too** (``ACCENT_BEATS``): a phrase's long notes often
+come a bar of 4/4 or two bars of 2/4 apart with only short notes between (a reel's eighth at the
+end of every other bar of sixteenths, a strathspey's cadences), and a beat or two never paired
+them. Chosen on all 227 renders before it (one, two or four beats: 167 of 227 meet 30 / 60 ms
+instead of 164, none fewer: Miss Stuart's Strathspey slower 38.9 / 151.3 to 11.4 / 36.0 ms, the
+Belle of the Kitchen Jig at 80 20.1 / 65.4 to 10.5 / 18.0, the Black Sheep Jig at 116 115.2 /
+227.6 to 12.1 / 52.8; the tempo changes followed as before, 168 of 213; the bundled Beethoven 5,
+failing either way, 37.9 / 101.1 to 47.3 / 115.6). Three beats as well cost Barney Brallagan's Jig
+at 80 (9.4 / 17.2 to 75.0 / 250.8: a jig heard at two eighths has a bar every three), 166. Judged
+on twenty of O'Neill's 1850 dances nothing had seen (``--set oneills-dances``, ten reels and ten
+hornpipes): 11 of 20 meet either way, one failing hornpipe worse (152.3 to 167.7 ms).
+
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
@@ -546,7 +558,8 @@ LONG_MIN_S = 0.12  # but never under this, ...
 VOICED_RECENT = 16  # ... and only where of the last this many onsets ...
 VOICED_SHARE = 0.5  # ... at least this share had a pitch (one line heard: module docstring)
 ACCENT_GAIN = 3.0  # the likelihood ratio for a beat at a long note's onset
-ACCENT_GAIN_REGULAR = 20.0  # and at one a beat or two after one of the last long notes ...
+ACCENT_GAIN_REGULAR = 20.0  # and at one a beat, two or four after one of the last long notes ...
+ACCENT_BEATS = (1, 2, 4)  # (those beats: a phrase's long note two 2/4 bars on; module docstring)
 ACCENT_TOL_S = 0.03  # ... to within this (module docstring)
 ACCENT_RECALL = 4  # the long notes it is compared with
 ACCENT_STREAK = 2  # regular long notes in a row (this one too) that make a run ...
@@ -1126,20 +1139,19 @@ class LiveDance:
         return len(self._melody_t) - bisect_left(self._melody_t, since)
 
     def _accent(self, f: int) -> None:
-        """A long note's onset accented in the tracker: the last onset heard was
-        ``LONG_NOTE_S`` ago to the frame, or sooner where it is longer than the note before it
-        (:meth:`_long_after`), and no other has come since (module docstring). It
-        weighs the frames after this one (the move for this frame's beat has been planned).
-        A long note one or two beats (at the tempo heard) after one of the last
-        ``ACCENT_RECALL`` long notes, to within ``ACCENT_TOL_S``, or as far after the last one
-        as that was after the one before, to within ``PULSE_TOL_S`` (at a beat's tempo: a pulse
-        of long notes, which holds through a tempo change the tracker has not yet followed), is
-        a regular one, weighed by ``ACCENT_GAIN_REGULAR``, or by ``ACCENT_GAIN_STREAK`` from the
-        ``ACCENT_STREAK``-th regular one in a row (a run); any other by ``ACCENT_GAIN``. A
-        pulse's tempo is told too: the states at its beat interval, to within
-        ``PULSE_TEMPO_TOL``, with a beat at this note, weighed by ``PULSE_GAIN``. In a run, the
-        onset before the long note, if ``SHORT_BEFORE`` of a beat or less before it, is made
-        ``SHORT_PENALTY`` times less likely a beat."""
+        """A long note's onset accented in the tracker: the last onset heard was ``LONG_NOTE_S`` ago
+        to the frame, or sooner where it is longer than the note before it (:meth:`_long_after`),
+        and no other has come since (module docstring). It weighs the frames after this one (the
+        move for this frame's beat has been planned). A long note ``ACCENT_BEATS`` (one, two or
+        four) beats (at the tempo heard) after one of the last ``ACCENT_RECALL`` long notes, to
+        within ``ACCENT_TOL_S``, or as far after the last one as that was after the one before, to
+        within ``PULSE_TOL_S`` (at a beat's tempo: a pulse of long notes, which holds through a
+        tempo change the tracker has not yet followed), is a regular one, weighed by
+        ``ACCENT_GAIN_REGULAR``, or by ``ACCENT_GAIN_STREAK`` from the ``ACCENT_STREAK``-th regular
+        one in a row (a run); any other by ``ACCENT_GAIN``. A pulse's tempo is told too: the states
+        at its beat interval, to within ``PULSE_TEMPO_TOL``, with a beat at this note, weighed by
+        ``PULSE_GAIN``. In a run, the onset before the long note, if ``SHORT_BEFORE`` of a beat or
+        less before it, is made ``SHORT_PENALTY`` times less likely a beat."""
         since = f - self.last_onset  # frames since the last onset (:meth:`_onset`)
         if since == 0:
             self._prev_long, self._cur_long = self._cur_long, False
@@ -1160,7 +1172,7 @@ class LiveDance:
         ivl = 60.0 / self.bpm if self.bpm > 0 else 0.0
         longs = self.long_notes
         regular = ivl > 0 and any(
-            abs(t - p - k * ivl) <= ACCENT_TOL_S for p in longs for k in (1, 2)
+            abs(t - p - k * ivl) <= ACCENT_TOL_S for p in longs for k in ACCENT_BEATS
         )
         pulse = 0.0  # the beat interval (s) of a pulse of long notes the tracker has not heard
         if not regular and len(longs) >= 2:  # or a pulse of long notes, at any beat's tempo
