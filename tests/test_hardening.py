@@ -430,3 +430,33 @@ def test_a_render_whose_process_is_killed_leaves_no_fluidsynth_writing(tmp_path)
     size = out.stat().st_size
     time.sleep(1.0)
     assert out.stat().st_size == size  # FluidSynth renders ~200x real time: 35 MB a second
+
+
+def _raise_in_worker(kind):
+    from melomotion.errors import InputError, OutputError, RobotError
+
+    if kind == "input":
+        raise InputError("song.mid", "not a MIDI file")
+    if kind == "robot":
+        raise RobotError(None, "no joints")
+    raise OutputError("out.json", "disk full")
+
+
+def test_an_error_raised_in_a_worker_process_reaches_the_parent_whole():
+    """An error raised in a worker process (a benchmark's pool, the studio's children) is sent to
+    the parent pickled; rebuilt from its message alone, ``InputError(path, problem)`` failed to
+    unpickle there, and the pool's result thread died with the caller waiting for ever."""
+    import multiprocessing
+
+    from melomotion.errors import InputError, OutputError, RobotError
+
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        for kind, cls, text in (
+            ("input", InputError, "song.mid: not a MIDI file"),
+            ("robot", RobotError, "no joints"),
+            ("output", OutputError, "out.json: disk full"),
+        ):
+            res = pool.apply_async(_raise_in_worker, (kind,))
+            with pytest.raises(cls) as caught:
+                res.get(timeout=30)
+            assert str(caught.value) == text and type(caught.value) is cls

@@ -31,6 +31,11 @@ class InputError(MelomotionError, ValueError):
         self.problem = " ".join(str(problem).split()) if "\n" in str(problem) else problem
         super().__init__(f"{self.path}: {self.problem}" if self.path else self.problem)
 
+    def __reduce__(self):
+        # rebuilt from its own arguments, not the message: raised in a worker process (a pool,
+        # the studio's children), it reaches the parent whole, not as an unpickling error
+        return type(self), (self.path, self.problem)
+
 
 class RobotError(InputError):
     """A robot description is invalid or unknown."""
@@ -47,3 +52,6 @@ class OutputError(MelomotionError, OSError):
         self.path = os.fspath(path)
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
+
+    def __reduce__(self):
+        return type(self), (self.path, self.problem)
