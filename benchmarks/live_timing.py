@@ -69,12 +69,15 @@ nothing.
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
          slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple|
          oneills-dances]
-        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
+        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME] [--tempo-given]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
 clip's CPU is its own process's); the real clips and the CPU clip then run alone. ``--clip``
 runs only the renders whose corpus name contains ``NAME``, to look at one tune.
+``--tempo-given`` gives the live path each render's first tempo, as a user who knows the tune gives
+it with ``melomotion listen --tempo``: the score's beat by octaves into ``TAPPED_BPM``, 80-160, where
+a listener taps (the offline column is as without it).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -297,6 +300,10 @@ SETS = {  # --set's groups, in the benchmark's order; a clip's row names its gro
 FIVE_MINUTES = "beethoven/opus18no1/movement1"  # rendered, cut to 300 s: the CPU measure
 MIN_HIT = 0.8  # a clip meets 30 / 60 ms only with this share of its beats landed on
 MAX_S = 200.0  # longer renders are cut here (the tempo change lies before)
+# --tempo-given: the beat a listener taps, the score's beat by octaves into this range (bpm), about
+# the 2 Hz where tapping a beat is likeliest (van Noorden and Moelants, "Resonance in the perception
+# of musical pulse", JNMR 28(1), 1999): a 2/2 hornpipe's quarters, not its half notes
+TAPPED_BPM = (80.0, 160.0)
 
 
 def with_tempo_change(mid: Path, factor: float, out: Path) -> tuple[Path, float]:
@@ -509,8 +516,10 @@ def run_clip(
     end=None,
     onsets: bool = False,
     finer=None,
+    tempo: float | None = None,
 ):
-    """One clip through the live path and the offline tracker. ``onsets``: ``ref`` is a clip's
+    """One clip through the live path and the offline tracker (``tempo``: given to the live path,
+    as ``melomotion listen --tempo`` gives it). ``onsets``: ``ref`` is a clip's
     annotated note onsets, not a beat grid: each landing is scored against its nearest onset,
     with no metrical level (onsets are not a regular grid), and the chance figure (landings at
     random times) is reported next to it. ``finer``: the reference's subdivisions
@@ -544,7 +553,7 @@ def run_clip(
     wire.writes.clear()
     c0 = resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.perf_counter()
-    dance = listen_file(path, drv, pace=0)
+    dance = listen_file(path, drv, pace=0, tempo=tempo)
     wall = time.perf_counter() - t0
     c1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
@@ -682,8 +691,9 @@ def _one_thread() -> None:
 
 
 def _piece(job) -> tuple[str, dict]:
-    """One render with its tempo change through :func:`run_clip`: (its row's label, figures)."""
-    name, factor, out = job
+    """One render with its tempo change through :func:`run_clip`: (its row's label, figures).
+    With ``given``, the live path is given the tempo of the score's first beats."""
+    name, factor, out, given = job
     out.mkdir(parents=True, exist_ok=True)
     piece, _, bpm = name.partition("@")  # "@116": its beat at 116 a minute
     mid = to_midi(piece, out)
@@ -700,7 +710,16 @@ def _piece(job) -> tuple[str, dict]:
         label += f" [{group.replace('-', ' ')}]"
     beats, last = ref_beats(mid, piece)
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
-    r = run_clip(wav, beats, change, end=last, finer=finer)
+    tempo = None
+    if given:  # the score's first tempo, by octaves into TAPPED_BPM
+        tempo = 60.0 / statistics.median(beats[k + 1] - beats[k] for k in range(8))
+        while tempo >= TAPPED_BPM[1]:
+            tempo /= 2
+        while tempo < TAPPED_BPM[0]:
+            tempo *= 2
+    if given:
+        label += f" [tempo given: {tempo:.0f}]"
+    r = run_clip(wav, beats, change, end=last, finer=finer, tempo=tempo)
     if factor and r["change"] is None:
         label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
     print(f"  {label}: done", file=sys.stderr, flush=True)
@@ -725,6 +744,11 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--clip", help="only the renders whose corpus name contains this (no real clips)"
     )
+    ap.add_argument(
+        "--tempo-given",
+        action="store_true",
+        help="give the live path each render's first tempo, as a listener taps it (listen --tempo)",
+    )
     args = ap.parse_args(argv)
     pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]
     if args.clip:
@@ -734,7 +758,10 @@ def main(argv=None) -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        jobs = [(name, factor, out / f"{k:03d}") for k, (name, factor) in enumerate(pieces)]
+        jobs = [
+            (name, factor, out / f"{k:03d}", args.tempo_given)
+            for k, (name, factor) in enumerate(pieces)
+        ]
         if args.jobs > 1:
             import multiprocessing
 

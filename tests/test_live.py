@@ -383,6 +383,9 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         ),
         (("--robot", "al5a", "--midi-in", "x", "--channel", "2"), "--channel picks an audio"),
         (("--robot", "al5a", "--device", "0", "--channel", "0"), "counted from 1, not 0"),
+        (("--robot", "al5a", "--midi-in", "x", "--tempo", "116"), "--tempo is the tempo to listen"),
+        (("--robot", "al5a", "--device", "0", "--tempo", "300"), "55 to 215 bpm"),
+        (("--robot", "al5a", "--device", "0", "--tempo", "nan"), "--tempo nan"),
     ):
         code, _out, err = cli("listen", *args)
         assert code == 2, (args, err)
@@ -640,6 +643,31 @@ def test_a_pulses_tempo_weighs_only_the_states_at_its_interval():
     assert np.allclose(ratio[at & near], 300.0 * ratio[~at].max())
     assert np.allclose(ratio[at & ~near], ratio[~at].max())  # a beat there, another tempo
     assert set(np.unique(beats.ivl[at & near])) == {44, 45, 46}
+
+
+def test_a_tempo_given_keeps_the_tracker_at_its_level():
+    """:meth:`OnlineBeats.give`: a beat probability peaking every two eighths of a jig at 116
+    (174 bpm) takes the tracker to 174 bpm; with the dotted quarter's 116 given, the tempi
+    further than ``TEMPO_GIVEN_BAND`` from it lose their posterior frame by frame, and the
+    tracker settles at 116, every third peak a beat (:attr:`LiveDance.tempo`, ``--tempo``)."""
+    import numpy as np
+
+    from melomotion.live.listen import TEMPO_GIVEN_BAND, OnlineBeats
+
+    def heard(given=None):
+        beats = OnlineBeats(100)
+        if given:
+            beats.give(6000.0 / given)
+        period = 6000.0 / 174
+        for t in range(1500):  # 15 s
+            beats.filter(0.9 if t % period < 1 else 0.05)
+        far = np.abs(np.log(beats.ivl * 116 / 6000.0)) > np.log(TEMPO_GIVEN_BAND)
+        return 6000.0 / float(beats.alpha @ beats.ivl), float(beats.alpha[far].sum())
+
+    bpm, far = heard()
+    assert abs(bpm - 174) < 2 and far > 0.99
+    bpm, far = heard(116)
+    assert abs(bpm - 116) < 2 and far < 1e-6
 
 
 def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
@@ -1770,12 +1798,13 @@ def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
     assert all(abs(b - round(b)) < 1e-9 for b in haydn[:60])  # 4/4 from the first bar
 
 
-def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10, beat_bpm=None):
+def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10, beat_bpm=None, tempo=None):
     """``piece`` with its tempo raised by 10 % half-way (``factor``) (a set_tempo written into its MIDI
     file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
     (decoded from the emulator's bytes through the servo model) scored against the score's
     beats as ``benchmarks/live_timing.py`` does: (score, metrical level kept). ``beat_bpm``:
-    its beat first put at this tempo (the benchmark's ``at_beat_tempo``)."""
+    its beat first put at this tempo (the benchmark's ``at_beat_tempo``); ``tempo``: given to the
+    live path (``listen --tempo``)."""
     _benchmarks()
     from _songs import to_midi
     from live_timing import (
@@ -1803,7 +1832,7 @@ def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10, beat_bpm=No
     drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=115200, serial=wire)
     drv.open()
     wire.writes.clear()
-    dance = listen_file(wav, drv, log=log, pace=0)
+    dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo)
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed
     heard = [t for t in land if t >= 8.0]
@@ -1983,6 +2012,22 @@ def test_long_notes_four_beats_apart_are_regular_too(tmp_path, tune, factor):
     one too, and both are within 30 / 60 ms with their change followed within 4 beats. With
     long notes regular only a beat or two apart: 38.9 / 151.3 ms and 20.1 / 65.4 ms."""
     r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, factor=factor)
+    assert level == 1
+    _meets(r)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
+@pytest.mark.parametrize("tune", ["BridalJig", "ComeUnderMyDimityJig"])
+def test_a_jig_given_its_tempo_is_danced_on_its_dotted_quarters(tmp_path, tune):
+    """A jig at a dance's tempo (its dotted quarter at 116) with its tempo raised by 10 %
+    half-way, heard live: running eighths with a long note at a strain's end, nothing for the
+    compound meter's rule to go on, so the robot dances the two eighths the network hears (56.0
+    / 97.6 ms, the Bridal Jig, and 55.4 / 90.6, Come Under My Dimity, on a third of the beats).
+    Given its tempo, 116 (``listen --tempo``), it dances the dotted quarters within 30 / 60 ms,
+    its change followed within 4 beats."""
+    r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, beat_bpm=116)
+    assert level == 1 / 2 and r["hit"] < 0.5  # two eighths
+    r, level = _heard_with_tempo_change(f"ryansMammoth/{tune}", tmp_path, beat_bpm=116, tempo=116.0)
     assert level == 1
     _meets(r)
 

@@ -1552,6 +1552,14 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         float,
         typer.Option("--pace", help="With --input-file: x real time (0: as fast as it computes)."),
     ] = 1.0,
+    tempo: Annotated[
+        float | None,
+        typer.Option(
+            "--tempo",
+            help="With --input-file or --device: the music's beat, roughly (bpm); the robot "
+            "dances at that level (a jig's dotted quarter, not two eighths), within 30 % of it.",
+        ),
+    ] = None,
     midi_in: Annotated[
         str | None,
         typer.Option("--midi-in", help="MIDI input port (mido/rtmidi): notes drive the robot."),
@@ -1614,6 +1622,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     show-control desk (OSC, MIDI Show Control) fire prepared performances by cue number.
 
     Examples: melomotion listen --robot al5a --input-file song.wav --log live.jsonl
+    melomotion listen --robot al5a --input-file jig.wav --tempo 116
     melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --device 2 --channel 1
     melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --midi-in "KeyStep"
     melomotion listen --robot khr1 --cues show.yaml --osc 127.0.0.1:9000 --log show.jsonl
@@ -1648,6 +1657,14 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         )
     if channel is not None and channel < 1:
         raise InputError(None, f"an input channel is counted from 1, not {channel}")
+    if tempo is not None:
+        from .live.listen import check_tempo
+
+        if not (input_file or device):
+            raise InputError(
+                None, "--tempo is the tempo to listen for: give --device or --input-file"
+            )
+        check_tempo(tempo)
     desks = _osc_desks(osc_addr, osc_allow) if (osc_addr or osc_allow) else None
     if not 0 <= pace <= 100:
         raise InputError(None, f"--pace must be 0..100, got {pace:g}")
@@ -1744,7 +1761,13 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 def hear():
                     try:
                         heard["dance"] = listen_file(
-                            input_file, drv, log=log, pace=pace, stop=stop, channel=channel
+                            input_file,
+                            drv,
+                            log=log,
+                            pace=pace,
+                            stop=stop,
+                            channel=channel,
+                            tempo=tempo,
                         )
                     finally:
                         stop.set()
@@ -1753,7 +1776,12 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 def hear():
                     try:
                         heard["dance"] = listen_device(
-                            drv, device=device, channel=channel or 1, log=log, stop=stop
+                            drv,
+                            device=device,
+                            channel=channel or 1,
+                            log=log,
+                            stop=stop,
+                            tempo=tempo,
                         )
                     finally:
                         stop.set()

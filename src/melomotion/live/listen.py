@@ -471,6 +471,21 @@ at 80 (9.4 / 17.2 to 75.0 / 250.8: a jig heard at two eighths has a bar every th
 on twenty of O'Neill's 1850 dances nothing had seen (``--set oneills-dances``, ten reels and ten
 hornpipes): 11 of 20 meet either way, one failing hornpipe worse (152.3 to 167.7 ms).
 
+**A tempo given** (:attr:`LiveDance.tempo`, ``listen --tempo``): where the music's beat is known
+roughly (a band's count-in, a set list), the tracker is kept at that level. Every frame, the tempi
+further than ``TEMPO_GIVEN_BAND`` (1.3) from it keep ``TEMPO_GIVEN_DAMP`` (0.9) of their posterior,
+so within a second none is left, while a change of 10 % is still followed; the compound meter's
+rule takes no pulse outside the band. A jig's running eighths give the rules above nothing to find
+its dotted quarter by, and its tempo given does: with each render's first tempo given as a listener
+taps it (``benchmarks/live_timing.py --tempo-given``: the score's beat by octaves into 80-160 bpm),
+23 of the 40 jigs at 116 meet 30 / 60 ms instead of 13 (the Bridal Jig 56.0 / 97.6 to 7.1 / 33.9
+ms), and of all 247 renders 187 instead of 178, 191 of 233 changes followed instead of 180. It costs
+where the tempo given is a level the music marks less well than the one the tracker finds (Haydn
+op. 1/1's beat of 60 given as 120: 20.3 / 58.3 to 40.5 / 101.7 ms; Clara Schumann's op. 17/3), and
+a slow beat leaves which of its halves is the beat to the tracker: a 2/2 hornpipe's half note
+given, 60, it took the other quarter on most of them (the Admiral's Hornpipe 3.5 / 7.9 to 328.3 /
+489.6 ms), so the tempo to give is the beat to dance.
+
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
@@ -597,6 +612,8 @@ METER_AFTER_SHARE = 0.6  # a long note for the metre only once this share of the
 METER_DAMP = 0.8  # once the rule has fired, far tempi keep this share a frame (TEMPO_DAMP's)
 BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
+TEMPO_GIVEN_BAND = 1.3  # a tempo given (--tempo): tempi further than this ratio from it ...
+TEMPO_GIVEN_DAMP = 0.9  # ... keep this share of their posterior each frame (module docstring)
 DROP_FILL_MAX_S = 10.0  # samples a sound card dropped are filled with silence, at most this long
 CLOCK_BLOCKS = 100  # a sound card's blocks over which its clock is tied to the wall clock
 
@@ -730,6 +747,7 @@ class OnlineBeats:
         self.log_ivl = np.log(self.ivl)
         self.held = 0  # frames in a row the beat has been held
         self.damp = TEMPO_DAMP  # the share a far tempo keeps each frame while the beat is held
+        self.far_given = None  # the states far from a tempo given (:meth:`give`), if any
 
     def filter(self, act_beat: float, hold: bool = False) -> None:
         """Take one frame's beat probability (beat or downbeat): the posterior, its marginal
@@ -754,6 +772,9 @@ class OnlineBeats:
             centre = float(self.alpha @ self.log_ivl)
             far = np.abs(self.log_ivl - centre) > math.log(TEMPO_BAND)
             self.alpha[far] *= self.damp
+            self.alpha /= self.alpha.sum()
+        if self.far_given is not None:
+            self.alpha[self.far_given] *= TEMPO_GIVEN_DAMP
             self.alpha /= self.alpha.sum()
         # when the next beat comes: the likeliest time to it over all tempi (the posterior's
         # marginal, pooled over +-AHEAD_SMOOTH frames), not the likeliest single state: states
@@ -793,6 +814,14 @@ class OnlineBeats:
         else:
             self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
+
+    def give(self, interval: float) -> None:
+        """A tempo given (``interval``, frames a beat): from now on, every frame, the states whose
+        beat interval is further than ``TEMPO_GIVEN_BAND`` from it keep ``TEMPO_GIVEN_DAMP`` of
+        their posterior (:meth:`filter`; module docstring)."""
+        import numpy as np
+
+        self.far_given = np.abs(self.log_ivl - math.log(interval)) > math.log(TEMPO_GIVEN_BAND)
 
     def reseed(self, interval: float, tol: float, frames_ago: int, win: int, share: float) -> None:
         """Move ``share`` of the posterior, evenly, onto the states whose beat interval is
@@ -883,6 +912,11 @@ class TwoTempoBeats:
         for m in self.models:
             m.reseed(interval, tol, frames_ago, win, share)
 
+    def give(self, interval: float) -> None:
+        """:meth:`OnlineBeats.give` in both models."""
+        for m in self.models:
+            m.give(interval)
+
     def damping(self, share: float) -> None:
         """The share of its posterior a tempo far from the held one keeps each frame, in both
         models (:meth:`OnlineBeats.filter`)."""
@@ -920,12 +954,16 @@ class LiveDance:
     loudest: float = 1e-6
     dropped_s: float = 0.0  # input the sound card dropped, heard as silence (listen_device)
     input_delay: float = 0.0  # s from a sample's capture to its block's analysis (listen_device)
+    tempo: float | None = None  # the music's tempo given, roughly (bpm; module docstring)
 
     def __post_init__(self):
         self.joints = list(self.robot.dance_joints)
         self.pose = dict(self.robot.home)
         self.stream = BeatStream()
         self.beats = TwoTempoBeats(fps=bm.FPS * UPSAMPLE)
+        if self.tempo is not None:
+            check_tempo(self.tempo)
+            self.beats.give(60.0 * bm.FPS * UPSAMPLE / self.tempo)
         self.prev_obs = 0.0
         self.last_beat = -1e9
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
@@ -1249,6 +1287,10 @@ class LiveDance:
             if not np.all(np.abs(gaps - n * g) <= METER_TOL_S):
                 continue
             pulse = float(np.sum(gaps) / np.sum(n))
+            if self.tempo is not None and abs(math.log(60.0 / pulse / self.tempo)) > math.log(
+                TEMPO_GIVEN_BAND
+            ):
+                return  # a pulse at a level the tempo given rules out
             if any(abs(pulse / ivl / k - 1) <= METER_RATIO_TOL for k in METER_RATIOS):
                 tfps = bm.FPS * UPSAMPLE
                 win = int(round(ACCENT_WIN_S * tfps))
@@ -1514,11 +1556,20 @@ def _write_due(queue: list, driver, due_at) -> None:
 
 
 def listen_file(
-    path, driver, *, log=None, pace: float = 1.0, block: int = 220, stop=None, channel=None
+    path,
+    driver,
+    *,
+    log=None,
+    pace: float = 1.0,
+    block: int = 220,
+    stop=None,
+    channel=None,
+    tempo: float | None = None,
 ):
     """Stream a recording through the live path (:class:`LiveDance`) at ``pace`` x real time
     (``0``: as fast as it computes, on the clip's own clock); returns the :class:`LiveDance`.
     ``channel`` (from 1): hear only that channel of the recording (default: all, mixed).
+    ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`).
 
     At real-time pace each command leaves at its time on the wall clock (the input clock is the
     clip's sample clock, started when the first block is taken in); faster, the commands are
@@ -1527,7 +1578,7 @@ def listen_file(
     import time
 
     y, sr = read_clip(path, channel)
-    dance = LiveDance(driver.robot, driver, log=log)
+    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo)
     t0 = time.monotonic()  # the clip's sample 0 is taken in now: the log's zero
     if log is not None:
         log.zero(t0)
@@ -1555,6 +1606,17 @@ def listen_file(
             break
         driver.write(data, at)
     return dance
+
+
+def check_tempo(tempo: float) -> None:
+    """A tempo given (bpm) the tracker can dance to: within its range (``MIN_BPM`` to
+    ``MAX_BPM`` of the beat model), or an :class:`~melomotion.errors.InputError`."""
+    from ..errors import InputError
+
+    if not (math.isfinite(tempo) and bm.MIN_BPM <= tempo <= bm.MAX_BPM):
+        raise InputError(
+            None, f"--tempo {tempo:g}: give the beat's tempo, {bm.MIN_BPM:g} to {bm.MAX_BPM:g} bpm"
+        )
 
 
 def check_input(device=None, channel: int = 1) -> tuple:
@@ -1588,7 +1650,9 @@ def check_input(device=None, channel: int = 1) -> tuple:
     return device, channel, int(info["default_samplerate"])
 
 
-def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None, seconds=None):
+def listen_device(
+    driver, *, device=None, channel: int = 1, log=None, stop=None, seconds=None, tempo=None
+):
     """Listen to a sound-card input (``sounddevice``; ``device`` by name or number, ``channel``
     counted from 1: :func:`check_input`) until ``stop`` is set or ``seconds`` pass; returns the
     :class:`LiveDance`. The input clock is the stream's sample count since the first block.
@@ -1607,7 +1671,8 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
     Samples the sound card dropped (PortAudio's input overflow: the machine was too busy to take
     a block in time) would put the input clock behind the music for the rest of the show, every
     move late by as much; they are filled with silence, as many as the block's capture time
-    says are missing, at most ``DROP_FILL_MAX_S``, and each gap is logged (``dropped``)."""
+    says are missing, at most ``DROP_FILL_MAX_S``, and each gap is logged (``dropped``).
+    ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`)."""
     import queue
     import time
     from collections import deque as ring
@@ -1628,7 +1693,7 @@ def listen_device(driver, *, device=None, channel: int = 1, log=None, stop=None,
         overflow = bool(getattr(status, "input_overflow", False))
         blocks.put((now, age, adc if adc > 0 else None, overflow, indata[:, channel - 1].copy()))
 
-    dance = LiveDance(driver.robot, driver, log=log)
+    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo)
     heard = 0
     first = None  # the first block's (stream capture time, monotonic capture time)
     ties: ring = ring(maxlen=CLOCK_BLOCKS)  # monotonic time less input clock, per block
