@@ -444,6 +444,8 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
         ({"input": "device", "device": "Fake In", "channel": "2"}, "counted from 1"),
         ({"input": "device", "device": "Fake In", "channel": 3}, "has channels 1..2, not 3"),
         ({"input": "device", "device": ["Fake In"]}, "a name or a number"),
+        ({"input": "device", "device": "Fake In", "tempo": 300}, "55 to 215 bpm"),
+        ({"input": "device", "device": "Fake In", "tempo": "fast"}, "tempo is beats a minute"),
     ):
         r = page.request.post(
             f"{base}/api/listen",
@@ -453,11 +455,13 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
         assert r.status == 400 and said in r.json()["error"], (bad, r.text())
     page.fill("#listen-device", "Fake In")
     page.fill("#listen-channel", "2")
+    page.fill("#listen-tempo", "120")  # as listen --tempo
     page.click("#listen-start")
     page.wait_for_function(
         "parseInt(document.getElementById('listen-status').dataset.moves) >= 6", timeout=30000
     )
     assert fake_sound_input["streams"][-1] == {"device": "Fake In", "channels": 2, "rate": 44100}
+    assert json.loads(page.request.get(f"{base}/api/listen").text())["tempo_given"] == 120.0
     page.click("#stop")
     page.wait_for_function(
         "document.getElementById('listen-status').dataset.state !== 'listening'", timeout=10000

@@ -633,8 +633,9 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
     """Start the Listen panel's session: ``{robot, song, driver, port, baud}`` hears the song
     (``wav``, its audio); ``{robot, input: "device", device, channel, driver, port, baud}`` a
     sound-card input (a name or number, ``null``: the default; the channel counted from 1),
-    checked before the robot is opened."""
-    from ..live.listen import check_input
+    checked before the robot is opened; either with ``tempo``, the music's beat roughly (bpm, as
+    ``melomotion listen --tempo``)."""
+    from ..live.listen import check_input, check_tempo
     from .drive import ListenSession
 
     if not isinstance(body, dict):
@@ -648,9 +649,14 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
     device, channel = None, 1
     if source == "device":
         device, channel, _rate = check_input(body.get("device"), body.get("channel", 1))
+    tempo = body.get("tempo")
+    if tempo is not None:
+        if isinstance(tempo, bool) or not isinstance(tempo, (int, float)):
+            raise InputError(None, f"tempo is beats a minute, a number, not {tempo!r:.60}")
+        check_tempo(float(tempo))
     if studio.listen is not None:
         studio.listen.close()
-    studio.listen = ListenSession(robot, cls, port, baud, wav, device, channel)
+    studio.listen = ListenSession(robot, cls, port, baud, wav, device, channel, tempo)
     return studio.listen.report()
 
 

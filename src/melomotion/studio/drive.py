@@ -104,7 +104,9 @@ class ListenSession:
     listen.listen_device`, as ``melomotion listen --device``), the robot dancing on the predicted
     beats. STOP ends it (home, closed)."""
 
-    def __init__(self, robot, driver_cls, port, baud, wav: str | None, device=None, channel=1):
+    def __init__(
+        self, robot, driver_cls, port, baud, wav: str | None, device=None, channel=1, tempo=None
+    ):
         from ..live import LiveLog
 
         self.robot = robot
@@ -115,6 +117,7 @@ class ListenSession:
         self.error: str | None = None
         self.t0 = time.monotonic()
         self.source = (wav, device, channel)
+        self.tempo = None if tempo is None else float(tempo)  # given: listen --tempo
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
@@ -124,10 +127,22 @@ class ListenSession:
         wav, device, channel = self.source
         try:
             if wav is not None:
-                listen_file(wav, self.driver, log=self.log, pace=1.0, stop=self.stop_event)
+                listen_file(
+                    wav,
+                    self.driver,
+                    log=self.log,
+                    pace=1.0,
+                    stop=self.stop_event,
+                    tempo=self.tempo,
+                )
             else:
                 listen_device(
-                    self.driver, device=device, channel=channel, log=self.log, stop=self.stop_event
+                    self.driver,
+                    device=device,
+                    channel=channel,
+                    log=self.log,
+                    stop=self.stop_event,
+                    tempo=self.tempo,
                 )
         except Exception as exc:  # noqa: BLE001 - said in the status, one line
             self.error = f"{type(exc).__name__}: {exc}".splitlines()[0]
@@ -159,6 +174,7 @@ class ListenSession:
             "t": round(t, 3),
             "moves": len(moves),
             "tempo_bpm": None if tempo is None else round(tempo, 1),
+            "tempo_given": self.tempo,
             "beats": [round(b, 3) for b in beats],
             "onsets": onsets,
             "pitch": note_name(round(pitches[-1])) if pitches else None,

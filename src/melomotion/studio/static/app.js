@@ -559,6 +559,8 @@ async function startListen() {
   const body = { robot: state.robot, driver: $("driver").value, port: $("port").value || null };
   if (device) Object.assign(body, { input: "device", device: $("listen-device").value.trim() || null, channel: parseInt($("listen-channel").value, 10) || 1 });
   else body.song = state.song;
+  const tempo = parseFloat($("listen-tempo").value);
+  if (Number.isFinite(tempo)) body.tempo = tempo;
   try {
     const r = await api("/api/listen", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const audio = $("audio");
