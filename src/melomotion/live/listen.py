@@ -1608,15 +1608,20 @@ def listen_file(
     return dance
 
 
-def check_tempo(tempo: float) -> None:
-    """A tempo given (bpm) the tracker can dance to: within its range (``MIN_BPM`` to
-    ``MAX_BPM`` of the beat model), or an :class:`~melomotion.errors.InputError`."""
+def check_tempo(tempo) -> float:
+    """A tempo given (bpm, a number from the command line or a studio request) the tracker can
+    dance to, as a float: within its range (``MIN_BPM`` to ``MAX_BPM`` of the beat model), or an
+    :class:`~melomotion.errors.InputError`."""
     from ..errors import InputError
 
+    if isinstance(tempo, bool) or not isinstance(tempo, (int, float)):
+        raise InputError(None, f"tempo is beats a minute, a number, not {tempo!r:.60}")
+    tempo = float(tempo)
     if not (math.isfinite(tempo) and bm.MIN_BPM <= tempo <= bm.MAX_BPM):
         raise InputError(
             None, f"--tempo {tempo:g}: give the beat's tempo, {bm.MIN_BPM:g} to {bm.MAX_BPM:g} bpm"
         )
+    return tempo
 
 
 def check_input(device=None, channel: int = 1) -> tuple:

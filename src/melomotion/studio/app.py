@@ -650,10 +650,7 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
     if source == "device":
         device, channel, _rate = check_input(body.get("device"), body.get("channel", 1))
     tempo = body.get("tempo")
-    if tempo is not None:
-        if isinstance(tempo, bool) or not isinstance(tempo, (int, float)):
-            raise InputError(None, f"tempo is beats a minute, a number, not {tempo!r:.60}")
-        check_tempo(float(tempo))
+    tempo = None if tempo is None else check_tempo(tempo)
     if studio.listen is not None:
         studio.listen.close()
     studio.listen = ListenSession(robot, cls, port, baud, wav, device, channel, tempo)

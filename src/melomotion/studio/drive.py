@@ -117,7 +117,7 @@ class ListenSession:
         self.error: str | None = None
         self.t0 = time.monotonic()
         self.source = (wav, device, channel)
-        self.tempo = None if tempo is None else float(tempo)  # given: listen --tempo
+        self.tempo = tempo  # given (bpm): listen --tempo
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
