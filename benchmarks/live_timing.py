@@ -69,7 +69,7 @@ nothing.
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
          slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple|
          oneills-dances]
-        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME] [--tempo-given]
+        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME] [--tempo-given | --tapped]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -77,7 +77,9 @@ clip's CPU is its own process's); the real clips and the CPU clip then run alone
 runs only the renders whose corpus name contains ``NAME``, to look at one tune.
 ``--tempo-given`` gives the live path each render's first tempo, as a user who knows the tune gives
 it with ``melomotion listen --tempo``: the score's beat by octaves into ``TAPPED_BPM``, 80-160, where
-a listener taps (the offline column is as without it).
+a listener taps (the offline column is as without it). ``--tapped`` instead has an operator tap
+along (``melomotion listen --tap``): each render's second to fifth beats at that level, each tap off
+by a normal error of ``TAP_ERROR_S`` (20 ms; seeded by the clip's name, so a run repeats).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -304,6 +306,11 @@ MAX_S = 200.0  # longer renders are cut here (the tempo change lies before)
 # the 2 Hz where tapping a beat is likeliest (van Noorden and Moelants, "Resonance in the perception
 # of musical pulse", JNMR 28(1), 1999): a 2/2 hornpipe's quarters, not its half notes
 TAPPED_BPM = (80.0, 160.0)
+# --tapped: the beats tapped (the second to the fifth) and each tap's error, a normal one of this
+# SD: people tapping along with music they know are off by some tens of ms (Repp, "Sensorimotor
+# synchronization: a review of the tapping literature", Psychon. Bull. Rev. 12(6), 2005)
+TAP_BEATS = slice(1, 5)
+TAP_ERROR_S = 0.02
 
 
 def with_tempo_change(mid: Path, factor: float, out: Path) -> tuple[Path, float]:
@@ -517,10 +524,11 @@ def run_clip(
     onsets: bool = False,
     finer=None,
     tempo: float | None = None,
+    taps=None,
 ):
     """One clip through the live path and the offline tracker (``tempo``: given to the live path,
-    as ``melomotion listen --tempo`` gives it). ``onsets``: ``ref`` is a clip's
-    annotated note onsets, not a beat grid: each landing is scored against its nearest onset,
+    as ``melomotion listen --tempo`` gives it; ``taps``: tapped, s, as ``listen --tap``).
+    ``onsets``: ``ref`` is a clip's annotated note onsets, not a beat grid: each landing is scored against its nearest onset,
     with no metrical level (onsets are not a regular grid), and the chance figure (landings at
     random times) is reported next to it. ``finer``: the reference's subdivisions
     (:func:`at_level`)."""
@@ -553,7 +561,7 @@ def run_clip(
     wire.writes.clear()
     c0 = resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.perf_counter()
-    dance = listen_file(path, drv, pace=0, tempo=tempo)
+    dance = listen_file(path, drv, pace=0, tempo=tempo, taps=taps)
     wall = time.perf_counter() - t0
     c1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
@@ -690,9 +698,26 @@ def _one_thread() -> None:
     threadpool_limits(1)
 
 
+def tapped(name: str, beats, finer) -> list[float]:
+    """The taps of an operator tapping along with a render (``--tapped``): its beats
+    ``TAP_BEATS`` at the level a listener taps (the score's beat, its halves where that is slower
+    than ``TAPPED_BPM``, every second where faster), each off by a normal error of
+    ``TAP_ERROR_S``, seeded by the clip's ``name``."""
+    import numpy as np
+
+    bpm = 60.0 / statistics.median(b - a for a, b in zip(beats[:8], beats[1:9], strict=True))
+    if bpm < TAPPED_BPM[0] and finer.get(2) is not None:
+        beats = finer[2]
+    elif bpm >= TAPPED_BPM[1]:
+        beats = beats[::2]
+    rng = np.random.default_rng(sum(map(ord, name)))
+    return [float(b + rng.normal(0.0, TAP_ERROR_S)) for b in beats[TAP_BEATS]]
+
+
 def _piece(job) -> tuple[str, dict]:
     """One render with its tempo change through :func:`run_clip`: (its row's label, figures).
-    With ``given``, the live path is given the tempo of the score's first beats."""
+    ``given``: the live path is given the tempo of the score's first beats (``"tempo"``), or
+    has them tapped (``"taps"``), at the level a listener taps (``TAPPED_BPM``)."""
     name, factor, out, given = job
     out.mkdir(parents=True, exist_ok=True)
     piece, _, bpm = name.partition("@")  # "@116": its beat at 116 a minute
@@ -710,16 +735,19 @@ def _piece(job) -> tuple[str, dict]:
         label += f" [{group.replace('-', ' ')}]"
     beats, last = ref_beats(mid, piece)
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
-    tempo = None
-    if given:  # the score's first tempo, by octaves into TAPPED_BPM
+    tempo = taps = None
+    if given == "tempo":  # the score's first tempo, by octaves into TAPPED_BPM
         tempo = 60.0 / statistics.median(beats[k + 1] - beats[k] for k in range(8))
         while tempo >= TAPPED_BPM[1]:
             tempo /= 2
         while tempo < TAPPED_BPM[0]:
             tempo *= 2
-    if given:
         label += f" [tempo given: {tempo:.0f}]"
-    r = run_clip(wav, beats, change, end=last, finer=finer, tempo=tempo)
+    elif given == "taps":
+        taps = tapped(name, beats, finer)
+        rate = 60.0 / statistics.median(b - a for a, b in zip(taps, taps[1:], strict=False))
+        label += f" [tapped: {rate:.0f}]"
+    r = run_clip(wav, beats, change, end=last, finer=finer, tempo=tempo, taps=taps)
     if factor and r["change"] is None:
         label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
     print(f"  {label}: done", file=sys.stderr, flush=True)
@@ -744,12 +772,19 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--clip", help="only the renders whose corpus name contains this (no real clips)"
     )
-    ap.add_argument(
+    given = ap.add_mutually_exclusive_group()
+    given.add_argument(
         "--tempo-given",
         action="store_true",
         help="give the live path each render's first tempo, as a listener taps it (listen --tempo)",
     )
+    given.add_argument(
+        "--tapped",
+        action="store_true",
+        help="an operator taps each render's second to fifth beats, 20 ms off (listen --tap)",
+    )
     args = ap.parse_args(argv)
+    mode = "tempo" if args.tempo_given else "taps" if args.tapped else None
     pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]
     if args.clip:
         pieces = [p for p in pieces if args.clip.lower() in p[0].lower()]
@@ -758,10 +793,7 @@ def main(argv=None) -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        jobs = [
-            (name, factor, out / f"{k:03d}", args.tempo_given)
-            for k, (name, factor) in enumerate(pieces)
-        ]
+        jobs = [(name, factor, out / f"{k:03d}", mode) for k, (name, factor) in enumerate(pieces)]
         if args.jobs > 1:
             import multiprocessing
 

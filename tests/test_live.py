@@ -356,6 +356,58 @@ def test_osc_is_heard_only_from_the_desks_allowed_and_a_flood_cannot_pile_up(cue
         control.close()
 
 
+def test_a_desk_taps_the_beat_and_stops_the_listening_over_osc():
+    """While the robot listens to audio (no cue list), OSC ``/melomotion/tap`` puts the time it
+    arrives in the listener's tap queue, a lighting desk's tap-tempo key; ``/stop`` and
+    ``/home`` end the listening (the event Ctrl-C sets); GO has no cue to fire and says so;
+    a desk not allowed is not heard. A cue list's server takes a tap as no command."""
+    import queue
+
+    from pythonosc.udp_client import SimpleUDPClient
+
+    from melomotion.live.show_control import ListenControl
+
+    def wait_for(cond, timeout=2.0):
+        deadline = time.monotonic() + timeout
+        while not cond() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        return cond()
+
+    log, taps, stop = LiveLog(), queue.SimpleQueue(), threading.Event()
+    control = ListenControl(taps, stop, log=log)
+    for allow, heard in ((["10.1.2.3"], False), (None, True)):
+        server = serve_osc(control, "127.0.0.1", 0, allow=allow)
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        client = SimpleUDPClient("127.0.0.1", server.server_address[1])
+        try:
+            sent = []
+            for _ in range(3):
+                sent.append(time.monotonic())
+                client.send_message("/melomotion/tap", [])
+                time.sleep(0.1)
+            assert wait_for(lambda: taps.qsize() == 3, 1.0 if heard else 0.3) is heard
+            if heard:
+                got = [taps.get_nowait() for _ in range(3)]
+                assert all(0 <= g - s < 0.02 for g, s in zip(got, sent, strict=True)), got
+                client.send_message("/melomotion/go", "1")
+                assert wait_for(lambda: any(r["kind"] == "error" for r in log.records))
+                assert not stop.is_set()
+                client.send_message("/melomotion/stop", [])
+                assert wait_for(stop.is_set)
+                assert log.records[-1] == {
+                    "t": log.records[-1]["t"],
+                    "kind": "stop",
+                    "message": "listening stopped: the robot goes home",
+                }
+            else:
+                assert taps.empty() and not stop.is_set()
+        finally:
+            server.shutdown()
+    said = [r["message"] for r in log.records if r["kind"] == "error"]
+    assert said == ["OSC from 127.0.0.1 ignored: not a desk", "GO 1: no cue list (listen --cues)"]
+    assert ShowControl.handle(None, "tap", None) == "unknown command 'tap'"
+
+
 def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
     for args, needle in (
         (("--robot", "al5a"), "give one of --input-file FILE, --device NAME, --midi-in"),
@@ -378,6 +430,11 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         (("--robot", "al5a", "--midi-in", "x", "--driver", "ssc32"), "needs --port"),
         (("--robot", "al5a", "--osc", "127.0.0.1:9", "--midi-in", "x"), "give --cues FILE too"),
         (
+            ("--robot", "al5a", "--osc", "127.0.0.1:9", "--midi-file", tmp_path / "x.mid"),
+            "--osc hears a desk: give --cues FILE",
+        ),
+        (("--robot", "al5a", "--msc-in", "x", "--midi-in", "y"), "--msc-in fires cues"),
+        (
             ("--robot", "al5a", "--input-file", tmp_path / "x.wav", "--midi-in", "x"),
             "give one source to listen to, not --input-file and --midi-in",
         ),
@@ -386,6 +443,11 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         (("--robot", "al5a", "--midi-in", "x", "--tempo", "116"), "--tempo is the tempo to listen"),
         (("--robot", "al5a", "--device", "0", "--tempo", "300"), "55 to 215 bpm"),
         (("--robot", "al5a", "--device", "0", "--tempo", "nan"), "--tempo nan"),
+        (("--robot", "al5a", "--midi-in", "x", "--tap"), "--tap taps the beat of music heard"),
+        (
+            ("--robot", "al5a", "--input-file", tmp_path / "x.wav", "--tap", "--pace", "0"),
+            "--tap needs the music at real-time pace",
+        ),
     ):
         code, _out, err = cli("listen", *args)
         assert code == 2, (args, err)
@@ -668,6 +730,65 @@ def test_a_tempo_given_keeps_the_tracker_at_its_level():
     assert abs(bpm - 174) < 2 and far > 0.99
     bpm, far = heard(116)
     assert abs(bpm - 116) < 2 and far < 1e-6
+
+
+@pytest.mark.parametrize("given", [None, 120.0])
+def test_taps_give_the_tempo_and_the_phase_tapped(given):
+    """:meth:`LiveDance.tap` (``listen --tap``): a series' first tap says nothing; from the
+    second, the tempo tapped is the tempo given and most of the posterior is at it, with a
+    beat at the last tap, in both models; a slip of the finger (a double tap) does not move
+    it; a tap over ``TAP_SERIES_GAP_S`` later starts a new series, and one at a tempo the
+    tracker cannot follow sets nothing. A silence ends the song: the tempo given at the start
+    (``given``, ``listen --tempo``) is back. Taps each 30 ms early and late in turn: the line
+    through them is within 2 % of the tempo and 20 ms of the beat (their median interval is
+    11 % off, the last tap 30 ms)."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen.LiveDance(AL5A, drv, log=log, tempo=given)
+    sr = listen.bm.SR
+    noise = np.random.default_rng(1).normal(0.0, 0.05, 3 * sr).astype(np.float32)
+    dance.feed(noise, 3.0)  # 3 s of music heard
+    assert not dance.resting
+    assert dance.tap(1.0) is False and dance.tempo == given
+    assert dance.tap(1.6) is True and dance.tempo == pytest.approx(100.0)
+    tfps = listen.bm.FPS * listen.UPSAMPLE
+
+    def at_tap(t, interval=0.6):  # the posterior at that tempo with a beat at t, each model
+        ago = int(round(((len(dance.acts) - 1) / listen.bm.FPS - t) * tfps))
+        win = int(round(listen.TAP_WIN_S * tfps))
+        out = []
+        for m in dance.beats.models:
+            at = m._at_interval(interval * tfps, listen.PULSE_TEMPO_TOL) & m._beat_then(ago, win)
+            out.append(float(m.alpha[at].sum()))
+        return out
+
+    assert min(at_tap(1.6)) >= listen.TAP_SHARE
+    assert all(m.far_given is not None for m in dance.beats.models)
+    dance.tap(2.2)
+    dance.tap(2.25)  # a double tap: intervals 0.6, 0.6, 0.05; its second is dropped
+    assert dance.tempo == pytest.approx(100.0) and min(at_tap(2.2)) >= listen.TAP_SHARE
+    assert dance.tap(2.25 + listen.TAP_SERIES_GAP_S + 0.1) is False  # a new series
+    assert dance.taps == [2.25 + listen.TAP_SERIES_GAP_S + 0.1]
+    assert dance.tap(dance.taps[0] + 0.1) is False  # 600 bpm: nothing set
+    assert dance.tempo == pytest.approx(100.0)
+    taps = [r for r in log.records if r["kind"] == "tap"]
+    assert [r.get("bpm") for r in taps] == [None, 100.0, 100.0, 100.0, None, None]
+    dance.feed(np.zeros(2 * sr, np.float32), 5.0)  # a silence: the song has ended
+    assert dance.resting and dance.tempo == given
+    assert all((m.far_given is None) == (given is None) for m in dance.beats.models)
+    dance.feed(noise, 8.0)  # the next song: heard to 8 s
+    jitter = [5.03, 5.57, 6.23, 6.77]  # beats at 5.0 + 0.6 k, 30 ms late, early, late, early
+    assert np.median(np.diff(jitter)) == pytest.approx(0.54)
+    for t in jitter:
+        dance.tap(t)
+    assert dance.tempo == pytest.approx(100.0, rel=0.02)
+    beat = log.records[-1]["beat"]
+    assert abs(beat - 6.8) <= 0.02 and min(at_tap(beat, 60.0 / dance.tempo)) >= listen.TAP_SHARE
 
 
 def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
@@ -1798,13 +1919,16 @@ def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
     assert all(abs(b - round(b)) < 1e-9 for b in haydn[:60])  # 4/4 from the first bar
 
 
-def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10, beat_bpm=None, tempo=None):
+def _heard_with_tempo_change(
+    piece, tmp_path, log=None, factor=1.10, beat_bpm=None, tempo=None, tapped=False
+):
     """``piece`` with its tempo raised by 10 % half-way (``factor``) (a set_tempo written into its MIDI
     file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
     (decoded from the emulator's bytes through the servo model) scored against the score's
     beats as ``benchmarks/live_timing.py`` does: (score, metrical level kept). ``beat_bpm``:
     its beat first put at this tempo (the benchmark's ``at_beat_tempo``); ``tempo``: given to the
-    live path (``listen --tempo``)."""
+    live path (``listen --tempo``); ``tapped``: its second to fifth beats tapped, as the
+    benchmark's ``--tapped`` taps them (``listen --tap``)."""
     _benchmarks()
     from _songs import to_midi
     from live_timing import (
@@ -1817,6 +1941,7 @@ def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10, beat_bpm=No
         score,
         with_tempo_change,
     )
+    from live_timing import tapped as taps_of
 
     from melomotion.live.listen import listen_file
 
@@ -1832,11 +1957,13 @@ def _heard_with_tempo_change(piece, tmp_path, log=None, factor=1.10, beat_bpm=No
     drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=115200, serial=wire)
     drv.open()
     wire.writes.clear()
-    dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo)
+    finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
+    name = piece + (f"@{beat_bpm:g}" if beat_bpm else "")  # the benchmark's, which seeds the taps
+    taps = taps_of(name, beats, finer) if tapped else None
+    dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo, taps=taps)
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed
     heard = [t for t in land if t >= 8.0]
-    finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     grid, level = at_level(beats, heard, finer)
     r = score(land, list(grid), 8.0, change, last)
     print(f"{piece} x{factor:g} at {change:.1f} s, heard live: {r}, level {level}")
@@ -2033,6 +2160,22 @@ def test_a_jig_given_its_tempo_is_danced_on_its_dotted_quarters(tmp_path, tune):
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
+@pytest.mark.parametrize("tune", ["CaptainHolmesJig", "CastleGardenJig"])
+def test_a_jig_tapped_along_is_danced_on_its_beat(tmp_path, tune):
+    """A jig at 116 (its tempo raised by 10 % half-way) whose tempo given (``listen --tempo
+    116``) keeps the dotted quarter but not its phase: danced an eighth off, on hardly any beat
+    (160.7 / 181.9 ms, Captain Holmes'; 159.5 / 177.0, Castle Garden). An operator taps its
+    second to fifth beats, 20 ms off (``listen --tap``): the tempo and the phase tapped, it is
+    danced within 30 / 60 ms, its change followed within 4 beats."""
+    piece = f"ryansMammoth/{tune}"
+    r, level = _heard_with_tempo_change(piece, tmp_path, beat_bpm=116, tempo=116.0)
+    assert level == 1 and r["hit"] < 0.1  # the dotted quarter, an eighth off
+    r, level = _heard_with_tempo_change(piece, tmp_path, beat_bpm=116, tapped=True)
+    assert level == 1
+    _meets(r)
+
+
+@pytest.mark.slow  # a render, or a song streamed at real-time pace
 @pytest.mark.parametrize(
     "tune", ["BattleTheCashJig", "BillyORourkesJig", "BloomingMeadowsJig", "BrokenLanternJig"]
 )
@@ -2096,6 +2239,99 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
     assert len(moved) == len(cmds)  # every move is for a beat the log names
     summary = next(line for line in err.splitlines() if line.startswith("heard:"))
     assert f"{len(cmds)} moves" in summary and " onsets (" in summary
+
+
+@pytest.mark.slow  # a song streamed at real-time pace
+def test_listen_tap_takes_the_beat_from_the_enter_key(tmp_path, rag_render):
+    """``listen --tap``: each line typed (Enter) is a beat tapped at the moment it arrives, on
+    the input clock; from the second, the log says the tempo tapped (four taps half a second
+    apart: 120 bpm), and the robot keeps dancing."""
+    import subprocess
+    import sys
+
+    import soundfile as sf
+
+    y, sr = sf.read(str(rag_render[0]), dtype="float32")
+    clip = tmp_path / "clip.wav"
+    sf.write(str(clip), y[: sr * 7], sr)
+    log = tmp_path / "listen.jsonl"
+    cmd = [sys.executable, "-m", "melomotion", "listen", "--robot", "al5a"]
+    cmd += ["--input-file", str(clip), "--tap", "--log", str(log)]
+    proc = subprocess.Popen(
+        cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        said = []
+        while not any(line.startswith("listening:") for line in said):
+            said.append(proc.stderr.readline())
+            assert said[-1], said  # it said what it listens to before it listens
+        assert any("press Enter on the beat" in line for line in said), said
+        time.sleep(2.0)
+        for _ in range(4):
+            proc.stdin.write("\n")
+            proc.stdin.flush()
+            time.sleep(0.5)
+        _out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    taps = [r for r in lines if r["kind"] == "tap"]
+    assert len(taps) == 4 and "bpm" not in taps[0]
+    assert all(110 <= r["bpm"] <= 130 for r in taps[1:]), taps
+    assert all(0.4 <= b["t"] - a["t"] <= 0.6 for a, b in zip(taps, taps[1:], strict=False))
+    assert 1.5 <= taps[0]["t"] <= 4.0  # on the clip's clock, two seconds or so in
+    cmds = [r for r in lines if r["kind"] == "command"]
+    assert sum(r["t"] > taps[-1]["t"] for r in cmds) >= 3  # dancing after the taps
+
+
+@pytest.mark.slow  # a song streamed at real-time pace
+def test_listen_osc_taps_from_a_desk_and_stop_ends_it(tmp_path, rag_render):
+    """``listen --input-file --osc``: a desk's ``/melomotion/tap`` is a beat tapped at the
+    moment it arrives (four, half a second apart: 120 bpm from the second); its
+    ``/melomotion/stop`` ends the listening before the clip does, the robot home, exit 0."""
+    import socket
+    import subprocess
+    import sys
+
+    import soundfile as sf
+    from pythonosc.udp_client import SimpleUDPClient
+
+    y, sr = sf.read(str(rag_render[0]), dtype="float32")
+    clip = tmp_path / "clip.wav"
+    sf.write(str(clip), y[: sr * 15], sr)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:  # a free UDP port
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    log = tmp_path / "listen.jsonl"
+    cmd = [sys.executable, "-m", "melomotion", "listen", "--robot", "al5a"]
+    cmd += ["--input-file", str(clip), "--osc", f"127.0.0.1:{port}", "--log", str(log)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        said = []
+        while not any(line.startswith("listening:") for line in said):
+            said.append(proc.stderr.readline())
+            assert said[-1], said
+        assert any(f"/melomotion/tap (a beat), /stop, /home on 127.0.0.1:{port}" in x for x in said)
+        client = SimpleUDPClient("127.0.0.1", port)
+        time.sleep(2.0)
+        for _ in range(4):
+            client.send_message("/melomotion/tap", [])
+            time.sleep(0.5)
+        time.sleep(1.0)
+        client.send_message("/melomotion/stop", [])
+        _out, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert "the robot is home" in err
+    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    taps = [r for r in lines if r["kind"] == "tap"]
+    assert len(taps) == 4 and "bpm" not in taps[0]
+    assert all(110 <= r["bpm"] <= 130 for r in taps[1:]), taps
+    stops = [r for r in lines if r["kind"] == "stop"]
+    assert len(stops) == 1 and stops[0]["t"] > taps[-1]["t"]
+    assert max(r["t"] for r in lines[1:]) < 12.0  # ended by the desk, not by the clip's end
 
 
 def test_live_onsets_and_pitch_of_a_melody_follow_the_score(tmp_path):

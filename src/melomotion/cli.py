@@ -1457,8 +1457,14 @@ def _listen_checks(
         )
     if len(sources) > 1:
         raise InputError(None, f"give one source to listen to, not {' and '.join(sources)}")
-    if (osc or msc_in) and cues is None:
-        raise InputError(None, "--osc and --msc-in fire cues: give --cues FILE too")
+    if msc_in and cues is None:
+        raise InputError(None, "--msc-in fires cues: give --cues FILE too")
+    if osc and cues is None and input_file is None and device is None:
+        raise InputError(
+            None,
+            "--osc hears a desk: give --cues FILE too (it fires cues), or --input-file or "
+            "--device (it taps the beat)",
+        )
     if cues is not None and not (osc or msc_in):
         raise InputError(None, "--cues needs --osc HOST:PORT or --msc-in PORT to hear the desk")
     if seconds is not None and not 0 < seconds <= 24 * 3600:
@@ -1514,6 +1520,24 @@ def _osc_desks(osc_addr, osc_allow) -> list[str] | None:
     return desks
 
 
+def _tap_keys(taps, stop, err) -> None:
+    """``listen --tap``: put in the queue ``taps`` the ``time.monotonic()`` of each line read
+    from the terminal (each Enter a beat tapped), from a daemon thread, until ``stop`` or the
+    input ends."""
+    import sys
+    import threading
+    import time
+
+    def read():
+        for _line in sys.stdin:
+            if stop.is_set():
+                return
+            taps.put(time.monotonic())
+
+    threading.Thread(target=read, daemon=True).start()
+    err.print("tap: press Enter on the beat as the music plays, a few times; tap again to correct")
+
+
 @app.command()
 def listen(  # noqa: C901 - one command wiring four live sources; each branch is a few lines
     robot: Annotated[str, typer.Option("--robot", "-r", help="Robot name or YAML file.")],
@@ -1560,6 +1584,14 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             "dances at that level (a jig's dotted quarter, not two eighths), within 30 % of it.",
         ),
     ] = None,
+    tap: Annotated[
+        bool,
+        typer.Option(
+            "--tap",
+            help="With --input-file or --device: tap the beat with Enter as the music plays; "
+            "from the second tap the robot takes the tempo and the phase tapped.",
+        ),
+    ] = False,
     midi_in: Annotated[
         str | None,
         typer.Option("--midi-in", help="MIDI input port (mido/rtmidi): notes drive the robot."),
@@ -1589,7 +1621,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     ] = None,
     osc: Annotated[
         str | None,
-        typer.Option("--osc", help="With --cues: listen for OSC on HOST:PORT (/melomotion/go N)."),
+        typer.Option(
+            "--osc",
+            help="Hear a desk's OSC on HOST:PORT: with --cues it fires cues (/melomotion/go N); "
+            "with --input-file or --device it taps the beat (/melomotion/tap) or stops (/stop).",
+        ),
     ] = None,
     osc_allow: Annotated[
         str | None,
@@ -1623,12 +1659,15 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
 
     Examples: melomotion listen --robot al5a --input-file song.wav --log live.jsonl
     melomotion listen --robot al5a --input-file jig.wav --tempo 116
+    melomotion listen --robot al5a --device 2 --tap   (press Enter on the beat, a few times)
+    melomotion listen --robot al5a --device 2 --osc 127.0.0.1:9000   (a desk's /melomotion/tap)
     melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --device 2 --channel 1
     melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --midi-in "KeyStep"
     melomotion listen --robot khr1 --cues show.yaml --osc 127.0.0.1:9000 --log show.jsonl
     melomotion listen --robot khr1 --cues show.yaml --osc 0.0.0.0:53000 --osc-allow 10.0.0.20
     Ctrl-C (or /melomotion/stop, MSC STOP) homes the robot slowly.
     """
+    import queue
     import threading
     import time
 
@@ -1665,6 +1704,10 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 None, "--tempo is the tempo to listen for: give --device or --input-file"
             )
         check_tempo(tempo)
+    if tap and not (input_file or device):
+        raise InputError(None, "--tap taps the beat of music heard: give --device or --input-file")
+    if tap and input_file and pace == 0:
+        raise InputError(None, "--tap needs the music at real-time pace, not --pace 0")
     desks = _osc_desks(osc_addr, osc_allow) if (osc_addr or osc_allow) else None
     if not 0 <= pace <= 100:
         raise InputError(None, f"--pace must be 0..100, got {pace:g}")
@@ -1754,8 +1797,26 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         elif input_file is not None or device is not None:
             from .live.listen import listen_device, listen_file
 
+            taps = queue.SimpleQueue() if (tap or osc_addr is not None) else None
+            if osc_addr is not None:  # a desk taps the beat (and stops), before anything moves
+                from .live.show_control import ListenControl, serve_osc
+
+                try:
+                    server = serve_osc(ListenControl(taps, stop, log=log), *osc_addr, allow=desks)
+                except OSError as exc:
+                    raise InputError(
+                        None, f"cannot listen for OSC on {osc}: {exc.strerror or exc}"
+                    ) from None
+                workers.append(server.serve_forever)
+                err.print(
+                    "OSC: /melomotion/tap (a beat), /stop, /home on "
+                    f"{server.server_address[0]}:{server.server_address[1]}, heard from "
+                    + (", ".join(desks) if desks else "this machine only")
+                )
             drv = make()
             drv.open()
+            if tap:
+                _tap_keys(taps, stop, err)
             if input_file is not None:
 
                 def hear():
@@ -1768,6 +1829,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                             stop=stop,
                             channel=channel,
                             tempo=tempo,
+                            taps=taps,
                         )
                     finally:
                         stop.set()
@@ -1782,6 +1844,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                             log=log,
                             stop=stop,
                             tempo=tempo,
+                            taps=taps,
                         )
                     finally:
                         stop.set()

@@ -486,6 +486,30 @@ a slow beat leaves which of its halves is the beat to the tracker: a 2/2 hornpip
 given, 60, it took the other quarter on most of them (the Admiral's Hornpipe 3.5 / 7.9 to 328.3 /
 489.6 ms), so the tempo to give is the beat to dance.
 
+**A beat tapped** (:meth:`LiveDance.tap`; ``listen --tap``, a desk's OSC ``/melomotion/tap``,
+the studio's Tap button): an operator taps along with the music, as on a lighting desk's
+tap-tempo key, and so gives the tempo and the phase without knowing the tempo's number. From the
+second tap of a series (taps less than ``TAP_SERIES_GAP_S`` apart), its last ``TAP_RECALL`` taps
+are numbered by beats (a double tap's second dropped, a missed beat skipped) and the
+least-squares line through them gives the beat interval and the last beat's time: each tap's
+error is averaged out, where the median interval keeps it (four taps each off by a normal
+20 ms, at 134 bpm: the median interval is 3.4 % off (RMS), the line's slope 2.0 %). That
+tempo is the tempo given (as above, until the next series, or a silence: the next song starts
+free), and ``TAP_SHARE`` (0.9) of the posterior is moved to it with a beat at the line's last
+beat (:meth:`TwoTempoBeats.reseed`); a compound meter's hold (below) is released, the network
+heard again. Measured with ``benchmarks/live_timing.py --tapped``: an operator taps each render's
+second to fifth beats at the level a listener taps (as with ``--tempo-given``), each tap off by a
+normal error of 20 ms (seeded): of all 247 renders 194 meet 30 / 60 ms, against 187 with the
+tempo given and 178 with nothing, and 198 of 233 changes are followed within 4 beats (191,
+180); of the 40 jigs at 116, 28 meet (23, 13). The jigs whose tempo given left them an eighth
+off are danced on their beat (Captain Holmes' Jig at 116: 160.7 / 181.9 ms with the tempo
+given, 6.7 / 27.7 tapped). Against nothing given, two lose: Haydn op. 1/1 as with the tempo
+given (20.3 / 58.3 to 40.3 / 101.3 ms) and Der Lindenbaum (7.9 / 19.6 to 16.4 / 60.2); with
+the median interval (first tried) Clara Schumann's op. 17/3 was lost too (193 met). The taps
+do not hold a phase the music argues against: on the 2/4 reels danced on the off-beat (the 7th
+Regiment Reel, 191.1 / 249.8 ms either way) the tapped phase holds for a beat or two and the
+running sixteenths pull it back to the off-beat; tap again to correct.
+
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
@@ -614,6 +638,10 @@ BASS_NORM_S = 4.0  # the bass flux over its largest in the last 4 s
 BASS_FLOOR = 0.25  # and never over less than this (log-magnitude flux, the bands summed)
 TEMPO_GIVEN_BAND = 1.3  # a tempo given (--tempo): tempi further than this ratio from it ...
 TEMPO_GIVEN_DAMP = 0.9  # ... keep this share of their posterior each frame (module docstring)
+TAP_SERIES_GAP_S = 2.0  # taps further apart than this start a new series (module docstring)
+TAP_RECALL = 8  # the tempo tapped: the median of the intervals of a series' last this many taps
+TAP_SHARE = 0.9  # of the posterior moved to the tempo tapped, with a beat at the last tap
+TAP_WIN_S = 0.03  # within this of the tap
 DROP_FILL_MAX_S = 10.0  # samples a sound card dropped are filled with silence, at most this long
 CLOCK_BLOCKS = 100  # a sound card's blocks over which its clock is tied to the wall clock
 
@@ -815,12 +843,15 @@ class OnlineBeats:
             self.alpha[at] *= gain
         self.alpha /= self.alpha.sum()
 
-    def give(self, interval: float) -> None:
+    def give(self, interval: float | None) -> None:
         """A tempo given (``interval``, frames a beat): from now on, every frame, the states whose
         beat interval is further than ``TEMPO_GIVEN_BAND`` from it keep ``TEMPO_GIVEN_DAMP`` of
-        their posterior (:meth:`filter`; module docstring)."""
+        their posterior (:meth:`filter`; module docstring). ``None``: no tempo given."""
         import numpy as np
 
+        if interval is None:
+            self.far_given = None
+            return
         self.far_given = np.abs(self.log_ivl - math.log(interval)) > math.log(TEMPO_GIVEN_BAND)
 
     def reseed(self, interval: float, tol: float, frames_ago: int, win: int, share: float) -> None:
@@ -912,7 +943,7 @@ class TwoTempoBeats:
         for m in self.models:
             m.reseed(interval, tol, frames_ago, win, share)
 
-    def give(self, interval: float) -> None:
+    def give(self, interval: float | None) -> None:
         """:meth:`OnlineBeats.give` in both models."""
         for m in self.models:
             m.give(interval)
@@ -962,8 +993,10 @@ class LiveDance:
         self.stream = BeatStream()
         self.beats = TwoTempoBeats(fps=bm.FPS * UPSAMPLE)
         if self.tempo is not None:
-            check_tempo(self.tempo)
+            self.tempo = check_tempo(self.tempo)
             self.beats.give(60.0 * bm.FPS * UPSAMPLE / self.tempo)
+        self.given = self.tempo  # the tempo given at the start; taps replace it for a song
+        self.taps: list[float] = []  # the last series of taps (s, input clock): :meth:`tap`
         self.prev_obs = 0.0
         self.last_beat = -1e9
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
@@ -1055,6 +1088,47 @@ class LiveDance:
                 self._say(
                     "beat", target, bpm=round(self.bpm, 2), moved=False, known=round(t_known, 6)
                 )
+
+    def tap(self, t: float) -> bool:
+        """A beat tapped by an operator at ``t`` (s, input clock; heard by now): the tempo and the
+        phase tapped (module docstring). A tap more than ``TAP_SERIES_GAP_S`` after the last
+        starts a new series. From a series' second tap, its last ``TAP_RECALL`` taps are
+        numbered by beats (their time from the first over the median interval, rounded; a
+        double tap's second is dropped, a beat missed is skipped) and the least-squares line
+        through them gives the beat interval and the last beat's time, each tap's error
+        averaged out; that tempo is the tempo given (:attr:`tempo`, until the next series or a
+        silence) and ``TAP_SHARE`` of the posterior moves to it with a beat at that time.
+        Returns whether the tap set the tempo: not the first of a series, nor a series whose
+        tempo lies outside the tracker's range (logged as ``tap``, with the tempo and the beat
+        where it was set)."""
+        import numpy as np
+
+        if self.taps and not 0.0 < t - self.taps[-1] <= TAP_SERIES_GAP_S:
+            self.taps.clear()  # a new series (or a tap out of order: it starts one)
+        self.taps.append(t)
+        del self.taps[:-TAP_RECALL]
+        interval, beat = 0.0, t
+        if len(self.taps) >= 2:
+            ts = np.asarray(self.taps)
+            k = np.round((ts - ts[0]) / max(float(np.median(np.diff(ts))), 1e-3))
+            keep = np.r_[True, np.diff(k) > 0]  # a beat's first tap: a double tap's second out
+            k, ts = k[keep], ts[keep]
+            if len(ts) >= 2:
+                interval, start = (float(x) for x in np.polyfit(k, ts, 1))
+                beat = start + interval * float(k[-1])
+        if not 60.0 / bm.MAX_BPM <= interval <= 60.0 / bm.MIN_BPM:
+            self._say("tap", t, taps=len(self.taps))
+            return False
+        tfps = bm.FPS * UPSAMPLE
+        heard = (len(self.acts) - 1) / bm.FPS  # the last frame heard (s)
+        ago = max(0, int(round((heard - beat) * tfps)))
+        self.tempo = 60.0 / interval
+        self.beats.give(interval * tfps)
+        win = int(round(TAP_WIN_S * tfps))
+        self.beats.reseed(interval * tfps, PULSE_TEMPO_TOL, ago, win, TAP_SHARE)
+        self.compound = None  # a compound meter's hold released: the network is heard again
+        self._say("tap", t, taps=len(self.taps), bpm=round(self.tempo, 2), beat=round(beat, 6))
+        return True
 
     def _observation(self, f: int, act: float) -> float:
         """What the tracker observes at frame ``f``: the network's beat probability ``act``,
@@ -1360,6 +1434,11 @@ class LiveDance:
             if self.compound is not None:  # the next song starts free: no metre kept
                 self.compound = None
                 self.beats.damping(TEMPO_DAMP)
+            if self.tempo != self.given:  # nor a tempo tapped: the one given at the start
+                self.tempo = self.given
+                self.beats.give(
+                    None if self.given is None else 60.0 * bm.FPS * UPSAMPLE / self.given
+                )
         elif not silent and self.resting and 20 * math.log10(rms) >= SILENCE_DB:
             self.resting = False
             self._say("listening", t)
@@ -1555,6 +1634,33 @@ def _write_due(queue: list, driver, due_at) -> None:
         driver.write(data, at)
 
 
+class _Taps:
+    """An operator's taps for :meth:`LiveDance.tap`: ``source`` a queue (``queue.Queue`` or
+    ``SimpleQueue``) into which another thread puts ``time.monotonic()`` at each tap, or a list of
+    taps already on the input clock (s: scripted, as :func:`listen_file` at any pace). Each is
+    given once the input has been heard past it."""
+
+    def __init__(self, source):
+        self.queue = None if isinstance(source, (list, tuple)) else source
+        self.pending: list[float] = [] if self.queue is not None else sorted(map(float, source))
+
+    def give(self, dance, now: float, clock=None) -> None:
+        """Tap ``dance`` with the taps its frames have been heard past, the input having come
+        to ``now`` (s, input clock); ``clock(m)``: a monotonic time on the input clock (queued
+        taps; ``None``: each at ``now``)."""
+        import queue as queues
+
+        while self.queue is not None:
+            try:
+                m = self.queue.get_nowait()
+            except queues.Empty:
+                break
+            self.pending.append(clock(m) if clock is not None else now)
+        heard = (len(dance.acts) - 1) / bm.FPS  # its last frame's time
+        while self.pending and self.pending[0] <= heard:
+            dance.tap(self.pending.pop(0))
+
+
 def listen_file(
     path,
     driver,
@@ -1565,11 +1671,15 @@ def listen_file(
     stop=None,
     channel=None,
     tempo: float | None = None,
+    taps=None,
 ):
     """Stream a recording through the live path (:class:`LiveDance`) at ``pace`` x real time
     (``0``: as fast as it computes, on the clip's own clock); returns the :class:`LiveDance`.
     ``channel`` (from 1): hear only that channel of the recording (default: all, mixed).
-    ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`).
+    ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`). ``taps``: an
+    operator's taps (:meth:`LiveDance.tap`), a queue of ``time.monotonic()`` times (put by
+    another thread as they come; at pace 0, each is taken as the clip's time it arrives at) or
+    a list of times on the clip's clock (s).
 
     At real-time pace each command leaves at its time on the wall clock (the input clock is the
     clip's sample clock, started when the first block is taken in); faster, the commands are
@@ -1583,6 +1693,7 @@ def listen_file(
     if log is not None:
         log.zero(t0)
     queue: list[tuple[float, bytes]] = []
+    tapped = None if taps is None else _Taps(taps)
 
     def send(at, data):
         queue.append((at, data))
@@ -1596,6 +1707,8 @@ def listen_file(
             if wait > 0:
                 time.sleep(wait)
         dance.feed(y[a : a + block], now, send)
+        if tapped is not None:
+            tapped.give(dance, now, (lambda m: (m - t0) * pace) if pace > 0 else None)
         # every command waits for its moment on the input clock
         _write_due(queue, driver, (lambda at: t0 + at / pace) if pace > 0 else None)
     for at, data in queue:  # the clip has ended: the last moves at their times; STOP wins
@@ -1656,7 +1769,15 @@ def check_input(device=None, channel: int = 1) -> tuple:
 
 
 def listen_device(
-    driver, *, device=None, channel: int = 1, log=None, stop=None, seconds=None, tempo=None
+    driver,
+    *,
+    device=None,
+    channel: int = 1,
+    log=None,
+    stop=None,
+    seconds=None,
+    tempo=None,
+    taps=None,
 ):
     """Listen to a sound-card input (``sounddevice``; ``device`` by name or number, ``channel``
     counted from 1: :func:`check_input`) until ``stop`` is set or ``seconds`` pass; returns the
@@ -1677,7 +1798,9 @@ def listen_device(
     a block in time) would put the input clock behind the music for the rest of the show, every
     move late by as much; they are filled with silence, as many as the block's capture time
     says are missing, at most ``DROP_FILL_MAX_S``, and each gap is logged (``dropped``).
-    ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`)."""
+    ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`). ``taps``: a queue of
+    an operator's taps, the ``time.monotonic()`` of each (:meth:`LiveDance.tap`), put on the
+    input clock by the same tie: a tap is the moment the operator heard the beat."""
     import queue
     import time
     from collections import deque as ring
@@ -1704,6 +1827,7 @@ def listen_device(
     ties: ring = ring(maxlen=CLOCK_BLOCKS)  # monotonic time less input clock, per block
     delays: ring = ring(maxlen=CLOCK_BLOCKS)
     queued: list[tuple[float, bytes]] = []  # (input clock s, bytes) not yet due
+    tapped = None if taps is None else _Taps(taps)
 
     def send(at, data):
         queued.append((at, data))
@@ -1759,6 +1883,8 @@ def listen_device(
             if resample is not None:
                 y = resample.resample_chunk(np.asarray(y, np.float32))
             dance.feed(y, heard / rate, send)
+            if tapped is not None:
+                tapped.give(dance, heard / rate, lambda m: m - min(ties))
             due()
     # what is still queued is dropped: STOP (or the time asked for) has ended the listening
     return dance

@@ -17,7 +17,9 @@ number in ASCII (digits and ``.``), ended by ``00`` or the message's end. Messag
 device ID (not ours, not ``7F`` all-call) are ignored.
 
 **OSC** (python-osc): ``/melomotion/go <cue>``, ``/melomotion/stop``, ``/melomotion/resume
-<cue>``, ``/melomotion/home``.
+<cue>``, ``/melomotion/home``; while the robot listens to audio (:class:`ListenControl`: no cue
+list), ``/melomotion/tap`` taps the beat, as a lighting desk's tap-tempo key sends it, and STOP
+or HOME end the listening, the robot going home.
 
 STOP ends the running cue the way Ctrl-C ends ``play``: the robot goes home slowly, the port
 closes. RESUME plays the stopped cue on from where it stopped. HOME stops and homes. A GO while a
@@ -237,6 +239,37 @@ class ShowControl:
                 self._stop_and_wait()
 
 
+class ListenControl:
+    """A desk's commands while the robot listens to audio (``listen --input-file`` or
+    ``--device`` with ``--osc``): TAP puts the time it arrives (``time.monotonic()``) in
+    ``taps``, the queue :meth:`melomotion.live.listen.LiveDance.tap` is fed from; STOP and HOME
+    set ``stop``, which ends the listening as Ctrl-C does (the robot goes home); GO and RESUME
+    have no cue to fire and are answered so."""
+
+    def __init__(self, taps, stop: threading.Event, *, log=None):
+        self.taps = taps
+        self.stop_event = stop
+        self.log = log
+
+    def handle(self, command: str, cue: str | None, received: float | None = None) -> str:
+        """Carry out a desk's command; returns a one-line answer (logged, but for a tap: the
+        listener logs each tap it takes)."""
+        if command == "tap":
+            self.taps.put(time.monotonic())
+            return "tap"
+        if command in ("stop", "home"):
+            self.stop_event.set()
+            return self._say(command, "listening stopped: the robot goes home")
+        if command in ("go", "resume"):
+            return self._say("error", f"{command.upper()} {cue}: no cue list (listen --cues)")
+        return f"unknown command {command!r}"
+
+    def _say(self, kind: str, message: str) -> str:
+        if self.log is not None:
+            self.log.write({"kind": kind, "message": message})
+        return message
+
+
 def _from(perf, offset: float):
     """``perf`` from ``offset`` seconds on, shifted to start at 0 (for RESUME)."""
     from dataclasses import replace
@@ -253,9 +286,10 @@ def _from(perf, offset: float):
 OSC_IN_FLIGHT = 8  # GO / RESUME messages handled at once; more are dropped (STOP, HOME never)
 
 
-def serve_osc(control: ShowControl, host: str, port: int, allow=None):
-    """An OSC server (UDP) on ``host:port`` driving ``control``; returns it (``serve_forever``
-    in a thread of the caller's choosing, ``shutdown`` to end).
+def serve_osc(control: ShowControl | ListenControl, host: str, port: int, allow=None):
+    """An OSC server (UDP) on ``host:port`` driving ``control`` (a cue list's, or the
+    listener's: :class:`ListenControl`); returns it (``serve_forever`` in a thread of the
+    caller's choosing, ``shutdown`` to end).
 
     OSC has no login, and a GO moves the robot: only the desks in ``allow`` (their IP
     addresses; by default this machine's loopback only) are heard, as QLab's OSC access limits
@@ -313,6 +347,7 @@ def serve_osc(control: ShowControl, host: str, port: int, allow=None):
     d.map("/melomotion/resume", lambda _a, *args: control.handle("resume", cue_of(args)))
     d.map("/melomotion/stop", lambda _a, *args: control.handle("stop", None))
     d.map("/melomotion/home", lambda _a, *args: control.handle("home", None))
+    d.map("/melomotion/tap", lambda _a, *args: control.handle("tap", None))
     return DeskServer((host, port), d)
 
 
