@@ -390,6 +390,20 @@ def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, brows
     assert int(page.get_attribute("#listen-status", "data-onsets")) >= 6
     assert re.fullmatch(r"[A-G]#?-?\d", page.get_attribute("#listen-status", "data-pitch") or "")
     assert "onsets" in page.inner_text("#listen-status")
+    # an operator taps along (as listen --tap): the Tap button four times, 0.6 s apart, then
+    # the T key; the tempo tapped is the median interval's, said in the status
+    for _ in range(4):
+        page.click("#listen-tap")
+        page.wait_for_timeout(600)
+    page.keyboard.press("t")  # the button has the focus, not a field: T taps
+    page.wait_for_function(
+        "document.getElementById('listen-status').dataset.taps === '5'", timeout=10000
+    )
+    tapped = json.loads(page.request.get(f"{base}/api/listen").text())["tempo_tapped"]
+    assert 75 <= tapped <= 105, tapped  # 0.6 s and the clicks' own time
+    page.wait_for_function(
+        "document.getElementById('listen-status').textContent.includes('tapped')", timeout=5000
+    )
     # no show and no live drive while listening
     r = page.request.post(
         f"{base}/api/drive",
@@ -402,7 +416,9 @@ def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, brows
         "document.getElementById('listen-status').dataset.state !== 'listening'", timeout=10000
     )
     st = json.loads(page.request.get(f"{base}/api/listen").text())
-    assert st["state"] == "done" and st["moves"] >= 6
+    assert st["state"] == "done" and st["moves"] >= 6 and st["taps"] == 5
+    r = page.request.post(f"{base}/api/listen/tap")  # a tap with nothing heard: said, no tap
+    assert r.status == 409 and "not listening" in r.json()["error"]
     assert not errors, errors
     page.close()
 

@@ -467,6 +467,12 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
             return {"state": "idle"}
         return studio.listen.report()
 
+    @app.post("/api/listen/tap")
+    async def listen_tap():
+        if not studio.listening():
+            raise HTTPProblem(409, "not listening: start the Listen panel first")
+        return studio.listen.tap()
+
     @app.post("/api/listen/stop")
     async def listen_stop():
         if studio.listen is None:

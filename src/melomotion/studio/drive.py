@@ -15,6 +15,7 @@ The reported pose is the controller's: for ``sim`` the simulated servo angles at
 from __future__ import annotations
 
 import math
+import queue
 import threading
 import time
 
@@ -118,6 +119,7 @@ class ListenSession:
         self.t0 = time.monotonic()
         self.source = (wav, device, channel)
         self.tempo = tempo  # given (bpm): listen --tempo
+        self.taps: queue.SimpleQueue = queue.SimpleQueue()  # the Tap button's: listen --tap
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
@@ -134,6 +136,7 @@ class ListenSession:
                     pace=1.0,
                     stop=self.stop_event,
                     tempo=self.tempo,
+                    taps=self.taps,
                 )
             else:
                 listen_device(
@@ -143,6 +146,7 @@ class ListenSession:
                     log=self.log,
                     stop=self.stop_event,
                     tempo=self.tempo,
+                    taps=self.taps,
                 )
         except Exception as exc:  # noqa: BLE001 - said in the status, one line
             self.error = f"{type(exc).__name__}: {exc}".splitlines()[0]
@@ -153,8 +157,15 @@ class ListenSession:
     def closed(self) -> bool:
         return not self.thread.is_alive()
 
+    def tap(self) -> dict:
+        """The Tap button: a beat tapped now (as ``listen --tap``'s Enter); the report."""
+        self.taps.put(time.monotonic())
+        return self.report()
+
     def report(self) -> dict:
         records = list(self.log.records)
+        tapped = [r for r in records if r.get("kind") == "tap"]
+        tapped_bpm = next((r["bpm"] for r in reversed(tapped) if "bpm" in r), None)
         moves = [r for r in records if r.get("kind") == "command"]
         beats = [r["beat"] for r in moves][-9:]
         gaps = sorted(b - a for a, b in zip(beats, beats[1:], strict=False))
@@ -175,6 +186,8 @@ class ListenSession:
             "moves": len(moves),
             "tempo_bpm": None if tempo is None else round(tempo, 1),
             "tempo_given": self.tempo,
+            "taps": len(tapped),
+            "tempo_tapped": tapped_bpm,
             "beats": [round(b, 3) for b in beats],
             "onsets": onsets,
             "pitch": note_name(round(pitches[-1])) if pitches else None,

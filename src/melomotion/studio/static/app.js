@@ -542,7 +542,7 @@ function saidText(said) {  // the live path's latest word: rest, beat lost (and 
 }
 function showListen(r) {
   const s = r.state === "listening"
-    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves, ${r.onsets || 0} onsets${r.pitch ? ", melody " + r.pitch : ""}${(r.said || []).length ? " · " + saidText(r.said[r.said.length - 1]) : ""}`
+    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves, ${r.onsets || 0} onsets${r.pitch ? ", melody " + r.pitch : ""}${r.tempo_tapped ? ", tapped " + r.tempo_tapped.toFixed(0) : ""}${(r.said || []).length ? " · " + saidText(r.said[r.said.length - 1]) : ""}`
     : r.state === "idle" ? "not listening" : `${r.state}${r.error ? ": " + r.error : ""} (${r.moves || 0} moves)`;
   $("listen-status").textContent = s;
   $("listen-status").dataset.state = r.state;
@@ -550,6 +550,8 @@ function showListen(r) {
   $("listen-status").dataset.onsets = String(r.onsets || 0);
   if (r.pitch) $("listen-status").dataset.pitch = r.pitch;
   if (r.tempo_bpm) $("listen-status").dataset.tempo = String(r.tempo_bpm);
+  $("listen-status").dataset.taps = String(r.taps || 0);
+  if (r.tempo_tapped) $("listen-status").dataset.tapped = String(r.tempo_tapped);
   if (r.pose && r.state === "listening") { state.drivePose = { ...r.pose }; state.liveUntil = performance.now() + 400; }
   pulse(r);
 }
@@ -571,13 +573,18 @@ async function startListen() {
       try {
         const st = await api("/api/listen");
         showListen(st);
-        if (st.state !== "listening") { clearInterval(listenPoll); $("audio").pause(); }
-      } catch (e) { clearInterval(listenPoll); }
+        if (st.state !== "listening") { clearInterval(listenPoll); listenPoll = null; $("audio").pause(); }
+      } catch (e) { clearInterval(listenPoll); listenPoll = null; }
     }, 50);
   } catch (e) { $("listen-status").textContent = e.message; }
 }
+async function tapListen() {  // a beat tapped: the time is taken where the request arrives
+  try {
+    showListen(await api("/api/listen/tap", { method: "POST" }));
+  } catch (e) { $("listen-status").textContent = e.message; }
+}
 async function stopListen() {
-  clearInterval(listenPoll);
+  clearInterval(listenPoll); listenPoll = null;
   $("audio").pause();
   try { showListen(await api("/api/listen/stop", { method: "POST" })); } catch (e) { $("listen-status").textContent = e.message; }
 }
@@ -616,6 +623,7 @@ function keys(e) {
   else if (e.key === "+" || e.key === "=") editor.zoom(1.5);
   else if (e.key === "-") editor.zoom(1 / 1.5);
   else if (e.key === " ") { e.preventDefault(); clock.playing ? pause() : play(); }
+  else if (e.key.toLowerCase() === "t" && !mod && listenPoll && !e.repeat) tapListen();  // Tap
 }
 
 async function init() {
@@ -667,6 +675,7 @@ async function init() {
     for (const el of document.querySelectorAll(".device-only")) el.hidden = $("listen-input").value !== "device";
   });
   $("listen-stop").addEventListener("click", stopListen);
+  $("listen-tap").addEventListener("pointerdown", tapListen);  // on the press, not the release
   document.addEventListener("keydown", keys);
   window.addEventListener("resize", () => editor.layout());
   const reopened = await restore();
