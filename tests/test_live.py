@@ -791,6 +791,33 @@ def test_taps_give_the_tempo_and_the_phase_tapped(given):
     assert abs(beat - 6.8) <= 0.02 and min(at_tap(beat, 60.0 / dance.tempo)) >= listen.TAP_SHARE
 
 
+def test_taps_in_a_silence_count_the_next_song_in():
+    """A band's count-in: taps in the silence after a song (as the robot goes to rest) are kept
+    for the next song, not dropped with the last song's tempo, and the tracker keeps their phase
+    through the silence, ready for the first beat."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    dance = listen.LiveDance(AL5A, drv, log=LiveLog())
+    sr, tfps = listen.bm.SR, listen.bm.FPS * listen.UPSAMPLE
+    dance.feed(np.random.default_rng(1).normal(0.0, 0.05, 3 * sr).astype(np.float32), 3.0)
+    taps, t = [3.2, 3.8, 4.4], 3.0  # at 100 bpm; the robot rests at 4.5 s, after the count
+    while t < 5.0:  # silence, a tenth of a second at a time, the taps given as heard
+        t = round(t + 0.1, 1)
+        dance.feed(np.zeros(sr // 10, np.float32), t)
+        while taps and taps[0] <= (len(dance.acts) - 1) / listen.bm.FPS:
+            dance.tap(taps.pop(0))
+    assert dance.resting and dance.tempo == pytest.approx(100.0)
+    ago = int(round(((len(dance.acts) - 1) / listen.bm.FPS - 4.4) * tfps))
+    win = int(round(listen.TAP_WIN_S * tfps))
+    for m in dance.beats.models:
+        at = m._at_interval(0.6 * tfps, listen.PULSE_TEMPO_TOL) & m._beat_then(ago, win)
+        assert m.alpha[at].sum() >= 0.5  # the beat tapped, 0.6 s of silence later
+
+
 def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
     """:meth:`LiveDance._shortened`: the targets moved towards the pose so that the lead fits
     the time left (each joint between where it is and its target, so within its limits), as

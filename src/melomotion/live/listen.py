@@ -495,9 +495,10 @@ least-squares line through them gives the beat interval and the last beat's time
 error is averaged out, where the median interval keeps it (four taps each off by a normal
 20 ms, at 134 bpm: the median interval is 3.4 % off (RMS), the line's slope 2.0 %). That
 tempo is the tempo given (as above, until the next series, or a silence: the next song starts
-free), and ``TAP_SHARE`` (0.9) of the posterior is moved to it with a beat at the line's last
-beat (:meth:`TwoTempoBeats.reseed`); a compound meter's hold (below) is released, the network
-heard again. Measured with ``benchmarks/live_timing.py --tapped``: an operator taps each render's
+free; but taps in the silence itself, a count-in, are kept for the next song), and
+``TAP_SHARE`` (0.9) of the posterior is moved to it with a beat at the line's last beat
+(:meth:`TwoTempoBeats.reseed`); a compound meter's hold (below) is released, the network heard
+again. Measured with ``benchmarks/live_timing.py --tapped``: an operator taps each render's
 second to fifth beats at the level a listener taps (as with ``--tempo-given``), each tap off by a
 normal error of 20 ms (seeded): of all 247 renders 194 meet 30 / 60 ms, against 187 with the
 tempo given and 178 with nothing, and 198 of 233 changes are followed within 4 beats (191,
@@ -997,6 +998,7 @@ class LiveDance:
             self.beats.give(60.0 * bm.FPS * UPSAMPLE / self.tempo)
         self.given = self.tempo  # the tempo given at the start; taps replace it for a song
         self.taps: list[float] = []  # the last series of taps (s, input clock): :meth:`tap`
+        self.tapped_at = -1e9  # the last tap that set the tempo
         self.prev_obs = 0.0
         self.last_beat = -1e9
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
@@ -1127,6 +1129,7 @@ class LiveDance:
         win = int(round(TAP_WIN_S * tfps))
         self.beats.reseed(interval * tfps, PULSE_TEMPO_TOL, ago, win, TAP_SHARE)
         self.compound = None  # a compound meter's hold released: the network is heard again
+        self.tapped_at = t
         self._say("tap", t, taps=len(self.taps), bpm=round(self.tempo, 2), beat=round(beat, 6))
         return True
 
@@ -1434,7 +1437,8 @@ class LiveDance:
             if self.compound is not None:  # the next song starts free: no metre kept
                 self.compound = None
                 self.beats.damping(TEMPO_DAMP)
-            if self.tempo != self.given:  # nor a tempo tapped: the one given at the start
+            # nor a tempo tapped, but in this silence (a count-in): the one given at the start
+            if self.tempo != self.given and self.tapped_at < t - REST_S:
                 self.tempo = self.given
                 self.beats.give(
                     None if self.given is None else 60.0 * bm.FPS * UPSAMPLE / self.given
