@@ -408,6 +408,42 @@ def test_a_desk_taps_the_beat_and_stops_the_listening_over_osc():
     assert ShowControl.handle(None, "tap", None) == "unknown command 'tap'"
 
 
+def test_a_pad_or_a_foot_switch_taps_the_beat_over_midi():
+    """``listen --tap-midi``: a note-on (a pad) and a pedal's press (its value crossing 64
+    upward) are taps, stamped with their arrival on the monotonic clock; a note-on of velocity
+    0, a pedal held or let go, and other messages are not. The port's end ends it."""
+    import queue
+
+    from melomotion.live.midi import run_taps
+
+    port, taps = QueuePort(), queue.SimpleQueue()
+    worker = threading.Thread(target=run_taps, args=(port, taps), daemon=True)
+    worker.start()
+    sent = []
+    for msg, tap in (
+        (mido.Message("note_on", note=36, velocity=100), True),
+        (mido.Message("note_off", note=36), False),
+        (mido.Message("note_on", note=36, velocity=0), False),
+        (mido.Message("control_change", control=64, value=127), True),
+        (mido.Message("control_change", control=64, value=127), False),  # still held
+        (mido.Message("control_change", control=64, value=0), False),  # let go
+        (mido.Message("control_change", control=64, value=100), True),
+        (mido.Message("clock"), False),
+    ):
+        before = time.monotonic()
+        port.send(msg)
+        if tap:
+            sent.append(before)
+        time.sleep(0.02)
+    port.close()
+    worker.join(timeout=2)
+    assert not worker.is_alive()
+    got = []
+    while not taps.empty():
+        got.append(taps.get_nowait())
+    assert len(got) == 3 and all(0 <= g - s < 0.015 for g, s in zip(got, sent, strict=True)), got
+
+
 def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
     for args, needle in (
         (("--robot", "al5a"), "give one of --input-file FILE, --device NAME, --midi-in"),
@@ -444,6 +480,20 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         (("--robot", "al5a", "--device", "0", "--tempo", "300"), "55 to 215 bpm"),
         (("--robot", "al5a", "--device", "0", "--tempo", "nan"), "--tempo nan"),
         (("--robot", "al5a", "--midi-in", "x", "--tap"), "--tap taps the beat of music heard"),
+        (("--robot", "al5a", "--midi-in", "x", "--tap-midi", "y"), "--tap-midi taps the beat"),
+        (
+            (
+                "--robot",
+                "al5a",
+                "--input-file",
+                tmp_path / "x.wav",
+                "--tap-midi",
+                "y",
+                "--pace",
+                "0",
+            ),
+            "--tap needs the music at real-time pace",
+        ),
         (
             ("--robot", "al5a", "--input-file", tmp_path / "x.wav", "--tap", "--pace", "0"),
             "--tap needs the music at real-time pace",
@@ -2359,6 +2409,44 @@ def test_listen_osc_taps_from_a_desk_and_stop_ends_it(tmp_path, rag_render):
     stops = [r for r in lines if r["kind"] == "stop"]
     assert len(stops) == 1 and stops[0]["t"] > taps[-1]["t"]
     assert max(r["t"] for r in lines[1:]) < 12.0  # ended by the desk, not by the clip's end
+
+
+@pytest.mark.slow  # a song streamed at real-time pace
+def test_listen_tap_midi_takes_the_beat_from_a_pad(cli, tmp_path, rag_render, monkeypatch):
+    """``listen --input-file --tap-midi PORT``: the port opened by name (here an in-process
+    one: this machine has no MIDI), each pad hit a beat tapped at its arrival, on the clip's
+    clock; from the second, the log says the tempo tapped (four hits half a second apart)."""
+    import soundfile as sf
+
+    y, sr = sf.read(str(rag_render[0]), dtype="float32")
+    clip = tmp_path / "clip.wav"
+    sf.write(str(clip), y[: sr * 6], sr)
+    port, opened = QueuePort(), []
+    monkeypatch.setattr(mido, "open_input", lambda name: opened.append(name) or port)
+    log = tmp_path / "listen.jsonl"
+
+    def pad():  # once listening has begun (the log's clock line), four hits
+        deadline = time.monotonic() + 30
+        while not (log.is_file() and log.read_text()) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(1.5)
+        for _ in range(4):
+            port.send(mido.Message("note_on", note=38, velocity=110))
+            time.sleep(0.5)
+
+    hits = threading.Thread(target=pad, daemon=True)
+    hits.start()
+    code, _out, err = cli(
+        "listen", "--robot", "al5a", "--input-file", clip, "--tap-midi", "Pad", "--log", log
+    )
+    hits.join(timeout=5)
+    assert code == 0, err
+    assert opened == ["Pad"] and "each note or pedal press on MIDI input Pad" in err
+    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    taps = [r for r in lines if r["kind"] == "tap"]
+    assert len(taps) == 4 and "bpm" not in taps[0]
+    assert all(110 <= r["bpm"] <= 130 for r in taps[1:]), taps
+    assert all(0.4 <= b["t"] - a["t"] <= 0.6 for a, b in zip(taps, taps[1:], strict=False))
 
 
 def test_live_onsets_and_pitch_of_a_melody_follow_the_score(tmp_path):

@@ -1592,6 +1592,14 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             "from the second tap the robot takes the tempo and the phase tapped.",
         ),
     ] = False,
+    tap_midi: Annotated[
+        str | None,
+        typer.Option(
+            "--tap-midi",
+            help="With --input-file or --device: a MIDI input (a pad, a foot switch) whose "
+            "note-ons and pedal presses tap the beat, as --tap's Enter.",
+        ),
+    ] = None,
     midi_in: Annotated[
         str | None,
         typer.Option("--midi-in", help="MIDI input port (mido/rtmidi): notes drive the robot."),
@@ -1661,6 +1669,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     melomotion listen --robot al5a --input-file jig.wav --tempo 116
     melomotion listen --robot al5a --device 2 --tap   (press Enter on the beat, a few times)
     melomotion listen --robot al5a --device 2 --osc 127.0.0.1:9000   (a desk's /melomotion/tap)
+    melomotion listen --robot al5a --device 2 --tap-midi "FS-1"   (a foot switch taps the beat)
     melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --device 2 --channel 1
     melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --midi-in "KeyStep"
     melomotion listen --robot khr1 --cues show.yaml --osc 127.0.0.1:9000 --log show.jsonl
@@ -1706,7 +1715,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         check_tempo(tempo)
     if tap and not (input_file or device):
         raise InputError(None, "--tap taps the beat of music heard: give --device or --input-file")
-    if tap and input_file and pace == 0:
+    if tap_midi is not None and not (input_file or device):
+        raise InputError(
+            None, "--tap-midi taps the beat of music heard: give --device or --input-file"
+        )
+    if (tap or tap_midi is not None) and input_file and pace == 0:
         raise InputError(None, "--tap needs the music at real-time pace, not --pace 0")
     desks = _osc_desks(osc_addr, osc_allow) if (osc_addr or osc_allow) else None
     if not 0 <= pace <= 100:
@@ -1731,8 +1744,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         return cls(bot, port_url or port, baud=baud, allow_url=bool(port_url))
 
     midi_port = None
-    if midi_in is not None or msc_in is not None:
-        name = midi_in or msc_in
+    if midi_in is not None or msc_in is not None or tap_midi is not None:
+        name = midi_in or msc_in or tap_midi
         try:
             import mido
 
@@ -1797,7 +1810,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         elif input_file is not None or device is not None:
             from .live.listen import listen_device, listen_file
 
-            taps = queue.SimpleQueue() if (tap or osc_addr is not None) else None
+            taps = queue.SimpleQueue() if (tap or osc_addr or tap_midi) else None
             if osc_addr is not None:  # a desk taps the beat (and stops), before anything moves
                 from .live.show_control import ListenControl, serve_osc
 
@@ -1817,6 +1830,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             drv.open()
             if tap:
                 _tap_keys(taps, stop, err)
+            if midi_port is not None:  # --tap-midi: a pad or a foot switch taps the beat
+                from .live.midi import run_taps
+
+                workers.append(lambda: run_taps(midi_port, taps, stop))
+                err.print(f"tap: each note or pedal press on MIDI input {tap_midi} is a beat")
             if input_file is not None:
 
                 def hear():

@@ -152,3 +152,24 @@ def _receive(port):
         time.sleep(0.0005)
         return None
     return time.perf_counter(), msg
+
+
+def run_taps(port, taps, stop: threading.Event | None = None) -> None:
+    """A MIDI input as a tap-tempo key (``listen --tap-midi``): each note-on (a pad, a key) and
+    each press of a controller (a foot switch or sustain pedal: its value crossing 64 upward)
+    puts its arrival, on ``time.monotonic()``'s clock, in the queue ``taps``
+    (:meth:`melomotion.live.listen.LiveDance.tap`), until ``stop`` is set or the port closes;
+    note-offs, releases and every other message are no taps."""
+    down: dict[tuple[int, int], bool] = {}  # (channel, controller) -> pressed
+    for stamp, msg in messages(port, stop):
+        if msg.type == "note_on" and msg.velocity > 0:
+            pass
+        elif msg.type == "control_change":
+            key, pressed = (msg.channel, msg.control), msg.value >= 64
+            was = down.get(key, False)
+            down[key] = pressed
+            if not pressed or was:
+                continue
+        else:
+            continue
+        taps.put(time.monotonic() - max(0.0, time.perf_counter() - stamp))
