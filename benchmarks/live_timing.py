@@ -69,7 +69,8 @@ nothing.
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
          slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple|
          oneills-dances]
-        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME] [--tempo-given | --tapped]
+        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
+        [--tempo-given | --tapped | --tapped-along]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -79,7 +80,9 @@ runs only the renders whose corpus name contains ``NAME``, to look at one tune.
 it with ``melomotion listen --tempo``: the score's beat by octaves into ``TAPPED_BPM``, 80-160, where
 a listener taps (the offline column is as without it). ``--tapped`` instead has an operator tap
 along (``melomotion listen --tap``): each render's second to fifth beats at that level, each tap off
-by a normal error of ``TAP_ERROR_S`` (20 ms; seeded by the clip's name, so a run repeats).
+by a normal error of ``TAP_ERROR_S`` (20 ms; seeded by the clip's name, so a run repeats);
+``--tapped-along``, every beat from the second on, as an operator conducts music whose beat the
+sound does not mark (taps that follow a tempo change at once: no operator's lag after it).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -698,11 +701,12 @@ def _one_thread() -> None:
     threadpool_limits(1)
 
 
-def tapped(name: str, beats, finer) -> list[float]:
+def tapped(name: str, beats, finer, along: bool = False) -> list[float]:
     """The taps of an operator tapping along with a render (``--tapped``): its beats
-    ``TAP_BEATS`` at the level a listener taps (the score's beat, its halves where that is slower
-    than ``TAPPED_BPM``, every second where faster), each off by a normal error of
-    ``TAP_ERROR_S``, seeded by the clip's ``name``."""
+    ``TAP_BEATS`` (``along``: every beat from the second, ``--tapped-along``) at the level a
+    listener taps (the score's beat, its halves where that is slower than ``TAPPED_BPM``, every
+    second where faster), each off by a normal error of ``TAP_ERROR_S``, seeded by the clip's
+    ``name``."""
     import numpy as np
 
     bpm = 60.0 / statistics.median(b - a for a, b in zip(beats[:8], beats[1:9], strict=True))
@@ -711,7 +715,8 @@ def tapped(name: str, beats, finer) -> list[float]:
     elif bpm >= TAPPED_BPM[1]:
         beats = beats[::2]
     rng = np.random.default_rng(sum(map(ord, name)))
-    return [float(b + rng.normal(0.0, TAP_ERROR_S)) for b in beats[TAP_BEATS]]
+    chosen = beats[1:] if along else beats[TAP_BEATS]
+    return [float(b + rng.normal(0.0, TAP_ERROR_S)) for b in chosen]
 
 
 def _piece(job) -> tuple[str, dict]:
@@ -743,10 +748,10 @@ def _piece(job) -> tuple[str, dict]:
         while tempo < TAPPED_BPM[0]:
             tempo *= 2
         label += f" [tempo given: {tempo:.0f}]"
-    elif given == "taps":
-        taps = tapped(name, beats, finer)
+    elif given in ("taps", "along"):
+        taps = tapped(name, beats, finer, along=given == "along")
         rate = 60.0 / statistics.median(b - a for a, b in zip(taps, taps[1:], strict=False))
-        label += f" [tapped: {rate:.0f}]"
+        label += f" [tapped{' along' if given == 'along' else ''}: {rate:.0f}]"
     r = run_clip(wav, beats, change, end=last, finer=finer, tempo=tempo, taps=taps)
     if factor and r["change"] is None:
         label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
@@ -783,8 +788,21 @@ def main(argv=None) -> int:
         action="store_true",
         help="an operator taps each render's second to fifth beats, 20 ms off (listen --tap)",
     )
+    given.add_argument(
+        "--tapped-along",
+        action="store_true",
+        help="an operator taps every beat from the second, 20 ms off (listen --tap, conducting)",
+    )
     args = ap.parse_args(argv)
-    mode = "tempo" if args.tempo_given else "taps" if args.tapped else None
+    mode = (
+        "tempo"
+        if args.tempo_given
+        else "taps"
+        if args.tapped
+        else "along"
+        if args.tapped_along
+        else None
+    )
     pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]
     if args.clip:
         pieces = [p for p in pieces if args.clip.lower() in p[0].lower()]

@@ -441,7 +441,8 @@ def test_a_pad_or_a_foot_switch_taps_the_beat_over_midi():
     got = []
     while not taps.empty():
         got.append(taps.get_nowait())
-    assert len(got) == 3 and all(0 <= g - s < 0.015 for g, s in zip(got, sent, strict=True)), got
+    lags = [g - s for g, s in zip(got, sent, strict=True)]  # the two clocks read a moment apart
+    assert len(got) == 3 and all(-0.001 <= lag < 0.015 for lag in lags), lags
 
 
 def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
@@ -866,6 +867,39 @@ def test_taps_in_a_silence_count_the_next_song_in():
     for m in dance.beats.models:
         at = m._at_interval(0.6 * tfps, listen.PULSE_TEMPO_TOL) & m._beat_then(ago, win)
         assert m.alpha[at].sum() >= 0.5  # the beat tapped, 0.6 s of silence later
+
+
+def test_an_operator_tapping_along_keeps_a_beat_the_music_does_not_mark():
+    """Noise has no beat: the robot sways, the beat "not clear". An operator taps along (every
+    beat, 100 bpm, from 10 s): from the second tap the beat is found and danced, and not lost
+    while the taps keep coming; once they stop, over ``TAP_SERIES_GAP_S`` after the last, the
+    music is judged again and the beat lost."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen.LiveDance(AL5A, drv, log=log)
+    sr = listen.bm.SR
+    noise = np.random.default_rng(1).normal(0.0, 0.05, 18 * sr).astype(np.float32)
+    taps = [10.0 + 0.6 * k for k in range(8)]
+    t, lost = 0.0, {}
+    while t < 18.0:  # a tenth of a second at a time, each tap given as heard
+        a, t = int(t * sr), round(t + 0.1, 1)
+        dance.feed(noise[a : int(t * sr)], t)
+        while taps and taps[0] <= (len(dance.acts) - 1) / listen.bm.FPS:
+            dance.tap(taps.pop(0))
+        lost[t] = dance.lost
+    said = [(r["kind"], r["t"]) for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
+    assert lost[10.0] and said[0][0] == "beat_lost" and said[0][1] < 10.0
+    assert said[1] == ("beat_found", pytest.approx(10.6))  # the second tap
+    last_tap = 10.0 + 0.6 * 7
+    assert not any(lost[x] for x in lost if 10.7 <= x <= last_tap + listen.TAP_SERIES_GAP_S)
+    assert said[2][0] == "beat_lost" and said[2][1] > last_tap + listen.TAP_SERIES_GAP_S
+    moves = [r for r in log.records if r["kind"] == "command" and 11.0 <= r["t"] <= last_tap]
+    assert len(moves) >= 4  # danced on the beats tapped
 
 
 def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():

@@ -511,6 +511,27 @@ do not hold a phase the music argues against: on the 2/4 reels danced on the off
 Regiment Reel, 191.1 / 249.8 ms either way) the tapped phase holds for a beat or two and the
 running sixteenths pull it back to the off-beat; tap again to correct.
 
+**Tapping along** (:meth:`LiveDance._tapping`): while the taps keep coming (the last that set
+the tempo less than ``TAP_SERIES_GAP_S`` ago) the beat is not lost, quiet or unclear, and a
+tap finds a beat that was: the operator conducts, and the robot dances where the sound does not
+mark the beat. Measured with ``benchmarks/live_timing.py --tapped-along`` (every beat from the
+second tapped, 20 ms off): of all 247 renders 207 meet 30 / 60 ms (194 with four taps, 178
+with nothing), 206 of 233 changes followed within 4 beats (198, 180), 33 of the 40 jigs at 116.
+The string renders no tracker follows, on which the robot sways, are danced on their beats:
+Mozart's K. 80 at 22.7 / 49.8 ms (the beat lost for 89 % of it before), Beethoven's op. 18/1
+18.5 / 42.7, Haydn's op. 74/1 24.3 / 49.6, and the bundled Beethoven 5 with its fermatas 23.1
+/ 45.5. Each tap moves the beat to the taps' line, so the landings keep the taps' error: the
+median landing is 16.5 ms off (5.4 with four taps), and nine renders that met with four taps
+end just over 60 ms p95 (Le Petre's Hornpipe 4.7 / 14.0 to 16.8 / 61.2 ms); the taps'
+benchmark follows a tempo change at once, as no operator does. Tried and rejected: moving the
+posterior only where it disagrees with the taps (under half of it at the tapped tempo and
+beat): the clear tunes land closer, but the strings and the off-beat reels drift off the taps
+between corrections (K. 80 26.1 / 69.5 ms, the Aspinwall Hornpipe 24.1 / 52.4 to 35.3 /
+237.8): 204 meet. And four taps alone do not vouch for a beat the music does not mark: with
+the beat never lost in a song once tapped, the strings were danced far off their beats (K. 80
+89.0 / 205.3 ms, half the beats hit) and Clara Schumann's op. 17/3, lost for 7 % of it
+before, no longer met (13.6 / 28.9 to 44.7 / 256.1 ms).
+
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
@@ -1130,6 +1151,8 @@ class LiveDance:
         self.beats.reseed(interval * tfps, PULSE_TEMPO_TOL, ago, win, TAP_SHARE)
         self.compound = None  # a compound meter's hold released: the network is heard again
         self.tapped_at = t
+        if self.lost:  # an operator tapping along vouches for the beat (module docstring)
+            self._find(t)
         self._say("tap", t, taps=len(self.taps), bpm=round(self.tempo, 2), beat=round(beat, 6))
         return True
 
@@ -1448,7 +1471,7 @@ class LiveDance:
             self._say("listening", t)
         taken = self.beats_heard[-LOST_BEATS:]
         weak = len(taken) == LOST_BEATS and max(a for _, a in taken) < LOST_ACT
-        if weak and not self.lost:
+        if weak and not self.lost and not self._tapping(t):
             self._lose(t, "quiet", "the beat is lost: no move on a beat until it is heard again")
         elif (
             self.lost
@@ -1457,6 +1480,11 @@ class LiveDance:
             and max(self.acts[-fps:]) >= 2 * LOST_ACT
         ):
             self._find(t)
+
+    def _tapping(self, t: float) -> bool:
+        """Whether an operator is tapping along: a tap that set the tempo less than
+        ``TAP_SERIES_GAP_S`` ago; the beat is then not lost (module docstring)."""
+        return t - self.tapped_at < TAP_SERIES_GAP_S
 
     def _lose(self, t: float, why: str, message: str, **extra) -> None:
         self.lost, self.lost_why = True, why
@@ -1492,7 +1520,7 @@ class LiveDance:
             peaks.append(peak)
         mean = sum(acts[f0:f]) / max(1, f - f0)
         self.salience = (sum(peaks) / len(peaks)) / (mean + 1e-6)
-        if not self.lost and self.salience < UNCLEAR_BELOW:
+        if not self.lost and self.salience < UNCLEAR_BELOW and not self._tapping(t):
             self._lose(
                 t,
                 "unclear",
