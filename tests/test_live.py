@@ -2031,7 +2031,7 @@ def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
 
 
 def _heard_with_tempo_change(
-    piece, tmp_path, log=None, factor=1.10, beat_bpm=None, tempo=None, tapped=False
+    piece, tmp_path, log=None, factor=1.10, beat_bpm=None, tempo=None, tapped=False, along=False
 ):
     """``piece`` with its tempo raised by 10 % half-way (``factor``) (a set_tempo written into its MIDI
     file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
@@ -2039,7 +2039,8 @@ def _heard_with_tempo_change(
     beats as ``benchmarks/live_timing.py`` does: (score, metrical level kept). ``beat_bpm``:
     its beat first put at this tempo (the benchmark's ``at_beat_tempo``); ``tempo``: given to the
     live path (``listen --tempo``); ``tapped``: its second to fifth beats tapped, as the
-    benchmark's ``--tapped`` taps them (``listen --tap``)."""
+    benchmark's ``--tapped`` taps them (``listen --tap``); ``along``: every beat from the second
+    tapped, as ``--tapped-along``."""
     _benchmarks()
     from _songs import to_midi
     from live_timing import (
@@ -2070,7 +2071,7 @@ def _heard_with_tempo_change(
     wire.writes.clear()
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     name = piece + (f"@{beat_bpm:g}" if beat_bpm else "")  # the benchmark's, which seeds the taps
-    taps = taps_of(name, beats, finer) if tapped else None
+    taps = taps_of(name, beats, finer, along=along) if (tapped or along) else None
     dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo, taps=taps)
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed
@@ -2284,6 +2285,21 @@ def test_a_jig_tapped_along_is_danced_on_its_beat(tmp_path, tune):
     r, level = _heard_with_tempo_change(piece, tmp_path, beat_bpm=116, tapped=True)
     assert level == 1
     _meets(r)
+
+
+@pytest.mark.slow  # a render
+def test_a_string_quartet_tapped_along_is_danced_on_its_beat(tmp_path):
+    """Mozart's K. 80 (a string quartet; its tempo raised by 10 % half-way): its slow, legato
+    attacks do not mark the beat, and heard alone the robot sways with the beat lost, on hardly
+    a beat. An operator taps along, every beat, 20 ms off (``listen --tap``, conducting): the
+    beat is never lost while the taps come, and the robot lands within 30 / 60 ms on nearly
+    every beat (the tempo change followed after a few more than 4 beats)."""
+    piece = "mozart/k80/movement1"
+    r, _level = _heard_with_tempo_change(piece, tmp_path)
+    assert r["hit"] < 0.3
+    r, level = _heard_with_tempo_change(piece, tmp_path, along=True)
+    assert level == 1 and r["follow"] <= 8
+    _meets(r, followed=False, hit=0.9)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
