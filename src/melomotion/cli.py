@@ -1520,6 +1520,24 @@ def _osc_desks(osc_addr, osc_allow) -> list[str] | None:
     return desks
 
 
+def _desk(control, osc, osc_addr, desks, err, commands: str):
+    """``--osc``: the OSC server driving ``control`` (a cue list's, or the listener's), bound
+    before anything moves (a port in use is a one-line error), its address said."""
+    from .errors import InputError
+    from .live.show_control import serve_osc
+
+    try:
+        server = serve_osc(control, *osc_addr, allow=desks)
+    except OSError as exc:
+        raise InputError(None, f"cannot listen for OSC on {osc}: {exc.strerror or exc}") from None
+    err.print(
+        f"OSC: {commands}, /stop, /home on "
+        f"{server.server_address[0]}:{server.server_address[1]}, heard from "
+        + (", ".join(desks) if desks else "this machine only")
+    )
+    return server
+
+
 def _tap_keys(taps, stop, err) -> None:
     """``listen --tap``: put in the queue ``taps`` the ``time.monotonic()`` of each line read
     from the terminal (each Enter a beat tapped), from a daemon thread, until ``stop`` or the
@@ -1788,20 +1806,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                 f"({', '.join(cue_list.performances)}), planned"
             )
             if osc_addr is not None:
-                from .live.show_control import serve_osc
-
-                try:
-                    server = serve_osc(control, *osc_addr, allow=desks)
-                except OSError as exc:
-                    raise InputError(
-                        None, f"cannot listen for OSC on {osc}: {exc.strerror or exc}"
-                    ) from None
+                server = _desk(control, osc, osc_addr, desks, err, "/melomotion/go N, /resume N")
                 workers.append(server.serve_forever)
-                err.print(
-                    "OSC: /melomotion/go N, /stop, /resume N, /home on "
-                    f"{server.server_address[0]}:{server.server_address[1]}, heard from "
-                    + (", ".join(desks) if desks else "this machine only")
-                )
             if midi_port is not None:
                 from .live.show_control import run_msc
 
@@ -1812,20 +1818,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
 
             taps = queue.SimpleQueue() if (tap or osc_addr or tap_midi) else None
             if osc_addr is not None:  # a desk taps the beat (and stops), before anything moves
-                from .live.show_control import ListenControl, serve_osc
+                from .live.show_control import ListenControl
 
-                try:
-                    server = serve_osc(ListenControl(taps, stop, log=log), *osc_addr, allow=desks)
-                except OSError as exc:
-                    raise InputError(
-                        None, f"cannot listen for OSC on {osc}: {exc.strerror or exc}"
-                    ) from None
+                desk = ListenControl(taps, stop, log=log)
+                server = _desk(desk, osc, osc_addr, desks, err, "/melomotion/tap (a beat)")
                 workers.append(server.serve_forever)
-                err.print(
-                    "OSC: /melomotion/tap (a beat), /stop, /home on "
-                    f"{server.server_address[0]}:{server.server_address[1]}, heard from "
-                    + (", ".join(desks) if desks else "this machine only")
-                )
             drv = make()
             drv.open()
             if tap:
