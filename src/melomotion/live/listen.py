@@ -1014,9 +1014,7 @@ class LiveDance:
         self.pose = dict(self.robot.home)
         self.stream = BeatStream()
         self.beats = TwoTempoBeats(fps=bm.FPS * UPSAMPLE)
-        if self.tempo is not None:
-            self.tempo = check_tempo(self.tempo)
-            self.beats.give(60.0 * bm.FPS * UPSAMPLE / self.tempo)
+        self._give(None if self.tempo is None else check_tempo(self.tempo))
         self.given = self.tempo  # the tempo given at the start; taps replace it for a song
         self.taps: list[float] = []  # the last series of taps (s, input clock): :meth:`tap`
         self.tapped_at = -1e9  # the last tap that set the tempo
@@ -1112,6 +1110,16 @@ class LiveDance:
                     "beat", target, bpm=round(self.bpm, 2), moved=False, known=round(t_known, 6)
                 )
 
+    def _give(self, bpm: float | None) -> None:
+        """The tempo given (:attr:`tempo`, bpm; ``None``: none) and the tracker kept near it."""
+        self.tempo = bpm
+        self.beats.give(None if bpm is None else 60.0 * bm.FPS * UPSAMPLE / bpm)
+
+    @property
+    def heard_s(self) -> float:
+        """The time of the last frame heard (s, input clock)."""
+        return (len(self.acts) - 1) / bm.FPS
+
     def tap(self, t: float) -> bool:
         """A beat tapped by an operator at ``t`` (s, input clock; heard by now): the tempo and the
         phase tapped (module docstring). A tap more than ``TAP_SERIES_GAP_S`` after the last
@@ -1143,10 +1151,8 @@ class LiveDance:
             self._say("tap", t, taps=len(self.taps))
             return False
         tfps = bm.FPS * UPSAMPLE
-        heard = (len(self.acts) - 1) / bm.FPS  # the last frame heard (s)
-        ago = max(0, int(round((heard - beat) * tfps)))
-        self.tempo = 60.0 / interval
-        self.beats.give(interval * tfps)
+        ago = max(0, int(round((self.heard_s - beat) * tfps)))
+        self._give(60.0 / interval)
         win = int(round(TAP_WIN_S * tfps))
         self.beats.reseed(interval * tfps, PULSE_TEMPO_TOL, ago, win, TAP_SHARE)
         self.compound = None  # a compound meter's hold released: the network is heard again
@@ -1462,10 +1468,7 @@ class LiveDance:
                 self.beats.damping(TEMPO_DAMP)
             # nor a tempo tapped, but in this silence (a count-in): the one given at the start
             if self.tempo != self.given and self.tapped_at < t - REST_S:
-                self.tempo = self.given
-                self.beats.give(
-                    None if self.given is None else 60.0 * bm.FPS * UPSAMPLE / self.given
-                )
+                self._give(self.given)
         elif not silent and self.resting and 20 * math.log10(rms) >= SILENCE_DB:
             self.resting = False
             self._say("listening", t)
@@ -1688,8 +1691,7 @@ class _Taps:
             except queues.Empty:
                 break
             self.pending.append(clock(m) if clock is not None else now)
-        heard = (len(dance.acts) - 1) / bm.FPS  # its last frame's time
-        while self.pending and self.pending[0] <= heard:
+        while self.pending and self.pending[0] <= dance.heard_s:
             dance.tap(self.pending.pop(0))
 
 
