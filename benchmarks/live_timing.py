@@ -69,8 +69,8 @@ nothing.
         [--set all|tuned|held-out|fresh|dotted|dances|later-dances|next-dances|last-dances|
          slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple|
          oneills-dances]
-        [--no-five-minutes] [--paced] [--jobs N] [--clip NAME]
-        [--tempo-given | --tapped | --tapped-along]
+        [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
+        [--tempo-given | --tapped | --tapped-along | --counted-in]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -82,7 +82,15 @@ a listener taps (the offline column is as without it). ``--tapped`` instead has 
 along (``melomotion listen --tap``): each render's second to fifth beats at that level, each tap off
 by a normal error of ``TAP_ERROR_S`` (20 ms; seeded by the clip's name, so a run repeats);
 ``--tapped-along``, every beat from the second on, as an operator conducts music whose beat the
-sound does not mark (taps that follow a tempo change at once: no operator's lag after it).
+sound does not mark, keeping time as people do (:func:`keeping_time`: each tap corrected by the
+last one's asynchrony in phase and period, so after a tempo change the taps come late for some
+beats; until December 2026 they followed it at once, as no operator does, and every tap moved
+the tracker's posterior: with this operator that met on 154 renders, not 207); ``--counted-in``,
+four beats at the render's first tempo tapped in a silence before it (a band leader's count-in:
+the clip is the silence, then the render) and the clip scored from its first note, with no
+warm-up. Where the beat a listener taps is slower than ``TAPPED_BPM``, its halves are tapped,
+and in a compound meter its thirds (a slow 6/8's eighths: until December 2026 its halves, which
+no note marks).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -314,6 +322,21 @@ TAPPED_BPM = (80.0, 160.0)
 # synchronization: a review of the tapping literature", Psychon. Bull. Rev. 12(6), 2005)
 TAP_BEATS = slice(1, 5)
 TAP_ERROR_S = 0.02
+# --counted-in: the operator counts the music in, tapping this many beats in a silence before it
+# (a conductor's or a band leader's "one, two, three, four"), the first this long after the clip's
+# start
+COUNT_IN = 4
+COUNT_IN_LEAD_S = 0.5
+# --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
+# and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
+# Biol. Cybern. 70, 1994; Repp and Keller, "Adaptation to tempo changes in sensorimotor
+# synchronization", QJEP 57A(3), 2004, who measured phase correction near 0.5 and a period
+# correction that follows a tempo change in a few taps): each tap comes the operator's own period
+# after the last, less ALONG_PHASE of the last tap's asynchrony, and the period itself moves by
+# ALONG_PERIOD of it; the taps' noise is set so that at a steady tempo their asynchrony's SD is
+# TAP_ERROR_S. After a tempo change the operator's taps lag for some beats, as a person's do.
+ALONG_PHASE = 0.5
+ALONG_PERIOD = 0.2
 
 
 def with_tempo_change(mid: Path, factor: float, out: Path) -> tuple[Path, float]:
@@ -528,9 +551,11 @@ def run_clip(
     finer=None,
     tempo: float | None = None,
     taps=None,
+    start: float | None = None,
 ):
     """One clip through the live path and the offline tracker (``tempo``: given to the live path,
-    as ``melomotion listen --tempo`` gives it; ``taps``: tapped, s, as ``listen --tap``).
+    as ``melomotion listen --tempo`` gives it; ``taps``: tapped, s, as ``listen --tap``;
+    ``start``: scored from here, no warm-up, where the clip is counted in).
     ``onsets``: ``ref`` is a clip's annotated note onsets, not a beat grid: each landing is scored against its nearest onset,
     with no metrical level (onsets are not a regular grid), and the chance figure (landings at
     random times) is reported next to it. ``finer``: the reference's subdivisions
@@ -569,7 +594,8 @@ def run_clip(
     c1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
     land = landings(dance, robot, wire, drv)
-    start = WARMUP_S if dur > WARMUP_S + 4 else 0.0
+    if start is None:
+        start = WARMUP_S if dur > WARMUP_S + 4 else 0.0
     heard = [t for t in land if t >= start]
     if finer:
         finer = {n: [b for b in g if b <= dur] for n, g in finer.items() if g is not None}
@@ -709,21 +735,94 @@ def tapped(name: str, beats, finer, along: bool = False) -> list[float]:
     ``name``."""
     import numpy as np
 
-    bpm = 60.0 / statistics.median(b - a for a, b in zip(beats[:8], beats[1:9], strict=True))
-    if bpm < TAPPED_BPM[0] and finer.get(2) is not None:
-        beats = finer[2]
-    elif bpm >= TAPPED_BPM[1]:
-        beats = beats[::2]
+    beats = tap_level(beats, finer, beat_division(name.partition("@")[0]))
     rng = np.random.default_rng(sum(map(ord, name)))
-    chosen = beats[1:] if along else beats[TAP_BEATS]
-    return [float(b + rng.normal(0.0, TAP_ERROR_S)) for b in chosen]
+    if not along:
+        return [float(b + rng.normal(0.0, TAP_ERROR_S)) for b in beats[TAP_BEATS]]
+    return keeping_time(beats[1:], rng)
+
+
+def beat_division(piece: str) -> int:
+    """How many parts the beat of a corpus piece's first time signature divides into: 3 in a
+    compound meter (6/8: three eighths a dotted quarter), 2 in a simple one and for a bundled
+    song."""
+    if piece.startswith("bundled:"):
+        return 2
+    from _songs import corpus_score
+
+    ts = corpus_score(piece).recurse().getElementsByClass("TimeSignature")
+    return int(ts[0].beatDivisionCount) if len(ts) else 2
+
+
+def tap_level(beats, finer, division: int = 2) -> list[float]:
+    """The beats at the level a listener taps: the score's beat, its ``division`` where that is
+    slower than ``TAPPED_BPM`` (a slow 6/8's eighths, not half a dotted quarter, which no note
+    marks), every second where faster."""
+    bpm = 60.0 / statistics.median(b - a for a, b in zip(beats[:8], beats[1:9], strict=True))
+    if bpm < TAPPED_BPM[0] and finer.get(division) is not None:
+        return list(finer[division])
+    if bpm >= TAPPED_BPM[1]:
+        return list(beats[::2])
+    return list(beats)
+
+
+def counted_in(name: str, beats, finer) -> tuple[float, list[float]]:
+    """A count-in (``--counted-in``): the operator taps ``COUNT_IN`` beats in a silence before
+    the music, at its first tempo and on its grid, each off by ``TAP_ERROR_S``; the silence is
+    as long as the count-in (and ``COUNT_IN_LEAD_S`` before its first tap). (silence s, taps s
+    on the padded clip's clock)."""
+    import numpy as np
+
+    level = tap_level(beats, finer, beat_division(name.partition("@")[0]))
+    ivl = level[1] - level[0]
+    pad = max(0.0, COUNT_IN * ivl + COUNT_IN_LEAD_S - level[0])
+    rng = np.random.default_rng(sum(map(ord, name)))
+    taps = [pad + level[0] - k * ivl + rng.normal(0.0, TAP_ERROR_S) for k in range(COUNT_IN, 0, -1)]
+    return pad, [float(t) for t in taps]
+
+
+def padded(wav: Path, pad: float) -> Path:
+    """``wav`` after ``pad`` s of silence."""
+    import numpy as np
+    import soundfile as sf
+
+    y, sr = sf.read(str(wav), dtype="float32", always_2d=True)
+    out = wav.with_name(wav.stem + "_counted.wav")
+    sf.write(str(out), np.concatenate([np.zeros((round(pad * sr), y.shape[1]), y.dtype), y]), sr)
+    return out
+
+
+def keeping_time(beats, rng) -> list[float]:
+    """An operator's taps along ``beats`` (``--tapped-along``): the first on the first beat,
+    each next one the operator's period after the last, corrected by the last asynchrony in phase
+    (``ALONG_PHASE``) and period (``ALONG_PERIOD``), the period first the beats' own first
+    interval (the operator has heard the tune's beginning), each tap off by a normal noise whose
+    SD makes the asynchrony's, at a steady tempo, ``TAP_ERROR_S``. The operator taps once for
+    each beat."""
+    import numpy as np
+
+    # (asynchrony, period error) evolve by f, the noise entering the asynchrony; its stationary
+    # covariance solves the discrete Lyapunov equation v = f v f' + q, here by vectorising
+    f = np.array([[1.0 - ALONG_PHASE, 1.0], [-ALONG_PERIOD, 1.0]])
+    v = np.linalg.solve(np.eye(4) - np.kron(f, f), np.array([1.0, 0.0, 0.0, 0.0]))
+    noise = TAP_ERROR_S / math.sqrt(v[0])
+    period = beats[1] - beats[0]
+    tap = beats[0] + rng.normal(0.0, TAP_ERROR_S)
+    taps = [float(tap)]
+    for beat in beats[:-1]:
+        asynchrony = tap - beat
+        tap = tap + period - ALONG_PHASE * asynchrony + rng.normal(0.0, noise)
+        period -= ALONG_PERIOD * asynchrony
+        taps.append(float(tap))
+    return taps
 
 
 def _piece(job) -> tuple[str, dict]:
     """One render with its tempo change through :func:`run_clip`: (its row's label, figures).
     ``given``: the live path is given the tempo of the score's first beats (``"tempo"``), or
-    has them tapped (``"taps"``), at the level a listener taps (``TAPPED_BPM``)."""
-    name, factor, out, given = job
+    has them tapped (``"taps"``), at the level a listener taps (``TAPPED_BPM``); ``warm``:
+    scored after the warm-up (``False``: from the start, as a count-in's clip is)."""
+    name, factor, out, given, warm = job
     out.mkdir(parents=True, exist_ok=True)
     piece, _, bpm = name.partition("@")  # "@116": its beat at 116 a minute
     mid = to_midi(piece, out)
@@ -740,7 +839,7 @@ def _piece(job) -> tuple[str, dict]:
         label += f" [{group.replace('-', ' ')}]"
     beats, last = ref_beats(mid, piece)
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
-    tempo = taps = None
+    tempo = taps = start = None
     if given == "tempo":  # the score's first tempo, by octaves into TAPPED_BPM
         tempo = 60.0 / statistics.median(beats[k + 1] - beats[k] for k in range(8))
         while tempo >= TAPPED_BPM[1]:
@@ -752,7 +851,18 @@ def _piece(job) -> tuple[str, dict]:
         taps = tapped(name, beats, finer, along=given == "along")
         rate = 60.0 / statistics.median(b - a for a, b in zip(taps, taps[1:], strict=False))
         label += f" [tapped{' along' if given == 'along' else ''}: {rate:.0f}]"
-    r = run_clip(wav, beats, change, end=last, finer=finer, tempo=tempo, taps=taps)
+    elif given == "count":  # counted in, in a silence before the music; scored from its start
+        start, taps = counted_in(name, beats, finer)
+        wav = padded(wav, start)
+        beats = [b + start for b in beats]
+        finer = {n: g and [b + start for b in g] for n, g in finer.items()}
+        last += start
+        rate = 60.0 / statistics.median(b - a for a, b in zip(taps, taps[1:], strict=False))
+        label += f" [counted in: {rate:.0f}]"
+    at = change + start if change is not None and start is not None else change
+    if start is None and not warm:
+        start = 0.0
+    r = run_clip(wav, beats, at, end=last, finer=finer, tempo=tempo, taps=taps, start=start)
     if factor and r["change"] is None:
         label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
     print(f"  {label}: done", file=sys.stderr, flush=True)
@@ -767,6 +877,11 @@ def main(argv=None) -> int:
         default="all",
     )
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
+    ap.add_argument(
+        "--no-warm-up",
+        action="store_true",
+        help="score the renders from their start (the baseline for --counted-in)",
+    )
     ap.add_argument("--paced", action="store_true", help="the CPU clip at real-time pace too")
     ap.add_argument(
         "--jobs",
@@ -791,7 +906,14 @@ def main(argv=None) -> int:
     given.add_argument(
         "--tapped-along",
         action="store_true",
-        help="an operator taps every beat from the second, 20 ms off (listen --tap, conducting)",
+        help="an operator taps every beat from the second, as people keep time "
+        "(listen --tap, conducting)",
+    )
+    given.add_argument(
+        "--counted-in",
+        action="store_true",
+        help="an operator taps four beats in a silence before the music; scored from its start, "
+        "no warm-up (listen --tap)",
     )
     args = ap.parse_args(argv)
     mode = (
@@ -801,6 +923,8 @@ def main(argv=None) -> int:
         if args.tapped
         else "along"
         if args.tapped_along
+        else "count"
+        if args.counted_in
         else None
     )
     pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]
@@ -811,7 +935,10 @@ def main(argv=None) -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        jobs = [(name, factor, out / f"{k:03d}", mode) for k, (name, factor) in enumerate(pieces)]
+        jobs = [
+            (name, factor, out / f"{k:03d}", mode, not args.no_warm_up)
+            for k, (name, factor) in enumerate(pieces)
+        ]
         if args.jobs > 1:
             import multiprocessing
 
