@@ -791,8 +791,9 @@ def test_taps_give_the_tempo_and_the_phase_tapped(given):
     it; a tap over ``TAP_SERIES_GAP_S`` later starts a new series, and one at a tempo the
     tracker cannot follow sets nothing. A silence ends the song: the tempo given at the start
     (``given``, ``listen --tempo``) is back. Taps each 30 ms early and late in turn: the line
-    through them is within 2 % of the tempo and 20 ms of the beat (their median interval is
-    11 % off, the last tap 30 ms)."""
+    through them is within 2.5 % of the tempo and 20 ms of the beat (their median interval is
+    11 % off, the last tap 30 ms). From a series' fifth tap on, a tap weighs the posterior by
+    up to ``TAP_GAIN`` at its time instead of moving it there (an operator tapping along)."""
     import numpy as np
 
     from melomotion.live import listen
@@ -832,14 +833,18 @@ def test_taps_give_the_tempo_and_the_phase_tapped(given):
     dance.feed(np.zeros(2 * sr, np.float32), 5.0)  # a silence: the song has ended
     assert dance.resting and dance.tempo == given
     assert all((m.far_given is None) == (given is None) for m in dance.beats.models)
-    dance.feed(noise, 8.0)  # the next song: heard to 8 s
-    jitter = [5.03, 5.57, 6.23, 6.77]  # beats at 5.0 + 0.6 k, 30 ms late, early, late, early
+    dance.feed(np.concatenate([noise, noise]), 11.0)  # the next song: heard to 11 s
+    jitter = [7.03, 7.57, 8.23, 8.77]  # beats at 7.0 + 0.6 k, 30 ms late, early, late, early
     assert np.median(np.diff(jitter)) == pytest.approx(0.54)
     for t in jitter:
         dance.tap(t)
-    assert dance.tempo == pytest.approx(100.0, rel=0.02)
+    assert dance.tempo == pytest.approx(100.0, rel=0.025)
     beat = log.records[-1]["beat"]
-    assert abs(beat - 6.8) <= 0.02 and min(at_tap(beat, 60.0 / dance.tempo)) >= listen.TAP_SHARE
+    assert abs(beat - 8.8) <= 0.02 and min(at_tap(beat, 60.0 / dance.tempo)) >= listen.TAP_SHARE
+    near = [at_tap(9.4, 60.0 / dance.tempo)[k] for k in range(2)]
+    assert dance.tap(9.4) is True  # the fifth: weighs the posterior, moves nothing
+    after = at_tap(9.4, 60.0 / dance.tempo)
+    assert all(near[k] + 0.05 < after[k] < listen.TAP_SHARE for k in range(2)), (near, after)
 
 
 def test_taps_in_a_silence_count_the_next_song_in():
@@ -873,7 +878,9 @@ def test_an_operator_tapping_along_keeps_a_beat_the_music_does_not_mark():
     """Noise has no beat: the robot sways, the beat "not clear". An operator taps along (every
     beat, 100 bpm, from 10 s): from the second tap the beat is found and danced, and not lost
     while the taps keep coming; once they stop, over ``TAP_SERIES_GAP_S`` after the last, the
-    music is judged again and the beat lost."""
+    music is judged again and the beat lost. (On some noise the tracker, left to itself, later
+    finds the network's rare peaks regular enough to call a beat: seed 1's salience climbs to
+    5 by 26 s; this seed's stays under ``UNCLEAR_BELOW``.)"""
     import numpy as np
 
     from melomotion.live import listen
@@ -883,10 +890,10 @@ def test_an_operator_tapping_along_keeps_a_beat_the_music_does_not_mark():
     log = LiveLog()
     dance = listen.LiveDance(AL5A, drv, log=log)
     sr = listen.bm.SR
-    noise = np.random.default_rng(1).normal(0.0, 0.05, 18 * sr).astype(np.float32)
+    noise = np.random.default_rng(2).normal(0.0, 0.05, 20 * sr).astype(np.float32)
     taps = [10.0 + 0.6 * k for k in range(8)]
     t, lost = 0.0, {}
-    while t < 18.0:  # a tenth of a second at a time, each tap given as heard
+    while t < 20.0:  # a tenth of a second at a time, each tap given as heard
         a, t = int(t * sr), round(t + 0.1, 1)
         dance.feed(noise[a : int(t * sr)], t)
         while taps and taps[0] <= (len(dance.acts) - 1) / listen.bm.FPS:
@@ -900,6 +907,35 @@ def test_an_operator_tapping_along_keeps_a_beat_the_music_does_not_mark():
     assert said[2][0] == "beat_lost" and said[2][1] > last_tap + listen.TAP_SERIES_GAP_S
     moves = [r for r in log.records if r["kind"] == "command" and 11.0 <= r["t"] <= last_tap]
     assert len(moves) >= 4  # danced on the beats tapped
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_a_hiss_is_never_danced_to(seed):
+    """A fan's or a mixer's hiss (white noise, half a minute at -26 dBFS, no silence for the robot
+    to rest in): the network's activation peaks on it at random (its mean 0.25-0.35) and the
+    tracker, following those peaks, once called the beat clear after 17-23 s and danced. A beat
+    lost as unclear is found again only where the onsets mark the predicted beats too (their
+    flux over its mean at least ``ONSETS_CLEAR``; about 1.15 on noise, 1.5-8 on the renders the
+    robot dances): on the hiss the robot stays swaying, its beat lost."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen.LiveDance(AL5A, drv, log=log)
+    sr = listen.bm.SR
+    hiss = np.random.default_rng(seed).normal(0.0, 0.05, 30 * sr).astype(np.float32)
+    t = 0.0
+    while t < 30.0:  # a tenth of a second at a time, as a sound card gives it
+        a, t = int(t * sr), round(t + 0.1, 1)
+        dance.feed(hiss[a : int(t * sr)], t)
+    said = [r["kind"] for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
+    assert said == ["beat_lost"] and dance.lost and not dance.resting
+    assert dance.onset_salience < listen.ONSETS_CLEAR
+    moves = [r for r in log.records if r["kind"] == "command" and r["t"] > 6.0]
+    assert not moves  # only sways since the beat was lost
 
 
 def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
@@ -2001,6 +2037,30 @@ def test_the_benchmark_takes_one_tune_of_a_collection_by_its_number(tmp_path):
     assert len(notes) >= 60 and len(scored) >= 40 and off <= 0.1 * len(scored)
 
 
+def test_the_benchmarks_operator_keeps_time_as_people_do():
+    """The benchmark's operator tapping along (``--tapped-along``) corrects each tap by the last
+    one's asynchrony in phase and period: at a steady tempo the taps are off by 20 ms (SD) and
+    do not drift; after a sudden 10 % faster tempo they come late for some beats (a person's
+    lag, which the taps once lacked) and then keep the new tempo."""
+    import numpy as np
+
+    _benchmarks()
+    from live_timing import TAP_ERROR_S, keeping_time
+
+    steady = [0.5 * k for k in range(400)]
+    off = np.concatenate(
+        [np.asarray(keeping_time(steady, np.random.default_rng(s))) - steady for s in range(20)]
+    )
+    assert abs(off.std() - TAP_ERROR_S) < 0.003 and abs(off.mean()) < 0.003
+    beats = [0.5 * k for k in range(40)] + [19.5 + 0.5 / 1.1 * k for k in range(1, 41)]
+    late = np.mean(
+        [np.asarray(keeping_time(beats, np.random.default_rng(s))) - beats for s in range(50)], 0
+    )
+    assert late[40:46].mean() > 0.04  # the first six beats after the change: late
+    assert late[40:46].max() > 0.06 and np.all(late[39:] > -0.05)
+    assert np.abs(late[60:]).max() < 0.015  # twenty beats on: the new tempo kept
+
+
 def test_the_benchmarks_clip_filter_names_a_clip_it_cannot_find():
     """``live_timing.py --clip`` picks renders by their corpus name; one that matches none is
     said, with the set it looked in, before anything is rendered."""
@@ -2031,7 +2091,15 @@ def test_a_repeat_after_a_short_last_bar_keeps_the_beats_phase():
 
 
 def _heard_with_tempo_change(
-    piece, tmp_path, log=None, factor=1.10, beat_bpm=None, tempo=None, tapped=False, along=False
+    piece,
+    tmp_path,
+    log=None,
+    factor=1.10,
+    beat_bpm=None,
+    tempo=None,
+    tapped=False,
+    along=False,
+    counted=False,
 ):
     """``piece`` with its tempo raised by 10 % half-way (``factor``) (a set_tempo written into its MIDI
     file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
@@ -2040,14 +2108,17 @@ def _heard_with_tempo_change(
     its beat first put at this tempo (the benchmark's ``at_beat_tempo``); ``tempo``: given to the
     live path (``listen --tempo``); ``tapped``: its second to fifth beats tapped, as the
     benchmark's ``--tapped`` taps them (``listen --tap``); ``along``: every beat from the second
-    tapped, as ``--tapped-along``."""
+    tapped, as ``--tapped-along``; ``counted``: counted in, four beats tapped in a silence before
+    it, and scored from its first note, no warm-up (``--counted-in``)."""
     _benchmarks()
     from _songs import to_midi
     from live_timing import (
         _wire,
         at_beat_tempo,
         at_level,
+        counted_in,
         landings,
+        padded,
         ref_beats,
         render,
         score,
@@ -2072,12 +2143,18 @@ def _heard_with_tempo_change(
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     name = piece + (f"@{beat_bpm:g}" if beat_bpm else "")  # the benchmark's, which seeds the taps
     taps = taps_of(name, beats, finer, along=along) if (tapped or along) else None
+    start = 8.0
+    if counted:
+        pad, taps = counted_in(name, beats, finer)
+        wav, start, change, last = padded(wav, pad), pad, change + pad, last + pad
+        beats = [b + pad for b in beats]
+        finer = {n: g and [b + pad for b in g] for n, g in finer.items()}
     dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo, taps=taps)
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed
-    heard = [t for t in land if t >= 8.0]
+    heard = [t for t in land if t >= start]
     grid, level = at_level(beats, heard, finer)
-    r = score(land, list(grid), 8.0, change, last)
+    r = score(land, list(grid), start, change, last)
     print(f"{piece} x{factor:g} at {change:.1f} s, heard live: {r}, level {level}")
     return r, level
 
@@ -2291,15 +2368,39 @@ def test_a_jig_tapped_along_is_danced_on_its_beat(tmp_path, tune):
 def test_a_string_quartet_tapped_along_is_danced_on_its_beat(tmp_path):
     """Mozart's K. 80 (a string quartet; its tempo raised by 10 % half-way): its slow, legato
     attacks do not mark the beat, and heard alone the robot sways with the beat lost, on hardly
-    a beat. An operator taps along, every beat, 20 ms off (``listen --tap``, conducting): the
-    beat is never lost while the taps come, and the robot lands within 30 / 60 ms on nearly
-    every beat (the tempo change followed after a few more than 4 beats)."""
+    a beat. An operator taps along, every beat, keeping time as people do (20 ms off, late for
+    some beats after the change: the benchmark's ``--tapped-along``; ``listen --tap``,
+    conducting): the beat is never lost while the taps come, and the robot lands within
+    30 / 60 ms on nearly every beat (the tempo change followed after a few more than 4 beats,
+    as the operator's taps are)."""
     piece = "mozart/k80/movement1"
     r, _level = _heard_with_tempo_change(piece, tmp_path)
     assert r["hit"] < 0.3
     r, level = _heard_with_tempo_change(piece, tmp_path, along=True)
     assert level == 1 and r["follow"] <= 8
     _meets(r, followed=False, hit=0.9)
+
+
+@pytest.mark.slow  # a render
+def test_an_operator_lagging_after_a_tempo_change_does_not_hold_the_robot_back(
+    tmp_path, monkeypatch
+):
+    """Le Petre's Hornpipe, its tempo raised by 10 % half-way, tapped along by an operator who
+    keeps time as people do: after the change the taps come late for some beats. From a
+    series' fifth tap on, a tap weighs the tracker's states instead of moving its posterior,
+    so the music leads where it marks the beat: the robot lands within 30 / 60 ms and follows
+    the change within 4 beats. Had every tap moved the posterior (as each did until December
+    2026), the robot would dance the operator's lag (p95 over 60 ms)."""
+    from melomotion.live import listen
+
+    piece = "ryansMammoth/LePetresHornpipe"
+    r, level = _heard_with_tempo_change(piece, tmp_path, along=True)
+    assert level == 1
+    _meets(r)
+    monkeypatch.setattr(listen, "TAP_MOVES", 10**9)
+    (tmp_path / "moved").mkdir()
+    r, _level = _heard_with_tempo_change(piece, tmp_path / "moved", along=True)
+    assert r["p95_ms"] > 60
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

@@ -514,23 +514,40 @@ running sixteenths pull it back to the off-beat; tap again to correct.
 **Tapping along** (:meth:`LiveDance._tapping`): while the taps keep coming (the last that set
 the tempo less than ``TAP_SERIES_GAP_S`` ago) the beat is not lost, quiet or unclear, and a
 tap finds a beat that was: the operator conducts, and the robot dances where the sound does not
-mark the beat. Measured with ``benchmarks/live_timing.py --tapped-along`` (every beat from the
-second tapped, 20 ms off): of all 247 renders 207 meet 30 / 60 ms (194 with four taps, 178
-with nothing), 206 of 233 changes followed within 4 beats (198, 180), 33 of the 40 jigs at 116.
-The string renders no tracker follows, on which the robot sways, are danced on their beats:
-Mozart's K. 80 at 22.7 / 49.8 ms (the beat lost for 89 % of it before), Beethoven's op. 18/1
-18.5 / 42.7, Haydn's op. 74/1 24.3 / 49.6, and the bundled Beethoven 5 with its fermatas 23.1
-/ 45.5. Each tap moves the beat to the taps' line, so the landings keep the taps' error: the
-median landing is 16.5 ms off (5.4 with four taps), and nine renders that met with four taps
-end just over 60 ms p95 (Le Petre's Hornpipe 4.7 / 14.0 to 16.8 / 61.2 ms); the taps'
-benchmark follows a tempo change at once, as no operator does. Tried and rejected: moving the
-posterior only where it disagrees with the taps (under half of it at the tapped tempo and
-beat): the clear tunes land closer, but the strings and the off-beat reels drift off the taps
-between corrections (K. 80 26.1 / 69.5 ms, the Aspinwall Hornpipe 24.1 / 52.4 to 35.3 /
-237.8): 204 meet. And four taps alone do not vouch for a beat the music does not mark: with
-the beat never lost in a song once tapped, the strings were danced far off their beats (K. 80
-89.0 / 205.3 ms, half the beats hit) and Clara Schumann's op. 17/3, lost for 7 % of it
-before, no longer met (13.6 / 28.9 to 44.7 / 256.1 ms).
+mark the beat. **From a series' fifth tap on** (after ``TAP_MOVES``, 3, that set the tempo), a
+tap no longer moves the posterior: it weighs each state by ``1 + (TAP_GAIN - 1) exp(-d**2 / 2
+sigma**2)``, ``d`` the time from the tap to the state's nearest beat then, ``sigma`` =
+``TAP_SIGMA_S`` (40 ms, twice a tap's error), ``TAP_GAIN`` 20 (:meth:`OnlineBeats.tapped`): the
+taps and the music are two noisy witnesses of one beat, and the tracker weighs both. People
+tapping along correct each tap by the last one's asynchrony, in phase and, more slowly, in period
+(Mates, "A model of synchronization of motor acts to a stimulus sequence", Biol. Cybern. 70,
+1994; Repp, "Processes underlying adaptation to tempo changes in sensorimotor synchronization",
+Hum. Mov. Sci. 20(3), 2001), so after a tempo change their taps come late for some beats;
+where the music marks the beat it now leads there, and the taps still decide what it cannot
+(which of two phases, a beat where the sound gives none). Measured with ``benchmarks/
+live_timing.py --tapped-along``, whose operator keeps time so (phase correction 0.5, period
+0.2, 20 ms SD at a steady tempo; about 6 beats late after a 10 % change, up to 80 ms): of all
+247 renders 208 meet 30 / 60 ms (178 with nothing), 206 of 233 changes are followed within
+4 beats (180), 31 of the 40 jigs at 116, the median landing 5.9 ms; against nothing, 33 gained
+and 3 lost (Haydn op. 1/1 20.3 / 58.3 to 23.0 / 69.4 ms; the Arbana Reel 5.0 / 8.7 to 14.9 /
+114.6; O'Neill's 3/4 tune no. 37 11.2 / 37.4 to 13.4 / 61.0). With every tap moving the
+posterior, as until December 2026, the same operator had 154 renders meet and 95 changes
+followed (median 19.8 ms): the robot danced the operator's lag (Le Petre's Hornpipe 22.6 / 72.8
+ms; weighed, 6.5 / 32.9). With an operator who followed a change at once (the benchmark's
+first), moving met 207. Mozart's K. 80, on which the robot sways unhelped (the beat lost for
+89 % of it), is danced at 21.5 / 58.4 ms; the other strings land within the taps' own error
+but not within 60 ms p95 (Beethoven's op. 18/1 27.6 / 71.5, Haydn's op. 74/1 25.2 / 71.7), nor
+does the bundled Beethoven 5, whose fermatas the benchmark's operator taps through (68.9 /
+147.9). Chosen on eight clips (gains 5, 20, 100; at 5 the 2/4 reels went back to the off-beat
+and K. 80 to 25.6 / 69.3, 100 as 20) and on eleven for the width (25 ms: Haydn op. 1/1 met but
+Lady Mary Ramsay's and no. 37 lost 20-40 ms p95; 60 ms: K. 80 27.9 / 69.6), then judged on all
+247. Tried and rejected: moving the posterior where the beat would be unclear (salience under
+``UNCLEAR_BELOW``) and weighing elsewhere (the strings within 3 ms either way, Beethoven 5
+80.7 / 146.7); moving it only where it disagrees with the taps (with the first operator: 204
+met, the strings and off-beat reels drifting between corrections). And four taps alone do not
+vouch for a beat the music does not mark: with the beat never lost in a song once tapped, the
+strings were danced far off their beats (K. 80 89.0 / 205.3 ms, half the beats hit) and Clara
+Schumann's op. 17/3, lost for 7 % of it before, no longer met (13.6 / 28.9 to 44.7 / 256.1 ms).
 
 **Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
 on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
@@ -549,7 +566,9 @@ before it was due) is shortened instead, towards where the servos are, if at lea
 ``SHORTEN_MIN`` (0.6) of its travel still fits (:meth:`LiveDance._shortened`). Silence
 (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
 stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move on a beat is
-sent until the activation comes back (the robot sways meanwhile, as below).
+sent until the activation comes back, to twice that in a frame heard since (until December
+2026 the frames just before the loss counted, and found it again at once); the robot sways
+meanwhile, as below.
 
 **A beat that is not clear** is lost too (:meth:`LiveDance._clarity`). The tracker always predicts a
 beat, even where the music gives none to hear: a string ensemble's slow, legato attacks give the
@@ -561,7 +580,16 @@ included, 2.6 on the fourth, and 2.6-13 on the other renders). So at each predic
 network's activation at them (its largest within a frame) over its mean since the first of them.
 Under ``UNCLEAR_BELOW`` the beat is lost, said with its salience, and the robot sways slowly with
 the loudness (every ``SWAY_S``, no landing claimed) instead of dancing on guesses; over
-``CLEAR_ABOVE`` it is found again. On those renders the robot has the beat lost for 83-100 % of the
+``CLEAR_ABOVE`` it is found again, if the onsets mark those beats too: the spectral flux at
+them (its largest within a frame) over its mean since the first, at least ``ONSETS_CLEAR``
+(1.35). The network's activation peaks on a steady hiss as well, at random (a mean of
+0.25-0.35 on white noise at -26 dBFS), and the tracker, following those peaks, called the beat
+clear after 17-40 s on three of four such half-minutes and danced; the flux has no more at the
+beats than anywhere on a hiss (1.11-1.22 where the beat was found; 1.5-8 on the renders the
+robot dances, 1.23-1.36 on the bundled Beethoven 5, which is never lost). With it and the quiet
+beat's fix (above), the 247 renders land as before, but for three by 0.1 ms. Limit: sparse
+applause, a few claps every tenth of a second, has onsets near any beat predicted, and is
+danced to. On the benchmark's renders the robot has the beat lost for 83-100 % of the
 four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven clips
 (one string clip among them), the other three string clips are held out. A predicted beat on a
 regular long note (above) counts as heard, at the activation's largest since the first of those
@@ -599,7 +627,8 @@ PITCH_FRAMES = 5  # frames (100 ms) after an onset in which its pitch is looked 
 PITCH_VOICED = 3  # voiced frames whose median is the pitch
 CLEAR_BEATS = 12  # the latest predicted beats whose salience says whether a beat is heard
 UNCLEAR_BELOW = 1.5  # salience under which the beat is lost ("not clear")
-CLEAR_ABOVE = 1.8  # and over which it is found again
+CLEAR_ABOVE = 1.8  # and over which it is found again, ...
+ONSETS_CLEAR = 1.35  # ... where the onsets mark those beats too: their flux over its mean
 SHORTEN_MIN = 0.6  # a move whose lead grew past its beat is shortened if this much still fits
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
@@ -664,6 +693,9 @@ TAP_SERIES_GAP_S = 2.0  # taps further apart than this start a new series (modul
 TAP_RECALL = 8  # the tempo tapped: the median of the intervals of a series' last this many taps
 TAP_SHARE = 0.9  # of the posterior moved to the tempo tapped, with a beat at the last tap
 TAP_WIN_S = 0.03  # within this of the tap
+TAP_MOVES = 3  # a series' first taps that set the tempo (2nd-4th) move the posterior; later ...
+TAP_GAIN = 20.0  # ... ones weigh it: the likelihood ratio of a beat at the tap, ...
+TAP_SIGMA_S = 0.04  # ... falling off from it as a normal of this SD
 DROP_FILL_MAX_S = 10.0  # samples a sound card dropped are filled with silence, at most this long
 CLOCK_BLOCKS = 100  # a sound card's blocks over which its clock is tied to the wall clock
 
@@ -876,6 +908,17 @@ class OnlineBeats:
             return
         self.far_given = np.abs(self.log_ivl - math.log(interval)) > math.log(TEMPO_GIVEN_BAND)
 
+    def tapped(self, frames_ago: int, gain: float, sigma: float) -> None:
+        """Weigh the states by how near one of their beats was to a tap ``frames_ago`` frames
+        back (their phase then: :meth:`accent`): by ``1 + (gain - 1) exp(-d**2 / 2 sigma**2)``,
+        ``d`` the frames from the tap to the state's nearest beat then."""
+        import numpy as np
+
+        d = (self.phase - frames_ago) % self.ivl
+        d = np.minimum(d, self.ivl - d)
+        self.alpha *= 1.0 + (gain - 1.0) * np.exp(-0.5 * (d / sigma) ** 2)
+        self.alpha /= self.alpha.sum()
+
     def reseed(self, interval: float, tol: float, frames_ago: int, win: int, share: float) -> None:
         """Move ``share`` of the posterior, evenly, onto the states whose beat interval is
         within ``tol`` (a share) of ``interval`` (frames) and that had a beat within ``win``
@@ -960,6 +1003,11 @@ class TwoTempoBeats:
         for m in self.models:
             m.tempo(interval, tol, gain, agos, win)
 
+    def tapped(self, frames_ago: int, gain: float, sigma: float) -> None:
+        """:meth:`OnlineBeats.tapped` in both models."""
+        for m in self.models:
+            m.tapped(frames_ago, gain, sigma)
+
     def reseed(self, interval: float, tol: float, frames_ago: int, win: int, share: float) -> None:
         """:meth:`OnlineBeats.reseed` in both models."""
         for m in self.models:
@@ -1001,6 +1049,7 @@ class LiveDance:
     lost: bool = False
     lost_why: str = ""  # "quiet" (the activation stays low) or "unclear" (no salient beat)
     salience: float | None = None  # of the latest predicted beats (module docstring)
+    onset_salience: float | None = None  # the onsets' at those beats (module docstring)
     sways: int = 0
     lost_events: list = field(default_factory=list)  # (time s, "beat_lost" | "beat_found")
     resting: bool = True
@@ -1017,7 +1066,9 @@ class LiveDance:
         self._give(None if self.tempo is None else check_tempo(self.tempo))
         self.given = self.tempo  # the tempo given at the start; taps replace it for a song
         self.taps: list[float] = []  # the last series of taps (s, input clock): :meth:`tap`
+        self.series = 0  # taps in the series so far that set the tempo
         self.tapped_at = -1e9  # the last tap that set the tempo
+        self.lost_at = 0  # the frame from which a beat lost as quiet may be found again
         self.prev_obs = 0.0
         self.last_beat = -1e9
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
@@ -1128,7 +1179,9 @@ class LiveDance:
         double tap's second is dropped, a beat missed is skipped) and the least-squares line
         through them gives the beat interval and the last beat's time, each tap's error
         averaged out; that tempo is the tempo given (:attr:`tempo`, until the next series or a
-        silence) and ``TAP_SHARE`` of the posterior moves to it with a beat at that time.
+        silence) and, for a series' first ``TAP_MOVES`` taps that set it, ``TAP_SHARE`` of the
+        posterior moves to it with a beat at that time; a later tap weighs the posterior
+        instead, by how near each state's beat was to it (:meth:`OnlineBeats.tapped`).
         Returns whether the tap set the tempo: not the first of a series, nor a series whose
         tempo lies outside the tracker's range (logged as ``tap``, with the tempo and the beat
         where it was set)."""
@@ -1136,6 +1189,7 @@ class LiveDance:
 
         if self.taps and not 0.0 < t - self.taps[-1] <= TAP_SERIES_GAP_S:
             self.taps.clear()  # a new series (or a tap out of order: it starts one)
+            self.series = 0
         self.taps.append(t)
         del self.taps[:-TAP_RECALL]
         interval, beat = 0.0, t
@@ -1153,8 +1207,13 @@ class LiveDance:
         tfps = bm.FPS * UPSAMPLE
         ago = max(0, int(round((self.heard_s - beat) * tfps)))
         self._give(60.0 / interval)
-        win = int(round(TAP_WIN_S * tfps))
-        self.beats.reseed(interval * tfps, PULSE_TEMPO_TOL, ago, win, TAP_SHARE)
+        self.series += 1
+        if self.series <= TAP_MOVES:
+            win = int(round(TAP_WIN_S * tfps))
+            self.beats.reseed(interval * tfps, PULSE_TEMPO_TOL, ago, win, TAP_SHARE)
+        else:
+            at = max(0, int(round((self.heard_s - t) * tfps)))
+            self.beats.tapped(at, TAP_GAIN, TAP_SIGMA_S * tfps)
         self.compound = None  # a compound meter's hold released: the network is heard again
         self.tapped_at = t
         if self.lost:  # an operator tapping along vouches for the beat (module docstring)
@@ -1479,10 +1538,11 @@ class LiveDance:
         elif (
             self.lost
             and self.lost_why == "quiet"
-            and self.acts
-            and max(self.acts[-fps:]) >= 2 * LOST_ACT
+            and len(self.acts) > self.lost_at
+            and max(self.acts[max(self.lost_at, len(self.acts) - fps) :]) >= 2 * LOST_ACT
         ):
-            self._find(t)
+            self._find(t)  # a beat heard since it was lost (not the frames before: lost and
+            # found at once)
 
     def _tapping(self, t: float) -> bool:
         """Whether an operator is tapping along: a tap that set the tempo less than
@@ -1491,6 +1551,7 @@ class LiveDance:
 
     def _lose(self, t: float, why: str, message: str, **extra) -> None:
         self.lost, self.lost_why = True, why
+        self.lost_at = len(self.acts)  # the first frame heard after it was lost
         self.lost_events.append((t, "beat_lost"))
         self._say("beat_lost", t, reason=why, message=message, **extra)
 
@@ -1523,6 +1584,12 @@ class LiveDance:
             peaks.append(peak)
         mean = sum(acts[f0:f]) / max(1, f - f0)
         self.salience = (sum(peaks) / len(peaks)) / (mean + 1e-6)
+        flux = self.stream.flux  # the same frames' spectral flux: do onsets mark the beats?
+        marked = [
+            max(flux[max(0, round(b * fps) - 1) : round(b * fps) + 2], default=0.0) for b in past
+        ]
+        level = sum(flux[f0:f]) / max(1, f - f0)
+        self.onset_salience = (sum(marked) / len(marked)) / level if level > 0 else None
         if not self.lost and self.salience < UNCLEAR_BELOW and not self._tapping(t):
             self._lose(
                 t,
@@ -1530,7 +1597,12 @@ class LiveDance:
                 "the beat is not clear in the music: the robot sways until it is",
                 salience=round(self.salience, 2),
             )
-        elif self.lost and self.lost_why == "unclear" and self.salience >= CLEAR_ABOVE:
+        elif (
+            self.lost
+            and self.lost_why == "unclear"
+            and self.salience >= CLEAR_ABOVE
+            and (self.onset_salience is None or self.onset_salience >= ONSETS_CLEAR)
+        ):
             self._find(t)
 
     def _sway(self, f: int, t: float, send) -> None:
