@@ -2100,6 +2100,7 @@ def _heard_with_tempo_change(
     tapped=False,
     along=False,
     counted=False,
+    from_start=False,
 ):
     """``piece`` with its tempo raised by 10 % half-way (``factor``) (a set_tempo written into its MIDI
     file), rendered and heard live (into ``log``, a :class:`LiveLog`, if given); its landings
@@ -2109,7 +2110,8 @@ def _heard_with_tempo_change(
     live path (``listen --tempo``); ``tapped``: its second to fifth beats tapped, as the
     benchmark's ``--tapped`` taps them (``listen --tap``); ``along``: every beat from the second
     tapped, as ``--tapped-along``; ``counted``: counted in, four beats tapped in a silence before
-    it, and scored from its first note, no warm-up (``--counted-in``)."""
+    it, and scored from its first note, no warm-up (``--counted-in``); ``from_start``: scored
+    so without a count-in (``--no-warm-up``)."""
     _benchmarks()
     from _songs import to_midi
     from live_timing import (
@@ -2143,7 +2145,7 @@ def _heard_with_tempo_change(
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     name = piece + (f"@{beat_bpm:g}" if beat_bpm else "")  # the benchmark's, which seeds the taps
     taps = taps_of(name, beats, finer, along=along) if (tapped or along) else None
-    start = 8.0
+    start = 0.0 if from_start else 8.0
     if counted:
         pad, taps = counted_in(name, beats, finer)
         wav, start, change, last = padded(wav, pad), pad, change + pad, last + pad
@@ -2379,6 +2381,23 @@ def test_a_string_quartet_tapped_along_is_danced_on_its_beat(tmp_path):
     r, level = _heard_with_tempo_change(piece, tmp_path, along=True)
     assert level == 1 and r["follow"] <= 8
     _meets(r, followed=False, hit=0.9)
+
+
+@pytest.mark.slow  # a render
+def test_a_reel_counted_in_is_danced_on_its_beat_from_the_first_note(tmp_path):
+    """The All Aboard Reel (its tempo raised by 10 % half-way), one of the 2/4 reels the robot
+    dances an eighth off when left to itself (173.6 / 249.6 ms after the warm-up; scored from
+    the first note, as here, 145.3 / 249.6), and four taps in the music do not change that.
+    Counted in, four beats tapped in a silence before it, 20 ms off (``listen --tap``, the
+    benchmark's ``--counted-in``), the taps' tempo and phase carry over the silence and hold:
+    within 30 / 60 ms from the first note, the change followed within 4 beats."""
+    piece = "ryansMammoth/AllAboardReel"
+    r, _level = _heard_with_tempo_change(piece, tmp_path, from_start=True)
+    assert r["p95_ms"] > 120
+    (tmp_path / "counted").mkdir()
+    r, level = _heard_with_tempo_change(piece, tmp_path / "counted", counted=True)
+    assert level == 1
+    _meets(r)
 
 
 @pytest.mark.slow  # a render
