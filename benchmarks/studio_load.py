@@ -4,10 +4,13 @@ without clients hammering the server, in one run.
 A real server (``melomotion studio --port 0`` in its own process) plays a performance on the
 ``sim`` driver while ``--clients`` threads upload songs and generate dances as fast as they can.
 Measured: the time STOP takes to answer (``--stops`` shows started and stopped), the show's
-dispatch error p50/p99/max as the server reports it, every answer's status (no 5xx allowed),
-and the peak resident memory of the server and its job processes.
+dispatch error p50/p99/max as the server reports it, the time the Listen panel's Tap takes to
+answer while the robot listens to a song (``--taps`` taps, half a second apart: the server
+takes a tap's time when its request arrives, so the answer's time bounds how late a tap is
+taken), every answer's status (no 5xx allowed), and the peak resident memory of the server and
+its job processes.
 
-    python benchmarks/studio_load.py [--clients 20] [--stops 20] [--check]
+    python benchmarks/studio_load.py [--clients 20] [--stops 20] [--taps 20] [--check]
 """
 
 from __future__ import annotations
@@ -97,7 +100,7 @@ def _dense_song(seconds: float) -> bytes:
     return buf.getvalue()
 
 
-def run(clients: int, stops: int, show_s: float = 40.0) -> dict:
+def run(clients: int, stops: int, show_s: float = 40.0, taps: int = 20) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         studio = Studio(Path(tmp))
         statuses: dict[int, int] = {}
@@ -179,10 +182,30 @@ def run(clients: int, stops: int, show_s: float = 40.0) -> dict:
                         time.sleep(0.02)
                 return out
 
+            def tap_latencies():
+                r = c.post(
+                    "/api/listen", json={"robot": "khr1", "song": "dense.mid", "driver": "sim"}
+                )
+                assert r.status_code == 200, r.text
+                while c.get("/api/listen").json()["state"] != "listening":
+                    time.sleep(0.05)
+                time.sleep(1.0)  # some of the song heard
+                out = []
+                for _ in range(taps):
+                    t0 = time.perf_counter()
+                    r = c.post("/api/listen/tap")
+                    out.append(time.perf_counter() - t0)
+                    note(r.status_code)
+                    time.sleep(max(0.0, 0.5 - out[-1]))
+                r = c.post("/api/listen/stop")
+                note(r.status_code)
+                return out
+
             mon = threading.Thread(target=monitor, daemon=True)
             mon.start()
             idle_show = show_p99()
             idle_stops = stop_latencies()
+            idle_taps = tap_latencies()
             idle_peak = peak[0]
             workers = [
                 threading.Thread(target=hammer, args=(k,), daemon=True) for k in range(clients)
@@ -192,6 +215,7 @@ def run(clients: int, stops: int, show_s: float = 40.0) -> dict:
             time.sleep(2.0)
             load_show = show_p99()
             load_stops = stop_latencies()
+            load_taps = tap_latencies()
             halt.set()
             for w in workers:
                 w.join(timeout=300)
@@ -201,6 +225,7 @@ def run(clients: int, stops: int, show_s: float = 40.0) -> dict:
         return {
             "idle": (idle_show, idle_stops, idle_peak),
             "load": (load_show, load_stops, peak[0]),
+            "taps": {"idle": idle_taps, "load": load_taps},
             "statuses": statuses,
         }
 
@@ -209,25 +234,28 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients", type=int, default=20)
     ap.add_argument("--stops", type=int, default=20)
+    ap.add_argument("--taps", type=int, default=20, help="Tap presses while listening")
     ap.add_argument("--show", type=float, default=40.0, help="seconds of the measured show")
     ap.add_argument("--check", action="store_true")
     args = ap.parse_args()
-    res = run(args.clients, args.stops, args.show)
+    res = run(args.clients, args.stops, args.show, args.taps)
     print(
         f"studio under load: {args.clients} clients uploading and generating, sim driver, "
         f"{os.cpu_count()} cores\n"
     )
     print(
         "| machine | STOP p50 | STOP p99 | STOP max | show dispatch p50 | p99 | max | "
-        "peak RSS (server + jobs) |"
+        "Tap answer p50 | Tap p99 | peak RSS (server + jobs) |"
     )
-    print("|---|---|---|---|---|---|---|---|")
-    for what, (show, st, peak) in [("idle", res["idle"]), (f"{args.clients} clients", res["load"])]:
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    rows = [("idle", res["idle"], "idle"), (f"{args.clients} clients", res["load"], "load")]
+    for what, (show, st, peak), key in rows:
+        tp = res["taps"][key]
         print(
             f"| {what} | {pct(st, 0.5) * 1e3:.1f} ms | {pct(st, 0.99) * 1e3:.1f} ms | "
             f"{max(st) * 1e3:.1f} ms | {show.get('p50_ms', float('nan')):.3f} ms | "
             f"{show.get('p99_ms', float('nan')):.3f} ms | {show.get('max_ms', float('nan')):.3f} ms"
-            f" | {peak:.0f} MB |"
+            f" | {pct(tp, 0.5) * 1e3:.1f} ms | {pct(tp, 0.99) * 1e3:.1f} ms | {peak:.0f} MB |"
         )
     print(
         f"\nshow: {res['idle'][0].get('commands')} commands, dispatch thread "
