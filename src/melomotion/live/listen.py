@@ -516,12 +516,14 @@ first note, no warm-up): 189 of the 247 renders meet 30 / 60 ms against 143 unhe
 terms (``--no-warm-up``), 197 of 233 changes followed against 180, the median landing 5.2 ms
 against 9.4; 50 gained, 4 lost (Haydn op. 1/1, 20.2 / 58.0 to 39.3 / 104.7; the Chorus Jig at
 116, danced two eighths, 7.2 / 19.4 to 210.9 / 257.3; two of O'Neill's reels just over 60 ms
-p95). And 5 of the 19 2/4 reels and hornpipes danced an eighth off are danced on their beat
-(the All Aboard Reel 145.3 / 249.6 to 5.1 / 15.3 ms): the phase set before the running
-sixteenths are heard holds, where four taps in the music, against a posterior the sixteenths
-have already drawn to the off-beat, never did. The robot makes no move on the music's first
-beat (it rests until the music is heard, and that move would have had to leave before), only
-from the next.
+p95). Of the 19 renders danced off their beat unhelped (p95 over 200 ms, under half of the
+beats hit: 16 2/4 reels, hornpipes and dances, a string quartet, two jigs at 116), 5 reels and
+hornpipes are danced on it (the All Aboard Reel 145.3 / 249.6 to 5.1 / 15.3 ms), which four
+taps in the music never did: the phase set before the running sixteenths are heard holds (why
+it holds there and not after four taps is not known: moving 0.99 of the posterior at each of
+the four, not 0.9, changed none of the 16 reels and hornpipes, nor the quartet). The robot
+makes no move on the music's first beat (it rests until the music is heard, and that move
+would have had to leave before), only from the next.
 
 **Tapping along** (:meth:`LiveDance._tapping`): while the taps keep coming (the last that set
 the tempo less than ``TAP_SERIES_GAP_S`` ago) the beat is not lost, quiet or unclear, and a
