@@ -754,11 +754,16 @@ def beat_division(piece: str) -> int:
     return int(ts[0].beatDivisionCount) if len(ts) else 2
 
 
+def median_bpm(times) -> float:
+    """The tempo (bpm) of the median interval between ``times`` (s)."""
+    return 60.0 / statistics.median(b - a for a, b in zip(times, times[1:], strict=False))
+
+
 def tap_level(beats, finer, division: int = 2) -> list[float]:
     """The beats at the level a listener taps: the score's beat, its ``division`` where that is
     slower than ``TAPPED_BPM`` (a slow 6/8's eighths, not half a dotted quarter, which no note
     marks), every second where faster."""
-    bpm = 60.0 / statistics.median(b - a for a, b in zip(beats[:8], beats[1:9], strict=True))
+    bpm = median_bpm(beats[:9])
     if bpm < TAPPED_BPM[0] and finer.get(division) is not None:
         return list(finer[division])
     if bpm >= TAPPED_BPM[1]:
@@ -779,6 +784,14 @@ def counted_in(name: str, beats, finer) -> tuple[float, list[float]]:
     rng = np.random.default_rng(sum(map(ord, name)))
     taps = [pad + level[0] - k * ivl + rng.normal(0.0, TAP_ERROR_S) for k in range(COUNT_IN, 0, -1)]
     return pad, [float(t) for t in taps]
+
+
+def counted_clip(name: str, wav: Path, beats, finer):
+    """A render counted in (:func:`counted_in`): ``(silence s, taps, the clip with the silence
+    before it, its beats and their subdivisions on the clip's clock)``."""
+    pad, taps = counted_in(name, beats, finer)
+    shifted = {n: g and [b + pad for b in g] for n, g in finer.items()}
+    return pad, taps, padded(wav, pad), [b + pad for b in beats], shifted
 
 
 def padded(wav: Path, pad: float) -> Path:
@@ -841,7 +854,7 @@ def _piece(job) -> tuple[str, dict]:
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     tempo = taps = start = None
     if given == "tempo":  # the score's first tempo, by octaves into TAPPED_BPM
-        tempo = 60.0 / statistics.median(beats[k + 1] - beats[k] for k in range(8))
+        tempo = median_bpm(beats[:9])
         while tempo >= TAPPED_BPM[1]:
             tempo /= 2
         while tempo < TAPPED_BPM[0]:
@@ -849,15 +862,12 @@ def _piece(job) -> tuple[str, dict]:
         label += f" [tempo given: {tempo:.0f}]"
     elif given in ("taps", "along"):
         taps = tapped(name, beats, finer, along=given == "along")
-        rate = 60.0 / statistics.median(b - a for a, b in zip(taps, taps[1:], strict=False))
+        rate = median_bpm(taps)
         label += f" [tapped{' along' if given == 'along' else ''}: {rate:.0f}]"
     elif given == "count":  # counted in, in a silence before the music; scored from its start
-        start, taps = counted_in(name, beats, finer)
-        wav = padded(wav, start)
-        beats = [b + start for b in beats]
-        finer = {n: g and [b + start for b in g] for n, g in finer.items()}
+        start, taps, wav, beats, finer = counted_clip(name, wav, beats, finer)
         last += start
-        rate = 60.0 / statistics.median(b - a for a, b in zip(taps, taps[1:], strict=False))
+        rate = median_bpm(taps)
         label += f" [counted in: {rate:.0f}]"
     at = change + start if change is not None and start is not None else change
     if start is None and not warm:

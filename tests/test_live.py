@@ -2118,9 +2118,8 @@ def _heard_with_tempo_change(
         _wire,
         at_beat_tempo,
         at_level,
-        counted_in,
+        counted_clip,
         landings,
-        padded,
         ref_beats,
         render,
         score,
@@ -2147,10 +2146,8 @@ def _heard_with_tempo_change(
     taps = taps_of(name, beats, finer, along=along) if (tapped or along) else None
     start = 0.0 if from_start else 8.0
     if counted:
-        pad, taps = counted_in(name, beats, finer)
-        wav, start, change, last = padded(wav, pad), pad, change + pad, last + pad
-        beats = [b + pad for b in beats]
-        finer = {n: g and [b + pad for b in g] for n, g in finer.items()}
+        start, taps, wav, beats, finer = counted_clip(name, wav, beats, finer)
+        change, last = change + start, last + start
     dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo, taps=taps)
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed

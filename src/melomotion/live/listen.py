@@ -1587,21 +1587,19 @@ class LiveDance:
         if len(past) < CLEAR_BEATS // 2:
             return
         acts = self.acts
+        flux = self.stream.flux  # the same frames' spectral flux: do onsets mark the beats?
         f0 = int(past[0] * fps)
         top = max(acts[f0:f], default=0.0)
-        peaks = []
+        peaks, marked = [], []
         for b in past:
             k = int(round(b * fps))
             peak = max(acts[max(0, k - 1) : k + 2], default=0.0)
             if any(abs(b - r) <= ACCENT_TOL_S for r in self.regular_notes):
                 peak = top  # a beat on a regular long note is heard, whatever the network says
             peaks.append(peak)
+            marked.append(max(flux[max(0, k - 1) : k + 2], default=0.0))
         mean = sum(acts[f0:f]) / max(1, f - f0)
         self.salience = (sum(peaks) / len(peaks)) / (mean + 1e-6)
-        flux = self.stream.flux  # the same frames' spectral flux: do onsets mark the beats?
-        marked = [
-            max(flux[max(0, round(b * fps) - 1) : round(b * fps) + 2], default=0.0) for b in past
-        ]
         level = sum(flux[f0:f]) / max(1, f - f0)
         self.onset_salience = (sum(marked) / len(marked)) / level if level > 0 else None
         if not self.lost and self.salience < UNCLEAR_BELOW and not self._tapping(t):
