@@ -2485,6 +2485,47 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
     assert f"{len(cmds)} moves" in summary and " onsets (" in summary
 
 
+@pytest.mark.slow  # a render
+def test_the_listen_panels_status_is_kept_as_it_is_written_not_walked(tmp_path, rag_render):
+    """The studio's Listen panel (:class:`melomotion.studio.drive.PanelLog`): its status comes
+    from figures kept up to date as the listener writes each record, so it costs the same an
+    hour into a show as at its start, and the records are not kept. Those figures are the ones a
+    walk over every record gives: moves, onsets, sways and taps counted, the last nine moves'
+    beats, the pose they left, the tempo tapped, the last pitch and the last five things said."""
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live.listen import listen_file
+    from melomotion.studio.drive import PanelLog
+
+    y, sr = sf.read(str(rag_render[0]), dtype="float32")
+    clip = tmp_path / "clip.wav"  # 20 s of the rag, 2 s of silence (a rest), 6 s more
+    gap = np.zeros((2 * sr,) + y.shape[1:], y.dtype)
+    sf.write(str(clip), np.concatenate([y[: 20 * sr], gap, y[20 * sr : 26 * sr]]), sr)
+    taps = [3.0, 3.5, 4.0, 4.5, 5.0]
+    emu, drv = _ssc32()
+    drv.open()
+    log = PanelLog(AL5A.home, keep=True)
+    listen_file(clip, drv, log=log, pace=0, taps=taps)
+    records = log.records
+    got = log.summary()
+    moves = [r for r in records if r["kind"] == "command"]
+    pose = dict(AL5A.home)
+    for r in moves:
+        pose.update(r["targets"])
+    said = [r for r in records if r["kind"] in ("rest", "beat_lost", "beat_found")]
+    assert len(moves) > 30 and any(r["kind"] == "rest" for r in said)
+    assert got["counts"]["command"] == len(moves)
+    assert got["counts"]["onset"] == sum(r["kind"] == "onset" for r in records) > 30
+    assert got["counts"]["tap"] == len(taps)
+    assert got["beats"] == [r["beat"] for r in moves][-9:]
+    assert got["pose"] == pose != dict(AL5A.home)
+    assert got["tapped_bpm"] == [r["bpm"] for r in records if "bpm" in r and r["kind"] == "tap"][-1]
+    assert got["pitch"] == [r["pitch"] for r in records if r["kind"] == "pitch"][-1]
+    assert [x["kind"] for x in got["said"]] == [r["kind"] for r in said][-5:]
+    assert not PanelLog(AL5A.home).keep  # the panel's own keeps no records
+
+
 @pytest.mark.slow  # a song streamed at real-time pace
 def test_listen_tap_takes_the_beat_from_the_enter_key(tmp_path, rag_render):
     """``listen --tap``: each line typed (Enter) is a beat tapped at the moment it arrives, on

@@ -18,8 +18,10 @@ import math
 import queue
 import threading
 import time
+from collections import deque
 
 from ..errors import InputError
+from ..live.log import LiveLog
 
 MIN_PERIOD_S = 0.02  # 50 poses a second at most
 IDLE_S = 120.0
@@ -98,6 +100,59 @@ class DriveSession:
             return self.report_locked()
 
 
+class PanelLog(LiveLog):
+    """The Listen panel's log: the figures its status shows, kept up to date as each record is
+    written, not the records themselves (``keep``: those too, for a test). A sound card heard
+    through a two-hour show writes some 15 records a second; a status walking them all would
+    grow with the show, on the studio's event loop, and so would the memory they take. The
+    panel's status needs only counts, the last moves' beats, the pose they left and the last
+    things said."""
+
+    BEATS = 9  # the last moves' beats: the tempo shown is their intervals' median
+    SAID = 5
+
+    def __init__(self, home: dict[str, float], keep: bool = False):
+        super().__init__(keep=keep)
+        self.counts: dict[str, int] = {}
+        self.beats: deque[float] = deque(maxlen=self.BEATS)
+        self.said: deque[dict] = deque(maxlen=self.SAID)
+        self.pose = dict(home)  # the last target each joint was sent on a beat
+        self.tapped_bpm: float | None = None
+        self.pitch: float | None = None
+
+    def write(self, record: dict, *, stamp: bool = True) -> dict:
+        record = super().write(record, stamp=stamp)
+        kind = record.get("kind")
+        with self.lock:
+            self.counts[kind] = self.counts.get(kind, 0) + 1
+            if kind == "command":
+                self.beats.append(record["beat"])
+                self.pose.update(record["targets"])
+            elif kind == "tap" and "bpm" in record:
+                self.tapped_bpm = record["bpm"]
+            elif kind == "pitch":
+                self.pitch = record["pitch"]
+            elif kind in ("rest", "beat_lost", "beat_found"):
+                said = {"t": record["t"], "kind": kind}
+                if "reason" in record:
+                    said["reason"] = record["reason"]
+                self.said.append(said)
+        return record
+
+    def summary(self) -> dict:
+        """A copy of the figures, taken under the log's lock (the listener writes from its own
+        thread)."""
+        with self.lock:
+            return {
+                "counts": dict(self.counts),
+                "beats": list(self.beats),
+                "said": list(self.said),
+                "pose": dict(self.pose),
+                "tapped_bpm": self.tapped_bpm,
+                "pitch": self.pitch,
+            }
+
+
 class ListenSession:
     """The studio's Listen panel: a song from the library heard live (streamed at real-time pace
     through :func:`melomotion.live.listen.listen_file`, the same path as ``melomotion listen
@@ -108,13 +163,11 @@ class ListenSession:
     def __init__(
         self, robot, driver_cls, port, baud, wav: str | None, device=None, channel=1, tempo=None
     ):
-        from ..live import LiveLog
-
         self.robot = robot
         self.driver = driver_cls(robot, port, baud=baud)
         self.driver.open()
         self.stop_event = threading.Event()
-        self.log = LiveLog()
+        self.log = PanelLog(robot.home)
         self.error: str | None = None
         self.t0 = time.monotonic()
         self.source = (wav, device, channel)
@@ -163,44 +216,31 @@ class ListenSession:
         return self.report()
 
     def report(self) -> dict:
-        records = list(self.log.records)
-        tapped = [r for r in records if r.get("kind") == "tap"]
-        tapped_bpm = next((r["bpm"] for r in reversed(tapped) if "bpm" in r), None)
-        moves = [r for r in records if r.get("kind") == "command"]
-        beats = [r["beat"] for r in moves][-9:]
+        """The panel's status, from :class:`PanelLog`'s running figures: as cheap an hour into a
+        show as at its start."""
+        from ..music.tracks import note_name
+
+        got = self.log.summary()
+        counts, beats = got["counts"], got["beats"]
         gaps = sorted(b - a for a, b in zip(beats, beats[1:], strict=False))
         tempo = 60.0 / gaps[len(gaps) // 2] if gaps else None
         # on the input's clock, as the beats are (the log's zero: its first sample taken in)
         t = time.monotonic() - (self.log.t0 if self.log.t0 is not None else self.t0)
-        pose = dict(self.robot.home)
-        for r in moves:
-            pose.update(r["targets"])
-        said = [r for r in records if r.get("kind") in ("rest", "beat_lost", "beat_found")]
-        from ..music.tracks import note_name
-
-        onsets = sum(1 for r in records if r.get("kind") == "onset")
-        pitches = [r["pitch"] for r in records if r.get("kind") == "pitch"]
+        pitch = got["pitch"]
         return {
             "state": "listening" if not self.closed else ("failed" if self.error else "done"),
             "t": round(t, 3),
-            "moves": len(moves),
+            "moves": counts.get("command", 0),
             "tempo_bpm": None if tempo is None else round(tempo, 1),
             "tempo_given": self.tempo,
-            "taps": len(tapped),
-            "tempo_tapped": tapped_bpm,
+            "taps": counts.get("tap", 0),
+            "tempo_tapped": got["tapped_bpm"],
             "beats": [round(b, 3) for b in beats],
-            "onsets": onsets,
-            "pitch": note_name(round(pitches[-1])) if pitches else None,
-            "pose": {k: round(v, 3) for k, v in pose.items()},
-            "sways": sum(1 for r in records if r.get("kind") == "sway"),
-            "said": [
-                {
-                    "t": r["t"],
-                    "kind": r["kind"],
-                    **({"reason": r["reason"]} if "reason" in r else {}),
-                }
-                for r in said[-5:]
-            ],
+            "onsets": counts.get("onset", 0),
+            "pitch": None if pitch is None else note_name(round(pitch)),
+            "pose": {k: round(v, 3) for k, v in got["pose"].items()},
+            "sways": counts.get("sway", 0),
+            "said": got["said"],
             "error": self.error,
         }
 
