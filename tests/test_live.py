@@ -938,6 +938,132 @@ def test_a_hiss_is_never_danced_to(seed):
     assert not moves  # only sways since the beat was lost
 
 
+def _applause(seconds: float, people: int, seed: int, sr: int):
+    """A crowd applauding, out of time with one another: each person claps at a rate of their
+    own (about 4 a second, SD 0.6, unsynchronised applause as Neda et al. measured it, "The
+    sound of many hands clapping", Nature 403, 2000), each interval 5 % off; each clap a burst
+    of noise rung through a resonance of 0.9-2.5 kHz (the cupped hands), decaying in about
+    6 ms, its loudness varying by 0.4 in log; -20 dBFS in all."""
+    import numpy as np
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(seed)
+    y = np.zeros(int((seconds + 0.1) * sr))
+    n = int(0.03 * sr)
+    decay = np.exp(-np.arange(n) / (0.006 * sr))
+    for _ in range(people):
+        rate = max(2.0, rng.normal(4.2, 0.6))
+        t = rng.uniform(0.0, 1.0 / rate)
+        while t < seconds:
+            w, q = 2 * np.pi * rng.uniform(900.0, 2500.0) / sr, rng.uniform(0.95, 0.99)
+            clap = lfilter([1.0], [1.0, -2 * q * np.cos(w), q * q], rng.normal(0, 1, n)) * decay
+            a = int(t * sr)
+            y[a : a + n] += clap / np.abs(clap).max() * rng.lognormal(0.0, 0.4)
+            t += rng.normal(1.0 / rate, 0.05 / rate)
+    y = y[: int(seconds * sr)]
+    return (0.1 * y / np.sqrt(np.mean(y**2))).astype(np.float32)
+
+
+@pytest.mark.parametrize("people,seed", [(15, 1), (40, 2)])
+def test_a_crowds_applause_is_not_danced_to(people, seed):
+    """Applause (:func:`_applause`) has onsets everywhere, so the network peaks near any beat
+    the tracker predicts and the onsets mark it too: the beat was called clear and the robot
+    danced 55-150 moves a minute to it. The flux's autocorrelation at the tracked beat
+    (:meth:`LiveDance._periodicity`) is near 0 on it (0.1; 0.5-0.8 on the renders danced): under
+    ``PULSE_LOST`` the beat is lost, and it is not found again unless it reaches ``PULSE_FOUND``
+    at each of the last ``PULSE_BEATS`` beats. (A few people clapping, each steadily, still
+    can be: eight people, one seed of six, in the module docstring.)"""
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen.LiveDance(AL5A, drv, log=log)
+    sr = listen.bm.SR
+    clapping = _applause(30.0, people, seed, sr)
+    t = 0.0
+    while t < 30.0:  # a tenth of a second at a time, as a sound card gives it
+        a, t = int(t * sr), round(t + 0.1, 1)
+        dance.feed(clapping[a : int(t * sr)], t)
+    said = [r for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
+    assert [r["kind"] for r in said] == ["beat_lost"] and said[0]["t"] < 12.0
+    assert dance.lost and not dance.resting and dance.pulse < listen.PULSE_FOUND
+    assert not [r for r in log.records if r["kind"] == "command" and r["t"] > 12.0]
+
+
+@pytest.mark.slow  # a render
+def test_the_applause_after_a_song_is_not_danced_to_for_long(rag_render):
+    """A song that ends in applause, as in a theatre (35 s of the rag, then 20 s of fifteen
+    people clapping, as loud as the song's last 5 s): the beat is lost in the applause and the
+    robot makes no move on a beat after the first 12 s of it (the pulse's window and its mean
+    over six beats take 5-11 s to hear mostly applause; module docstring). Without the pulse
+    the robot danced on through all of it."""
+    import numpy as np
+    import soundfile as sf
+    from scipy.signal import resample_poly
+
+    from melomotion.live import listen
+
+    y, sr0 = sf.read(str(rag_render[0]), dtype="float32", always_2d=True)
+    sr = listen.bm.SR
+    song = resample_poly(y.mean(1)[: 35 * sr0], sr, sr0).astype(np.float32)
+    clapping = _applause(20.0, 15, 1, sr)
+    clapping *= np.sqrt(np.mean(song[-5 * sr :] ** 2)) / np.sqrt(np.mean(clapping**2))
+    clip = np.concatenate([song, clapping])
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen.LiveDance(AL5A, drv, log=log)
+    t, end = 0.0, len(song) / sr
+    while t < len(clip) / sr - 0.1:
+        a, t = int(t * sr), round(t + 0.1, 1)
+        dance.feed(clip[a : int(t * sr)], t)
+    moves = [r["beat"] for r in log.records if r["kind"] == "command"]
+    said = [r for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
+    assert sum(b < end for b in moves) > 50  # the song danced
+    assert [r["kind"] for r in said] == ["beat_lost"] and end < said[0]["t"] < end + 12.0
+    assert max(moves) < end + 12.0 and dance.lost and not dance.resting
+
+
+def test_a_spoken_introduction_is_not_danced_to(tmp_path):
+    """An MC between the numbers (half a minute of speech, spoken by espeak-ng in two voices):
+    syllables come four or five a second but keep no pulse, and the robot, listening, says the
+    beat is lost within 8 s and makes no move on a beat after it; it does not find the beat in
+    the speech."""
+    import subprocess
+
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live import listen
+
+    text = (
+        "Good evening, ladies and gentlemen, and welcome to tonight's performance. Our next "
+        "number was written in the spring of eighteen ninety nine, in a small town on the "
+        "Missouri river, by a young pianist who would become known as the king of ragtime. "
+        "Tonight our robot will dance it for you, with a little help from the band. The fire "
+        "exits are to your left and to your right, and the bar will open at the interval."
+    )
+    sr = listen.bm.SR
+    for voice in ("en", "en+f2"):
+        wav = tmp_path / f"{voice}.wav"
+        subprocess.run(["espeak-ng", "-v", voice, "-s", "160", "-w", str(wav), text], check=True)
+        y, rate = sf.read(str(wav), dtype="float32")
+        assert rate == sr and len(y) > 20 * sr
+        y *= 0.1 / np.sqrt(np.mean(y**2))
+        emu, drv = _ssc32()
+        drv.open()
+        log = LiveLog()
+        dance = listen.LiveDance(AL5A, drv, log=log)
+        t = 0.0
+        while t < len(y) / sr - 0.1:
+            a, t = int(t * sr), round(t + 0.1, 1)
+            dance.feed(y[a : int(t * sr)], t)
+        said = [r for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
+        assert [r["kind"] for r in said] == ["beat_lost"] and said[0]["t"] < 8.0, voice
+        assert not [r for r in log.records if r["kind"] == "command" and r["t"] > said[0]["t"]]
+
+
 def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
     """:meth:`LiveDance._shortened`: the targets moved towards the pose so that the lead fits
     the time left (each joint between where it is and its target, so within its limits), as

@@ -601,11 +601,24 @@ them (its largest within a frame) over its mean since the first, at least ``ONSE
 clear after 17-40 s on three of four such half-minutes and danced; the flux has no more at the
 beats than anywhere on a hiss (1.11-1.22 where the beat was found; 1.5-8 on the renders the
 robot dances, 1.23-1.36 on the bundled Beethoven 5, which is never lost). With it and the quiet
-beat's fix (above), the 247 renders land as before, but for three by 0.1 ms. Limit: sparse
-applause, a few claps every tenth of a second, has onsets near any beat predicted, and is
-danced to. On the benchmark's renders the robot has the beat lost for 83-100 % of the
-four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven clips
-(one string clip among them), the other three string clips are held out. A predicted beat on a
+beat's fix (above), the 247 renders land as before, but for three by 0.1 ms.
+**Applause** has onsets near any beat predicted, so the network and the onsets both mark the
+tracker's beats (salience 1.4-2.8, the onsets' 1.4-3.5), and the robot danced 55-150 moves a
+minute to a crowd's clapping. What it lacks is a pulse: each clap comes when it comes. So at
+each predicted beat the spectral flux's autocorrelation over the last ``PULSE_WINDOW_S`` (6 s)
+is taken at the tracked beat's interval and at twice it (:meth:`LiveDance._periodicity`), and
+its mean over the last ``PULSE_BEATS`` (6) beats is the *pulse*: 0.5-0.8 (per-render medians)
+on the renders the robot dances, 0.03-0.12 on a crowd's applause and on noise. Under
+``PULSE_LOST`` (0.12) the beat is lost as unclear ("no steady pulse"), and a beat lost as
+unclear is found again only where the pulse was at least ``PULSE_FOUND`` (0.2) at each of
+those beats. On the 247 renders 178 meet 30 / 60 ms and 180 of 233 changes are followed, as
+before; only three string renders that meet neither way moved (Mozart's K. 80 from 54.5 /
+119.3 to 65.5 / 130.0 ms). Limits: a few people clapping, each steadily at a rate of their
+own, can still be danced to (eight people, one seed of six); and after a song that ends in
+applause the robot dances on until the window has heard mostly applause, 5-11 s. On the
+benchmark's renders the robot has the beat lost for 83-100 % of the four string clips and
+for 0-5 % of the others; the thresholds were chosen on the first seven clips (one string clip
+among them), the other three string clips are held out. A predicted beat on a
 regular long note (above) counts as heard, at the activation's largest since the first of those
 beats, whatever the network's activation there: where the network peaks on a dotted rhythm's
 short notes (0.9, against 0.15 at the long notes), the robot danced the long notes right and
@@ -643,6 +656,12 @@ CLEAR_BEATS = 12  # the latest predicted beats whose salience says whether a bea
 UNCLEAR_BELOW = 1.5  # salience under which the beat is lost ("not clear")
 CLEAR_ABOVE = 1.8  # and over which it is found again, ...
 ONSETS_CLEAR = 1.35  # ... where the onsets mark those beats too: their flux over its mean
+PULSE_WINDOW_S = 6.0  # the flux's autocorrelation at the beat, over this long (module docstring)
+PULSE_LAGS = 2  # frames either side of the beat's interval (and of twice it) it is taken at
+PULSE_BEATS = 6  # the pulse: its mean at the last this many predicted beats
+PULSE_LOST = 0.12  # under which the beat is lost: no steady pulse (applause, a crowd's noise) ...
+PULSE_FOUND = 0.2  # ... and at least which, at each of those beats, for a beat lost as unclear
+# to be found again
 SHORTEN_MIN = 0.6  # a move whose lead grew past its beat is shortened if this much still fits
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
@@ -1064,6 +1083,7 @@ class LiveDance:
     lost_why: str = ""  # "quiet" (the activation stays low) or "unclear" (no salient beat)
     salience: float | None = None  # of the latest predicted beats (module docstring)
     onset_salience: float | None = None  # the onsets' at those beats (module docstring)
+    pulse: float | None = None  # the flux's periodicity at the tracked beat (module docstring)
     sways: int = 0
     lost_events: list = field(default_factory=list)  # (time s, "beat_lost" | "beat_found")
     resting: bool = True
@@ -1087,6 +1107,7 @@ class LiveDance:
         self.last_beat = -1e9
         self.acts: list[float] = []  # the network's beat activation per frame, all heard
         self.predicted: list[float] = []  # every predicted beat that came due (s)
+        self.pulses: deque[float] = deque(maxlen=PULSE_BEATS)  # :meth:`_periodicity`'s
         self.last_sway = -1e9
         self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
@@ -1574,6 +1595,8 @@ class LiveDance:
         self.lost_events.append((t, "beat_found"))
         self.beats_heard.clear()
         extra = {} if self.salience is None else {"salience": round(self.salience, 2)}
+        if self.pulse is not None:
+            extra["pulse"] = round(self.pulse, 2)
         self._say("beat_found", t, **extra)
 
     def _clarity(self, f: int, t: float) -> None:
@@ -1602,20 +1625,60 @@ class LiveDance:
         self.salience = (sum(peaks) / len(peaks)) / (mean + 1e-6)
         level = sum(flux[f0:f]) / max(1, f - f0)
         self.onset_salience = (sum(marked) / len(marked)) / level if level > 0 else None
-        if not self.lost and self.salience < UNCLEAR_BELOW and not self._tapping(t):
-            self._lose(
-                t,
-                "unclear",
-                "the beat is not clear in the music: the robot sways until it is",
-                salience=round(self.salience, 2),
-            )
+        beat = sorted(b - a for a, b in zip(past, past[1:], strict=False))[len(past) // 2 - 1]
+        r = self._periodicity(f, beat * fps)
+        if r is not None:
+            self.pulses.append(r)
+        full = len(self.pulses) == PULSE_BEATS
+        self.pulse = sum(self.pulses) / len(self.pulses) if full else None
+        if not self.lost and not self._tapping(t):
+            if self.salience < UNCLEAR_BELOW:
+                self._lose(
+                    t,
+                    "unclear",
+                    "the beat is not clear in the music: the robot sways until it is",
+                    salience=round(self.salience, 2),
+                )
+            elif self.pulse is not None and self.pulse < PULSE_LOST:
+                self._lose(
+                    t,
+                    "unclear",
+                    "no steady pulse in the sound (applause, a crowd): the robot sways until "
+                    "there is one",
+                    pulse=round(self.pulse, 2),
+                )
         elif (
             self.lost
             and self.lost_why == "unclear"
             and self.salience >= CLEAR_ABOVE
             and (self.onset_salience is None or self.onset_salience >= ONSETS_CLEAR)
+            and (self.pulse is None or min(self.pulses) >= PULSE_FOUND)
         ):
             self._find(t)
+
+    def _periodicity(self, f: int, interval: float) -> float | None:
+        """How periodic the onsets heard are at the tracked beat: the spectral flux's
+        autocorrelation over the last ``PULSE_WINDOW_S``, its mean taken out and normalised by
+        its variance (1: the same every beat, 0: no relation), at the beat's interval
+        ``interval`` (frames) and at twice it (a bar of two, where the beats themselves are
+        syncopated), each the largest within ``PULSE_LAGS`` frames (a tempo that moves); the
+        larger of the two. ``None`` until the window holds two intervals and more."""
+        import numpy as np
+
+        n = int(PULSE_WINDOW_S * bm.FPS)
+        x = np.asarray(self.stream.flux[max(0, f - n) : f], np.float64)
+        if len(x) < 2 * interval + PULSE_LAGS + 2:
+            return None
+        x -= x.mean()
+        var = float(x @ x) / len(x)
+        if var <= 0.0:
+            return None
+        best = -1.0
+        for lag in (interval, 2 * interval):
+            for k in range(int(round(lag)) - PULSE_LAGS, int(round(lag)) + PULSE_LAGS + 1):
+                if 0 < k < len(x):
+                    best = max(best, float(x[:-k] @ x[k:]) / (len(x) - k) / var)
+        return best
 
     def _sway(self, f: int, t: float, send) -> None:
         """While the beat is lost and the music plays: to one side and then the other, slowly
