@@ -492,6 +492,10 @@ def landings(dance, robot, wire, drv) -> list[float]:
     lat = robot.show.latency_ms / 1000
     out = []
     writes = iter(wire.writes)
+    if getattr(dance.sent, "start", 0):  # a clip longer than the moves a listener keeps
+        raise SystemExit(
+            f"live_timing: the listener kept only its last {len(dance.sent.items)} moves"
+        )
     for c in dance.sent:
         for data, decoded in writes:
             travel = 0.0

@@ -1064,6 +1064,81 @@ def test_a_spoken_introduction_is_not_danced_to(tmp_path):
         assert not [r for r in log.records if r["kind"] == "command" and r["t"] > said[0]["t"]]
 
 
+def test_recent_is_indexed_as_the_whole_sequence_would_be():
+    """:class:`melomotion.live.listen.Recent` against a list holding everything: the same
+    length, items, slices (from the start, from the end, past either) and bisection, over
+    the items kept; fewer than twice ``keep`` items held however long it grows."""
+    import random
+
+    from melomotion.live.listen import Recent, _bisect_left
+
+    rng = random.Random(5)
+    whole, recent = [], Recent(50)
+    for n in range(1, 1200):
+        x = n + rng.random()  # ascending, for the bisection
+        whole.append(x)
+        recent.append(x) if n % 3 else recent.extend([x])
+        assert len(recent) == len(whole) and len(recent.items) < 2 * recent.keep
+        assert recent[-1] == whole[-1]
+        if n >= 50:
+            assert recent[len(whole) - 50] == whole[-50] == recent[-50]
+        for a, b in ((-50, None), (len(whole) - 20, len(whole) - 3), (-10, -2), (n - 7, n + 9)):
+            assert recent[a:b] == whole[a:b]
+        probe = whole[-1] - rng.uniform(0, 40)
+        assert _bisect_left(recent, probe) == _bisect_left(whole, probe)
+    assert recent.start > 0 and recent[0 : len(whole)] == whole[recent.start :]
+    with pytest.raises(IndexError):
+        recent[recent.start - 1]
+    recent[-1] = 0.0
+    assert recent[len(recent) - 1] == 0.0
+
+
+@pytest.mark.slow  # a render
+def test_listening_keeps_only_the_last_minutes_and_moves_the_same(rag_render, monkeypatch):
+    """Listening all day holds two minutes of each frame's figures and the last onsets, not
+    the day's (:class:`melomotion.live.listen.Recent`). Nothing reads further back: with 20 s
+    kept instead of 120, three times through the rag (as a 180 s song) the robot sends the
+    same bytes at the same times and says the same, and what it holds stays bounded."""
+    import numpy as np
+    import soundfile as sf
+    from scipy.signal import resample_poly
+
+    from melomotion.live import listen
+
+    y, sr0 = sf.read(str(rag_render[0]), dtype="float32", always_2d=True)
+    sr = listen.bm.SR
+    y = np.tile(resample_poly(y.mean(1), sr, sr0).astype(np.float32), 3)
+
+    def heard():
+        emu, drv = _ssc32()
+        drv.open()
+        log = LiveLog()
+        dance = listen.LiveDance(AL5A, drv, log=log)
+        t = 0.0
+        while t < len(y) / sr - 0.1:
+            a, t = int(t * sr), round(t + 0.1, 1)
+            dance.feed(y[a : int(t * sr)], t)
+        return (
+            dance,
+            [
+                {k: v for k, v in r.items() if k != "t" or r["kind"] != "clock"}
+                for r in log.records
+                if r["kind"] != "clock"
+            ],
+            emu.received,
+        )
+
+    whole, said, wire = heard()
+    monkeypatch.setattr(listen, "RECALL_FRAMES", 20 * listen.bm.FPS)
+    monkeypatch.setattr(listen, "RECALL_EVENTS", 40)
+    short, said_short, wire_short = heard()
+    assert len(said) > 500 and said_short == said and wire_short == wire
+    assert len(short.acts) == len(whole.acts) > 170 * listen.bm.FPS
+    for seq in (short.acts, short.stream.flux, short.stream.rms, short.onsets, short.melody):
+        assert seq.start > 0 and len(seq.items) < 2 * seq.keep
+    assert len(whole.acts.items) < 2 * 120 * listen.bm.FPS
+
+
 def test_a_move_whose_lead_grew_past_its_beat_is_shortened_not_dropped():
     """:meth:`LiveDance._shortened`: the targets moved towards the pose so that the lead fits
     the time left (each joint between where it is and its target, so within its limits), as

@@ -613,17 +613,17 @@ on the renders the robot dances, 0.03-0.12 on a crowd's applause and on noise. U
 unclear is found again only where the pulse was at least ``PULSE_FOUND`` (0.2) at each of
 those beats. On the 247 renders 178 meet 30 / 60 ms and 180 of 233 changes are followed, as
 before; only three string renders that meet neither way moved (Mozart's K. 80 from 54.5 /
-119.3 to 65.5 / 130.0 ms). Limits: a few people clapping, each steadily at a rate of their
-own, can still be danced to (eight people, one seed of six); and after a song that ends in
-applause the robot dances on until the window has heard mostly applause, 5-11 s. On the
-benchmark's renders the robot has the beat lost for 83-100 % of the four string clips and
-for 0-5 % of the others; the thresholds were chosen on the first seven clips (one string clip
-among them), the other three string clips are held out. A predicted beat on a
-regular long note (above) counts as heard, at the activation's largest since the first of those
-beats, whatever the network's activation there: where the network peaks on a dotted rhythm's
-short notes (0.9, against 0.15 at the long notes), the robot danced the long notes right and
-yet swayed for 11 s of the Locker's Hornpipe, the beat "not clear" (0.79 of its beats hit; with
-the rule 0.97).
+119.3 to 80.6 / 160.0 ms, its beat lost for longer). Limits: a few people clapping, each
+steadily at a rate of their own, can still be danced to (eight people, one seed of six); and
+after a song that ends in applause the robot dances on until the window has heard mostly
+applause, 5-11 s. On the benchmark's renders the robot has the beat lost for 83-100 % of the
+four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven
+clips (one string clip among them), the other three string clips are held out. A predicted beat
+on a regular long note (above) counts as heard, at the activation's largest since the first of
+those beats, whatever the network's activation there: where the network peaks on a dotted
+rhythm's short notes (0.9, against 0.15 at the long notes), the robot danced the long notes
+right and yet swayed for 11 s of the Locker's Hornpipe, the beat "not clear" (0.79 of its beats
+hit; with the rule 0.97).
 """
 
 from __future__ import annotations
@@ -731,6 +731,72 @@ TAP_GAIN = 20.0  # ... ones weigh it: the likelihood ratio of a beat at the tap,
 TAP_SIGMA_S = 0.04  # ... falling off from it as a normal of this SD
 DROP_FILL_MAX_S = 10.0  # samples a sound card dropped are filled with silence, at most this long
 CLOCK_BLOCKS = 100  # a sound card's blocks over which its clock is tied to the wall clock
+RECALL_FRAMES = 120 * bm.FPS  # each frame's figures are kept for the last 2 minutes (Recent)
+RECALL_EVENTS = 1024  # and the last this many onsets, pitches and predicted beats
+
+
+class Recent:
+    """The last ``keep`` items (or up to twice as many) of a sequence that grows as long as the
+    listening goes on, indexed as the whole sequence would be: ``len`` counts every item
+    appended, an index or a slice counts from the first, and a negative one from the last. A
+    frame's loudness, flux and activation are read back at most some seconds (the longest: the
+    last 12 predicted beats, 13 s at the slowest tempo), so an installation that listens all
+    day holds two minutes of them, not the day (it grew by 0.65 MB a minute). A slice reaching
+    before the items kept starts at the first kept; an index before it is an ``IndexError``."""
+
+    __slots__ = ("items", "start", "keep")
+
+    def __init__(self, keep: int):
+        self.items: list = []
+        self.start = 0  # the index of items[0] in the whole sequence
+        self.keep = keep
+
+    def __len__(self) -> int:
+        return self.start + len(self.items)
+
+    def __iter__(self):
+        return iter(self.items)
+
+    def _trim(self) -> None:
+        if len(self.items) >= 2 * self.keep:
+            drop = len(self.items) - self.keep
+            del self.items[:drop]
+            self.start += drop
+
+    def append(self, item) -> None:
+        self.items.append(item)
+        self._trim()
+
+    def extend(self, items) -> None:
+        self.items.extend(items)
+        self._trim()
+
+    def _index(self, i: int) -> int:
+        j = (i + len(self) if i < 0 else i) - self.start
+        if not 0 <= j < len(self.items):
+            raise IndexError(f"item {i} of {len(self)} is not kept (the last {self.keep} are)")
+        return j
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            a, b, step = i.indices(len(self))
+            if step != 1:
+                raise ValueError("a Recent is sliced with step 1 only")
+            return self.items[max(0, a - self.start) : max(0, b - self.start)]
+        return self.items[self._index(i)]
+
+    def __setitem__(self, i: int, value) -> None:
+        self.items[self._index(i)] = value
+
+    def bisect_left(self, x) -> int:
+        """:func:`bisect.bisect_left` over the items kept (ascending), as an index of the
+        whole sequence."""
+        return self.start + bisect_left(self.items, x)
+
+
+def _bisect_left(seq, x) -> int:
+    """``bisect_left`` over a :class:`Recent` or a list (as a test gives one)."""
+    return seq.bisect_left(x) if isinstance(seq, Recent) else bisect_left(seq, x)
 
 
 class BeatStream:
@@ -747,13 +813,13 @@ class BeatStream:
         self.frame = 0  # next frame to compute
         self.prev = None
         self.state = None  # the LSTM's, carried from block to block
-        self.rms: list[float] = []
-        self.flux: list[float] = []  # spectral flux per frame (the positive difference, summed)
-        self.bass: list[float] = []  # the same in the bands centred below BASS_HZ
+        self.rms = Recent(RECALL_FRAMES)
+        self.flux = Recent(RECALL_FRAMES)  # spectral flux per frame (the positive difference)
+        self.bass = Recent(RECALL_FRAMES)  # the same in the bands centred below BASS_HZ
         freqs = np.fft.rfftfreq(bm.FRAME, 1.0 / bm.SR)[: self.fb.shape[0]]
         centres = (freqs[:, None] * self.fb).sum(0) / self.fb.sum(0)
         self.nbass = max(1, int(np.sum(centres < BASS_HZ)))
-        self.pitch: list[float] = []  # f0 per frame (Hz; 0: no clear pitch)
+        self.pitch = Recent(RECALL_FRAMES)  # f0 per frame (Hz; 0: no clear pitch)
 
     def push(self, y):
         """Append mono samples (22,050 Hz); return the new frames' activations ``(k, 3)`` and
@@ -1075,7 +1141,7 @@ class LiveDance:
     driver: object
     log: object = None
     amplitude: float = AMPLITUDE_DEG
-    sent: list = field(default_factory=list)
+    sent: Recent = field(default_factory=lambda: Recent(RECALL_EVENTS))  # the last moves
     beats_heard: list = field(default_factory=list)  # (frame time, act) where a beat was taken
     pose: dict = field(default_factory=dict)
     count: int = 0
@@ -1105,11 +1171,11 @@ class LiveDance:
         self.lost_at = 0  # the frame from which a beat lost as quiet may be found again
         self.prev_obs = 0.0
         self.last_beat = -1e9
-        self.acts: list[float] = []  # the network's beat activation per frame, all heard
-        self.predicted: list[float] = []  # every predicted beat that came due (s)
+        self.acts = Recent(RECALL_FRAMES)  # the network's beat activation per frame heard
+        self.predicted = Recent(RECALL_EVENTS)  # the predicted beats that came due (s)
         self.pulses: deque[float] = deque(maxlen=PULSE_BEATS)  # :meth:`_periodicity`'s
         self.last_sway = -1e9
-        self.onsets: list[tuple[float, float]] = []  # (time s, flux) of each onset heard
+        self.onsets = Recent(RECALL_EVENTS)  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
         self.long_notes: deque[float] = deque(maxlen=ACCENT_RECALL)  # onsets (s) of long notes
         self.meter_notes: deque[float] = deque(maxlen=METER_NOTES)  # and of the metre's ones
@@ -1118,8 +1184,8 @@ class LiveDance:
         self._prev_long = True  # whether the note before the last onset's was a long one
         self._cur_long = False  # and the last onset's
         self.compound: tuple[float, float] | None = None  # (beat interval s, until s): _meter
-        self.melody: list[tuple[float, float]] = []  # (time s, MIDI pitch) at each onset
-        self._melody_t: list[float] = []  # their times, for a bisection
+        self.melody = Recent(RECALL_EVENTS)  # (time s, MIDI pitch) at each onset
+        self._melody_t = Recent(RECALL_EVENTS)  # their times, for a bisection
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
         self.bpm = 0.0
         self._tempo_heard: tuple[float, float] | None = None  # the last (onset s, interval s)
@@ -1374,7 +1440,7 @@ class LiveDance:
         if len(self.onsets) < max(2, VOICED_RECENT):
             return 0
         since = self.onsets[-VOICED_RECENT][0]
-        return len(self._melody_t) - bisect_left(self._melody_t, since)
+        return len(self._melody_t) - _bisect_left(self._melody_t, since)
 
     def _accent(self, f: int) -> None:
         """A long note's onset accented in the tracker: the last onset heard was ``LONG_NOTE_S`` ago
@@ -1542,7 +1608,7 @@ class LiveDance:
     def height(self, t: float) -> float | None:
         """The melody's height, -1 (its lowest of the last 8 s) .. 1 (its highest): the pitch of
         the latest onset with one; ``None`` while none has a pitch."""
-        recent = [p for _at, p in self.melody[bisect_left(self._melody_t, t - PITCH_RANGE_S) :]]
+        recent = [p for _at, p in self.melody[_bisect_left(self._melody_t, t - PITCH_RANGE_S) :]]
         if not recent:
             return None
         lo, hi = min(recent), max(recent)
@@ -1770,6 +1836,7 @@ class LiveDance:
         self.count += 1
         self.last_beat = beat
         self.beats_heard.append((beat, max(self.acts[-10:], default=0.0)))
+        del self.beats_heard[:-LOST_BEATS]  # all that is read of it
         self.sent.append(LiveCommand(beat, at, land, dict(targets), data))
         self._say("beat", beat, bpm=round(self.bpm, 2), moved=True, known=round(at, 6))
         self._say(
