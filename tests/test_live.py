@@ -964,8 +964,8 @@ def _applause(seconds: float, people: int, seed: int, sr: int):
     return (0.1 * y / np.sqrt(np.mean(y**2))).astype(np.float32)
 
 
-@pytest.mark.parametrize("people,seed", [(15, 1), (40, 2)])
-def test_a_crowds_applause_is_not_danced_to(people, seed):
+@pytest.mark.parametrize("people,seed,why", [(15, 1, "pulse"), (40, 2, "salience")])
+def test_a_crowds_applause_is_not_danced_to(people, seed, why):
     """Applause (:func:`_applause`) has onsets everywhere, so the network peaks near any beat
     the tracker predicts and the onsets mark it too: the beat was called clear and the robot
     danced 55-150 moves a minute to it. The flux's autocorrelation at the tracked beat
@@ -974,10 +974,11 @@ def test_a_crowds_applause_is_not_danced_to(people, seed):
     at each of the last ``PULSE_BEATS`` beats. (A few people clapping, each steadily, still
     can be: eight people, one seed of six, in the module docstring.)"""
     from melomotion.live import listen
+    from melomotion.studio.drive import PanelLog
 
     emu, drv = _ssc32()
     drv.open()
-    log = LiveLog()
+    log = PanelLog(AL5A.home, keep=True)  # the studio's Listen panel's, which says why
     dance = listen.LiveDance(AL5A, drv, log=log)
     sr = listen.bm.SR
     clapping = _applause(30.0, people, seed, sr)
@@ -989,6 +990,9 @@ def test_a_crowds_applause_is_not_danced_to(people, seed):
     assert [r["kind"] for r in said] == ["beat_lost"] and said[0]["t"] < 12.0
     assert dance.lost and not dance.resting and dance.pulse < listen.PULSE_FOUND
     assert not [r for r in log.records if r["kind"] == "command" and r["t"] > 12.0]
+    assert why in said[0]  # lost by the pulse, or by the network's salience first
+    panel = log.summary()["said"][-1]  # and the studio's panel says which
+    assert panel["kind"] == "beat_lost" and panel.get("pulse") == said[0].get("pulse")
 
 
 @pytest.mark.slow  # a render

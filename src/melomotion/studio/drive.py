@@ -136,6 +136,8 @@ class PanelLog(LiveLog):
                 said = {"t": record["t"], "kind": kind}
                 if "reason" in record:
                     said["reason"] = record["reason"]
+                if kind == "beat_lost" and "pulse" in record:  # no steady pulse (applause)
+                    said["pulse"] = record["pulse"]
                 self.said.append(said)
         return record
 

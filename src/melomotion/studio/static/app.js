@@ -536,6 +536,7 @@ function pulse(report) {
   ctx.beginPath(); ctx.arc(c.width / 2, c.height / 2, 10 + 8 * glow, 0, 7); ctx.fill();
 }
 function saidText(said) {  // the live path's latest word: rest, beat lost (and why), found
+  if (said.kind === "beat_lost" && said.pulse !== undefined) return "no steady pulse: swaying";
   if (said.kind === "beat_lost" && said.reason === "unclear") return "beat not clear: swaying";
   if (said.kind === "beat_lost") return "beat lost: swaying";
   return said.kind.replace("_", " ");
