@@ -1071,7 +1071,8 @@ def test_a_spoken_introduction_is_not_danced_to(tmp_path):
 def test_recent_is_indexed_as_the_whole_sequence_would_be():
     """:class:`melomotion.live.listen.Recent` against a list holding everything: the same
     length, items, slices (from the start, from the end, past either) and bisection, over
-    the items kept; fewer than twice ``keep`` items held however long it grows."""
+    the items kept; fewer than twice ``keep`` items held however long it grows; equal to a
+    list only while nothing has been dropped, and cleared to a new sequence."""
     import random
 
     from melomotion.live.listen import Recent, _bisect_left
@@ -1095,6 +1096,11 @@ def test_recent_is_indexed_as_the_whole_sequence_would_be():
         recent[recent.start - 1]
     recent[-1] = 0.0
     assert recent[len(recent) - 1] == 0.0
+    assert recent != whole[recent.start :]  # not the whole sequence: items were dropped
+    recent.clear()
+    assert len(recent) == 0 and recent == [] and recent.start == 0
+    recent.extend([1.0, 2.0])
+    assert recent == [1.0, 2.0] and recent[0] == 1.0
 
 
 @pytest.mark.slow  # a render

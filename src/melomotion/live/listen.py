@@ -757,6 +757,21 @@ class Recent:
     def __iter__(self):
         return iter(self.items)
 
+    def __eq__(self, other) -> bool:
+        """Equal to a list (or a Recent) of the same items, while nothing has been dropped."""
+        if isinstance(other, Recent):
+            return self.start == other.start == 0 and self.items == other.items
+        if isinstance(other, (list, tuple)):
+            return self.start == 0 and self.items == list(other)
+        return NotImplemented
+
+    __hash__ = None  # mutable
+
+    def clear(self) -> None:
+        """Empty, as a new sequence (its length 0)."""
+        self.items.clear()
+        self.start = 0
+
     def _trim(self) -> None:
         if len(self.items) >= 2 * self.keep:
             drop = len(self.items) - self.keep
