@@ -10,7 +10,9 @@ controller does), twice in the same run: as shipped, and with
 nothing dropped (the baseline), and reports the memory the listener holds (``tracemalloc``:
 all that was allocated since it started and is still alive) at each checkpoint.
 
-    python benchmarks/listen_memory.py [--minutes 30]
+    python benchmarks/listen_memory.py [--minutes 30] [--check]
+
+``--check`` fails (exit 1) where the listener holds more than ``TARGET_MB`` at the end.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from pathlib import Path
 SONG = Path(str(resources.files("melomotion").joinpath("data", "songs", "mozart_k545.mid")))
 FONTS = ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
 CHECKPOINTS = (1, 10, 30, 60, 120)
+TARGET_MB = 8.0  # held at any length: two minutes of frames and 1,024 events come to about 4
 
 
 def song(tmp: Path):
@@ -91,6 +94,7 @@ def held(y, minutes: float, bounded: bool) -> dict[float, float]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=30.0)
+    ap.add_argument("--check", action="store_true", help=f"fail over {TARGET_MB:g} MB held")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         y = song(Path(tmp))
@@ -101,6 +105,9 @@ def main(argv=None) -> int:
     print("|---|---|---|")
     for m in before:
         print(f"| {m:g} min | {before[m]:.1f} | {now[m]:.1f} |")
+    if args.check and max(now.values()) > TARGET_MB:
+        print(f"missed: {max(now.values()):.1f} MB held (target {TARGET_MB:g} MB)")
+        return 1
     return 0
 
 

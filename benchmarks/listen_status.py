@@ -10,7 +10,9 @@ the length of a show, and times, at each length, the walk (the status as it was 
 the baseline) against :meth:`PanelLog.summary`, in the same run: medians of 30 calls. It checks
 that both give the same figures, and reports the memory the kept records take.
 
-    python benchmarks/listen_status.py [--minutes 1 10 60 120]
+    python benchmarks/listen_status.py [--minutes 1 10 60 120] [--check]
+
+``--check`` fails (exit 1) where the kept figures take a millisecond or more at any length.
 """
 
 from __future__ import annotations
@@ -101,6 +103,7 @@ def median_ms(fn, n: int = 30) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, nargs="+", default=[1, 10, 60, 120])
+    ap.add_argument("--check", action="store_true", help="fail where a status takes 1 ms")
     args = ap.parse_args(argv)
     from melomotion.robots import load_robot
     from melomotion.studio.drive import PanelLog
@@ -115,6 +118,7 @@ def main(argv=None) -> int:
         "| show | records | walk (before): median ms | kept (now): median ms | ratio | kept records' memory (MB) |"
     )
     print("|---|---|---|---|---|---|")
+    worst = 0.0
     for minutes in args.minutes:
         records, log = [], PanelLog(home)
         tracemalloc.start()
@@ -134,10 +138,14 @@ def main(argv=None) -> int:
             raise SystemExit(f"listen_status: the figures differ at {minutes:g} min")
         before = median_ms(lambda: walked(records, home))  # noqa: B023
         now = median_ms(log.summary)
+        worst = max(worst, now)
         print(
             f"| {minutes:g} min | {len(records):,} | {before:.2f} | {now:.4f} | "
             f"{before / now:,.0f}x | {mem:.0f} |"
         )
+    if args.check and worst >= 1.0:
+        print(f"missed: a status took {worst:.2f} ms (target under 1 ms)")
+        return 1
     return 0
 
 

@@ -159,10 +159,13 @@ def live_estimates(path: Path) -> dict:
     drv = get_driver("ssc32")(robot, "/dev/emulated", serial=EmulatorPort(SSC32Emulator(robot)))
     drv.open()
     d = listen_file(path, drv, pace=0)
+    if d.onsets.start or d.melody.start or d.sent.start:  # a clip longer than a listener keeps
+        raise SystemExit(f"real_audio: {path} is longer than the onsets a listener keeps")
     onsets = [t for t, _v in d.onsets]
+    melody = list(d.melody)
     mel = [
-        (t, (d.melody[i + 1][0] if i + 1 < len(d.melody) else t + 0.3) - t, _hz(p))
-        for i, (t, p) in enumerate(d.melody)
+        (t, (melody[i + 1][0] if i + 1 < len(melody) else t + 0.3) - t, _hz(p))
+        for i, (t, p) in enumerate(melody)
     ]
     return {"onsets": onsets, "beats": [c.beat for c in d.sent], "notes": mel, "melody": mel}
 

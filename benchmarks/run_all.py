@@ -26,6 +26,8 @@ BENCHMARKS = [
     ("studio under load: STOP, dispatch, 5xx, memory", "studio_load.py", []),
     ("editor response: slider to pose, drag redraws", "editor_response.py", []),
     ("live listening: landings against the beats, vs offline", "live_timing.py", []),
+    ("live listening: the Listen panel's status over a show", "listen_status.py", []),
+    ("live listening: memory held over a long listening", "listen_memory.py", []),
 ]
 
 
@@ -40,6 +42,8 @@ def main() -> int:
             args += ["--songs", "3"]
         if quick and script == "audio_accuracy.py":
             args += ["--pieces", "3"]
+        if quick and script == "listen_memory.py":
+            args += ["--minutes", "10"]
         if quick and script == "live_timing.py":
             args += ["--set", "tuned", "--no-five-minutes"]
         print(f"\n## {title}\n", flush=True)
