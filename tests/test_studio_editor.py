@@ -335,6 +335,9 @@ def test_box_select_add_delete_interpolate_loop_and_deep_undo(server, browser, t
     page.check("#drive-record")
     n2 = page.evaluate(f"{ed}.cues.length")
     page.click("#play")
+    # the song under way first: on a loaded machine the audio element takes a while to start,
+    # and the page's clock follows it, so the first two moves could fall in one keyframe's window
+    page.wait_for_function("document.getElementById('audio').currentTime > 0.05")
     played = page.evaluate(
         """async () => { const el = document.querySelector('#sliders input[data-joint="l_knee"]');
           const times = [];
