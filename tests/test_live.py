@@ -909,6 +909,25 @@ def test_an_operator_tapping_along_keeps_a_beat_the_music_does_not_mark():
     assert len(moves) >= 4  # danced on the beats tapped
 
 
+def _listened(y, log=None, seconds: float | None = None):
+    """A :class:`melomotion.live.listen.LiveDance` on the AL5A (an SSC-32's emulator) fed ``y``
+    (mono, at the listener's rate) a tenth of a second at a time, as a sound card gives it, for
+    ``seconds`` (default: all but the last tenth): ``(dance, log, emulator)``."""
+    from melomotion.live import listen
+
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog() if log is None else log
+    dance = listen.LiveDance(AL5A, drv, log=log)
+    sr = listen.bm.SR
+    end = len(y) / sr - 0.1 if seconds is None else seconds
+    t = 0.0
+    while t < end:
+        a, t = int(t * sr), round(t + 0.1, 1)
+        dance.feed(y[a : int(t * sr)], t)
+    return dance, log, emu
+
+
 @pytest.mark.parametrize("seed", [1, 4])
 def test_a_hiss_is_never_danced_to(seed):
     """A fan's or a mixer's hiss (white noise, half a minute at -26 dBFS, no silence for the robot
@@ -921,16 +940,9 @@ def test_a_hiss_is_never_danced_to(seed):
 
     from melomotion.live import listen
 
-    emu, drv = _ssc32()
-    drv.open()
-    log = LiveLog()
-    dance = listen.LiveDance(AL5A, drv, log=log)
     sr = listen.bm.SR
     hiss = np.random.default_rng(seed).normal(0.0, 0.05, 30 * sr).astype(np.float32)
-    t = 0.0
-    while t < 30.0:  # a tenth of a second at a time, as a sound card gives it
-        a, t = int(t * sr), round(t + 0.1, 1)
-        dance.feed(hiss[a : int(t * sr)], t)
+    dance, log, _emu = _listened(hiss, seconds=30.0)
     said = [r["kind"] for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
     assert said == ["beat_lost"] and dance.lost and not dance.resting
     assert dance.onset_salience < listen.ONSETS_CLEAR
@@ -976,16 +988,9 @@ def test_a_crowds_applause_is_not_danced_to(people, seed, why):
     from melomotion.live import listen
     from melomotion.studio.drive import PanelLog
 
-    emu, drv = _ssc32()
-    drv.open()
-    log = PanelLog(AL5A.home, keep=True)  # the studio's Listen panel's, which says why
-    dance = listen.LiveDance(AL5A, drv, log=log)
-    sr = listen.bm.SR
-    clapping = _applause(30.0, people, seed, sr)
-    t = 0.0
-    while t < 30.0:  # a tenth of a second at a time, as a sound card gives it
-        a, t = int(t * sr), round(t + 0.1, 1)
-        dance.feed(clapping[a : int(t * sr)], t)
+    clapping = _applause(30.0, people, seed, listen.bm.SR)
+    panel_log = PanelLog(AL5A.home, keep=True)  # the studio's Listen panel's, which says why
+    dance, log, _emu = _listened(clapping, panel_log, seconds=30.0)
     said = [r for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
     assert [r["kind"] for r in said] == ["beat_lost"] and said[0]["t"] < 12.0
     assert dance.lost and not dance.resting and dance.pulse < listen.PULSE_FOUND
@@ -1013,15 +1018,8 @@ def test_the_applause_after_a_song_is_not_danced_to_for_long(rag_render):
     song = resample_poly(y.mean(1)[: 35 * sr0], sr, sr0).astype(np.float32)
     clapping = _applause(20.0, 15, 1, sr)
     clapping *= np.sqrt(np.mean(song[-5 * sr :] ** 2)) / np.sqrt(np.mean(clapping**2))
-    clip = np.concatenate([song, clapping])
-    emu, drv = _ssc32()
-    drv.open()
-    log = LiveLog()
-    dance = listen.LiveDance(AL5A, drv, log=log)
-    t, end = 0.0, len(song) / sr
-    while t < len(clip) / sr - 0.1:
-        a, t = int(t * sr), round(t + 0.1, 1)
-        dance.feed(clip[a : int(t * sr)], t)
+    end = len(song) / sr
+    dance, log, _emu = _listened(np.concatenate([song, clapping]))
     moves = [r["beat"] for r in log.records if r["kind"] == "command"]
     said = [r for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
     assert sum(b < end for b in moves) > 50  # the song danced
@@ -1055,14 +1053,7 @@ def test_a_spoken_introduction_is_not_danced_to(tmp_path):
         y, rate = sf.read(str(wav), dtype="float32")
         assert rate == sr and len(y) > 20 * sr
         y *= 0.1 / np.sqrt(np.mean(y**2))
-        emu, drv = _ssc32()
-        drv.open()
-        log = LiveLog()
-        dance = listen.LiveDance(AL5A, drv, log=log)
-        t = 0.0
-        while t < len(y) / sr - 0.1:
-            a, t = int(t * sr), round(t + 0.1, 1)
-            dance.feed(y[a : int(t * sr)], t)
+        dance, log, _emu = _listened(y)
         said = [r for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
         assert [r["kind"] for r in said] == ["beat_lost"] and said[0]["t"] < 8.0, voice
         assert not [r for r in log.records if r["kind"] == "command" and r["t"] > said[0]["t"]]
@@ -1120,23 +1111,8 @@ def test_listening_keeps_only_the_last_minutes_and_moves_the_same(rag_render, mo
     y = np.tile(resample_poly(y.mean(1), sr, sr0).astype(np.float32), 3)
 
     def heard():
-        emu, drv = _ssc32()
-        drv.open()
-        log = LiveLog()
-        dance = listen.LiveDance(AL5A, drv, log=log)
-        t = 0.0
-        while t < len(y) / sr - 0.1:
-            a, t = int(t * sr), round(t + 0.1, 1)
-            dance.feed(y[a : int(t * sr)], t)
-        return (
-            dance,
-            [
-                {k: v for k, v in r.items() if k != "t" or r["kind"] != "clock"}
-                for r in log.records
-                if r["kind"] != "clock"
-            ],
-            emu.received,
-        )
+        dance, log, emu = _listened(y)
+        return dance, [r for r in log.records if r["kind"] != "clock"], emu.received
 
     whole, said, wire = heard()
     monkeypatch.setattr(listen, "RECALL_FRAMES", 20 * listen.bm.FPS)
