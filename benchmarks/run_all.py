@@ -28,6 +28,7 @@ BENCHMARKS = [
     ("live listening: landings against the beats, vs offline", "live_timing.py", []),
     ("live listening: the Listen panel's status over a show", "listen_status.py", []),
     ("live listening: memory held over a long listening", "listen_memory.py", []),
+    ("the sim driver's pose after a long live drive", "sim_position.py", []),
 ]
 
 

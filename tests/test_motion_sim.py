@@ -395,3 +395,37 @@ def test_the_joint_by_joint_model_is_the_whole_robot_model_to_the_bit(robot, cor
     tr = follow(hard, hard_sps, rate=1000)
     assert [r.reached for r in tr.report.reaches] == [False, False, False]  # each cut short
     assert tr.column(j.name).max() == j.max  # held by the end stop
+
+
+def test_the_sim_drivers_present_angle_is_kept_not_walked():
+    """:class:`melomotion.drivers.sim.SimDriver`: the angle after the last command is kept as
+    commands are encoded, and equals the walk through the whole trace at any time from then
+    on; earlier times are walked; a command out of time order turns the kept angle off, and
+    the answers still equal the walk."""
+    import random
+
+    from melomotion.drivers import get_driver
+    from melomotion.drivers.base import Command
+    from melomotion.robots import load_robot
+
+    robot = load_robot("al5a")
+    drv = get_driver("sim")(robot, None)
+    rng = random.Random(3)
+    names = [j.name for j in robot.joints]
+    t = 0.0
+    for _ in range(400):
+        t += rng.uniform(0.0, 0.3)
+        picked = rng.sample(names, rng.randint(1, len(names)))
+        targets = {n: robot.joint(n).clamp(rng.uniform(-90, 90)) for n in picked}
+        speed = {n: rng.uniform(20, 200) for n in picked} if rng.random() < 0.5 else None
+        drv.encode([Command(t, targets, speed)])
+        later = t + rng.uniform(0.0, 1.0)
+        for n in names:
+            assert drv.position(n, later) == drv._walk(n, later)
+            assert drv.position(n, t - 0.5) == drv._walk(n, t - 0.5)  # the past: walked
+    moved = [drv.position(n, t + 0.01) for n in names]
+    assert any(abs(v - robot.joint(n).home) > 1 for v, n in zip(moved, names, strict=True))
+    drv.encode([Command(t - 1.0, {names[0]: 0.0})])  # out of time order
+    assert not drv._ordered
+    for n in names:
+        assert drv.position(n, t + 2.0) == drv._walk(n, t + 2.0)

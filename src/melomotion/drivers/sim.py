@@ -3,6 +3,11 @@
 Units are degrees. Use it to rehearse a show (``melomotion play perf.json --driver sim``) and in
 tests; ``trace`` holds ``(t, joint, target, speed, acceleration)`` for every command and
 :meth:`position` the simulated servo angle at any time (rate-limited by ``max_speed_dps``).
+
+The angle now, after the last command, is kept as the commands are encoded, so that
+:meth:`position` at the present costs the same after an hour of live drive as after a second
+(the studio asks it for every joint at each status); an earlier time, or commands that came
+out of time order, are walked through the trace.
 """
 
 from __future__ import annotations
@@ -35,6 +40,9 @@ class SimDriver(ServoController):
         kwargs.setdefault("serial", _NullPort())
         super().__init__(robot, port, **kwargs)
         self.trace: list[tuple[float, str, float, float, float | None]] = []
+        self._now: dict[str, tuple[float, float, float, float]] = {}  # (pos, target, speed, at)
+        self._last_t = float("-inf")  # the latest command's time
+        self._ordered = True  # every command so far came in time order
 
     def capabilities(self):
         """The ideal controller: speed and acceleration, no wire cost; ``simulate``'s default."""
@@ -51,11 +59,31 @@ class SimDriver(ServoController):
             for name, deg in cmd.targets.items():
                 sp = (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
                 self.trace.append((cmd.t, name, deg, sp, cmd.acceleration))
+                self._follow(cmd.t, name, deg, sp)
                 out.append(f"{name}={deg:.3f}@{sp:.0f}")
         return (" ".join(out) + "\n").encode() if out else b""
 
+    def _follow(self, tc: float, name: str, deg: float, sp: float) -> None:
+        """The joint's state after the trace's newest entry, as :meth:`_walk` would find it."""
+        if tc < self._last_t:
+            self._ordered = False  # out of order: position walks the trace from now on
+        self._last_t = max(self._last_t, tc)
+        if not self._ordered:
+            return
+        j = self.robot.joint(name)
+        pos, target, speed, last = self._now.get(name, (j.home, j.home, j.max_speed_dps, 0.0))
+        self._now[name] = (_toward(pos, target, speed, tc - last), deg, sp, tc)
+
     def position(self, name: str, t: float) -> float:
         """The simulated angle of ``name`` at ``t``: each move runs at its commanded speed."""
+        if self._ordered and t >= self._last_t:
+            j = self.robot.joint(name)
+            pos, target, speed, last = self._now.get(name, (j.home, j.home, j.max_speed_dps, 0.0))
+            return _toward(pos, target, speed, t - last)
+        return self._walk(name, t)
+
+    def _walk(self, name: str, t: float) -> float:
+        """:meth:`position` from the whole trace."""
         j = self.robot.joint(name)
         pos, target, speed, last = j.home, j.home, j.max_speed_dps, 0.0
         for tc, n, tg, sp, _acc in self.trace:
