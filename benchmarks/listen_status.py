@@ -18,14 +18,14 @@ that both give the same figures, and reports the memory the kept records take.
 from __future__ import annotations
 
 import argparse
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 import tracemalloc
 from importlib import resources
 from pathlib import Path
+
+from _timing import median_ms
 
 SONG = Path(str(resources.files("melomotion").joinpath("data", "songs", "mozart_k545.mid")))
 FONTS = ("/usr/share/sounds/sf2/TimGM6mb.sf2", "/usr/share/sounds/sf2/FluidR3_GM.sf2")
@@ -89,15 +89,6 @@ def heard(tmp: Path) -> tuple[list[dict], float]:
     log = PanelLog(robot.home, keep=True)
     dance = listen_file(wav, drv, log=log, pace=0, taps=[2.0, 2.5, 3.0, 3.5])
     return list(log.records), dance.heard_s
-
-
-def median_ms(fn, n: int = 30) -> float:
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
 
 
 def main(argv=None) -> int:

@@ -16,18 +16,9 @@ from __future__ import annotations
 
 import argparse
 import random
-import statistics
 import sys
-import time
 
-
-def median_ms(fn, n: int = 20) -> float:
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
+from _timing import median_ms
 
 
 def main(argv=None) -> int:
@@ -57,8 +48,8 @@ def main(argv=None) -> int:
         walked = [drv._walk(n, now) for n in names]
         if [drv.position(n, now) for n in names] != walked:
             raise SystemExit(f"sim_position: the poses differ at {minutes:g} min")
-        before = median_ms(lambda: [drv._walk(n, now) for n in names])  # noqa: B023
-        kept = median_ms(lambda: [drv.position(n, now) for n in names])  # noqa: B023
+        before = median_ms(lambda: [drv._walk(n, now) for n in names], 20)  # noqa: B023
+        kept = median_ms(lambda: [drv.position(n, now) for n in names], 20)  # noqa: B023
         worst = max(worst, kept)
         print(f"| {minutes:g} min | {len(drv.trace):,} | {before:.1f} | {kept:.4f} |")
     if args.check and worst >= 0.1:
