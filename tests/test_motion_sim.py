@@ -429,3 +429,40 @@ def test_the_sim_drivers_present_angle_is_kept_not_walked():
     assert not drv._ordered
     for n in names:
         assert drv.position(n, t + 2.0) == drv._walk(n, t + 2.0)
+
+
+def test_the_sim_drivers_trace_keeps_its_last_commands_and_answers_the_same():
+    """A long live drive does not grow the ``sim`` driver's memory without end: the trace keeps
+    its last ``TRACE_KEEP`` entries (here 60) at least and twice that at most, its older ones
+    folded into each joint's state after them. At any time from the oldest kept entry on, and
+    after a command out of time order at any time after the last, the angles equal those of a
+    driver that keeps all."""
+    import random
+
+    from melomotion.drivers import get_driver
+    from melomotion.drivers.base import Command
+    from melomotion.robots import load_robot
+
+    robot = load_robot("al5a")
+    short, full = get_driver("sim")(robot, None), get_driver("sim")(robot, None)
+    short.TRACE_KEEP, full.TRACE_KEEP = 60, 10**9
+    rng = random.Random(5)
+    names = [j.name for j in robot.joints]
+    t = 0.0
+    for k in range(600):
+        t += rng.uniform(0.0, 0.3)
+        if k == 500:
+            t -= 3.0  # one command out of time order: both walk from now on
+        picked = rng.sample(names, rng.randint(1, len(names)))
+        targets = {n: robot.joint(n).clamp(rng.uniform(-90, 90)) for n in picked}
+        speed = {n: rng.uniform(20, 200) for n in picked} if rng.random() < 0.5 else None
+        for drv in (short, full):
+            drv.encode([Command(t, targets, speed)])
+        assert len(short.trace) < 120 and short.folded + len(short.trace) == len(full.trace)
+        assert len(short.trace) >= min(60, len(full.trace))
+        later = [t + rng.uniform(0.0, 1.0)]  # and, in time order, a time among those kept
+        between = [rng.uniform(short.trace[0][0], t)] if short._ordered else []
+        for when in later + between:
+            for n in names:
+                assert short.position(n, when) == pytest.approx(full.position(n, when), abs=1e-9)
+    assert short.folded > 400 and not short._ordered
