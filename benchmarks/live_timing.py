@@ -70,7 +70,7 @@ nothing.
          slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple|
          oneills-dances]
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
-        [--tempo-given | --tapped | --tapped-along | --counted-in]
+        [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -88,7 +88,9 @@ beats; until December 2026 they followed it at once, as no operator does, and ev
 the tracker's posterior: with this operator that met on 154 renders, not 207); ``--counted-in``,
 four beats at the render's first tempo tapped in a silence before it (a band leader's count-in:
 the clip is the silence, then the render) and the clip scored from its first note, with no
-warm-up. Where the beat a listener taps is slower than ``TAPPED_BPM``, its halves are tapped,
+warm-up; the listener is told the count (``listen --count-in 4``), so its move on the beat
+after the count lands as the music comes in (``--counted-in-taps``: the same taps without it,
+no move on the music's first beat, as until December 2026). Where the beat a listener taps is slower than ``TAPPED_BPM``, its halves are tapped,
 and in a compound meter its thirds (a slow 6/8's eighths: until December 2026 its halves, which
 no note marks).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
@@ -556,10 +558,12 @@ def run_clip(
     tempo: float | None = None,
     taps=None,
     start: float | None = None,
+    count_in: int = 0,
 ):
     """One clip through the live path and the offline tracker (``tempo``: given to the live path,
     as ``melomotion listen --tempo`` gives it; ``taps``: tapped, s, as ``listen --tap``;
-    ``start``: scored from here, no warm-up, where the clip is counted in).
+    ``start``: scored from here, no warm-up, where the clip is counted in; ``count_in``: the
+    beats tapped in its silence, as ``listen --count-in``).
     ``onsets``: ``ref`` is a clip's annotated note onsets, not a beat grid: each landing is scored against its nearest onset,
     with no metrical level (onsets are not a regular grid), and the chance figure (landings at
     random times) is reported next to it. ``finer``: the reference's subdivisions
@@ -593,7 +597,7 @@ def run_clip(
     wire.writes.clear()
     c0 = resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.perf_counter()
-    dance = listen_file(path, drv, pace=0, tempo=tempo, taps=taps)
+    dance = listen_file(path, drv, pace=0, tempo=tempo, taps=taps, count_in=count_in)
     wall = time.perf_counter() - t0
     c1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
@@ -624,7 +628,22 @@ def run_clip(
         "chance": chance(ref, start, end) if onsets else None,
         "sways": dance.sways,
         "lost_share": lost_share(dance, start, end),
+        "first_beat": first_beat(land, grid, start) if count_in or taps else None,
     }
+
+
+def first_beat(times, grid, start) -> float | None:
+    """The landing on the first reference beat from ``start`` (at the level kept), in s from it:
+    the landing nearest it, if within a quarter of the interval to the next (``None``: none,
+    the beat was not danced on). A count-in's music comes in on that beat."""
+    import numpy as np
+
+    g = [b for b in grid if b >= start]
+    if len(g) < 2 or not len(times):
+        return None
+    t = np.asarray(times, float)
+    e = float(t[np.argmin(np.abs(t - g[0]))] - g[0])
+    return e if abs(e) <= 0.25 * (g[1] - g[0]) else None
 
 
 def chance(ref, start, end, n: int = 20000) -> dict:
@@ -857,6 +876,7 @@ def _piece(job) -> tuple[str, dict]:
     beats, last = ref_beats(mid, piece)
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     tempo = taps = start = None
+    count_in = 0
     if given == "tempo":  # the score's first tempo, by octaves into TAPPED_BPM
         tempo = median_bpm(beats[:9])
         while tempo >= TAPPED_BPM[1]:
@@ -868,15 +888,27 @@ def _piece(job) -> tuple[str, dict]:
         taps = tapped(name, beats, finer, along=given == "along")
         rate = median_bpm(taps)
         label += f" [tapped{' along' if given == 'along' else ''}: {rate:.0f}]"
-    elif given == "count":  # counted in, in a silence before the music; scored from its start
+    elif given in ("count", "count-taps"):  # counted in, in a silence before the music; scored
+        # from its start; the count-in said to the listener (listen --count-in), or only tapped
         start, taps, wav, beats, finer = counted_clip(name, wav, beats, finer)
         last += start
         rate = median_bpm(taps)
-        label += f" [counted in: {rate:.0f}]"
+        count_in = COUNT_IN if given == "count" else 0
+        label += f" [counted in: {rate:.0f}{'' if count_in else ', taps only'}]"
     at = change + start if change is not None and start is not None else change
     if start is None and not warm:
         start = 0.0
-    r = run_clip(wav, beats, at, end=last, finer=finer, tempo=tempo, taps=taps, start=start)
+    r = run_clip(
+        wav,
+        beats,
+        at,
+        end=last,
+        finer=finer,
+        tempo=tempo,
+        taps=taps,
+        start=start,
+        count_in=count_in,
+    )
     if factor and r["change"] is None:
         label = label.replace(f"tempo x{factor:g} at {change:.0f} s", "steady: cut")
     print(f"  {label}: done", file=sys.stderr, flush=True)
@@ -927,7 +959,12 @@ def main(argv=None) -> int:
         "--counted-in",
         action="store_true",
         help="an operator taps four beats in a silence before the music; scored from its start, "
-        "no warm-up (listen --tap)",
+        "no warm-up (listen --tap --count-in 4)",
+    )
+    given.add_argument(
+        "--counted-in-taps",
+        action="store_true",
+        help="as --counted-in, the taps alone: no --count-in, no move on the music's first beat",
     )
     args = ap.parse_args(argv)
     mode = (
@@ -939,6 +976,8 @@ def main(argv=None) -> int:
         if args.tapped_along
         else "count"
         if args.counted_in
+        else "count-taps"
+        if args.counted_in_taps
         else None
     )
     pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]
@@ -1020,6 +1059,20 @@ def main(argv=None) -> int:
                 f"  {what}, on the same terms: {c['mean_ms']:.1f} / {c['p95_ms']:.1f} ms, "
                 f"{c['hit']:.2f} of the onsets hit"
             )
+    firsts = [r["first_beat"] for label, r in rows if "real" not in label and "first_beat" in r]
+    if mode in ("count", "count-taps") and firsts:
+        on = [abs(e) * 1e3 for e in firsts if e is not None]
+        print(
+            f"\nthe music's first beat after the count: landed on in {len(on)} of {len(firsts)} "
+            f"renders"
+            + (
+                f", |asynchrony| median {statistics.median(on):.1f} ms, "
+                f"p95 {sorted(on)[int(0.95 * (len(on) - 1))]:.1f} ms, within 30 ms in "
+                f"{sum(x <= 30 for x in on)}"
+                if on
+                else ""
+            )
+        )
     changes = [r for _label, r in rows if r["change"] is not None]
     print(
         f"\nclips within 30 ms mean and 60 ms p95 (at the level kept), with at least "

@@ -481,6 +481,11 @@ def test_listen_bad_arguments_are_one_line_errors(cli, tmp_path, cue_list):
         (("--robot", "al5a", "--device", "0", "--tempo", "300"), "55 to 215 bpm"),
         (("--robot", "al5a", "--device", "0", "--tempo", "nan"), "--tempo nan"),
         (("--robot", "al5a", "--midi-in", "x", "--tap"), "--tap taps the beat of music heard"),
+        (("--robot", "al5a", "--device", "0", "--tap", "--count-in", "1"), "2 to 8 (0: none)"),
+        (("--robot", "al5a", "--device", "0", "--count-in", "4"), "give --tap, --tap-midi or"),
+        (("--robot", "al5a", "--midi-in", "x", "--count-in", "4"), "--count-in counts in music"),
+        (("--robot", "al5a", "--device", "0", "--idle", "snore"), "none or breathing, not 'snore'"),
+        (("--robot", "al5a", "--midi-in", "x", "--idle", "breathing"), "--idle is what the robot"),
         (("--robot", "al5a", "--midi-in", "x", "--tap-midi", "y"), "--tap-midi taps the beat"),
         (
             (
@@ -872,6 +877,146 @@ def test_taps_in_a_silence_count_the_next_song_in():
     for m in dance.beats.models:
         at = m._at_interval(0.6 * tfps, listen.PULSE_TEMPO_TOL) & m._beat_then(ago, win)
         assert m.alpha[at].sum() >= 0.5  # the beat tapped, 0.6 s of silence later
+
+
+def _counted_rag(rag_render, count_in, late_s=0.0, seconds=9.0, music=True):
+    """The rag's first ``seconds`` after a silence in which an operator counts four beats in at
+    its tempo, each tap 20 ms off (seeded), heard by a listener told ``count_in``; the fourth tap
+    reaches it ``late_s`` late (a desk's tap over a slow network). ``music``: the rag, or
+    silence throughout. ``(dance, log, landings from the emulator's bytes, the downbeat s,
+    the beat interval s, the emulator)``."""
+    import numpy as np
+
+    _benchmarks()
+    from live_timing import _wire, landings
+
+    from melomotion.live import listen
+
+    wav, beats = rag_render
+    y, sr = listen.read_clip(wav)
+    ivl = beats[1] - beats[0]
+    pad = 4 * ivl + 0.6 - beats[0]
+    clip = np.zeros(int((pad + seconds) * sr), np.float32)
+    if music:
+        clip[int(pad * sr) :] = y[: len(clip) - int(pad * sr)]
+    downbeat = pad + beats[0]
+    rng = np.random.default_rng(3)
+    taps = [downbeat - k * ivl + rng.normal(0.0, 0.02) for k in (4, 3, 2, 1)]
+    emu = SSC32Emulator(AL5A)
+    wire = _wire(emu)
+    drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=115200, serial=wire)
+    drv.open()
+    wire.writes.clear()
+    log = LiveLog()
+    dance = listen.LiveDance(AL5A, drv, log=log, count_in=count_in)
+    t = 0.0
+    while t < len(clip) / sr - 0.01:  # a hundredth of a second at a time, each tap as heard
+        a, t = int(round(t * sr)), round(t + 0.01, 2)
+        dance.feed(clip[a : int(round(t * sr))], t)
+        while taps and taps[0] + (late_s if len(taps) == 1 else 0.0) <= dance.heard_s:
+            dance.tap(taps.pop(0))
+    return dance, log, landings(dance, AL5A, wire, drv), downbeat, ivl, emu
+
+
+def test_a_count_in_lands_the_first_move_as_the_music_comes_in(rag_render):
+    """A band leader counts four in, tapped in the silence before the music (``listen --tap
+    --count-in 4``): the robot's move for the beat after the count leaves by its lead and lands
+    (decoded from the emulator's bytes through the servo model) on the music's first beat
+    where the count says, within the taps' error, and it dances on from there. Told no count-in, the same taps set the tempo
+    and the phase, but the robot makes its first move only once the music is heard (the rag's
+    pickup, here) and misses the downbeat."""
+    dance, log, land, downbeat, ivl, emu = _counted_rag(rag_render, 4)
+    said = [r for r in log.records if r["kind"] == "count_in"]
+    # the operator's count, each tap 20 ms off, says where the music comes in; the robot
+    # lands where it says
+    assert len(said) == 1 and said[0]["downbeat"] == pytest.approx(downbeat, abs=0.05)
+    assert land[0] == pytest.approx(said[0]["downbeat"], abs=0.005)
+    assert dance.sent[0].send < downbeat - 0.05  # it left before any music was heard
+    after = [t for t in land if t > downbeat + 0.5 * ivl]
+    assert len(after) >= 8 and after[0] < downbeat + 1.5 * ivl  # and danced on from the next
+    assert not emu.malformed
+    untold, log, land, _db, _ivl, _emu = _counted_rag(rag_render, 0)
+    heard = next(r["t"] for r in log.records if r["kind"] == "listening")  # the rag's pickup
+    assert untold.sent[0].send >= heard and min(abs(t - downbeat) for t in land) > 0.05
+    assert not any(r["kind"] == "count_in" for r in log.records)
+
+
+def test_a_count_in_the_music_does_not_follow_sends_the_robot_home(rag_render):
+    """Counted in and no music comes: the downbeat's move is made (within the joints' limits)
+    and, a beat after it with still nothing heard, the robot goes home slowly. A count-in tap
+    that reaches the listener too late for the move to land on the downbeat makes no move at
+    all, and says so: never a move late."""
+    dance, log, land, downbeat, ivl, emu = _counted_rag(rag_render, 4, music=False, seconds=4)
+    counted = next(r["downbeat"] for r in log.records if r["kind"] == "count_in")
+    assert len(land) == 1 and land[0] == pytest.approx(counted, abs=0.005)
+    moved = dance.sent[0].targets
+    assert all(j.min <= moved[j.name] <= j.max for j in AL5A.joints if j.name in moved)
+    assert any(abs(v - AL5A.home[n]) > 10 for n, v in moved.items())  # a move one sees
+    rest = [r for r in log.records if r["kind"] == "rest"]
+    assert rest and 0.9 * ivl <= rest[-1]["t"] - counted <= 1.1 * ivl + 0.05  # a beat on
+    assert _degrees(AL5A, emu) == pytest.approx(AL5A.home, abs=0.2)  # home again
+    late = ivl - 0.05  # the fourth tap heard 50 ms before the downbeat: a move needs longer
+    dance, log, land, downbeat, ivl, emu = _counted_rag(rag_render, 4, late, 4, music=False)
+    said = [r for r in log.records if r["kind"] == "count_in"]
+    assert [r.get("message") for r in said] == [None, "too late to land on it"]
+    assert land == [] and not emu.received  # no move on the downbeat, none late
+
+
+def test_at_rest_the_robot_breathes_until_the_music_comes_back(rag_render):
+    """``listen --idle breathing``: in a silence, once the slow way home has landed, the head
+    and the base breathe around home (the offline modes' idle breathing: a 0.25 Hz swell and
+    noise, 3 % of each joint's range) five times a second, each command within the joints'
+    limits and speed limits, the other joints still; when the music comes in the breathing
+    stops, and the robot dances. Still (the default), nothing moves in the silence."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    wav, _beats = rag_render
+    y, sr = listen.read_clip(wav)
+    clip = np.concatenate([y[: 6 * sr], np.zeros(8 * sr, np.float32), y[6 * sr : 12 * sr]])
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen.LiveDance(AL5A, drv, log=log, idle="breathing")
+    t = 0.0
+    while t < len(clip) / sr - 0.1:
+        a, t = int(t * sr), round(t + 0.1, 1)
+        dance.feed(clip[a : int(t * sr)], t)
+    kinds = [(r["kind"], r["t"]) for r in log.records if "t" in r]
+    rest = next(t for k, t in kinds if k == "rest")
+    back = next(t for k, t in kinds if k == "listening" and t > rest)
+    breaths = [r for r in log.records if r["kind"] == "breath"]
+    during = [r for r in breaths if rest < r["t"] < back]
+    assert 6 + 1.5 < rest < 6 + 2.5 and 14.0 <= back < 14.2
+    assert len(during) >= 5 * (back - rest - 3) and all(r["t"] < back for r in breaths)
+    gaps = np.diff([r["t"] for r in during])
+    assert np.median(gaps) == pytest.approx(listen.BREATH_PERIOD_S, abs=0.02)
+    moved = {n for r in during for n in r["targets"]}
+    assert moved == {"base", "head"}  # the AL5A's base and head groups
+    for name in moved:
+        j = AL5A.joint(name)
+        seen = [r["targets"][name] for r in during]
+        amp = 0.03 * (j.max - j.min)
+        assert all(j.min < v < j.max for v in seen)
+        assert max(seen) - min(seen) > 0.3 * amp  # one sees it breathe ...
+        assert all(abs(v - j.home) <= 1.5 * amp for v in seen)  # ... and no more
+    # the bytes say the same: each breath's targets, in order, among those the emulator decoded
+    by_ch = {j.controllers["ssc32"].channel: j for j in AL5A.joints if "ssc32" in j.controllers}
+    wire = [
+        (by_ch[ch].name, by_ch[ch].controllers["ssc32"].to_degrees(u)) for ch, u in emu.received
+    ]
+    at = 0
+    for r in during:
+        for name, v in r["targets"].items():
+            at = next(
+                k for k in range(at, len(wire)) if wire[k][0] == name and abs(wire[k][1] - v) < 0.2
+            )
+    assert any(r["kind"] == "command" and r["t"] > back for r in log.records)  # it dances again
+    still = listen.LiveDance(AL5A, _ssc32()[1], log=LiveLog())
+    assert still.idle == "none"
+    with pytest.raises(InputError, match="--idle is none or breathing, not 'snore'"):
+        listen.LiveDance(AL5A, drv, idle="snore")
 
 
 def test_an_operator_tapping_along_keeps_a_beat_the_music_does_not_mark():
@@ -2297,7 +2442,8 @@ def _heard_with_tempo_change(
     live path (``listen --tempo``); ``tapped``: its second to fifth beats tapped, as the
     benchmark's ``--tapped`` taps them (``listen --tap``); ``along``: every beat from the second
     tapped, as ``--tapped-along``; ``counted``: counted in, four beats tapped in a silence before
-    it, and scored from its first note, no warm-up (``--counted-in``); ``from_start``: scored
+    it (``listen --count-in 4``), and scored from its first note, no warm-up (``--counted-in``);
+    ``from_start``: scored
     so without a count-in (``--no-warm-up``)."""
     _benchmarks()
     from _songs import to_midi
@@ -2335,7 +2481,8 @@ def _heard_with_tempo_change(
     if counted:
         start, taps, wav, beats, finer = counted_clip(name, wav, beats, finer)
         change, last = change + start, last + start
-    dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo, taps=taps)
+    count_in = 4 if counted else 0  # the listener told the count, as the benchmark's
+    dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo, taps=taps, count_in=count_in)
     land = landings(dance, AL5A, wire, drv)
     assert len(land) == len(dance.sent) and not emu.malformed
     heard = [t for t in land if t >= start]
@@ -2651,11 +2798,21 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
     import numpy as np
 
     sf.write(
-        str(clip), np.concatenate([y[: sr * 14], np.zeros((sr * 3,) + y.shape[1:], y.dtype)]), sr
+        str(clip), np.concatenate([y[: sr * 14], np.zeros((sr * 5,) + y.shape[1:], y.dtype)]), sr
     )
     log = tmp_path / "listen.jsonl"
     code, _out, err = cli(
-        "listen", "--robot", "al5a", "--input-file", clip, "--pace", "0", "--log", log
+        "listen",
+        "--robot",
+        "al5a",
+        "--input-file",
+        clip,
+        "--pace",
+        "0",
+        "--log",
+        log,
+        "--idle",
+        "breathing",
     )
     assert code == 0, err
     lines = [json.loads(x) for x in log.read_text().splitlines()]
@@ -2670,6 +2827,10 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
     assert len(moved) == len(cmds)  # every move is for a beat the log names
     summary = next(line for line in err.splitlines() if line.startswith("heard:"))
     assert f"{len(cmds)} moves" in summary and " onsets (" in summary
+    rest = next(r["t"] for r in lines if r["kind"] == "rest" and r["t"] > 14)
+    breaths = [r for r in lines if r["kind"] == "breath"]  # --idle breathing, in the silence
+    assert len(breaths) >= 10 and all(r["t"] > rest for r in breaths)
+    assert f"{len(breaths)} breaths at rest" in summary
 
 
 @pytest.mark.slow  # a render

@@ -487,3 +487,103 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
     )
     assert not errors, errors
     page.close()
+
+
+def test_listen_panel_counts_a_band_in_with_the_tap_button(
+    server,  # noqa: F811
+    browser,  # noqa: F811
+    fake_sound_input,
+):
+    """A sound-card input whose music comes in after a silence, at real-time pace; the count-in
+    set to 4 (as ``listen --count-in 4``), breathing at rest (``listen --idle breathing``), and
+    the Tap button pressed four times in the silence: the robot breathes in it, the status says
+    where the downbeat was counted to, the report keeps the count-in, and once the music comes
+    in the robot dances. A count-in the live path cannot take is refused in
+    one line."""
+    from pathlib import Path
+
+    import numpy as np
+
+    import melomotion
+    from melomotion.music.synth import song_audio
+
+    y, sr, _how = song_audio(Path(melomotion.__file__).parent / "data/songs/mozart_k545.mid")
+    y = np.asarray(y, np.float32).reshape(len(y), -1)[: 4 * sr, 0]
+    if sr != 44100:
+        import soxr
+
+        y = soxr.resample(y, sr, 44100).astype(np.float32)
+    y = np.concatenate([np.zeros(int(3.5 * 44100), np.float32), y])
+    fake_sound_input.update(audio=np.stack([y, y], axis=1), pace=1.0)
+    base = server.split("/?")[0]
+    page, errors = open_page(browser, server, height=1000)
+    page.request.post(f"{base}/api/drive/stop")  # whatever an earlier test left connected
+    for bad, said in (
+        ({"count_in": 1}, "2 to 8 (0: none)"),
+        ({"count_in": "4"}, "beats, not"),
+        ({"idle": "snore"}, "none or breathing"),
+    ):
+        r = page.request.post(
+            f"{base}/api/listen",
+            data=json.dumps({"robot": "al5a", "driver": "sim", "input": "device", **bad}),
+            headers={"Content-Type": "application/json"},
+        )
+        assert r.status == 400 and said in r.json()["error"], (bad, r.text())
+    page.select_option("#driver", "sim")
+    page.select_option("#listen-input", "device")
+    page.fill("#listen-device", "Fake In")
+    page.fill("#listen-count-in", "4")
+    page.select_option("#listen-idle", "breathing")  # as listen --idle breathing
+    page.click("#listen-start")
+    page.wait_for_function(
+        "document.getElementById('listen-status').dataset.state === 'listening'", timeout=10000
+    )
+    for _ in range(4):  # "one, two, three, four", about 120 a minute
+        page.click("#listen-tap")
+        page.wait_for_timeout(450)
+    page.wait_for_function(
+        "document.getElementById('listen-status').textContent.includes('counted in: downbeat')",
+        timeout=5000,
+    )
+    st = json.loads(page.request.get(f"{base}/api/listen").text())
+    assert st["count_in"] == 4 and any(s["kind"] == "count_in" for s in st["said"])
+    assert st["idle"] == "breathing" and st["breaths"] >= 3  # it breathed in the silence
+    page.wait_for_function(
+        "parseInt(document.getElementById('listen-status').dataset.moves) >= 4", timeout=15000
+    )
+    page.click("#stop")
+    page.wait_for_function(
+        "document.getElementById('listen-status').dataset.state !== 'listening'", timeout=10000
+    )
+    assert not errors, errors
+    page.close()
+
+
+def test_listen_panel_says_applause_has_no_steady_pulse(server, browser, fake_sound_input):  # noqa: F811
+    """A crowd applauding into a sound-card input (fifteen people, the listening tests' own
+    synthesis): the Listen panel's status says the beat was lost for want of a steady pulse
+    and that the robot sways, in those words, not only that the beat was lost."""
+    import numpy as np
+    from test_live import _applause
+
+    y = _applause(30.0, 15, 1, 44100)
+    fake_sound_input["audio"] = np.stack([y, y], axis=1)
+    base = server.split("/?")[0]
+    page, errors = open_page(browser, server, height=1000)
+    page.request.post(f"{base}/api/drive/stop")  # whatever an earlier test left connected
+    page.select_option("#driver", "sim")
+    page.select_option("#listen-input", "device")
+    page.fill("#listen-device", "Fake In")
+    page.click("#listen-start")
+    page.wait_for_function(
+        "document.getElementById('listen-status').textContent.includes('no steady pulse: swaying')",
+        timeout=20000,
+    )
+    st = json.loads(page.request.get(f"{base}/api/listen").text())
+    assert st["said"][-1]["kind"] == "beat_lost" and "pulse" in st["said"][-1]
+    page.click("#stop")
+    page.wait_for_function(
+        "document.getElementById('listen-status').dataset.state !== 'listening'", timeout=10000
+    )
+    assert not errors, errors
+    page.close()

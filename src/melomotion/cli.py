@@ -1618,6 +1618,23 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             "note-ons and pedal presses tap the beat, as --tap's Enter.",
         ),
     ] = None,
+    idle: Annotated[
+        str,
+        typer.Option(
+            "--idle",
+            help="With --input-file or --device: at rest in a silence, still at home (none) or "
+            "breathing, as the offline modes' --idle.",
+        ),
+    ] = "none",
+    count_in: Annotated[
+        int,
+        typer.Option(
+            "--count-in",
+            help="With --tap, --tap-midi or --osc: the beats tapped in a silence before the "
+            "music (a band's count-in, 2-8); the robot's move lands on the next one, as the "
+            "music comes in.",
+        ),
+    ] = 0,
     midi_in: Annotated[
         str | None,
         typer.Option("--midi-in", help="MIDI input port (mido/rtmidi): notes drive the robot."),
@@ -1686,6 +1703,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     Examples: melomotion listen --robot al5a --input-file song.wav --log live.jsonl
     melomotion listen --robot al5a --input-file jig.wav --tempo 116
     melomotion listen --robot al5a --device 2 --tap   (press Enter on the beat, a few times)
+    melomotion listen --robot al5a --device 2 --tap --count-in 4   (four beats, then the band)
+    melomotion listen --robot al5a --device 2 --idle breathing   (it breathes between songs)
     melomotion listen --robot al5a --device 2 --osc 127.0.0.1:9000   (a desk's /melomotion/tap)
     melomotion listen --robot al5a --device 2 --tap-midi "FS-1"   (a foot switch taps the beat)
     melomotion listen --robot al5a --driver ssc32 --port /dev/ttyUSB0 --device 2 --channel 1
@@ -1737,6 +1756,27 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         raise InputError(
             None, "--tap-midi taps the beat of music heard: give --device or --input-file"
         )
+    if idle != "none":
+        from .live.listen import check_idle
+
+        check_idle(idle)
+        if not (input_file or device):
+            raise InputError(
+                None,
+                "--idle is what the robot does in music's silences: give --device or --input-file",
+            )
+    if count_in:
+        from .live.listen import check_count_in
+
+        check_count_in(count_in)
+        if not (input_file or device):
+            raise InputError(
+                None, "--count-in counts in music to be heard: give --device or --input-file"
+            )
+        if not (tap or tap_midi is not None or osc):
+            raise InputError(
+                None, "--count-in is tapped: give --tap, --tap-midi or --osc to tap it with"
+            )
     if (tap or tap_midi is not None) and input_file and pace == 0:
         raise InputError(None, "--tap needs the music at real-time pace, not --pace 0")
     desks = _osc_desks(osc_addr, osc_allow) if (osc_addr or osc_allow) else None
@@ -1845,6 +1885,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                             channel=channel,
                             tempo=tempo,
                             taps=taps,
+                            count_in=count_in,
+                            idle=idle,
                         )
                     finally:
                         stop.set()
@@ -1860,6 +1902,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                             stop=stop,
                             tempo=tempo,
                             taps=taps,
+                            count_in=count_in,
+                            idle=idle,
                         )
                     finally:
                         stop.set()
@@ -1946,8 +1990,9 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     if d is not None:
         err.print(
             f"heard: {len(d.onsets)} onsets ({len(d.melody)} with a pitch), {len(d.sent)} moves "
-            f"on predicted beats, {d.sways} sways while the beat was lost, last tempo "
-            f"{d.bpm:.0f} bpm"
+            f"on predicted beats, {d.sways} sways while the beat was lost, "
+            + (f"{d.breaths} breaths at rest, " if d.idle == "breathing" else "")
+            + f"last tempo {d.bpm:.0f} bpm"
         )
         if d.dropped_s > 0:
             err.print(

@@ -521,9 +521,19 @@ beats hit: 16 2/4 reels, hornpipes and dances, a string quartet, two jigs at 116
 hornpipes are danced on it (the All Aboard Reel 145.3 / 249.6 to 5.1 / 15.3 ms), which four
 taps in the music never did: the phase set before the running sixteenths are heard holds (why
 it holds there and not after four taps is not known: moving 0.99 of the posterior at each of
-the four, not 0.9, changed none of the 16 reels and hornpipes, nor the quartet). The robot
-makes no move on the music's first beat (it rests until the music is heard, and that move
-would have had to leave before), only from the next.
+the four, not 0.9, changed none of the 16 reels and hornpipes, nor the quartet). Told the
+count (:attr:`LiveDance.count_in`, ``listen --count-in 4``), the robot makes its move on the
+beat after the count's last tap (:meth:`LiveDance._downbeat`): it leaves by its lead before any
+music is heard, so that it lands as the music comes in, where the taps' line puts that beat, by
+at least ``COUNT_IN_SHARE`` of the amplitude (how loud the music comes in is not yet known); a
+beat later with still no music it goes home again, and a move that can no longer land on that
+beat (the last tap reached the listener too late) is not made, and said. The benchmark's
+``--counted-in`` (told the count) against ``--counted-in-taps`` (the same taps, not told):
+the music's first beat is landed on (within a quarter of a beat) in 238 of the 247 renders
+against 61 (those whose music comes in before it, a pickup heard), within 30 ms in 181
+against 37 (median 18.1 ms: the four taps' error, extrapolated a beat); 189 renders meet 30 /
+60 ms either way and 197 of 233 changes are followed. Not told the count, the robot rests
+until the music is heard, and moves from the next beat it can land on.
 
 **Tapping along** (:meth:`LiveDance._tapping`): while the taps keep coming (the last that set
 the tempo less than ``TAP_SERIES_GAP_S`` ago) the beat is not lost, quiet or unclear, and a
@@ -578,7 +588,11 @@ it can still land on (``passed`` in the log counts the beats passed over), never
 whose lead grew past its beat at the last frame (a louder beat or a higher note heard just
 before it was due) is shortened instead, towards where the servos are, if at least
 ``SHORTEN_MIN`` (0.6) of its travel still fits (:meth:`LiveDance._shortened`). Silence
-(the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly; a beat whose activation
+(the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly, where it rests still or,
+with :attr:`LiveDance.idle` ``"breathing"`` (``listen --idle breathing``), breathes as the
+offline modes' idle breathing does until the music is heard again (:meth:`LiveDance._breathe`:
+the head and base joints, five commands a second, each to where the breath will be at the next,
+at the speed that gets it there); a beat whose activation
 stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move on a beat is
 sent until the activation comes back, to twice that in a frame heard since (until December
 2026 the frames just before the loss counted, and found it again at once); the robot sways
@@ -729,6 +743,11 @@ TAP_WIN_S = 0.03  # within this of the tap
 TAP_MOVES = 3  # a series' first taps that set the tempo (2nd-4th) move the posterior; later ...
 TAP_GAIN = 20.0  # ... ones weigh it: the likelihood ratio of a beat at the tap, ...
 TAP_SIGMA_S = 0.04  # ... falling off from it as a normal of this SD
+COUNT_IN_MAX = TAP_RECALL  # a count-in (LiveDance.count_in) of at most this many beats
+COUNT_IN_SHARE = 0.7  # of AMPLITUDE_DEG at least, the move on the downbeat counted in
+BREATH_PERIOD_S = 0.2  # at rest, breathing (LiveDance.idle): a command this often, ...
+BREATH_AFTER_S = 0.3  # ... from this long after the slow way home has landed
+IDLE = ("none", "breathing")  # at rest: still, or breathing (as the offline modes' --idle)
 DROP_FILL_MAX_S = 10.0  # samples a sound card dropped are filled with silence, at most this long
 CLOCK_BLOCKS = 100  # a sound card's blocks over which its clock is tied to the wall clock
 RECALL_FRAMES = 120 * bm.FPS  # each frame's figures are kept for the last 2 minutes (Recent)
@@ -1172,6 +1191,8 @@ class LiveDance:
     dropped_s: float = 0.0  # input the sound card dropped, heard as silence (listen_device)
     input_delay: float = 0.0  # s from a sample's capture to its block's analysis (listen_device)
     tempo: float | None = None  # the music's tempo given, roughly (bpm; module docstring)
+    count_in: int = 0  # beats an operator counts in, tapped in a silence (0: none)
+    idle: str = "none"  # at rest in a silence: "none" (still at home) or "breathing"
 
     def __post_init__(self):
         self.joints = list(self.robot.dance_joints)
@@ -1180,6 +1201,18 @@ class LiveDance:
         self.beats = TwoTempoBeats(fps=bm.FPS * UPSAMPLE)
         self._give(None if self.tempo is None else check_tempo(self.tempo))
         self.given = self.tempo  # the tempo given at the start; taps replace it for a song
+        self.count_in = check_count_in(self.count_in)
+        self.downbeat: tuple[float, float] | None = None  # counted in: (beat s, interval s)
+        self.awaiting: float | None = None  # moved on it: the music is due by then (s)
+        self.heard_since = 0.0  # the frame (s) the music was first heard after a silence
+        self.idle = check_idle(self.idle)
+        self.rest_until = 0.0  # the slow way home lands by then (s): breathing starts after
+        self.breath_from: float | None = None  # this rest's first breath (s)
+        self.breaths = 0
+        dance = self.robot.dance_joints
+        self.breathers = [j for j in dance if j.group in ("head", "base")] or dance[:1]
+        self._noise = None  # the breath's Perlin noise (motion.ambient), made at the first breath
+        self._last_breath = -1e9
         self.taps: list[float] = []  # the last series of taps (s, input clock): :meth:`tap`
         self.series = 0  # taps in the series so far that set the tempo
         self.tapped_at = -1e9  # the last tap that set the tempo
@@ -1238,11 +1271,15 @@ class LiveDance:
             self._watch(f, t_known)
             if self.lost and not self.resting and t_known - self.last_sway >= SWAY_S:
                 self._sway(f, t_known, send)
+            if self.resting and self.idle == "breathing":
+                self._breathe(t_known, send)
             self._onset(f, t_known)
             self._pitch(f, t_known)
             self._accent(f)
             self.bpm = 60.0 * tfps / ivl
             beat, ivl_s = t_frame + ahead / tfps, ivl / tfps
+            if self.downbeat is not None:
+                self._downbeat(f, t_known, send)
             targets = self._targets(f)
             lead = self._lead(targets)
             # the first predicted beat not yet served that a move can land on: it leaves no
@@ -1332,6 +1369,10 @@ class LiveDance:
             self.beats.tapped(at, TAP_GAIN, TAP_SIGMA_S * tfps)
         self.compound = None  # a compound meter's hold released: the network is heard again
         self.tapped_at = t
+        counted = int(k[-1]) + 1  # the beats the series has numbered
+        if self.count_in and counted == self.count_in and self.resting:
+            self.downbeat = (beat + interval, interval)  # the music comes in on the next beat
+            self._say("count_in", t, beats=counted, downbeat=round(beat + interval, 6))
         if self.lost:  # an operator tapping along vouches for the beat (module docstring)
             self._find(t)
         self._say("tap", t, taps=len(self.taps), bpm=round(self.tempo, 2), beat=round(beat, 6))
@@ -1646,7 +1687,13 @@ class LiveDance:
                 self._give(self.given)
         elif not silent and self.resting and 20 * math.log10(rms) >= SILENCE_DB:
             self.resting = False
+            self.awaiting = None
+            self.breath_from = None
+            self.heard_since = t - LATENCY_S  # the music's first frame since the silence
             self._say("listening", t)
+        elif self.awaiting is not None and self.resting and t >= self.awaiting:
+            self.awaiting = None  # counted in, moved on the downbeat, and no music came
+            self._rest(t)
         taken = self.beats_heard[-LOST_BEATS:]
         weak = len(taken) == LOST_BEATS and max(a for _, a in taken) < LOST_ACT
         if weak and not self.lost and not self._tapping(t):
@@ -1685,9 +1732,15 @@ class LiveDance:
         heard (at least two frames ago): the activation's largest within a frame of each, their
         mean, over the activation's mean since the first of them (1.0: no more at the beats
         than anywhere). Loses the beat under ``UNCLEAR_BELOW``, finds it over ``CLEAR_ABOVE``
-        (module docstring); needs half of those beats heard."""
+        (module docstring); needs half of those beats heard. The beats predicted in a silence
+        (a count-in's) say nothing of the music: only those since it was heard again count
+        (with a count-in's beats counted, the robot danced the rag's first bars and then lost
+        the beat "not clear" for 7 s)."""
         fps = bm.FPS
-        past = [b for b in self.predicted[-CLEAR_BEATS:] if b * fps + 2 < f]
+        since = self.heard_since * fps  # a silence's beats say nothing of the music's
+        past = [
+            b for b in self.predicted[-CLEAR_BEATS:] if since <= b * fps + 1 and b * fps + 2 < f
+        ]
         if len(past) < CLEAR_BEATS // 2:
             return
         acts = self.acts
@@ -1797,8 +1850,10 @@ class LiveDance:
         level = min(1.0, max(seg) / self.loudest) if self.loudest > 0 else 0.0
         return self.amplitude * (MIN_AMPLITUDE + (1 - MIN_AMPLITUDE) * level)
 
-    def _targets(self, f: int) -> dict[str, float]:
-        amp = self._displacement(f, bm.FPS // 2)
+    def _targets(self, f: int, least: float = 0.0) -> dict[str, float]:
+        """The next move on a beat: to this side or the other (:attr:`count`), by the loudness's
+        displacement (at least ``least`` of :attr:`amplitude`) and the melody's height."""
+        amp = max(self._displacement(f, bm.FPS // 2), least * self.amplitude)
         side = 1 if self.count % 2 == 0 else -1
         h = self.height(f / bm.FPS)
         # the up-and-down joints reach out less on a low note (the expressive preset's contour
@@ -1865,15 +1920,77 @@ class LiveDance:
             **({"shortened": round(shortened, 3)} if shortened < 1.0 else {}),
         )
 
+    def _downbeat(self, f: int, t: float, send) -> None:
+        """Counted in (:attr:`count_in`): the move on the beat after the count, sent by its lead so
+        that it lands as the music comes in, at least ``COUNT_IN_SHARE`` of the amplitude (how
+        loud the music comes in is not yet heard); never late: where it can no longer land on
+        that beat it is not made. The music not heard by a beat after it, the robot goes home."""
+        beat, interval = self.downbeat
+        if len(self.sent) and abs(beat - self.sent[-1].beat) < 0.5 * interval:
+            self.downbeat = None  # moved on already, as on any beat
+            return
+        targets = self._targets(f, COUNT_IN_SHARE)
+        lead = self._lead(targets)
+        if beat - lead > t + 1.0 / bm.FPS:
+            return  # not due yet
+        self.downbeat = None
+        if beat - lead < max(t, self.wire_free, self.last_land) - 1.0 / bm.FPS:
+            self._say("count_in", t, missed=round(beat, 6), message="too late to land on it")
+            return
+        self.predicted.append(beat)  # a predicted beat as any: its salience is measured
+        self._commit(beat, max(beat - lead, t), targets, send)
+        self.awaiting = beat + interval
+
     def _rest(self, t: float) -> None:
         from ..drivers.base import Command
 
         home = {j.name: j.home for j in self.joints}
         slow = {j.name: j.max_speed_dps * 0.25 for j in self.joints}
+        travel = max(abs(self.pose[n] - v) / slow[n] for n, v in home.items())
         self.driver.write(self.driver.prepare(Command(t, home, slow)), t)
         self.wire_free = max(self.wire_free, t) + self.tx
+        self.rest_until = self.wire_free + self.latency + travel
         self.pose.update(home)
+        self.breath_from = None
         self._say("rest", t, message="silence: the robot rests at home")
+
+    def _breathe(self, t: float, send) -> None:
+        """At rest (:attr:`idle` ``"breathing"``): the head and base joints (or the first one
+        danced) breathe around home as the offline modes' idle breathing does
+        (:func:`melomotion.motion.ambient.breathing_offset`: a 0.25 Hz swell and Perlin noise, 3 %
+        of each joint's range, clear of its limits), from ``BREATH_AFTER_S`` after the slow way
+        home has landed until the music is heard again: every ``BREATH_PERIOD_S`` a command
+        to where the breath will be one period on, at the speed that gets it there in that
+        period (logged as ``breath``)."""
+        from ..drivers.base import Command
+        from ..motion import ambient
+
+        if t < self.rest_until + BREATH_AFTER_S or t < self.wire_free:
+            return
+        if self.breath_from is not None and t - self._last_breath < BREATH_PERIOD_S:
+            return
+        if self.breath_from is None:
+            self.breath_from = t
+        if self._noise is None:
+            self._noise = ambient.Perlin1D(0)
+        ahead = t + BREATH_PERIOD_S - self.breath_from
+        targets, speeds = {}, {}
+        for j in self.breathers:
+            amp = ambient.AMP_SHARE * (j.max - j.min)
+            v = j.home + ambient.breathing_offset(ahead, amp, self._noise)
+            targets[j.name] = min(max(v, j.min + 0.5), j.max - 0.5)
+            travel = abs(targets[j.name] - self.pose[j.name])
+            speeds[j.name] = min(j.max_speed_dps, max(0.5, travel / BREATH_PERIOD_S))
+        data = self.driver.prepare(Command(t, targets, speeds))
+        if send is not None:
+            send(t, data)
+        else:
+            self.driver.write(data, t)
+        self.wire_free = t + self.tx
+        self.pose.update(targets)
+        self._last_breath = t
+        self.breaths += 1
+        self._say("breath", t, targets={k: round(v, 3) for k, v in targets.items()})
 
 
 def read_clip(path, channel: int | None = None) -> tuple:
@@ -1935,6 +2052,8 @@ def listen_file(
     channel=None,
     tempo: float | None = None,
     taps=None,
+    count_in: int = 0,
+    idle: str = "none",
 ):
     """Stream a recording through the live path (:class:`LiveDance`) at ``pace`` x real time
     (``0``: as fast as it computes, on the clip's own clock); returns the :class:`LiveDance`.
@@ -1942,7 +2061,8 @@ def listen_file(
     ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`). ``taps``: an
     operator's taps (:meth:`LiveDance.tap`), a queue of ``time.monotonic()`` times (put by
     another thread as they come; at pace 0, each is taken as the clip's time it arrives at) or
-    a list of times on the clip's clock (s).
+    a list of times on the clip's clock (s). ``count_in``: the beats an operator counts in
+    (:attr:`LiveDance.count_in`); ``idle``: at rest, still or breathing (:attr:`LiveDance.idle`).
 
     At real-time pace each command leaves at its time on the wall clock (the input clock is the
     clip's sample clock, started when the first block is taken in); faster, the commands are
@@ -1951,7 +2071,7 @@ def listen_file(
     import time
 
     y, sr = read_clip(path, channel)
-    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo)
+    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo, count_in=count_in, idle=idle)
     t0 = time.monotonic()  # the clip's sample 0 is taken in now: the log's zero
     if log is not None:
         log.zero(t0)
@@ -2000,6 +2120,31 @@ def check_tempo(tempo) -> float:
     return tempo
 
 
+def check_idle(idle) -> str:
+    """What the robot does at rest in a silence (:attr:`LiveDance.idle`, ``listen --idle``):
+    one of ``IDLE``; or an :class:`~melomotion.errors.InputError`."""
+    from ..errors import InputError
+
+    if idle not in IDLE:
+        raise InputError(None, f"--idle is {' or '.join(IDLE)}, not {idle!r:.60}")
+    return idle
+
+
+def check_count_in(beats) -> int:
+    """A count-in (:attr:`LiveDance.count_in`, ``listen --count-in``): the beats an operator taps
+    in a silence before the music comes in on the next, ``0`` (none) or 2 to ``COUNT_IN_MAX``
+    (the taps a series keeps), as an int; or an :class:`~melomotion.errors.InputError`."""
+    from ..errors import InputError
+
+    if isinstance(beats, bool) or not isinstance(beats, int):
+        raise InputError(None, f"a count-in is a number of beats, not {beats!r:.60}")
+    if beats != 0 and not 2 <= beats <= COUNT_IN_MAX:
+        raise InputError(
+            None, f"--count-in {beats}: give the beats counted in, 2 to {COUNT_IN_MAX} (0: none)"
+        )
+    return beats
+
+
 def check_input(device=None, channel: int = 1) -> tuple:
     """The sound-card input ``device`` (a name, a number, or ``None``: the default) and its
     ``channel`` (counted from 1), checked before anything listens: ``(device, channel, rate)``;
@@ -2041,6 +2186,8 @@ def listen_device(
     seconds=None,
     tempo=None,
     taps=None,
+    count_in: int = 0,
+    idle: str = "none",
 ):
     """Listen to a sound-card input (``sounddevice``; ``device`` by name or number, ``channel``
     counted from 1: :func:`check_input`) until ``stop`` is set or ``seconds`` pass; returns the
@@ -2063,7 +2210,9 @@ def listen_device(
     says are missing, at most ``DROP_FILL_MAX_S``, and each gap is logged (``dropped``).
     ``tempo``: the music's tempo, roughly (bpm: :attr:`LiveDance.tempo`). ``taps``: a queue of
     an operator's taps, the ``time.monotonic()`` of each (:meth:`LiveDance.tap`), put on the
-    input clock by the same tie: a tap is the moment the operator heard the beat."""
+    input clock by the same tie: a tap is the moment the operator heard the beat. ``count_in``:
+    the beats an operator counts in (:attr:`LiveDance.count_in`); ``idle``: at rest, still or
+    breathing (:attr:`LiveDance.idle`)."""
     import queue
     import time
     from collections import deque as ring
@@ -2084,7 +2233,7 @@ def listen_device(
         overflow = bool(getattr(status, "input_overflow", False))
         blocks.put((now, age, adc if adc > 0 else None, overflow, indata[:, channel - 1].copy()))
 
-    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo)
+    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo, count_in=count_in, idle=idle)
     heard = 0
     first = None  # the first block's (stream capture time, monotonic capture time)
     ties: ring = ring(maxlen=CLOCK_BLOCKS)  # monotonic time less input clock, per block

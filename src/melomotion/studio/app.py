@@ -640,8 +640,10 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
     (``wav``, its audio); ``{robot, input: "device", device, channel, driver, port, baud}`` a
     sound-card input (a name or number, ``null``: the default; the channel counted from 1),
     checked before the robot is opened; either with ``tempo``, the music's beat roughly (bpm, as
-    ``melomotion listen --tempo``)."""
-    from ..live.listen import check_input, check_tempo
+    ``melomotion listen --tempo``), ``count_in``, the beats the Tap button counts in a silence
+    before the music (``listen --count-in``), and ``idle``, ``"none"`` or ``"breathing"`` at rest
+    (``listen --idle``)."""
+    from ..live.listen import check_count_in, check_idle, check_input, check_tempo
     from .drive import ListenSession
 
     if not isinstance(body, dict):
@@ -657,9 +659,13 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
         device, channel, _rate = check_input(body.get("device"), body.get("channel", 1))
     tempo = body.get("tempo")
     tempo = None if tempo is None else check_tempo(tempo)
+    count_in = check_count_in(body.get("count_in", 0))
+    idle = check_idle(body.get("idle", "none"))
     if studio.listen is not None:
         studio.listen.close()
-    studio.listen = ListenSession(robot, cls, port, baud, wav, device, channel, tempo)
+    studio.listen = ListenSession(
+        robot, cls, port, baud, wav, device, channel, tempo, count_in, idle
+    )
     return studio.listen.report()
 
 

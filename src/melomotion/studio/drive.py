@@ -132,12 +132,15 @@ class PanelLog(LiveLog):
                 self.tapped_bpm = record["bpm"]
             elif kind == "pitch":
                 self.pitch = record["pitch"]
-            elif kind in ("rest", "beat_lost", "beat_found"):
+            elif kind in ("rest", "beat_lost", "beat_found", "count_in"):
                 said = {"t": record["t"], "kind": kind}
                 if "reason" in record:
                     said["reason"] = record["reason"]
                 if kind == "beat_lost" and "pulse" in record:  # no steady pulse (applause)
                     said["pulse"] = record["pulse"]
+                if kind == "count_in":  # the downbeat counted in, or missed
+                    said["downbeat"] = record.get("downbeat", record.get("missed"))
+                    said["missed"] = "missed" in record
                 self.said.append(said)
         return record
 
@@ -163,7 +166,17 @@ class ListenSession:
     beats. STOP ends it (home, closed)."""
 
     def __init__(
-        self, robot, driver_cls, port, baud, wav: str | None, device=None, channel=1, tempo=None
+        self,
+        robot,
+        driver_cls,
+        port,
+        baud,
+        wav: str | None,
+        device=None,
+        channel=1,
+        tempo=None,
+        count_in=0,
+        idle="none",
     ):
         self.robot = robot
         self.driver = driver_cls(robot, port, baud=baud)
@@ -174,6 +187,8 @@ class ListenSession:
         self.t0 = time.monotonic()
         self.source = (wav, device, channel)
         self.tempo = tempo  # given (bpm): listen --tempo
+        self.count_in = count_in  # beats tapped before the music: listen --count-in
+        self.idle = idle  # at rest: listen --idle
         self.taps: queue.SimpleQueue = queue.SimpleQueue()  # the Tap button's: listen --tap
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -192,6 +207,8 @@ class ListenSession:
                     stop=self.stop_event,
                     tempo=self.tempo,
                     taps=self.taps,
+                    count_in=self.count_in,
+                    idle=self.idle,
                 )
             else:
                 listen_device(
@@ -202,6 +219,8 @@ class ListenSession:
                     stop=self.stop_event,
                     tempo=self.tempo,
                     taps=self.taps,
+                    count_in=self.count_in,
+                    idle=self.idle,
                 )
         except Exception as exc:  # noqa: BLE001 - said in the status, one line
             self.error = f"{type(exc).__name__}: {exc}".splitlines()[0]
@@ -235,6 +254,9 @@ class ListenSession:
             "moves": counts.get("command", 0),
             "tempo_bpm": None if tempo is None else round(tempo, 1),
             "tempo_given": self.tempo,
+            "count_in": self.count_in,
+            "idle": self.idle,
+            "breaths": counts.get("breath", 0),
             "taps": counts.get("tap", 0),
             "tempo_tapped": got["tapped_bpm"],
             "beats": [round(b, 3) for b in beats],

@@ -535,15 +535,18 @@ function pulse(report) {
   ctx.fillStyle = `rgba(232,163,61,${0.15 + 0.85 * glow})`;
   ctx.beginPath(); ctx.arc(c.width / 2, c.height / 2, 10 + 8 * glow, 0, 7); ctx.fill();
 }
-function saidText(said) {  // the live path's latest word: rest, beat lost (and why), found
+function saidText(said, t) {  // the live path's latest word: rest, beat lost (and why), found
+  if (said.kind === "count_in" && t > said.downbeat + 2) return "";  // the music has come in
   if (said.kind === "beat_lost" && said.pulse !== undefined) return "no steady pulse: swaying";
   if (said.kind === "beat_lost" && said.reason === "unclear") return "beat not clear: swaying";
   if (said.kind === "beat_lost") return "beat lost: swaying";
+  if (said.kind === "count_in") return said.missed ? "counted in: too late for the downbeat" : `counted in: downbeat at ${said.downbeat.toFixed(1)} s`;
   return said.kind.replace("_", " ");
 }
 function showListen(r) {
+  const word = (r.said || []).length ? saidText(r.said[r.said.length - 1], r.t) : "";
   const s = r.state === "listening"
-    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves, ${r.onsets || 0} onsets${r.pitch ? ", melody " + r.pitch : ""}${r.tempo_tapped ? ", tapped " + r.tempo_tapped.toFixed(0) : ""}${(r.said || []).length ? " · " + saidText(r.said[r.said.length - 1]) : ""}`
+    ? `listening: ${r.t.toFixed(1)} s, ${r.tempo_bpm ? r.tempo_bpm.toFixed(0) + " bpm" : "finding the beat"}, ${r.moves} moves, ${r.onsets || 0} onsets${r.pitch ? ", melody " + r.pitch : ""}${r.tempo_tapped ? ", tapped " + r.tempo_tapped.toFixed(0) : ""}${word ? " · " + word : ""}`
     : r.state === "idle" ? "not listening" : `${r.state}${r.error ? ": " + r.error : ""} (${r.moves || 0} moves)`;
   $("listen-status").textContent = s;
   $("listen-status").dataset.state = r.state;
@@ -552,6 +555,7 @@ function showListen(r) {
   if (r.pitch) $("listen-status").dataset.pitch = r.pitch;
   if (r.tempo_bpm) $("listen-status").dataset.tempo = String(r.tempo_bpm);
   $("listen-status").dataset.taps = String(r.taps || 0);
+  $("listen-status").dataset.breaths = String(r.breaths || 0);
   if (r.tempo_tapped) $("listen-status").dataset.tapped = String(r.tempo_tapped);
   if (r.pose && r.state === "listening") { state.drivePose = { ...r.pose }; state.liveUntil = performance.now() + 400; }
   pulse(r);
@@ -564,6 +568,9 @@ async function startListen() {
   else body.song = state.song;
   const tempo = parseFloat($("listen-tempo").value);
   if (Number.isFinite(tempo)) body.tempo = tempo;
+  const countIn = parseInt($("listen-count-in").value, 10);
+  if (countIn > 0) body.count_in = countIn;
+  if ($("listen-idle").value !== "none") body.idle = $("listen-idle").value;
   try {
     const r = await api("/api/listen", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const audio = $("audio");
