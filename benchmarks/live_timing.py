@@ -70,7 +70,8 @@ nothing.
          slower|reels-jigs|jigs-at-dance-tempo|next-jigs|later-jigs|new-jigs|triple|
          oneills-dances]
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
-        [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps]
+        [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps |
+         --after-silence S] [--block-ms MS]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -93,6 +94,11 @@ after the count lands as the music comes in (``--counted-in-taps``: the same tap
 no move on the music's first beat, as until December 2026). Where the beat a listener taps is slower than ``TAPPED_BPM``, its halves are tapped,
 and in a compound meter its thirds (a slow 6/8's eighths: until December 2026 its halves, which
 no note marks).
+``--after-silence S`` puts S s of silence before each render, as a show's song comes after a
+pause, and scores it from the music's start plus the warm-up (the renders alone start at once,
+so a silence's effect on the tracker was never measured: until December 2026 it left the
+slowest tempi likeliest). ``--block-ms MS`` hears each clip in blocks of MS ms (default 10), as
+a sound card gives them (``listen --device`` takes the host's blocks).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -329,6 +335,8 @@ TAP_ERROR_S = 0.02
 # start
 COUNT_IN = 4
 COUNT_IN_LEAD_S = 0.5
+# --block-ms: the clip is heard in blocks this long (listen_file's; a sound card gives its own)
+BLOCK_MS = 10.0
 # --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
 # and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
 # Biol. Cybern. 70, 1994; Repp and Keller, "Adaptation to tempo changes in sensorimotor
@@ -597,7 +605,8 @@ def run_clip(
     wire.writes.clear()
     c0 = resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.perf_counter()
-    dance = listen_file(path, drv, pace=0, tempo=tempo, taps=taps, count_in=count_in)
+    block = round(BLOCK_MS / 1000 * sr)  # samples a block, as a sound card gives them
+    dance = listen_file(path, drv, pace=0, tempo=tempo, taps=taps, count_in=count_in, block=block)
     wall = time.perf_counter() - t0
     c1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
@@ -877,6 +886,7 @@ def _piece(job) -> tuple[str, dict]:
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     tempo = taps = start = None
     count_in = 0
+    shift = 0.0  # the music's start on the clip's clock (after a silence, or a count-in)
     if given == "tempo":  # the score's first tempo, by octaves into TAPPED_BPM
         tempo = median_bpm(beats[:9])
         while tempo >= TAPPED_BPM[1]:
@@ -888,14 +898,24 @@ def _piece(job) -> tuple[str, dict]:
         taps = tapped(name, beats, finer, along=given == "along")
         rate = median_bpm(taps)
         label += f" [tapped{' along' if given == 'along' else ''}: {rate:.0f}]"
+    elif given and given.startswith("after:"):  # a show's song: the music after a silence
+        pad = float(given.partition(":")[2])
+        wav = padded(wav, pad)
+        beats = [b + pad for b in beats]
+        finer = {n: g and [b + pad for b in g] for n, g in finer.items()}
+        last += pad
+        shift = pad
+        start = pad + WARMUP_S  # scored from the warm-up after the music's start
+        label += f" [after {pad:g} s of silence]"
     elif given in ("count", "count-taps"):  # counted in, in a silence before the music; scored
         # from its start; the count-in said to the listener (listen --count-in), or only tapped
         start, taps, wav, beats, finer = counted_clip(name, wav, beats, finer)
         last += start
         rate = median_bpm(taps)
         count_in = COUNT_IN if given == "count" else 0
+        shift = start
         label += f" [counted in: {rate:.0f}{'' if count_in else ', taps only'}]"
-    at = change + start if change is not None and start is not None else change
+    at = change + shift if change is not None else None
     if start is None and not warm:
         start = 0.0
     r = run_clip(
@@ -916,6 +936,7 @@ def _piece(job) -> tuple[str, dict]:
 
 
 def main(argv=None) -> int:
+    global BLOCK_MS
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--set",
@@ -966,7 +987,21 @@ def main(argv=None) -> int:
         action="store_true",
         help="as --counted-in, the taps alone: no --count-in, no move on the music's first beat",
     )
+    given.add_argument(
+        "--after-silence",
+        type=float,
+        metavar="S",
+        help="each render after S s of silence, as a show's song comes after a pause; scored "
+        "from the music's start plus the warm-up",
+    )
+    ap.add_argument(
+        "--block-ms",
+        type=float,
+        default=BLOCK_MS,
+        help="hear each clip in blocks this long, as a sound card gives them (default 10)",
+    )
     args = ap.parse_args(argv)
+    BLOCK_MS = args.block_ms  # the processes forked for --jobs see it too
     mode = (
         "tempo"
         if args.tempo_given
@@ -978,6 +1013,8 @@ def main(argv=None) -> int:
         if args.counted_in
         else "count-taps"
         if args.counted_in_taps
+        else f"after:{args.after_silence:g}"
+        if args.after_silence
         else None
     )
     pieces = [p for group in SETS.values() for p in group] if args.set == "all" else SETS[args.set]

@@ -573,30 +573,37 @@ vouch for a beat the music does not mark: with the beat never lost in a song onc
 strings were danced far off their beats (K. 80 89.0 / 205.3 ms, half the beats hit) and Clara
 Schumann's op. 17/3, lost for 7 % of it before, no longer met (13.6 / 28.9 to 44.7 / 256.1 ms).
 
-**Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat,
-on what has been heard: on every predicted beat the joints the robot marks for dance swing, the
+**Moves that land on the beat** (:class:`LiveDance`): the expressive preset's rule of the beat, on
+what has been heard: on every predicted beat the joints the robot marks for dance swing, the
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
 grows with the loudness of the last beat against the loudest heard (``AMPLITUDE_DEG`` at the
-loudest), the up-and-down joints reaching out less on a low note than on a high one (the
-melody's height; as far as the loudness says while no pitch is heard). The move for a beat
-leaves at ``beat - lead`` where ``lead`` is the servos' travel at their speed limit plus the
-wire's transmit time and the robot's latency, so it lands on the beat;
-a prediction that moves later is absorbed by the next beat (moves are never re-sent). A move
-leaves no earlier than the wire is free and the last move has landed: where the lead is longer
-than a beat (a slow wire, a wide move at a fast tempo), the move goes to the first predicted beat
-it can still land on (``passed`` in the log counts the beats passed over), never late. A move
-whose lead grew past its beat at the last frame (a louder beat or a higher note heard just
-before it was due) is shortened instead, towards where the servos are, if at least
-``SHORTEN_MIN`` (0.6) of its travel still fits (:meth:`LiveDance._shortened`). Silence
-(the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly, where it rests still or,
-with :attr:`LiveDance.idle` ``"breathing"`` (``listen --idle breathing``), breathes as the
-offline modes' idle breathing does until the music is heard again (:meth:`LiveDance._breathe`:
-the head and base joints, five commands a second, each to where the breath will be at the next,
-at the speed that gets it there); a beat whose activation
-stays low for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move on a beat is
-sent until the activation comes back, to twice that in a frame heard since (until December
-2026 the frames just before the loss counted, and found it again at once); the robot sways
-meanwhile, as below.
+loudest), the up-and-down joints reaching out less on a low note than on a high one (the melody's
+height; as far as the loudness says while no pitch is heard). The move for a beat leaves at ``beat
+- lead`` where ``lead`` is the servos' travel at their speed limit plus the wire's transmit time
+and the robot's latency, so it lands on the beat. It is decided at the last frame heard before it
+must leave, where a sound card's block of frames comes at once, at the block's last frame if it
+must leave before the next block (:meth:`LiveDance.feed`; until December 2026 only within a frame,
+and in 100 ms blocks every beat whose move had to leave in the 80 ms after a block was passed
+over); a prediction that moves later is absorbed by the next beat (moves are never re-sent). A move
+leaves no earlier than the wire is free and the last move has landed: where the lead is longer than
+a beat (a slow wire, a wide move at a fast tempo), the move goes to the first predicted beat it can
+still land on (``passed`` in the log counts the beats passed over), never late. A move whose lead
+grew past its beat at the last frame (a louder beat or a higher note heard just before it was due)
+is shortened instead, towards where the servos are, if at least ``SHORTEN_MIN`` (0.6) of its travel
+still fits (:meth:`LiveDance._shortened`). Silence (the last ``REST_S`` below ``SILENCE_DB``) sends
+the robot home slowly, where it rests still or, with :attr:`LiveDance.idle` ``"breathing"``
+(``listen --idle breathing``), breathes as the offline modes' idle breathing does until the music
+is heard again (:meth:`LiveDance._breathe`: the head and base joints, five commands a second, each
+to where the breath will be at the next, at the speed that gets it there). At rest the tracker
+observes every state alike at a silent frame (below ``SILENCE_DB``), since a silence says nothing
+of the beat (observing the network's near-zero activation there, as until December 2026, left after
+4 s all but 1e-7 of the posterior on tempi under 80 bpm, which have the fewest beats to miss, and
+the next song was danced at half its tempo or lost for seconds), and on going to rest its posterior
+starts again as at the start, the next song free, unless a count-in has begun
+(:meth:`TwoTempoBeats.restart`). A beat whose activation stays low for ``LOST_BEATS`` predicted
+beats is "lost", said in the log, and no move on a beat is sent until the activation comes back, to
+twice that in a frame heard since (until December 2026 the frames just before the loss counted, and
+found it again at once); the robot sways meanwhile, as below.
 
 **A beat that is not clear** is lost too (:meth:`LiveDance._clarity`). The tracker always predicts a
 beat, even where the music gives none to hear: a string ensemble's slow, legato attacks give the
@@ -628,7 +635,10 @@ unclear is found again only where the pulse was at least ``PULSE_FOUND`` (0.2) a
 those beats. On the 247 renders 178 meet 30 / 60 ms and 180 of 233 changes are followed, as
 before; only three string renders that meet neither way moved (Mozart's K. 80 from 54.5 /
 119.3 to 80.6 / 160.0 ms, its beat lost for longer). Limits: a few people clapping, each
-steadily at a rate of their own, can still be danced to (eight people, one seed of six); and
+steadily at a rate of their own, can still be danced to (eight people, one seed of six); one
+crowd of fifteen (the tests' seed 1 of six) has its beat found again after 23 s and is danced
+to for 6 s, 17 moves (measured at first in 100 ms blocks, where a fault in when moves were
+decided hid it: :meth:`LiveDance.feed`); and
 after a song that ends in applause the robot dances on until the window has heard mostly
 applause, 5-11 s. On the benchmark's renders the robot has the beat lost for 83-100 % of the
 four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven
@@ -1157,6 +1167,15 @@ class TwoTempoBeats:
         for m in self.models:
             m.damp = share
 
+    def restart(self) -> None:
+        """Both models' posteriors as at the start, every tempo and phase alike, and their
+        weights even: the next song starts free (:meth:`LiveDance._watch`)."""
+        for m in self.models:
+            m.alpha[:] = 1.0 / m.n
+            m.held = 0
+        self.diffs.clear()
+        self.weight = 0.5
+
 
 @dataclass
 class LiveCommand:
@@ -1213,6 +1232,7 @@ class LiveDance:
         self.breathers = [j for j in dance if j.group in ("head", "base")] or dance[:1]
         self._noise = None  # the breath's Perlin noise (motion.ambient), made at the first breath
         self._last_breath = -1e9
+        self._next = 1.0 / bm.FPS  # s until the next frame is heard (feed)
         self.taps: list[float] = []  # the last series of taps (s, input clock): :meth:`tap`
         self.series = 0  # taps in the series so far that set the tempo
         self.tapped_at = -1e9  # the last tap that set the tempo
@@ -1249,14 +1269,27 @@ class LiveDance:
 
     def feed(self, y, now: float, send=None) -> None:
         """Take the samples that arrived by ``now`` (s, input clock). ``send(cmd)`` transmits a
-        command at its time (default: at once)."""
+        command at its time (default: at once).
+
+        A move is decided at the last frame heard before it must leave. The frames of one block
+        are heard together, and the next block comes about a block later: so at a block's last
+        frame a move that must leave before the next block is decided now and sent at its time,
+        not passed over (a sound card that gives 100 ms blocks made the robot miss every beat
+        whose move had to leave in the 80 ms after a block: at 120 bpm with a lead of 145 ms,
+        all of them)."""
         acts, first = self.stream.push(y)
         fps = bm.FPS
         tfps = fps * UPSAMPLE  # the tracker's frames: the activation interpolated
+        block = max(1.0 / fps, len(y) / bm.SR)  # until the next block, about (s)
         for i, row in enumerate(acts):
             f = first + i
             a = float(row[0] + row[1])
-            obs = self._observation(f, a)
+            # at rest, a silent frame says nothing of the beat: every state alike (the beat's
+            # share of the states), not the network's near-zero, which would leave the slowest
+            # tempi (the fewest beats to miss) the likeliest when the music comes back
+            rms = self.stream.rms[f] if f < len(self.stream.rms) else 0.0
+            quiet = self.resting and 20 * math.log10(max(rms, 1e-12)) < SILENCE_DB
+            obs = 1.0 / bm.OBS_LAMBDA if quiet else self._observation(f, a)
             for u in range(UPSAMPLE):
                 ahead, ivl, _ = self.beats.update(
                     self.prev_obs + (obs - self.prev_obs) * (u + 1) / UPSAMPLE,
@@ -1267,6 +1300,8 @@ class LiveDance:
             # when this frame could be known: its last sample in, and not before the samples
             # it came with (a block, a resampler's delay), then the input's own delay
             t_known = max(t_frame + LATENCY_S, now) + self.input_delay
+            # the next frame: in this block, or about a block on (docstring)
+            self._next = 1.0 / fps if i < len(acts) - 1 else block
             self.acts.append(a)
             self._watch(f, t_known)
             if self.lost and not self.resting and t_known - self.last_sway >= SWAY_S:
@@ -1300,10 +1335,11 @@ class LiveDance:
                 else:
                     k = max(k, math.ceil((earliest + lead - beat) / ivl_s - 1e-9))
             target = beat + k * ivl_s
-            if target - lead > t_known + 1.0 / fps:
+            if target - lead > t_known + self._next:
                 continue  # not due yet: the prediction may still be refined
             passed = k - int(served)
-            self._clarity(f, t_known)
+            if not self.resting:  # at rest nothing is judged: the next song is heard afresh
+                self._clarity(f, t_known)
             self.predicted.append(target)
             if not self.lost and not self.resting:
                 at = max(target - lead, t_known)
@@ -1679,6 +1715,13 @@ class LiveDance:
         if silent and not self.resting:
             self.resting = True
             self._rest(t)
+            if not self._tapping(t):  # the next song starts free, but for a count-in begun
+                self.beats.restart()
+            if self.lost:  # nor is its beat lost: the robot rests, and the next song is heard
+                self.lost, self.lost_why = False, ""  # afresh
+                self.lost_events.append((t, "rest"))
+            self.pulses.clear()
+            self.beats_heard.clear()
             if self.compound is not None:  # the next song starts free: no metre kept
                 self.compound = None
                 self.beats.damping(TEMPO_DAMP)
@@ -1931,7 +1974,7 @@ class LiveDance:
             return
         targets = self._targets(f, COUNT_IN_SHARE)
         lead = self._lead(targets)
-        if beat - lead > t + 1.0 / bm.FPS:
+        if beat - lead > t + self._next:
             return  # not due yet
         self.downbeat = None
         if beat - lead < max(t, self.wire_free, self.last_land) - 1.0 / bm.FPS:
