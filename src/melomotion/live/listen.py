@@ -1861,7 +1861,6 @@ class LiveDance:
         """While the beat is lost and the music plays: to one side and then the other, slowly
         (taking most of ``SWAY_S``), by ``SWAY_SHARE`` of the loudness's displacement; a move
         with no beat to land on (logged as ``sway``, not as a command on a beat)."""
-        from ..drivers.base import Command
 
         if t < self.wire_free:
             return  # the next frame tries again
@@ -1875,6 +1874,15 @@ class LiveDance:
             targets[j.name] = v
             travel = abs(v - self.pose[j.name])
             speeds[j.name] = min(j.max_speed_dps, max(1.0, travel / (0.8 * SWAY_S)))
+        self._glide(t, targets, speeds, send, "sway")
+        self.sways += 1
+        self.last_sway = t
+
+    def _glide(self, t: float, targets, speeds, send, kind: str) -> None:
+        """A move with no beat to land on (a sway, a breath), at ``speeds``, sent at ``t``
+        (``send``, or written at once) and logged as ``kind``."""
+        from ..drivers.base import Command
+
         data = self.driver.prepare(Command(t, targets, speeds))
         if send is not None:
             send(t, data)
@@ -1882,9 +1890,7 @@ class LiveDance:
             self.driver.write(data, t)
         self.wire_free = t + self.tx
         self.pose.update(targets)
-        self.sways += 1
-        self.last_sway = t
-        self._say("sway", t, targets={k: round(v, 3) for k, v in targets.items()})
+        self._say(kind, t, targets={k: round(v, 3) for k, v in targets.items()})
 
     def _displacement(self, f: int, frames: int) -> float:
         """Degrees of displacement for the loudness of the last ``frames`` frames against the
@@ -2005,7 +2011,6 @@ class LiveDance:
         home has landed until the music is heard again: every ``BREATH_PERIOD_S`` a command
         to where the breath will be one period on, at the speed that gets it there in that
         period (logged as ``breath``)."""
-        from ..drivers.base import Command
         from ..motion import ambient
 
         if t < self.rest_until + BREATH_AFTER_S or t < self.wire_free:
@@ -2024,16 +2029,9 @@ class LiveDance:
             targets[j.name] = min(max(v, j.min + 0.5), j.max - 0.5)
             travel = abs(targets[j.name] - self.pose[j.name])
             speeds[j.name] = min(j.max_speed_dps, max(0.5, travel / BREATH_PERIOD_S))
-        data = self.driver.prepare(Command(t, targets, speeds))
-        if send is not None:
-            send(t, data)
-        else:
-            self.driver.write(data, t)
-        self.wire_free = t + self.tx
-        self.pose.update(targets)
+        self._glide(t, targets, speeds, send, "breath")
         self._last_breath = t
         self.breaths += 1
-        self._say("breath", t, targets={k: round(v, 3) for k, v in targets.items()})
 
 
 def read_clip(path, channel: int | None = None) -> tuple:
