@@ -1228,8 +1228,9 @@ class LiveDance:
         self.rest_until = 0.0  # the slow way home lands by then (s): breathing starts after
         self.breath_from: float | None = None  # this rest's first breath (s)
         self.breaths = 0
-        dance = self.robot.dance_joints
-        self.breathers = [j for j in dance if j.group in ("head", "base")] or dance[:1]
+        from ..motion.ambient import breathing_joints
+
+        self.breathers = breathing_joints(self.robot)
         self._noise = None  # the breath's Perlin noise (motion.ambient), made at the first breath
         self._last_breath = -1e9
         self._next = 1.0 / bm.FPS  # s until the next frame is heard (feed)
@@ -2024,9 +2025,7 @@ class LiveDance:
         ahead = t + BREATH_PERIOD_S - self.breath_from
         targets, speeds = {}, {}
         for j in self.breathers:
-            amp = ambient.AMP_SHARE * (j.max - j.min)
-            v = j.home + ambient.breathing_offset(ahead, amp, self._noise)
-            targets[j.name] = min(max(v, j.min + 0.5), j.max - 0.5)
+            targets[j.name] = ambient.breath(j, j.home, ahead, self._noise)
             travel = abs(targets[j.name] - self.pose[j.name])
             speeds[j.name] = min(j.max_speed_dps, max(0.5, travel / BREATH_PERIOD_S))
         self._glide(t, targets, speeds, send, "breath")

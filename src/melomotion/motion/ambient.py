@@ -60,6 +60,19 @@ def breathing_offset(t: float, amp: float, noise: Perlin1D) -> float:
     )
 
 
+def breathing_joints(robot) -> list:
+    """The joints that breathe: the danced ones of the head and base groups, or the first one
+    danced."""
+    return [j for j in robot.dance_joints if j.group in ("head", "base")] or robot.dance_joints[:1]
+
+
+def breath(joint, base: float, t: float, noise: Perlin1D) -> float:
+    """``joint``'s angle ``t`` s into a breath around ``base``: :func:`breathing_offset` at
+    ``AMP_SHARE`` of its range, clamped half a degree clear of its limits."""
+    v = base + breathing_offset(t, AMP_SHARE * (joint.max - joint.min), noise)
+    return min(max(v, joint.min + 0.5), joint.max - 0.5)
+
+
 def idle_windows(perf: Performance, tail: float = 2.0) -> list[tuple[float, float]]:
     cues = [c for c in perf.cues if c.targets]
     if not cues:
@@ -75,9 +88,7 @@ def idle_windows(perf: Performance, tail: float = 2.0) -> list[tuple[float, floa
 def add_breathing(perf: Performance, *, seed: int = 0) -> Performance:
     """The performance with breathing cues (cause ``ambient``) in its idle windows."""
     robot = perf.robot
-    joints = [j for j in robot.dance_joints if j.group in ("head", "base")] or robot.dance_joints[
-        :1
-    ]
+    joints = breathing_joints(robot)
     noise = Perlin1D(seed)
     extra: list[Cue] = []
     pose = dict(robot.home)
@@ -93,11 +104,7 @@ def add_breathing(perf: Performance, *, seed: int = 0) -> Performance:
         n = int((b - a) * RATE)
         for k in range(1, n + 1):
             t = a + k / RATE
-            targets = {}
-            for j in joints:
-                amp = AMP_SHARE * (j.max - j.min)
-                v = base[j.name] + breathing_offset(t - a, amp, noise)
-                targets[j.name] = min(max(v, j.min + 0.5), j.max - 0.5)
+            targets = {j.name: breath(j, base[j.name], t - a, noise) for j in joints}
             extra.append(
                 Cue(
                     t, targets, None, None, None, {"kind": "ambient", "rule": "breathing when idle"}

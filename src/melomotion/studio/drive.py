@@ -189,6 +189,7 @@ class ListenSession:
         self.tempo = tempo  # given (bpm): listen --tempo
         self.count_in = count_in  # beats tapped before the music: listen --count-in
         self.idle = idle  # at rest: listen --idle
+        self.options = {"tempo": tempo, "count_in": count_in, "idle": idle}  # to the listener
         self.taps: queue.SimpleQueue = queue.SimpleQueue()  # the Tap button's: listen --tap
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -205,10 +206,8 @@ class ListenSession:
                     log=self.log,
                     pace=1.0,
                     stop=self.stop_event,
-                    tempo=self.tempo,
                     taps=self.taps,
-                    count_in=self.count_in,
-                    idle=self.idle,
+                    **self.options,
                 )
             else:
                 listen_device(
@@ -217,10 +216,8 @@ class ListenSession:
                     channel=channel,
                     log=self.log,
                     stop=self.stop_event,
-                    tempo=self.tempo,
                     taps=self.taps,
-                    count_in=self.count_in,
-                    idle=self.idle,
+                    **self.options,
                 )
         except Exception as exc:  # noqa: BLE001 - said in the status, one line
             self.error = f"{type(exc).__name__}: {exc}".splitlines()[0]
