@@ -97,7 +97,8 @@ no note marks).
 ``--after-silence S`` puts S s of silence before each render, as a show's song comes after a
 pause, and scores it from the music's start plus the warm-up (the renders alone start at once,
 so a silence's effect on the tracker was never measured: until December 2026 it left the
-slowest tempi likeliest). ``--block-ms MS`` hears each clip in blocks of MS ms (default 10), as
+slowest tempi likeliest); with ``--no-warm-up``, from the music's start: the first seconds
+after a silence, set beside ``--no-warm-up`` alone. ``--block-ms MS`` hears each clip in blocks of MS ms (default 10), as
 a sound card gives them (``listen --device`` takes the host's blocks).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
@@ -689,12 +690,13 @@ def ceilings(ref, other, start, end) -> dict:
 
 def lost_share(dance, start, end) -> float:
     """The share of ``start..end`` the robot spent with the beat lost (from its log's
-    ``beat_lost`` / ``beat_found`` events, kept on the dance)."""
+    ``beat_lost`` / ``beat_found`` events, kept on the dance; a ``rest``, a silence, ends a
+    loss too: the robot rests and the next song is heard afresh)."""
     span, lost, since = max(1e-9, end - start), 0.0, None
     for t, kind in dance.lost_events:
         if kind == "beat_lost" and since is None:
             since = t
-        elif kind == "beat_found" and since is not None:
+        elif kind in ("beat_found", "rest") and since is not None:
             lost += max(0.0, min(t, end) - max(since, start))
             since = None
     if since is not None:
@@ -905,7 +907,9 @@ def _piece(job) -> tuple[str, dict]:
         finer = {n: g and [b + pad for b in g] for n, g in finer.items()}
         last += pad
         shift = pad
-        start = pad + WARMUP_S  # scored from the warm-up after the music's start
+        # scored from the warm-up after the music's start (--no-warm-up: from its start, the
+        # first seconds after a silence)
+        start = pad + (WARMUP_S if warm else 0.0)
         label += f" [after {pad:g} s of silence]"
     elif given in ("count", "count-taps"):  # counted in, in a silence before the music; scored
         # from its start; the count-in said to the listener (listen --count-in), or only tapped
@@ -992,7 +996,7 @@ def main(argv=None) -> int:
         type=float,
         metavar="S",
         help="each render after S s of silence, as a show's song comes after a pause; scored "
-        "from the music's start plus the warm-up",
+        "from the music's start plus the warm-up (--no-warm-up: from its start)",
     )
     ap.add_argument(
         "--block-ms",
