@@ -204,17 +204,18 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering; set before muj
 
 @pytest.fixture
 def fake_sound_input(monkeypatch):
-    """A stand-in for ``sounddevice`` (this machine has no sound card) with one input, "Fake In":
-    2 channels at 44,100 Hz, as PortAudio describes a device. An ``InputStream`` on it calls its
+    """A stand-in for ``sounddevice`` (this machine has no sound card) with one input, "Fake In": 2
+    channels at 44,100 Hz, as PortAudio describes a device. An ``InputStream`` on it calls its
     callback with the test's audio (``state["audio"]``, frames x 2) in 441-frame blocks at
     ``state["pace"]`` x real time, then sets ``state["done"]``; any other device is refused as
-    PortAudio refuses it. ``state["streams"]`` keeps each stream's arguments. ``state["drop"]``,
-    ``(from s, seconds)``: the blocks then are lost, as in an input overflow, and the next one
-    says so (its status's ``input_overflow``); each block's ``inputBufferAdcTime`` is its first
-    sample's time on the stream's clock, or 0 (unknown) where ``state["adc"]`` is false, and
-    each block comes ``state["latency"]`` s after its last sample was captured (its
-    ``currentTime`` says so; the stream's ``latency`` is that). ``state["t0"]``: the monotonic
-    time at which the stream's first sample was captured."""
+    PortAudio refuses it (the device list also has "Fake Out", an output with no input).
+    ``state["streams"]`` keeps each stream's arguments. ``state["drop"]``, ``(from s, seconds)``:
+    the blocks then are lost, as in an input overflow, and the next one says so (its status's
+    ``input_overflow``); each block's ``inputBufferAdcTime`` is its first sample's time on the
+    stream's clock, or 0 (unknown) where ``state["adc"]`` is false, and each block comes
+    ``state["latency"]`` s after its last sample was captured (its ``currentTime`` says so; the
+    stream's ``latency`` is that). ``state["t0"]``: the monotonic time at which the stream's first
+    sample was captured."""
     import sys
     import threading
     import time
@@ -222,12 +223,26 @@ def fake_sound_input(monkeypatch):
 
     state = {"audio": None, "pace": 4.0, "streams": [], "done": threading.Event(), "drop": None}
     state.update(adc=True, latency=0.0, t0=None)
-    info = {"name": "Fake In", "max_input_channels": 2, "default_samplerate": 44100.0}
+    info = {"name": "Fake In", "index": 0, "hostapi": 0, "max_input_channels": 2}
+    info.update(max_output_channels=0, default_samplerate=44100.0)
+    # and an output with no input, which no listing of inputs shows
+    out = {
+        **info,
+        "name": "Fake Out",
+        "index": 1,
+        "max_input_channels": 0,
+        "max_output_channels": 2,
+    }
 
     def query_devices(device=None, kind=None):
+        if device is None and kind is None:
+            return [dict(info), dict(out)]
         if kind == "input" and device in (None, "Fake In", 0):
             return dict(info)
         raise ValueError(f"No input device matching {device!r}")
+
+    def query_hostapis(index=None):
+        return ({"name": "ALSA", "devices": [0, 1], "default_input_device": 0},)
 
     class InputStream:
         def __init__(self, device=None, channels=None, samplerate=None, callback=None, **kw):
@@ -272,6 +287,10 @@ def fake_sound_input(monkeypatch):
             self.thread.join(timeout=5)
 
     mod = types.ModuleType("sounddevice")
-    mod.query_devices, mod.InputStream = query_devices, InputStream
+    mod.query_devices, mod.query_hostapis, mod.InputStream = (
+        query_devices,
+        query_hostapis,
+        InputStream,
+    )
     monkeypatch.setitem(sys.modules, "sounddevice", mod)
     return state

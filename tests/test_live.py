@@ -2,6 +2,7 @@
 Control) fires prepared performances from a cue list; the JSON-lines log."""
 
 import json
+import sys
 import threading
 import time
 
@@ -2263,6 +2264,50 @@ def test_a_sound_card_input_is_heard_on_its_channel(fake_sound_input, rag_render
     with pytest.raises(InputError, match="has channels 1..2, not 3"):
         check_input("Fake In", 3)
     assert check_input(" 0 ", 1)[:2] == (0, 1) and check_input("", 2)[:2] == (None, 2)
+
+
+def test_the_inputs_there_are_are_listed_and_named_where_one_is_wrong(
+    cli, fake_sound_input, monkeypatch
+):
+    """``melomotion inputs`` lists the sound-card inputs (PortAudio's devices with an input
+    channel: not an output) and the MIDI inputs, as ``listen --device`` and ``--midi-in`` take
+    them; an input that is not there is a one-line error naming the ones that are."""
+    import mido
+
+    from melomotion.errors import InputError
+    from melomotion.live.listen import check_input, list_inputs
+
+    fake_in = dict(index=0, name="Fake In", channels=2, rate=44100, host="ALSA", default=True)
+    assert list_inputs() == [fake_in]
+    monkeypatch.setattr(mido, "get_input_names", lambda: ["KeyStep Pro 0", "FS-1 24:0"])
+    code, out, err = cli("inputs")
+    assert code == 0 and not err, err
+    assert "Fake In" in out and "1-2" in out and "Fake Out" not in out
+    assert "KeyStep Pro 0" in out and "FS-1 24:0" in out
+    with pytest.raises(InputError, match=r"no audio input 'USB'.*the inputs: 0 'Fake In';"):
+        check_input("USB", 1)
+
+    def refused(name):
+        raise OSError(f"unknown port {name!r}\nsecond line")
+
+    monkeypatch.setattr(mido, "open_input", refused)
+    code, _out, err = cli("listen", "--robot", "al5a", "--midi-in", "KeyStep", "--seconds", "1")
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert "cannot open MIDI input 'KeyStep'" in err
+    assert "the MIDI inputs: 'KeyStep Pro 0', 'FS-1 24:0'" in err
+
+    # no MIDI backend to ask (this machine: no ALSA sequencer), and no PortAudio: each is said
+    def no_sequencer():
+        raise RuntimeError("MidiInAlsa::initialize: error creating ALSA sequencer client object.")
+
+    monkeypatch.setattr(mido, "get_input_names", no_sequencer)
+    monkeypatch.setitem(sys.modules, "sounddevice", None)  # import fails, as without the library
+    code, out, err = cli("inputs")
+    assert code == 0 and not err, err
+    assert "audio inputs: cannot list the audio inputs" in out and "libportaudio2" in out
+    assert "MIDI inputs: cannot list the MIDI inputs: MidiInAlsa::initialize" in out
+    with pytest.raises(InputError, match="libportaudio2"):
+        list_inputs()
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace

@@ -178,6 +178,22 @@ def test_token_required_everywhere_on_loopback_too(tmp_path):
         assert c.get("/?token=bad").status_code == 401
 
 
+def test_the_listen_panel_is_told_the_sound_card_inputs(tmp_path, fake_sound_input, monkeypatch):
+    """``GET /api/inputs`` (token required, as every request): the inputs with an input channel
+    (``melomotion inputs``); with no PortAudio to ask, none, and why."""
+    import sys
+
+    app = create_app(tmp_path / "d", token=TOKEN)
+    with TestClient(app) as c:
+        assert c.get("/api/inputs").status_code == 401
+        r = c.get("/api/inputs", headers={"X-Studio-Token": TOKEN}).json()
+        assert [d["name"] for d in r["audio"]] == ["Fake In"] and r["audio"][0]["channels"] == 2
+        assert r["audio"][0]["default"] and r["said"] == ""
+        monkeypatch.setitem(sys.modules, "sounddevice", None)
+        r = c.get("/api/inputs", headers={"X-Studio-Token": TOKEN}).json()
+        assert r["audio"] == [] and "libportaudio2" in r["said"]
+
+
 def test_saving_is_atomic_when_the_server_dies_mid_save(tmp_path):
     import os
     import subprocess

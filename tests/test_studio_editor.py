@@ -428,8 +428,8 @@ def test_listen_panel_dances_to_a_song_heard_live_and_stop_ends_it(server, brows
 
 def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input):  # noqa: F811
     """The Listen panel on a sound-card input (a stand-in for sounddevice: this machine has no
-    sound card), K. 545 on channel 2: a missing input is said in one line before anything
-    moves; the right one makes the robot dance; STOP ends it."""
+    sound card), K. 545 on channel 2: the inputs there are are offered, a missing one is said
+    in one line before anything moves; the right one makes the robot dance; STOP ends it."""
     from pathlib import Path
 
     import numpy as np
@@ -451,6 +451,12 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
     assert page.is_hidden("#listen-device")
     page.select_option("#listen-input", "device")
     assert page.is_visible("#listen-device") and page.is_visible("#listen-channel")
+    # the inputs there are are offered (melomotion inputs): the output is not one
+    page.wait_for_function("document.querySelectorAll('#listen-devices option').length > 0")
+    offered = page.eval_on_selector_all("#listen-devices option", "os => os.map(o => o.value)")
+    assert offered == ["Fake In"]
+    assert page.get_attribute("#listen-device", "placeholder") == "default: Fake In"
+    assert page.get_attribute("#listen-channel", "max") == "2"  # the default input's channels
     page.fill("#listen-device", "nope")
     page.click("#listen-start")
     page.wait_for_function(
@@ -473,6 +479,7 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
         )
         assert r.status == 400 and said in r.json()["error"], (bad, r.text())
     page.fill("#listen-device", "Fake In")
+    assert page.get_attribute("#listen-channel", "max") == "2"
     page.fill("#listen-channel", "2")
     page.fill("#listen-tempo", "120")  # as listen --tempo
     page.click("#listen-start")

@@ -1170,6 +1170,56 @@ def shape(
 
 
 @app.command()
+def inputs() -> None:
+    """List this machine's audio inputs (what listen --device and --channel take) and MIDI
+    inputs (listen --midi-in, --tap-midi, --msc-in).
+
+    Example: melomotion inputs
+    """
+    from rich.table import Table
+
+    from .errors import InputError
+    from .live.listen import list_inputs
+    from .live.midi import list_midi_inputs
+
+    out = _console()
+    try:
+        audio = list_inputs()
+    except InputError as exc:
+        out.print(f"audio inputs: {exc}")
+    else:
+        t = Table(title=f"Audio inputs ({len(audio)})", title_justify="left")
+        for col in ("--device", "name", "channels", "rate (Hz)", "host", "default"):
+            t.add_column(col)
+        for d in audio:
+            t.add_row(
+                str(d["index"]),
+                d["name"],
+                f"1-{d['channels']}",
+                str(d["rate"]),
+                d["host"],
+                "yes" if d["default"] else "",
+            )
+        if audio:
+            out.print(t)
+        else:
+            out.print("no audio inputs found: is the sound card or audio interface plugged in?")
+    try:
+        midi = list_midi_inputs()
+    except InputError as exc:
+        out.print(f"MIDI inputs: {exc}")
+    else:
+        t = Table(title=f"MIDI inputs ({len(midi)})", title_justify="left")
+        t.add_column("--midi-in / --tap-midi / --msc-in")
+        for name in midi:
+            t.add_row(name)
+        if midi:
+            out.print(t)
+        else:
+            out.print("no MIDI inputs found: is the keyboard or interface plugged in?")
+
+
+@app.command()
 def drivers(
     ports: Annotated[
         bool, typer.Option("--ports", help="List this machine's serial ports instead.")
@@ -1807,14 +1857,21 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         try:
             import mido
 
-            midi_port = mido.open_input(name)
+            from .live.midi import quiet_stderr
+
+            with quiet_stderr():  # ALSA's own line where there is no sequencer: ours says it
+                midi_port = mido.open_input(name)
         except ImportError:
             raise InputError(
                 None, "live MIDI needs mido and python-rtmidi: pip install 'melomotion[live]'"
             ) from None
         except Exception as exc:  # noqa: BLE001 - rtmidi raises its own kinds; one line
+            from .live.midi import midi_inputs_said
+
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            said = midi_inputs_said()
             raise InputError(
-                None, f"cannot open MIDI input {name!r}: {str(exc).splitlines()[0]}"
+                None, f"cannot open MIDI input {name!r}: {first}" + (f" ({said})" if said else "")
             ) from None
     # a missing input or a bad file is a one-line error before anything moves or is written
     if device is not None:

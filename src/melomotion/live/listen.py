@@ -2185,6 +2185,64 @@ def check_count_in(beats) -> int:
     return beats
 
 
+def list_inputs() -> list[dict]:
+    """This machine's sound-card inputs, as ``listen --device`` takes them: PortAudio's devices
+    with an input channel, each ``{"index", "name", "channels", "rate", "host", "default"}``
+    (``index`` and ``name`` are what ``--device`` takes; ``default``: the input used when none
+    is named). Empty where there is none (a machine with no sound card); a one-line
+    :class:`~melomotion.errors.InputError` where PortAudio cannot be loaded."""
+    from ..errors import InputError
+
+    try:
+        import sounddevice as sd
+
+        devices = list(sd.query_devices())
+    except Exception as exc:  # noqa: BLE001 - no libportaudio2 (OSError), PortAudio's own
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(
+            None, f"cannot list the audio inputs: {text} (on Debian: apt-get install libportaudio2)"
+        ) from None
+    try:
+        hosts = [h["name"] for h in sd.query_hostapis()]
+    except Exception:  # noqa: BLE001 - a host API list is a nicety
+        hosts = []
+    try:
+        default = sd.query_devices(kind="input").get("index")
+    except Exception:  # noqa: BLE001 - no default input (PortAudio says -1)
+        default = None
+    out = []
+    for k, d in enumerate(devices):
+        if int(d.get("max_input_channels", 0)) < 1:
+            continue
+        index = int(d.get("index", k))
+        host = d.get("hostapi")
+        out.append(
+            {
+                "index": index,
+                "name": str(d.get("name", "")),
+                "channels": int(d["max_input_channels"]),
+                "rate": int(d.get("default_samplerate") or 0),
+                "host": hosts[host] if isinstance(host, int) and 0 <= host < len(hosts) else "",
+                "default": index == default,
+            }
+        )
+    return out
+
+
+def _inputs_said(most: int = 4) -> str:
+    """The audio inputs there are, for an error's line: ``0 'USB Audio', 2 'Built-in'`` (the
+    first ``most``), or that there is none."""
+    try:
+        found = list_inputs()
+    except Exception:  # noqa: BLE001 - the error being said is the first one
+        return "melomotion inputs lists the inputs"
+    if not found:
+        return "this machine has no audio input"
+    names = ", ".join(f"{d['index']} {d['name']!r}" for d in found[:most])
+    more = f" and {len(found) - most} more" if len(found) > most else ""
+    return f"the inputs: {names}{more}; melomotion inputs lists them"
+
+
 def check_input(device=None, channel: int = 1) -> tuple:
     """The sound-card input ``device`` (a name, a number, or ``None``: the default) and its
     ``channel`` (counted from 1), checked before anything listens: ``(device, channel, rate)``;
@@ -2209,7 +2267,7 @@ def check_input(device=None, channel: int = 1) -> tuple:
         info = sd.query_devices(device, "input")
     except Exception as exc:  # noqa: BLE001 - PortAudio's own errors, one line
         text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(None, f"no audio input {device!r}: {text}") from None
+        raise InputError(None, f"no audio input {device!r}: {text} ({_inputs_said()})") from None
     channels = int(info["max_input_channels"])
     if not 1 <= channel <= channels:
         raise InputError(None, f"input {info['name']!r} has channels 1..{channels}, not {channel}")

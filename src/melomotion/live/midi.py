@@ -21,10 +21,70 @@ from __future__ import annotations
 import queue
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 BASENOTE = 60
 MAX_ACC = 30.0  # the thesis's max_acc (ASC16 units)
+
+
+@contextmanager
+def quiet_stderr():
+    """The process's standard error (file descriptor 2) sent to /dev/null for the block: ALSA's
+    C library writes to it directly, past Python's ``sys.stderr``."""
+    import os
+    import sys
+
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no descriptor 2 (a service): nothing to quiet
+        yield
+        return
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(null, 2)
+        finally:
+            os.close(null)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def list_midi_inputs() -> list[str]:
+    """This machine's MIDI input ports (mido's rtmidi backend), by the names ``listen
+    --midi-in``, ``--tap-midi`` and ``--msc-in`` take; a one-line
+    :class:`~melomotion.errors.InputError` where none can be listed (no mido or python-rtmidi,
+    or no ALSA sequencer: a machine without ``/dev/snd/seq``)."""
+    from ..errors import InputError
+
+    try:
+        import mido
+    except ImportError:
+        raise InputError(
+            None, "live MIDI needs mido and python-rtmidi: pip install 'melomotion[live]'"
+        ) from None
+    try:
+        with quiet_stderr():  # libasound prints its own line where there is no sequencer
+            return [str(n) for n in mido.get_input_names()]
+    except Exception as exc:  # noqa: BLE001 - rtmidi raises its own kinds; one line
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(None, f"cannot list the MIDI inputs: {text}") from None
+
+
+def midi_inputs_said(most: int = 4) -> str:
+    """The MIDI inputs there are, for an error's line (the first ``most``); ``""`` where none
+    can be listed (the error being said is then the reason)."""
+    try:
+        found = list_midi_inputs()
+    except Exception:  # noqa: BLE001 - InputError, or anything rtmidi raises
+        return ""
+    if not found:
+        return "this machine has no MIDI input"
+    more = f" and {len(found) - most} more" if len(found) > most else ""
+    return f"the MIDI inputs: {', '.join(map(repr, found[:most]))}{more}"
 
 
 class QueuePort:

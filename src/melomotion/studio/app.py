@@ -461,6 +461,18 @@ def create_app(  # noqa: C901 - the routes are closures over the app state; each
             wav = await job("song_wav", data, body.get("song") if isinstance(body, dict) else None)
         return await asyncio.to_thread(start_listen, studio, body, wav)
 
+    @app.get("/api/inputs")
+    async def inputs():
+        """The sound-card inputs the Listen panel can hear (``melomotion inputs``): ``audio``,
+        and ``said``, why there is none where there is none."""
+        from ..live.listen import list_inputs
+
+        try:
+            found = await asyncio.to_thread(list_inputs)
+        except InputError as exc:
+            return {"audio": [], "said": str(exc)}
+        return {"audio": found, "said": "" if found else "no audio inputs found"}
+
     @app.get("/api/listen")
     async def listen_status():
         if studio.listen is None:

@@ -586,6 +586,25 @@ async function startListen() {
     }, 50);
   } catch (e) { $("listen-status").textContent = e.message; }
 }
+let inputs = [];  // the sound-card inputs there are (/api/inputs, as melomotion inputs lists them)
+async function listInputs() {
+  try {
+    const r = await api("/api/inputs");
+    inputs = r.audio || [];
+    const list = $("listen-devices");
+    list.replaceChildren(...inputs.map((d) => Object.assign(document.createElement("option"), { value: d.name, label: `${d.index}: ${d.name}, ${d.channels} channel${d.channels === 1 ? "" : "s"}${d.default ? " (default)" : ""}` })));
+    const def = inputs.find((d) => d.default);
+    $("listen-device").placeholder = def ? `default: ${def.name}` : "default";
+    if (r.said) $("listen-status").textContent = r.said;
+    fitChannel();
+  } catch (e) { $("listen-status").textContent = e.message; }
+}
+function fitChannel() {  // the channel field bounded by the input named (or the default one)
+  const name = $("listen-device").value.trim();
+  const d = inputs.find((x) => (name ? x.name === name || String(x.index) === name : x.default));
+  $("listen-channel").max = String(d ? d.channels : 64);
+  if (d && parseInt($("listen-channel").value, 10) > d.channels) $("listen-channel").value = String(d.channels);
+}
 async function tapListen() {  // a beat tapped: the time is taken where the request arrives
   try {
     showListen(await api("/api/listen/tap", { method: "POST" }));
@@ -680,8 +699,11 @@ async function init() {
   $("drive-disconnect").addEventListener("click", disconnectDrive);
   $("listen-start").addEventListener("click", startListen);
   $("listen-input").addEventListener("change", () => {
-    for (const el of document.querySelectorAll(".device-only")) el.hidden = $("listen-input").value !== "device";
+    const device = $("listen-input").value === "device";
+    for (const el of document.querySelectorAll(".device-only")) el.hidden = !device;
+    if (device) listInputs();
   });
+  $("listen-device").addEventListener("input", fitChannel);
   $("listen-stop").addEventListener("click", stopListen);
   $("listen-tap").addEventListener("pointerdown", tapListen);  // on the press, not the release
   document.addEventListener("keydown", keys);
