@@ -1152,9 +1152,10 @@ def test_a_crowds_applause_is_not_danced_to(people, seed, why):
 def test_the_applause_after_a_song_is_not_danced_to_for_long(rag_render):
     """A song that ends in applause, as in a theatre (35 s of the rag, then 20 s of fifteen
     people clapping, as loud as the song's last 5 s): the beat is lost in the applause and the
-    robot makes no move on a beat after the first 12 s of it (the pulse's window and its mean
-    over six beats take 5-11 s to hear mostly applause; module docstring). Without the pulse
-    the robot danced on through all of it."""
+    robot makes no move on a beat after its first 5 s. No pitched music is heard a second into
+    it, and the pulse over the 3 s with none is low by then (module docstring): lost 4.1 s
+    in. The 6 s pulse alone took 5-11 s to hear mostly applause (9.5 s here), and without the
+    pulse the robot danced on through all of it."""
     import numpy as np
     import soundfile as sf
     from scipy.signal import resample_poly
@@ -1174,8 +1175,57 @@ def test_the_applause_after_a_song_is_not_danced_to_for_long(rag_render):
     # (in 100 ms blocks the rag's beat is lost for its 6th to 9th second, then found: the
     # tracker's start, not the applause)
     in_applause = [r["kind"] for r in said if r["t"] > end]
-    assert in_applause == ["beat_lost"] and said[-1]["t"] < end + 12.0
-    assert max(moves) < end + 12.0 and dance.lost and not dance.resting
+    assert in_applause == ["beat_lost"] and said[-1]["t"] < end + 5.0, (said, end)
+    assert max(moves) < end + 5.0 and dance.lost and not dance.resting, (max(moves), end)
+
+
+@pytest.mark.slow  # a render
+def test_a_drummer_alone_is_danced_to(tmp_path):
+    """Drums alone (a rock groove at 100 bpm, kick, snare and eighth hi-hats from General MIDI's
+    kit through FluidSynth, 36 s): no pitched music is heard (the lasting spectral peaks' share
+    of the power, :meth:`BeatStream._tonality`, under ``TONAL_BELOW`` from 4 s on), as in
+    applause, but the pulse over those 3 s stays far above ``PULSE_SHORT_LOST``: the beat is
+    never lost and the robot lands on it. A rule that took a sound with no pitch for applause
+    would have stopped at a drum solo."""
+    import mido
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live import listen
+
+    beat = 0.6
+    mf = mido.MidiFile(ticks_per_beat=480)
+    track = mido.MidiTrack([mido.MetaMessage("set_tempo", tempo=mido.bpm2tempo(100))])
+    mf.tracks.append(track)
+    hits = []  # (tick, GM drum key, velocity)
+    for q in range(60):  # 15 bars of four
+        t = q * 480
+        hits += [(t, 36 if q % 2 == 0 else 38, 110), (t, 42, 80), (t + 240, 42, 60)]
+    events = sorted(
+        [(t, 1, mido.Message("note_on", channel=9, note=n, velocity=v)) for t, n, v in hits]
+        + [(t + 40, 0, mido.Message("note_off", channel=9, note=n)) for t, n, _v in hits],
+        key=lambda e: (e[0], e[1]),
+    )
+    now = 0
+    for t, _order, msg in events:
+        track.append(msg.copy(time=t - now))
+        now = t
+    mf.save(tmp_path / "groove.mid")
+    _fluidsynth(tmp_path / "groove.mid", tmp_path / "groove.wav")
+    y, sr = sf.read(str(tmp_path / "groove.wav"), dtype="float32", always_2d=True)
+    assert sr == listen.bm.SR
+    dance, log, emu = _listened(y.mean(1)[: int(36 * sr)])
+    tonal = np.asarray(list(dance.stream.tonal), float)
+    medians = [np.median(tonal[f - listen.TONAL_FRAMES : f]) for f in range(200, len(tonal))]
+    assert max(medians) < listen.TONAL_BELOW  # no pitch heard: the short pulse is judged
+    assert not dance.lost_events and not dance.lost
+    assert len(dance.short_pulses) == listen.PULSE_SHORT_BEATS
+    assert min(dance.short_pulses) > 2 * listen.PULSE_SHORT_LOST
+    ref = np.arange(0.0, 36.0, beat)
+    land = np.asarray([c.land for c in dance.sent if 8.0 <= c.land <= 35.0])
+    asyn = np.abs([t - ref[np.argmin(np.abs(ref - t))] for t in land])
+    assert len(land) >= 0.9 * (27.0 / beat) and np.mean(asyn) <= 0.030, (len(land), asyn.mean())
+    assert not emu.malformed
 
 
 def test_a_spoken_introduction_is_not_danced_to(tmp_path):

@@ -689,6 +689,13 @@ PULSE_FOUND = 0.2  # ... and at least which, at each of those beats, for a beat 
 SHORTEN_MIN = 0.6  # a move whose lead grew past its beat is shortened if this much still fits
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
+TONAL_HZ = (100.0, 6000.0)  # the band whose lasting spectral peaks say a pitch is heard ...
+TONAL_LAST = 3  # ... peaks in this many frames in a row (60 ms)
+TONAL_FRAMES = 50  # a second's frames, whose median share of power in them ...
+TONAL_BELOW = 0.12  # ... under this: no pitched music (applause, a crowd, drums alone)
+PULSE_SHORT_S = 3.0  # there, the pulse is also taken over this long, ...
+PULSE_SHORT_BEATS = 2  # ... its mean at this many beats, none in a window with music in it, ...
+PULSE_SHORT_LOST = 0.3  # ... under which the beat is lost (noisier than the 6 s one: module doc)
 BASS_HZ = 120.0  # the filterbank's bands centred below this are the bass's (module docstring)
 BASS_SHARE = 0.4  # of the tracker's observation that is the bass's onsets
 OBS_POWER = 0.8  # the observation likelihood is tempered by this power (module docstring)
@@ -864,6 +871,10 @@ class BeatStream:
         centres = (freqs[:, None] * self.fb).sum(0) / self.fb.sum(0)
         self.nbass = max(1, int(np.sum(centres < BASS_HZ)))
         self.pitch = Recent(RECALL_FRAMES)  # f0 per frame (Hz; 0: no clear pitch)
+        self.tonal = Recent(RECALL_FRAMES)  # the share of the power in lasting peaks (module doc)
+        band = (freqs >= TONAL_HZ[0]) & (freqs <= TONAL_HZ[1])
+        self.tonal_bins = np.flatnonzero(band)
+        self._peaks: list = []  # the last TONAL_LAST - 1 frames' spectral peaks
 
     def push(self, y):
         """Append mono samples (22,050 Hz); return the new frames' activations ``(k, 3)`` and
@@ -886,7 +897,9 @@ class BeatStream:
             self.start += keep
         if not segs:
             return np.zeros((0, 3), np.float32), first
-        s = bm.log_spectrum(np.asarray(segs), self.win, self.fb)
+        mag = bm.magnitudes(np.asarray(segs), self.win)
+        s = np.log10(mag @ self.fb + 1.0)  # bm.log_spectrum's
+        self.tonal.extend(self._tonality(mag))
         d = np.empty_like(s)
         d[0] = 0.0 if self.prev is None else np.maximum(s[0] - self.prev, 0)
         d[1:] = np.maximum(s[1:] - s[:-1], 0)
@@ -896,6 +909,26 @@ class BeatStream:
         self.pitch.extend(float(v) for v in yin(np.asarray(segs), bm.SR))
         acts, self.state = bm.network(np.hstack([s, d]), self.state)
         return acts, first
+
+    def _tonality(self, mag) -> list[float]:
+        """Each frame's share of its power (``TONAL_HZ``) in spectral peaks that are peaks in
+        the ``TONAL_LAST`` frames to it too: partials that last (a note's, sung or played, a
+        chord's) rather than noise's peaks, which move from frame to frame (applause, a crowd,
+        a drum's hit). Music with a pitch: 0.2-0.65 a second's median; applause and drums alone:
+        0.01-0.06 (module docstring)."""
+
+        power = mag[:, self.tonal_bins] ** 2
+        inner = power[:, 1:-1]
+        peaks = (inner > power[:, :-2]) & (inner > power[:, 2:])
+        out = []
+        for k in range(len(power)):
+            last = peaks[k]
+            for prev in self._peaks:
+                last = last & prev
+            total = float(inner[k].sum())
+            out.append(float(inner[k][last].sum()) / total if total > 0 else 0.0)
+            self._peaks = (self._peaks + [peaks[k]])[-(TONAL_LAST - 1) :]
+        return out
 
 
 def yin(
@@ -1243,6 +1276,7 @@ class LiveDance:
         self.acts = Recent(RECALL_FRAMES)  # the network's beat activation per frame heard
         self.predicted = Recent(RECALL_EVENTS)  # the predicted beats that came due (s)
         self.pulses: deque[float] = deque(maxlen=PULSE_BEATS)  # :meth:`_periodicity`'s
+        self.short_pulses: deque[float] = deque(maxlen=PULSE_SHORT_BEATS)  # with no music heard
         self.last_sway = -1e9
         self.onsets = Recent(RECALL_EVENTS)  # (time s, flux) of each onset heard
         self.last_onset = -(10**9)
@@ -1722,6 +1756,7 @@ class LiveDance:
                 self.lost, self.lost_why = False, ""  # afresh
                 self.lost_events.append((t, "rest"))
             self.pulses.clear()
+            self.short_pulses.clear()
             self.beats_heard.clear()
             if self.compound is not None:  # the next song starts free: no metre kept
                 self.compound = None
@@ -1809,6 +1844,19 @@ class LiveDance:
             self.pulses.append(r)
         full = len(self.pulses) == PULSE_BEATS
         self.pulse = sum(self.pulses) / len(self.pulses) if full else None
+        # where no pitched music has been heard for the short window (the song has ended in
+        # applause, or it is drums alone), the pulse is taken over that window only: a 6 s one
+        # still holds the song's pulse for seconds after it ends (module docstring)
+        short = None
+        untonal = self._untonal(f, int(PULSE_SHORT_S * fps))
+        if untonal:
+            r = self._periodicity(f, beat * fps, PULSE_SHORT_S)
+            if r is not None:
+                self.short_pulses.append(r)
+            if len(self.short_pulses) == PULSE_SHORT_BEATS:
+                short = sum(self.short_pulses) / PULSE_SHORT_BEATS
+        else:
+            self.short_pulses.clear()
         if not self.lost and not self._tapping(t):
             if self.salience < UNCLEAR_BELOW:
                 self._lose(
@@ -1817,13 +1865,17 @@ class LiveDance:
                     "the beat is not clear in the music: the robot sways until it is",
                     salience=round(self.salience, 2),
                 )
-            elif self.pulse is not None and self.pulse < PULSE_LOST:
+            elif (self.pulse is not None and self.pulse < PULSE_LOST) or (
+                short is not None and short < PULSE_SHORT_LOST
+            ):
                 self._lose(
                     t,
                     "unclear",
                     "no steady pulse in the sound (applause, a crowd): the robot sways until "
                     "there is one",
-                    pulse=round(self.pulse, 2),
+                    pulse=round(
+                        short if short is not None and short < PULSE_SHORT_LOST else self.pulse, 2
+                    ),
                 )
         elif (
             self.lost
@@ -1831,10 +1883,26 @@ class LiveDance:
             and self.salience >= CLEAR_ABOVE
             and (self.onset_salience is None or self.onset_salience >= ONSETS_CLEAR)
             and (self.pulse is None or min(self.pulses) >= PULSE_FOUND)
+            and (not untonal or (short is not None and short >= PULSE_SHORT_LOST))
         ):
             self._find(t)
 
-    def _periodicity(self, f: int, interval: float) -> float | None:
+    def _untonal(self, f: int, frames: int) -> bool:
+        """Whether no pitched music was heard in the last ``frames`` frames: the median of the
+        lasting peaks' share of the power (:meth:`BeatStream._tonality`) over each second's
+        frames to any of them under ``TONAL_BELOW``."""
+        import numpy as np
+
+        a = f + 1 - frames - TONAL_FRAMES
+        if a < 0:
+            return False
+        tonal = np.asarray(self.stream.tonal[a : f + 1], np.float64)
+        if len(tonal) < frames + TONAL_FRAMES:
+            return False
+        win = np.lib.stride_tricks.sliding_window_view(tonal, TONAL_FRAMES)
+        return float(np.median(win, axis=1).max()) < TONAL_BELOW
+
+    def _periodicity(self, f: int, interval: float, window: float = PULSE_WINDOW_S) -> float | None:
         """How periodic the onsets heard are at the tracked beat: the spectral flux's
         autocorrelation over the last ``PULSE_WINDOW_S``, its mean taken out and normalised by
         its variance (1: the same every beat, 0: no relation), at the beat's interval
@@ -1843,7 +1911,7 @@ class LiveDance:
         larger of the two. ``None`` until the window holds two intervals and more."""
         import numpy as np
 
-        n = int(PULSE_WINDOW_S * bm.FPS)
+        n = int(window * bm.FPS)
         x = np.asarray(self.stream.flux[max(0, f - n) : f], np.float64)
         if len(x) < 2 * interval + PULSE_LAGS + 2:
             return None

@@ -92,12 +92,19 @@ def filterbank(frame: int = FRAME, sr: int = SR):
     return fb
 
 
+def magnitudes(frames, win):
+    """``|rfft(frame * win)|`` of each row of ``frames`` ``(k, FRAME)``, the bins the
+    filterbank takes."""
+    import numpy as np
+
+    return np.abs(np.fft.rfft(frames * win, axis=1))[:, : FRAME >> 1]
+
+
 def log_spectrum(frames, win, fb):
     """``log10(1 + |rfft(frame * win)| @ fb)`` of each row of ``frames`` ``(k, FRAME)``."""
     import numpy as np
 
-    spec = np.abs(np.fft.rfft(frames * win, axis=1))[:, : FRAME >> 1]
-    return np.log10(spec @ fb + 1.0)
+    return np.log10(magnitudes(frames, win) @ fb + 1.0)
 
 
 def features(y):
