@@ -1228,6 +1228,64 @@ def test_a_drummer_alone_is_danced_to(tmp_path):
     assert not emu.malformed
 
 
+@pytest.mark.slow  # renders
+def test_the_robot_holds_still_when_the_music_stops(tmp_path, rag_render):
+    """When a song is over, the robot holds still: after a chorale's last chord (Bach's BWV
+    66.6, melomotion's renderer) had died away it made two more moves on the beats it predicted,
+    until the rest's 1.5 s sent it home; now the beats two beats past the last onset in silence
+    are logged ``hushed`` with no move, one move at most lands in the silence, and it rests. A
+    band's stop on a beat (a general pause of 0.8 s in the rag) is not taken for the end: the
+    move for the beat it comes back on is made, on time."""
+    import warnings
+
+    import numpy as np
+    import soundfile as sf
+    from music21 import corpus
+
+    from melomotion.live import LiveLog
+    from melomotion.live.listen import SILENCE_DB, listen_file
+    from melomotion.music.synth import song_audio
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        corpus.parse("bach/bwv66.6").write("midi", fp=str(tmp_path / "bwv66.mid"))
+    y, sr, _how = song_audio(tmp_path / "bwv66.mid")
+    y = np.asarray(y, np.float32).reshape(len(y), -1).mean(1)
+    sf.write(str(tmp_path / "bwv66.wav"), y, sr)
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen_file(tmp_path / "bwv66.wav", drv, log=log, pace=0)
+    # where the sound is gone: from the last 20 ms over -50 dBFS on
+    hop = sr // 50
+    level = [
+        20 * np.log10(np.sqrt(np.mean(y[a : a + hop] ** 2)) + 1e-12) for a in range(0, len(y), hop)
+    ]
+    gone = (max(i for i, v in enumerate(level) if v >= SILENCE_DB) + 1) / 50
+    moves = [c.land for c in dance.sent]
+    assert len(moves) > 20 and sum(m > gone + 0.05 for m in moves) <= 1, (gone, moves[-4:])
+    hushed = [r for r in log.records if r["kind"] == "beat" and r.get("hushed")]
+    assert hushed and min(r["t"] for r in hushed) > gone - 0.5
+    assert dance.resting and [r["kind"] for r in log.records][-1] != "command"
+    assert not emu.malformed
+
+    # a general pause in the rag: 0.8 s of silence from 20 s
+    y, sr = sf.read(str(rag_render[0]), dtype="float32", always_2d=True)
+    y = y.mean(1)[: 30 * sr]
+    y[20 * sr : int(20.8 * sr)] = 0.0
+    sf.write(str(tmp_path / "pause.wav"), y, sr)
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    dance = listen_file(tmp_path / "pause.wav", drv, log=log, pace=0)
+    back = min(b for b in rag_render[1] if b >= 20.8)  # the beat the band comes back on
+    land = np.asarray([c.land for c in dance.sent])
+    assert np.min(np.abs(land - back)) < 0.03, (back, land[(land > 19.5) & (land < 22)])
+    assert not [r for r in log.records if r["kind"] == "beat" and r.get("hushed")]
+    assert np.sum((land > 20.8) & (land < 23.0)) >= 4  # and the dance goes on
+    assert not dance.resting and not emu.malformed
+
+
 def test_a_spoken_introduction_is_not_danced_to(tmp_path):
     """An MC between the numbers (half a minute of speech, spoken by espeak-ng in two voices):
     syllables come four or five a second but keep no pulse, and the robot, listening, says the

@@ -578,32 +578,38 @@ what has been heard: on every predicted beat the joints the robot marks for danc
 ``both`` joints to one side and then the other, the others out and back, by a displacement that
 grows with the loudness of the last beat against the loudest heard (``AMPLITUDE_DEG`` at the
 loudest), the up-and-down joints reaching out less on a low note than on a high one (the melody's
-height; as far as the loudness says while no pitch is heard). The move for a beat leaves at ``beat
-- lead`` where ``lead`` is the servos' travel at their speed limit plus the wire's transmit time
-and the robot's latency, so it lands on the beat. It is decided at the last frame heard before it
-must leave, where a sound card's block of frames comes at once, at the block's last frame if it
-must leave before the next block (:meth:`LiveDance.feed`; until December 2026 only within a frame,
-and in 100 ms blocks every beat whose move had to leave in the 80 ms after a block was passed
-over); a prediction that moves later is absorbed by the next beat (moves are never re-sent). A move
-leaves no earlier than the wire is free and the last move has landed: where the lead is longer than
-a beat (a slow wire, a wide move at a fast tempo), the move goes to the first predicted beat it can
-still land on (``passed`` in the log counts the beats passed over), never late. A move whose lead
-grew past its beat at the last frame (a louder beat or a higher note heard just before it was due)
-is shortened instead, towards where the servos are, if at least ``SHORTEN_MIN`` (0.6) of its travel
-still fits (:meth:`LiveDance._shortened`). Silence (the last ``REST_S`` below ``SILENCE_DB``) sends
-the robot home slowly, where it rests still or, with :attr:`LiveDance.idle` ``"breathing"``
-(``listen --idle breathing``), breathes as the offline modes' idle breathing does until the music
-is heard again (:meth:`LiveDance._breathe`: the head and base joints, five commands a second, each
-to where the breath will be at the next, at the speed that gets it there). At rest the tracker
-observes every state alike at a silent frame (below ``SILENCE_DB``), since a silence says nothing
-of the beat (observing the network's near-zero activation there, as until December 2026, left after
-4 s all but 1e-7 of the posterior on tempi under 80 bpm, which have the fewest beats to miss, and
-the next song was danced at half its tempo or lost for seconds), and on going to rest its posterior
-starts again as at the start, the next song free, unless a count-in has begun
-(:meth:`TwoTempoBeats.restart`). A beat whose activation stays low for ``LOST_BEATS`` predicted
-beats is "lost", said in the log, and no move on a beat is sent until the activation comes back, to
-twice that in a frame heard since (until December 2026 the frames just before the loss counted, and
-found it again at once); the robot sways meanwhile, as below.
+height; as far as the loudness says while no pitch is heard). The move for a beat leaves at ``beat -
+lead`` where ``lead`` is the servos' travel at their speed limit plus the wire's transmit time and
+the robot's latency, so it lands on the beat. It is decided at the last frame heard before it must
+leave, where a sound card's block of frames comes at once, at the block's last frame if it must
+leave before the next block (:meth:`LiveDance.feed`; until December 2026 only within a frame, and in
+100 ms blocks every beat whose move had to leave in the 80 ms after a block was passed over); a
+prediction that moves later is absorbed by the next beat (moves are never re-sent). A move leaves no
+earlier than the wire is free and the last move has landed: where the lead is longer than a beat (a
+slow wire, a wide move at a fast tempo), the move goes to the first predicted beat it can still land
+on (``passed`` in the log counts the beats passed over), never late. A move whose lead grew past its
+beat at the last frame (a louder beat or a higher note heard just before it was due) is shortened
+instead, towards where the servos are, if at least ``SHORTEN_MIN`` (0.6) of its travel still fits
+(:meth:`LiveDance._shortened`). A beat whose move would be decided once the music has ended (the
+last ``HUSH_FRAMES``, 60 ms, below ``SILENCE_DB`` and no onset for ``HUSH_BEATS``, two beats: a last
+chord held and died away) gets none: the robot holds its pose, as a dancer does when the song is
+over, where it made two to four more moves into the silence after a chorale's, a song's or the rag's
+last chord (logged as a beat ``hushed``). A band's stop on a beat is not taken for an end: its
+silence comes within two beats of an onset, and a move decided in it is the one for the beat the
+band comes back on (a general pause of 0.8 s in the rag: with silence alone, that move was lost).
+Silence (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly, where it rests still
+or, with :attr:`LiveDance.idle` ``"breathing"`` (``listen --idle breathing``), breathes as the
+offline modes' idle breathing does until the music is heard again (:meth:`LiveDance._breathe`: the
+head and base joints, five commands a second, each to where the breath will be at the next, at the
+speed that gets it there). At rest the tracker observes every state alike at a silent frame (below
+``SILENCE_DB``), since a silence says nothing of the beat (observing the network's near-zero
+activation there, as until December 2026, left after 4 s all but 1e-7 of the posterior on tempi
+under 80 bpm, which have the fewest beats to miss, and the next song was danced at half its tempo or
+lost for seconds), and on going to rest its posterior starts again as at the start, the next song
+free, unless a count-in has begun (:meth:`TwoTempoBeats.restart`). A beat whose activation stays low
+for ``LOST_BEATS`` predicted beats is "lost", said in the log, and no move on a beat is sent until
+the activation comes back, to twice that in a frame heard since (until December 2026 the frames just
+before the loss counted, and found it again at once); the robot sways meanwhile, as below.
 
 **A beat that is not clear** is lost too (:meth:`LiveDance._clarity`). The tracker always predicts a
 beat, even where the music gives none to hear: a string ensemble's slow, legato attacks give the
@@ -624,30 +630,41 @@ beats than anywhere on a hiss (1.11-1.22 where the beat was found; 1.5-8 on the 
 robot dances, 1.23-1.36 on the bundled Beethoven 5, which is never lost). With it and the quiet
 beat's fix (above), the 247 renders land as before, but for three by 0.1 ms.
 **Applause** has onsets near any beat predicted, so the network and the onsets both mark the
-tracker's beats (salience 1.4-2.8, the onsets' 1.4-3.5), and the robot danced 55-150 moves a
-minute to a crowd's clapping. What it lacks is a pulse: each clap comes when it comes. So at
-each predicted beat the spectral flux's autocorrelation over the last ``PULSE_WINDOW_S`` (6 s)
-is taken at the tracked beat's interval and at twice it (:meth:`LiveDance._periodicity`), and
-its mean over the last ``PULSE_BEATS`` (6) beats is the *pulse*: 0.5-0.8 (per-render medians)
-on the renders the robot dances, 0.03-0.12 on a crowd's applause and on noise. Under
-``PULSE_LOST`` (0.12) the beat is lost as unclear ("no steady pulse"), and a beat lost as
-unclear is found again only where the pulse was at least ``PULSE_FOUND`` (0.2) at each of
-those beats. On the 247 renders 178 meet 30 / 60 ms and 180 of 233 changes are followed, as
-before; only three string renders that meet neither way moved (Mozart's K. 80 from 54.5 /
-119.3 to 80.6 / 160.0 ms, its beat lost for longer). Limits: a few people clapping, each
-steadily at a rate of their own, can still be danced to (eight people, one seed of six); one
-crowd of fifteen (the tests' seed 1 of six) has its beat found again after 23 s and is danced
-to for 6 s, 17 moves (measured at first in 100 ms blocks, where a fault in when moves were
-decided hid it: :meth:`LiveDance.feed`); and
-after a song that ends in applause the robot dances on until the window has heard mostly
-applause, 5-11 s. On the benchmark's renders the robot has the beat lost for 83-100 % of the
-four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven
-clips (one string clip among them), the other three string clips are held out. A predicted beat
-on a regular long note (above) counts as heard, at the activation's largest since the first of
-those beats, whatever the network's activation there: where the network peaks on a dotted
-rhythm's short notes (0.9, against 0.15 at the long notes), the robot danced the long notes
-right and yet swayed for 11 s of the Locker's Hornpipe, the beat "not clear" (0.79 of its beats
-hit; with the rule 0.97).
+tracker's beats (salience 1.4-2.8, the onsets' 1.4-3.5), and the robot danced 55-150 moves a minute
+to a crowd's clapping. What it lacks is a pulse: each clap comes when it comes. So at each
+predicted beat the spectral flux's autocorrelation over the last ``PULSE_WINDOW_S`` (6 s) is taken
+at the tracked beat's interval and at twice it (:meth:`LiveDance._periodicity`), and its mean over
+the last ``PULSE_BEATS`` (6) beats is the *pulse*: 0.5-0.8 (per-render medians) on the renders the
+robot dances, 0.03-0.12 on a crowd's applause and on noise. Under ``PULSE_LOST`` (0.12) the beat is
+lost as unclear ("no steady pulse"), and a beat lost as unclear is found again only where the pulse
+was at least ``PULSE_FOUND`` (0.2) at each of those beats. On the 247 renders 178 meet 30 / 60 ms
+and 180 of 233 changes are followed, as before; only three string renders that meet neither way
+moved (Mozart's K. 80 from 54.5 / 119.3 to 80.6 / 160.0 ms, its beat lost for longer). But a 6 s
+window still holds the song's pulse for seconds after it ends: after a song that ended in applause
+the robot danced on 5-20 s into it (median 8.5 s; after Haydn's op. 1/1, seven crowds of twelve
+were danced to to the end). **The song's end** is heard as the end of pitched sound: each frame's
+share of its power (100 Hz-6 kHz) in spectral peaks that are peaks in the two frames before it too
+(:meth:`BeatStream._tonality`: partials last, the peaks of noise and of a drum's hit move from
+frame to frame) has a second's median of 0.2-0.65 on seven renders measured (strings, piano, fiddle
+tunes, a song), 0.02-0.06 on applause and 0.01-0.04 on drums alone. Where that median has been
+under ``TONAL_BELOW`` (0.12) for every second of the last ``PULSE_SHORT_S`` (3 s), the pulse is
+taken over those 3 s too, its mean over ``PULSE_SHORT_BEATS`` (2) beats; under ``PULSE_SHORT_LOST``
+(0.3) the beat is lost, and a beat lost as unclear is not found again there unless it reaches that.
+A shorter window is noisier: on applause it gives 0.09-0.3 (hence 0.3, not 0.12), on drums alone
+0.55-1.0, so a drum solo is still danced to (a test). After 35 s of five pieces (the rag,
+Lindenbaum, Haydn's op. 1/1, the Bridal Jig, K. 80) and 20 s of fifteen or forty people clapping
+(six seeds each) the robot's last move on a beat comes 3.8-7.7 s into the applause (median 4.0 s,
+90 % by 4.9 s; it was 8.5 s and 17.6 s). Limits: a few people clapping, each steadily at a rate of
+their own, can be danced to for a beat (eight people, one seed of six: one move after 12 s, where
+it was 56); one crowd of fifteen (the tests' seed 1 of six) has its beat found again after 23 s for
+one move (17 before). On the benchmark's renders the robot has the beat lost for 83-100 % of the
+four string clips and for 0-5 % of the others; the thresholds were chosen on the first seven clips
+(one string clip among them), the other three string clips are held out. A predicted beat on a
+regular long note (above) counts as heard, at the activation's largest since the first of those
+beats, whatever the network's activation there: where the network peaks on a dotted rhythm's short
+notes (0.9, against 0.15 at the long notes), the robot danced the long notes right and yet swayed
+for 11 s of the Locker's Hornpipe, the beat "not clear" (0.79 of its beats hit; with the rule
+0.97).
 """
 
 from __future__ import annotations
@@ -663,6 +680,8 @@ AMPLITUDE_DEG = 22.0
 MIN_AMPLITUDE = 0.35  # share of AMPLITUDE_DEG at the quietest beat that still moves
 SILENCE_DB = -50.0
 REST_S = 1.5
+HUSH_FRAMES = 3  # the last frames (60 ms) below SILENCE_DB ...
+HUSH_BEATS = 2.0  # ... and no onset for this many beats: no move is decided (LiveDance._hushed)
 LOST_BEATS = 4
 LOST_ACT = 0.08
 UPSAMPLE = 2  # tracker frames per network frame: tempo steps of 1/100 s, not 1/50
@@ -1376,14 +1395,30 @@ class LiveDance:
             if not self.resting:  # at rest nothing is judged: the next song is heard afresh
                 self._clarity(f, t_known)
             self.predicted.append(target)
-            if not self.lost and not self.resting:
+            hush = self._hushed(f, ivl_s)
+            if not self.lost and not self.resting and not hush:
                 at = max(target - lead, t_known)
                 self._commit(target, at, targets, send, passed, shortened)
-            else:  # resting or lost: the beat is said, no move
+            else:  # resting, lost or hushed: the beat is said, no move
                 self.last_beat = target
                 self._say(
-                    "beat", target, bpm=round(self.bpm, 2), moved=False, known=round(t_known, 6)
+                    "beat",
+                    target,
+                    bpm=round(self.bpm, 2),
+                    moved=False,
+                    known=round(t_known, 6),
+                    **({"hushed": True} if hush and not (self.lost or self.resting) else {}),
                 )
+
+    def _hushed(self, f: int, interval: float) -> bool:
+        """Whether the music has ended: the last ``HUSH_FRAMES`` frames below ``SILENCE_DB`` and
+        no onset for ``HUSH_BEATS`` beats of ``interval`` (s): a last chord held and died away,
+        not a band's stop on a beat (module docstring). No move is decided then; the robot holds
+        its pose on the beat, as a dancer does when the song is over."""
+        if (f - self.last_onset) / bm.FPS <= HUSH_BEATS * interval:
+            return False
+        rms = self.stream.rms[max(0, f + 1 - HUSH_FRAMES) : f + 1]
+        return len(rms) == HUSH_FRAMES and 20 * math.log10(max(max(rms), 1e-12)) < SILENCE_DB
 
     def _give(self, bpm: float | None) -> None:
         """The tempo given (:attr:`tempo`, bpm; ``None``: none) and the tracker kept near it."""
