@@ -71,7 +71,7 @@ nothing.
          oneills-dances]
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
         [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps |
-         --after-silence S] [--block-ms MS]
+         --after-silence S] [--block-ms MS] [--gain-db G]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -99,7 +99,10 @@ pause, and scores it from the music's start plus the warm-up (the renders alone 
 so a silence's effect on the tracker was never measured: until December 2026 it left the
 slowest tempi likeliest); with ``--no-warm-up``, from the music's start: the first seconds
 after a silence, set beside ``--no-warm-up`` alone. ``--block-ms MS`` hears each clip in blocks of MS ms (default 10), as
-a sound card gives them (``listen --device`` takes the host's blocks).
+a sound card gives them (``listen --device`` takes the host's blocks). ``--gain-db G`` changes
+every clip's level by G dB before either path hears it, as a sound card's input gain does (the
+renders are at -33 to -45 dBFS RMS, FluidSynth's default gain; mastered music is at -8 to -14): a
+clip that would clip stops the run.
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -338,6 +341,7 @@ COUNT_IN = 4
 COUNT_IN_LEAD_S = 0.5
 # --block-ms: the clip is heard in blocks this long (listen_file's; a sound card gives its own)
 BLOCK_MS = 10.0
+GAIN_DB = 0.0  # --gain-db: every clip's level changed by this much before it is heard
 # --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
 # and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
 # Biol. Cybern. 70, 1994; Repp and Keller, "Adaptation to tempo changes in sensorimotor
@@ -593,6 +597,12 @@ def run_clip(
         y = y[: int(max_s * sr)]
         path = path.with_name(path.stem + "_cut.wav")
         sf.write(str(path), y, sr)
+    if GAIN_DB:  # the input's level, as a sound card's gain sets it (both paths hear it)
+        y = y * 10 ** (GAIN_DB / 20)
+        if float(np.max(np.abs(y))) >= 1.0:
+            raise SystemExit(f"live_timing: {path.name} clips at --gain-db {GAIN_DB:g}")
+        path = path.with_name(path.stem + f"_gain{GAIN_DB:+g}.wav")
+        sf.write(str(path), y, sr, subtype="FLOAT")
     dur = len(y) / sr
     ref = [b for b in ref if b <= dur]
     end = min(end if end is not None else ref[-1], dur)
@@ -940,7 +950,7 @@ def _piece(job) -> tuple[str, dict]:
 
 
 def main(argv=None) -> int:
-    global BLOCK_MS
+    global BLOCK_MS, GAIN_DB
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--set",
@@ -1004,8 +1014,16 @@ def main(argv=None) -> int:
         default=BLOCK_MS,
         help="hear each clip in blocks this long, as a sound card gives them (default 10)",
     )
+    ap.add_argument(
+        "--gain-db",
+        type=float,
+        default=0.0,
+        help="change every clip's level by this many dB before it is heard, as a sound card's "
+        "input gain does (the renders are at -33 to -45 dBFS RMS; mastered music -8 to -14)",
+    )
     args = ap.parse_args(argv)
     BLOCK_MS = args.block_ms  # the processes forked for --jobs see it too
+    GAIN_DB = args.gain_db
     mode = (
         "tempo"
         if args.tempo_given
