@@ -1083,7 +1083,8 @@ def test_a_hiss_is_never_danced_to(seed):
     tracker, following those peaks, once called the beat clear after 17-23 s and danced. A beat
     lost as unclear is found again only where the onsets mark the predicted beats too (their
     flux over its mean at least ``ONSETS_CLEAR``; about 1.15 on noise, 1.5-8 on the renders the
-    robot dances): on the hiss the robot stays swaying, its beat lost."""
+    robot dances): on the hiss the robot stays swaying, its beat lost (after 6-7 moves, within
+    9 s; six seeds: heard at the analysis's level, ``LEVEL_REF_DB``, 3.5 dB under its own)."""
     import numpy as np
 
     from melomotion.live import listen
@@ -1094,7 +1095,7 @@ def test_a_hiss_is_never_danced_to(seed):
     said = [r["kind"] for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
     assert said == ["beat_lost"] and dance.lost and not dance.resting
     assert dance.onset_salience < listen.ONSETS_CLEAR
-    moves = [r for r in log.records if r["kind"] == "command" and r["t"] > 6.0]
+    moves = [r for r in log.records if r["kind"] == "command" and r["t"] > 9.0]
     assert not moves  # only sways since the beat was lost
 
 
@@ -2157,15 +2158,55 @@ def test_beat_stream_equals_the_offline_network_frame_for_frame(rag_render):
     y, _sr = read_clip(rag_render[0])
     y = y[: 22050 * 12]
     offline = beat_model.activations(y)
-    stream = BeatStream()
-    rows = []
-    for a in range(0, len(y), 333):  # blocks that do not line up with the hop
-        acts, _first = stream.push(y[a : a + 333])
-        rows.extend(acts)
-    live = np.asarray(rows)
+
+    def heard(stream, y):
+        rows = []
+        for a in range(0, len(y), 333):  # blocks that do not line up with the hop
+            acts, _first = stream.push(y[a : a + 333])
+            rows.extend(acts)
+        return np.asarray(rows)
+
+    live = heard(BeatStream(level=False), y)  # as it comes, as the offline network hears it
     n = len(live)
     assert n >= len(offline) - 2  # the last frames wait for samples that never come
     assert np.abs(live - offline[:n]).max() < 1e-4
+
+
+@pytest.mark.slow  # a render
+def test_the_beat_stream_hears_any_input_level_alike(rag_render):
+    """A sound card's gain sets the input's level, and the network does not hear a quieter input as
+    the same music (the rag 6 dB quieter was danced half a beat off, by it and by the offline
+    tracker; here, in 100 ms blocks, 12 dB quieter and 6 dB louder, 0.27 of the moves landed where
+    the other's did): the stream hears the input at ``LEVEL_REF_DB``, by a gain of the level's
+    difference, the level the mean power of the loudest ``LEVEL_TOP`` frames of the last 8 s. The
+    rag 12 dB quieter and 6 dB louder: the levels are 18 dB apart, and so are the gains from the
+    second second on; the robot lands on the same beats (to 10 ms), on the rag's."""
+    import numpy as np
+
+    from melomotion.live import listen
+    from melomotion.live.listen import read_clip
+
+    y, _sr = read_clip(rag_render[0])
+    y = y[: 22050 * 30]
+    ref = np.asarray(rag_render[1])
+    runs = []
+    for db in (-12.0, 6.0):
+        dance, _log, emu = _listened(y * 10 ** (db / 20))
+        assert not emu.malformed
+        land = np.asarray([c.land for c in dance.sent if c.land > 8.0])
+        asyn = np.abs([t - ref[np.argmin(np.abs(ref - t))] for t in land])
+        assert len(land) >= 40 and asyn.mean() < 0.030, (db, asyn.mean())
+        runs.append((land, dance.stream))
+    (quiet, s_quiet), (loud, s_loud) = runs
+    same = [np.min(np.abs(loud - t)) < 0.010 for t in quiet]  # heard as it came: 0.27 of them
+    assert np.mean(same) >= 0.9 and abs(len(quiet) - len(loud)) <= 2, np.mean(same)
+    assert s_quiet.level_db == pytest.approx(s_loud.level_db - 18.0, abs=1e-6)
+    assert s_quiet.gain_db == pytest.approx(s_loud.gain_db + 18.0, abs=1e-6)
+    # the level: the loudest 40 frames' power over the last 8 s, each frame's centre hop
+    rms = np.asarray(list(s_loud.rms)[-400:], np.float64)
+    top = np.sort(rms**2)[-listen.LEVEL_TOP :]
+    assert s_loud.level_db == pytest.approx(10 * np.log10(top.mean()), abs=1e-6)
+    assert s_loud.gain_db == pytest.approx(listen.LEVEL_REF_DB - s_loud.level_db, abs=0.5)
 
 
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
@@ -3111,6 +3152,16 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
     breaths = [r for r in lines if r["kind"] == "breath"]  # --idle breathing, in the silence
     assert len(breaths) >= 10 and all(r["t"] > rest for r in breaths)
     assert f"{len(breaths)} breaths at rest" in summary
+    level = 10 * np.log10(np.mean(y[: sr * 14].astype(np.float64) ** 2))  # the music's power
+    said = next(line for line in err.splitlines() if line.startswith("input level"))
+    heard_at = float(said.split()[2])  # the power over the last 8 s with sound, as heard
+    assert abs(heard_at - level) <= 2.0 and "warning: the input is quiet" not in err, said
+
+    # the same, 30 dB quieter (a sound card's gain set too low): said, with what to do
+    sf.write(str(clip), y[: sr * 6] * 10 ** (-30 / 20), sr)
+    code, _out, err = cli("listen", "--robot", "al5a", "--input-file", clip, "--pace", "0")
+    assert code == 0, err
+    assert "warning: the input is quiet" in err and "raise the sound card's input gain" in err
 
 
 @pytest.mark.slow  # a render

@@ -1176,47 +1176,56 @@ def inputs() -> None:
 
     Example: melomotion inputs
     """
-    from rich.table import Table
-
-    from .errors import InputError
     from .live.listen import list_inputs
     from .live.midi import list_midi_inputs
 
     out = _console()
+    _listing(
+        out,
+        "audio inputs",
+        list_inputs,
+        ("--device", "name", "channels", "rate (Hz)", "host", "default"),
+        lambda d: (
+            str(d["index"]),
+            d["name"],
+            f"1-{d['channels']}",
+            str(d["rate"]),
+            d["host"],
+            "yes" if d["default"] else "",
+        ),
+        "no audio inputs found: is the sound card or audio interface plugged in?",
+    )
+    _listing(
+        out,
+        "MIDI inputs",
+        list_midi_inputs,
+        ("--midi-in / --tap-midi / --msc-in",),
+        lambda name: (name,),
+        "no MIDI inputs found: is the keyboard or interface plugged in?",
+    )
+
+
+def _listing(out, what: str, fetch, columns, row, none: str) -> None:
+    """One listing of ``melomotion inputs``: a table of what ``fetch()`` finds (``row`` makes
+    each one's cells), ``none`` where it finds nothing, or why it cannot look."""
+    from rich.table import Table
+
+    from .errors import InputError
+
     try:
-        audio = list_inputs()
+        found = fetch()
     except InputError as exc:
-        out.print(f"audio inputs: {exc}")
-    else:
-        t = Table(title=f"Audio inputs ({len(audio)})", title_justify="left")
-        for col in ("--device", "name", "channels", "rate (Hz)", "host", "default"):
-            t.add_column(col)
-        for d in audio:
-            t.add_row(
-                str(d["index"]),
-                d["name"],
-                f"1-{d['channels']}",
-                str(d["rate"]),
-                d["host"],
-                "yes" if d["default"] else "",
-            )
-        if audio:
-            out.print(t)
-        else:
-            out.print("no audio inputs found: is the sound card or audio interface plugged in?")
-    try:
-        midi = list_midi_inputs()
-    except InputError as exc:
-        out.print(f"MIDI inputs: {exc}")
-    else:
-        t = Table(title=f"MIDI inputs ({len(midi)})", title_justify="left")
-        t.add_column("--midi-in / --tap-midi / --msc-in")
-        for name in midi:
-            t.add_row(name)
-        if midi:
-            out.print(t)
-        else:
-            out.print("no MIDI inputs found: is the keyboard or interface plugged in?")
+        out.print(f"{what}: {exc}")
+        return
+    if not found:
+        out.print(none)
+        return
+    t = Table(title=f"{what[0].upper()}{what[1:]} ({len(found)})", title_justify="left")
+    for col in columns:
+        t.add_column(col)
+    for item in found:
+        t.add_row(*row(item))
+    out.print(t)
 
 
 @app.command()
@@ -2045,12 +2054,28 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         raise failures[0]
     d = heard.get("dance")
     if d is not None:
+        import math
+
+        from .live.listen import LEVEL_REF_DB, QUIET_INPUT_DB, SILENCE_DB
+
         err.print(
             f"heard: {len(d.onsets)} onsets ({len(d.melody)} with a pitch), {len(d.sent)} moves "
             f"on predicted beats, {d.sways} sways while the beat was lost, "
             + (f"{d.breaths} breaths at rest, " if d.idle == "breathing" else "")
             + f"last tempo {d.bpm:.0f} bpm"
         )
+        level = d.stream.last_level_db
+        loudest = 20 * math.log10(max(d.loudest, 1e-12))
+        if level is not None:
+            err.print(
+                f"input level {level:.0f} dBFS (its loudest {loudest:.0f}); the analysis heard "
+                f"it at {LEVEL_REF_DB:.0f}"
+            )
+        if loudest < QUIET_INPUT_DB:
+            err.print(
+                f"warning: the input is quiet (its loudest {loudest:.0f} dBFS): raise the sound "
+                f"card's input gain; under {SILENCE_DB:.0f} dBFS it is heard as silence"
+            )
         if d.dropped_s > 0:
             err.print(
                 f"warning: the sound card dropped {d.dropped_s:.2f} s of input (the machine was "

@@ -2,17 +2,38 @@
 
 **Causal analysis.** The audio (a sound-card input, or a recording streamed through the same code)
 is cut into BeatNet's frames as the samples come in (:class:`BeatStream`): 1,411-sample frames every
-441 samples at 22,050 Hz, each ready once its last sample has arrived, so the stated latency is
-half a frame, 32 ms, past the frame's centre. The network's LSTM is causal and keeps its state
-from frame to frame; its activations equal the offline ones (:func:`melomotion.music.beat_model.
-activations`) frame for frame. Loudness is the RMS of each hop. **Onsets** come from the same
-frames' spectral flux with no look-ahead (:meth:`LiveDance._onset`), and the **melody's pitch**
-from YIN on each frame (:func:`yin`), read in the 100 ms after each onset; its place in the last
-8 s's range of pitches is the melody's height. On the real annotated clips
-(``benchmarks/real_audio.py``): onset F 0.889 (excerpt), 0.909 (piano), 0.699 / 0.784 (singing,
-two annotators), a mean of 0.847 against 0.871 for the offline neural analyzer and 0.741 for
-librosa's offline defaults; the singing's melody (onset within 50 ms, pitch within 50 cents)
+441 samples at 22,050 Hz, each ready once its last sample has arrived, so the stated latency is half
+a frame, 32 ms, past the frame's centre. The network's LSTM is causal and keeps its state from frame
+to frame; heard as it comes (``BeatStream(level=False)``), its activations equal the offline ones
+(:func:`melomotion.music.beat_model.activations`) frame for frame. Loudness is the RMS of each hop.
+**Onsets** come from the same frames' spectral flux with no look-ahead (:meth:`LiveDance._onset`),
+and the **melody's pitch** from YIN on each frame (:func:`yin`), read in the 100 ms after each
+onset; its place in the last 8 s's range of pitches is the melody's height. On the real annotated
+clips (``benchmarks/real_audio.py``): onset F 0.889 (excerpt), 0.909 (piano), 0.699 / 0.784
+(singing, two annotators), a mean of 0.847 against 0.871 for the offline neural analyzer and 0.741
+for librosa's offline defaults; the singing's melody (onset within 50 ms, pitch within 50 cents)
 note F 0.587 / 0.672 against the offline analyzer's 0.500 / 0.558.
+
+**The input's level** (:meth:`BeatStream._gain`): a sound card's gain sets it, and the network does
+not hear the same music at another level (its features are ``log10(1 + |X|)``, nearly linear where
+the spectrum is small): the rag heard 6 dB quieter was danced half a beat off, by the live path and
+by the offline tracker alike, and at +12 dB on the beat; a hornpipe danced half a beat off on the
+benchmark was danced on it 10 dB louder (``benchmarks/live_timing.py --gain-db``). So the spectrum
+is heard at ``LEVEL_REF_DB`` (-29.5 dBFS): each frame's magnitudes times the gain that brings the
+input's level there, the level the mean power of the loudest ``LEVEL_TOP`` (40) frames of the last
+``LEVEL_S`` (8 s), the same frames at any input level; within ``LEVEL_RANGE_DB`` (30 dB) either way,
+following a change by at most ``LEVEL_SLEW_DB`` (0.1 dB) a frame, but at once over the music's first
+half-second after 8 s of silence. The level chosen is where the renders the analysis was built on
+are heard (their loudest frames at -38 to -28 dBFS; FluidSynth's default gain). Silence, rest and
+the loudness of the moves still read the input's own level; under ``QUIET_INPUT_DB`` (-40 dBFS) at
+its loudest, ``melomotion listen`` says to raise the gain (under -50 dBFS all is silence). On the
+247 renders at their own levels 177 meet 30 / 60 ms and 179 of 233 changes are followed (heard as
+they came, 178 and 180: 6 gained and 7 lost, fiddle tunes whose beat no rhythm tells from the eighth
+between, the eighth the network favours moving with the level); 6 dB quieter (``--gain-db -6``) 177
+and 179 again, where as they came only 157 and 161 did. The singing: 135.4 / 482.0 ms (136.3 /
+481.1). A gain moving by 0.1 dB a frame raised every band's log by 0.005 a frame, flux enough to
+lose the singing's beat for 61 % of it: the flux is taken against the frame before heard with this
+frame's gain.
 
 **Tempo and beat phase online** (:class:`OnlineBeats`): the forward (filtering) pass of the same
 beat-pointer model the offline decoder searches (Krebs, Boeck and Widmer 2015; beats only, no
@@ -669,6 +690,7 @@ for 11 s of the Locker's Hornpipe, the beat "not clear" (0.79 of its beats hit; 
 
 from __future__ import annotations
 
+import heapq
 import math
 from bisect import bisect_left
 from collections import deque
@@ -708,6 +730,13 @@ PULSE_FOUND = 0.2  # ... and at least which, at each of those beats, for a beat 
 SHORTEN_MIN = 0.6  # a move whose lead grew past its beat is shortened if this much still fits
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
+LEVEL_REF_DB = -29.5  # the analysis hears the input at this level (dBFS, module docstring): ...
+LEVEL_S = 8.0  # ... the mean power of the loudest LEVEL_TOP frames with sound of the last 8 s ...
+LEVEL_TOP = 40  # ... (0.8 s of them; the renders' is 2-4 dB over their mean power) ...
+LEVEL_FRAMES = 25  # ... taken at once over the first this many (0.5 s), ...
+LEVEL_RANGE_DB = 30.0  # ... by a gain of at most this either way, ...
+LEVEL_SLEW_DB = 0.1  # ... changing by at most this a frame (5 dB a second)
+QUIET_INPUT_DB = -40.0  # an input whose loudest frame is under this is said to be quiet
 TONAL_HZ = (100.0, 6000.0)  # the band whose lasting spectral peaks say a pitch is heard ...
 TONAL_LAST = 3  # ... peaks in this many frames in a row (60 ms)
 TONAL_FRAMES = 50  # a second's frames, whose median share of power in them ...
@@ -870,11 +899,14 @@ def _bisect_left(seq, x) -> int:
 
 
 class BeatStream:
-    """BeatNet's activations frame by frame as samples arrive (module docstring)."""
+    """BeatNet's activations frame by frame as samples arrive (module docstring); ``level``:
+    heard at ``LEVEL_REF_DB`` whatever the input's level (``False``: as it comes, as the offline
+    network hears a file)."""
 
-    def __init__(self):
+    def __init__(self, level: bool = True):
         import numpy as np
 
+        self.level = level
         bm._weights()  # loaded (and announced if slow) before the first samples come
         self.fb = bm.filterbank()
         self.win = np.hanning(bm.FRAME).astype(np.float32)
@@ -894,6 +926,43 @@ class BeatStream:
         band = (freqs >= TONAL_HZ[0]) & (freqs <= TONAL_HZ[1])
         self.tonal_bins = np.flatnonzero(band)
         self._peaks: list = []  # the last TONAL_LAST - 1 frames' spectral peaks
+        # the input's level (module docstring): each frame's power where it has sound, over the
+        # last LEVEL_S, and the gain (dB) the analysis hears it with
+        self._powers: deque = deque(maxlen=int(LEVEL_S * bm.FPS))
+        self._heard = 0  # the frames with sound among them
+        self.gain_db: float | None = None  # None: no music heard yet (or not for LEVEL_S)
+        self.level_db: float | None = None  # the input's level then (dBFS)
+        self.last_level_db: float | None = None  # and the last one heard, through silences
+        self._fresh = False  # the gain follows the level at once (the music's first frames)
+
+    def _gain(self, rms: float) -> float:
+        """The gain (linear) the analysis hears a frame of ``rms`` with: what brings the input's
+        level, the mean power of its loudest ``LEVEL_TOP`` frames of the last ``LEVEL_S``, to
+        ``LEVEL_REF_DB``, within ``LEVEL_RANGE_DB``; it follows a change by at most
+        ``LEVEL_SLEW_DB`` a frame (a crescendo's worth), but the level so far at once for the
+        first ``LEVEL_FRAMES`` with sound after ``LEVEL_S`` of none (module docstring)."""
+        sound = 20 * math.log10(max(rms, 1e-12)) >= SILENCE_DB
+        if len(self._powers) == self._powers.maxlen and self._powers[0][1]:
+            self._heard -= 1
+        self._powers.append((rms * rms, sound))
+        self._heard += sound
+        if self._heard == 0:
+            self.gain_db = self.level_db = None  # the next music is heard afresh
+            self._fresh = False
+            return 1.0
+        # the loudest frames, whichever the gate let in: the same frames at any input level
+        top = heapq.nlargest(LEVEL_TOP, (q for q, _sound in self._powers))
+        self.level_db = 10 * math.log10(max(sum(top) / len(top), 1e-24))
+        self.last_level_db = self.level_db
+        want = min(LEVEL_RANGE_DB, max(-LEVEL_RANGE_DB, LEVEL_REF_DB - self.level_db))
+        if self.gain_db is None or (self._heard < LEVEL_FRAMES and self._fresh):
+            self.gain_db = want  # the music's first frames: the level so far, at once
+            self._fresh = True
+        else:
+            self._fresh = False
+            step = max(-LEVEL_SLEW_DB, min(LEVEL_SLEW_DB, want - self.gain_db))
+            self.gain_db += step
+        return 10 ** (self.gain_db / 20)
 
     def push(self, y):
         """Append mono samples (22,050 Hz); return the new frames' activations ``(k, 3)`` and
@@ -902,12 +971,14 @@ class BeatStream:
 
         first = self.frame
         self.buf = np.concatenate([self.buf, np.asarray(y, np.float32)])
-        segs = []
+        segs, gains = [], []
         while (self.frame * bm.HOP + bm.FRAME) - self.start <= len(self.buf):
             a = self.frame * bm.HOP - self.start
             seg = self.buf[a : a + bm.FRAME]
             hop = seg[bm.FRAME // 2 - bm.HOP // 2 : bm.FRAME // 2 + bm.HOP // 2]
-            self.rms.append(float(np.sqrt(np.mean(hop.astype(np.float64) ** 2)) + 1e-12))
+            rms = float(np.sqrt(np.mean(hop.astype(np.float64) ** 2)) + 1e-12)
+            self.rms.append(rms)  # the input's own level: silence, rest and loudness use it
+            gains.append(self._gain(rms) if self.level else 1.0)
             segs.append(seg)
             self.frame += 1
         keep = self.frame * bm.HOP - self.start
@@ -917,12 +988,16 @@ class BeatStream:
         if not segs:
             return np.zeros((0, 3), np.float32), first
         mag = bm.magnitudes(np.asarray(segs), self.win)
-        s = np.log10(mag @ self.fb + 1.0)  # bm.log_spectrum's
+        bands = mag @ self.fb  # as the input comes
+        g = np.asarray(gains, np.float32)[:, None]  # heard at the level of LEVEL_REF_DB
+        s = np.log10(bands * g + 1.0)  # bm.log_spectrum's
         self.tonal.extend(self._tonality(mag))
+        # the flux against the frame before heard with this frame's gain: a change of gain is
+        # no onset (with the gain moving 0.1 dB a frame, every band's log rose or fell 0.005)
         d = np.empty_like(s)
-        d[0] = 0.0 if self.prev is None else np.maximum(s[0] - self.prev, 0)
-        d[1:] = np.maximum(s[1:] - s[:-1], 0)
-        self.prev = s[-1]
+        d[0] = 0.0 if self.prev is None else np.maximum(s[0] - np.log10(self.prev * g[0] + 1), 0)
+        d[1:] = np.maximum(s[1:] - np.log10(bands[:-1] * g[1:] + 1.0), 0)
+        self.prev = bands[-1]
         self.flux.extend(float(v) for v in d.sum(1))
         self.bass.extend(float(v) for v in d[:, : self.nbass].sum(1))
         self.pitch.extend(float(v) for v in yin(np.asarray(segs), bm.SR))
