@@ -9,10 +9,12 @@ to frame; heard as it comes (``BeatStream(level=False)``), its activations equal
 **Onsets** come from the same frames' spectral flux with no look-ahead (:meth:`LiveDance._onset`),
 and the **melody's pitch** from YIN on each frame (:func:`yin`), read in the 100 ms after each
 onset; its place in the last 8 s's range of pitches is the melody's height. On the real annotated
-clips (``benchmarks/real_audio.py``): onset F 0.889 (excerpt), 0.909 (piano), 0.699 / 0.784
-(singing, two annotators), a mean of 0.847 against 0.871 for the offline neural analyzer and 0.741
-for librosa's offline defaults; the singing's melody (onset within 50 ms, pitch within 50 cents)
-note F 0.587 / 0.672 against the offline analyzer's 0.500 / 0.558.
+clips (``benchmarks/real_audio.py``): onset F 0.800 (excerpt), 0.909 (piano), 0.690 / 0.776
+(singing, two annotators), a mean of 0.814 against 0.871 for the offline neural analyzer and 0.741
+for librosa's offline defaults (0.847 before the input was heard at one level, below: the excerpt, a
+mastered recording, is heard 11 dB quieter and 11 of its 15 onsets are found); the singing's melody
+(onset within 50 ms, pitch within 50 cents) note F 0.592 / 0.677 against the offline analyzer's
+0.500 / 0.558.
 
 **The input's level** (:meth:`BeatStream._gain`): a sound card's gain sets it, and the network does
 not hear the same music at another level (its features are ``log10(1 + |X|)``, nearly linear where
