@@ -71,7 +71,7 @@ nothing.
          oneills-dances]
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
         [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps |
-         --after-silence S] [--block-ms MS] [--gain-db G]
+         --after-silence S] [--block-ms MS] [--gain-db G] [--auto-gain]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -102,7 +102,8 @@ after a silence, set beside ``--no-warm-up`` alone. ``--block-ms MS`` hears each
 a sound card gives them (``listen --device`` takes the host's blocks). ``--gain-db G`` changes
 every clip's level by G dB before either path hears it, as a sound card's input gain does (the
 renders are at -33 to -45 dBFS RMS, FluidSynth's default gain; mastered music is at -8 to -14): a
-clip that would clip stops the run.
+clip that would clip stops the run. ``--auto-gain`` has the live path hear every clip at one
+level (``listen --auto-gain``).
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -342,6 +343,7 @@ COUNT_IN_LEAD_S = 0.5
 # --block-ms: the clip is heard in blocks this long (listen_file's; a sound card gives its own)
 BLOCK_MS = 10.0
 GAIN_DB = 0.0  # --gain-db: every clip's level changed by this much before it is heard
+AUTO_GAIN = False  # --auto-gain: the live path hears every clip at one level (listen --auto-gain)
 # --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
 # and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
 # Biol. Cybern. 70, 1994; Repp and Keller, "Adaptation to tempo changes in sensorimotor
@@ -617,7 +619,16 @@ def run_clip(
     c0 = resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.perf_counter()
     block = round(BLOCK_MS / 1000 * sr)  # samples a block, as a sound card gives them
-    dance = listen_file(path, drv, pace=0, tempo=tempo, taps=taps, count_in=count_in, block=block)
+    dance = listen_file(
+        path,
+        drv,
+        pace=0,
+        tempo=tempo,
+        taps=taps,
+        count_in=count_in,
+        block=block,
+        auto_gain=AUTO_GAIN,
+    )
     wall = time.perf_counter() - t0
     c1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
@@ -950,7 +961,7 @@ def _piece(job) -> tuple[str, dict]:
 
 
 def main(argv=None) -> int:
-    global BLOCK_MS, GAIN_DB
+    global BLOCK_MS, GAIN_DB, AUTO_GAIN
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--set",
@@ -1021,9 +1032,15 @@ def main(argv=None) -> int:
         help="change every clip's level by this many dB before it is heard, as a sound card's "
         "input gain does (the renders are at -33 to -45 dBFS RMS; mastered music -8 to -14)",
     )
+    ap.add_argument(
+        "--auto-gain",
+        action="store_true",
+        help="the live path hears every clip at one level, whatever --gain-db (listen --auto-gain)",
+    )
     args = ap.parse_args(argv)
     BLOCK_MS = args.block_ms  # the processes forked for --jobs see it too
     GAIN_DB = args.gain_db
+    AUTO_GAIN = args.auto_gain
     mode = (
         "tempo"
         if args.tempo_given

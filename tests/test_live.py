@@ -1057,7 +1057,7 @@ def test_an_operator_tapping_along_keeps_a_beat_the_music_does_not_mark():
     assert len(moves) >= 4  # danced on the beats tapped
 
 
-def _listened(y, log=None, seconds: float | None = None):
+def _listened(y, log=None, seconds: float | None = None, auto_gain: bool = False):
     """A :class:`melomotion.live.listen.LiveDance` on the AL5A (an SSC-32's emulator) fed ``y``
     (mono, at the listener's rate) a tenth of a second at a time, as a sound card gives it, for
     ``seconds`` (default: all but the last tenth): ``(dance, log, emulator)``."""
@@ -1066,7 +1066,7 @@ def _listened(y, log=None, seconds: float | None = None):
     emu, drv = _ssc32()
     drv.open()
     log = LiveLog() if log is None else log
-    dance = listen.LiveDance(AL5A, drv, log=log)
+    dance = listen.LiveDance(AL5A, drv, log=log, auto_gain=auto_gain)
     sr = listen.bm.SR
     end = len(y) / sr - 0.1 if seconds is None else seconds
     t = 0.0
@@ -1083,8 +1083,7 @@ def test_a_hiss_is_never_danced_to(seed):
     tracker, following those peaks, once called the beat clear after 17-23 s and danced. A beat
     lost as unclear is found again only where the onsets mark the predicted beats too (their
     flux over its mean at least ``ONSETS_CLEAR``; about 1.15 on noise, 1.5-8 on the renders the
-    robot dances): on the hiss the robot stays swaying, its beat lost (after 6-7 moves, within
-    9 s; six seeds: heard at the analysis's level, ``LEVEL_REF_DB``, 3.5 dB under its own)."""
+    robot dances): on the hiss the robot stays swaying, its beat lost."""
     import numpy as np
 
     from melomotion.live import listen
@@ -1095,7 +1094,7 @@ def test_a_hiss_is_never_danced_to(seed):
     said = [r["kind"] for r in log.records if r["kind"] in ("beat_lost", "beat_found")]
     assert said == ["beat_lost"] and dance.lost and not dance.resting
     assert dance.onset_salience < listen.ONSETS_CLEAR
-    moves = [r for r in log.records if r["kind"] == "command" and r["t"] > 9.0]
+    moves = [r for r in log.records if r["kind"] == "command" and r["t"] > 6.0]
     assert not moves  # only sways since the beat was lost
 
 
@@ -2191,7 +2190,7 @@ def test_the_beat_stream_hears_any_input_level_alike(rag_render):
     ref = np.asarray(rag_render[1])
     runs = []
     for db in (-12.0, 6.0):
-        dance, _log, emu = _listened(y * 10 ** (db / 20))
+        dance, _log, emu = _listened(y * 10 ** (db / 20), auto_gain=True)
         assert not emu.malformed
         land = np.asarray([c.land for c in dance.sent if c.land > 8.0])
         asyn = np.abs([t - ref[np.argmin(np.abs(ref - t))] for t in land])
@@ -3152,10 +3151,14 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
     breaths = [r for r in lines if r["kind"] == "breath"]  # --idle breathing, in the silence
     assert len(breaths) >= 10 and all(r["t"] > rest for r in breaths)
     assert f"{len(breaths)} breaths at rest" in summary
-    level = 10 * np.log10(np.mean(y[: sr * 14].astype(np.float64) ** 2))  # the music's power
+    # the level said: the power of the loudest 40 frames (0.8 s) of the last 8 s, 11-19 s
+    hop = sr // 50
+    tail = y[sr * 11 : sr * 14].astype(np.float64)
+    powers = sorted(np.mean(tail[a : a + hop] ** 2) for a in range(0, len(tail) - hop, hop))
+    level = 10 * np.log10(np.mean(powers[-40:]))
     said = next(line for line in err.splitlines() if line.startswith("input level"))
-    heard_at = float(said.split()[2])  # the power over the last 8 s with sound, as heard
-    assert abs(heard_at - level) <= 2.0 and "warning: the input is quiet" not in err, said
+    heard_at = float(said.split()[2])
+    assert abs(heard_at - level) <= 1.0 and "warning: the input is quiet" not in err, said
 
     # the same, 30 dB quieter (a sound card's gain set too low): said, with what to do
     sf.write(str(clip), y[: sr * 6] * 10 ** (-30 / 20), sr)

@@ -1685,6 +1685,14 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
             "breathing, as the offline modes' --idle.",
         ),
     ] = "none",
+    auto_gain: Annotated[
+        bool,
+        typer.Option(
+            "--auto-gain",
+            help="With --input-file or --device: hear the input at one level whatever the sound "
+            "card's gain (the beat network hears a quieter input differently).",
+        ),
+    ] = False,
     count_in: Annotated[
         int,
         typer.Option(
@@ -1814,6 +1822,10 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     if tap_midi is not None and not (input_file or device):
         raise InputError(
             None, "--tap-midi taps the beat of music heard: give --device or --input-file"
+        )
+    if auto_gain and not (input_file or device):
+        raise InputError(
+            None, "--auto-gain sets the level of music heard: give --device or --input-file"
         )
     if idle != "none":
         from .live.listen import check_idle
@@ -1953,6 +1965,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                             taps=taps,
                             count_in=count_in,
                             idle=idle,
+                            auto_gain=auto_gain,
                         )
                     finally:
                         stop.set()
@@ -1970,6 +1983,7 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                             taps=taps,
                             count_in=count_in,
                             idle=idle,
+                            auto_gain=auto_gain,
                         )
                     finally:
                         stop.set()
@@ -2068,8 +2082,9 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         loudest = 20 * math.log10(max(d.loudest, 1e-12))
         if level is not None:
             err.print(
-                f"input level {level:.0f} dBFS (its loudest {loudest:.0f}); the analysis heard "
-                f"it at {LEVEL_REF_DB:.0f}"
+                f"input level {level:.0f} dBFS (its loudest 0.8 s of the last 8 s; its loudest "
+                f"frame {loudest:.0f})"
+                + (f"; heard at {LEVEL_REF_DB:g} (--auto-gain)" if d.auto_gain else "")
             )
         if loudest < QUIET_INPUT_DB:
             err.print(

@@ -9,33 +9,36 @@ to frame; heard as it comes (``BeatStream(level=False)``), its activations equal
 **Onsets** come from the same frames' spectral flux with no look-ahead (:meth:`LiveDance._onset`),
 and the **melody's pitch** from YIN on each frame (:func:`yin`), read in the 100 ms after each
 onset; its place in the last 8 s's range of pitches is the melody's height. On the real annotated
-clips (``benchmarks/real_audio.py``): onset F 0.800 (excerpt), 0.909 (piano), 0.690 / 0.776
-(singing, two annotators), a mean of 0.814 against 0.871 for the offline neural analyzer and 0.741
-for librosa's offline defaults (0.847 before the input was heard at one level, below: the excerpt, a
-mastered recording, is heard 11 dB quieter and 11 of its 15 onsets are found); the singing's melody
-(onset within 50 ms, pitch within 50 cents) note F 0.592 / 0.677 against the offline analyzer's
+clips (``benchmarks/real_audio.py``): onset F 0.889 (excerpt), 0.909 (piano), 0.699 / 0.784
+(singing, two annotators), a mean of 0.847 against 0.871 for the offline neural analyzer and 0.741
+for librosa's offline defaults (with ``--auto-gain``, below, 0.814: the excerpt, a mastered
+recording, is heard 11 dB quieter and 11 of its 15 onsets are found, 0.800); the singing's melody
+(onset within 50 ms, pitch within 50 cents) note F 0.587 / 0.672 against the offline analyzer's
 0.500 / 0.558.
 
 **The input's level** (:meth:`BeatStream._gain`): a sound card's gain sets it, and the network does
 not hear the same music at another level (its features are ``log10(1 + |X|)``, nearly linear where
 the spectrum is small): the rag heard 6 dB quieter was danced half a beat off, by the live path and
 by the offline tracker alike, and at +12 dB on the beat; a hornpipe danced half a beat off on the
-benchmark was danced on it 10 dB louder (``benchmarks/live_timing.py --gain-db``). So the spectrum
-is heard at ``LEVEL_REF_DB`` (-29.5 dBFS): each frame's magnitudes times the gain that brings the
-input's level there, the level the mean power of the loudest ``LEVEL_TOP`` (40) frames of the last
-``LEVEL_S`` (8 s), the same frames at any input level; within ``LEVEL_RANGE_DB`` (30 dB) either way,
-following a change by at most ``LEVEL_SLEW_DB`` (0.1 dB) a frame, but at once over the music's first
-half-second after 8 s of silence. The level chosen is where the renders the analysis was built on
-are heard (their loudest frames at -38 to -28 dBFS; FluidSynth's default gain). Silence, rest and
-the loudness of the moves still read the input's own level; under ``QUIET_INPUT_DB`` (-40 dBFS) at
-its loudest, ``melomotion listen`` says to raise the gain (under -50 dBFS all is silence). On the
-247 renders at their own levels 177 meet 30 / 60 ms and 179 of 233 changes are followed (heard as
-they came, 178 and 180: 6 gained and 7 lost, fiddle tunes whose beat no rhythm tells from the eighth
+benchmark was danced on it 10 dB louder (``benchmarks/live_timing.py --gain-db``). With ``listen
+--auto-gain`` (:attr:`LiveDance.auto_gain`) the spectrum is heard at ``LEVEL_REF_DB`` (-29.5 dBFS):
+each frame's magnitudes times the gain that brings the input's level there, the level the mean power
+of the loudest ``LEVEL_TOP`` (40) frames of the last ``LEVEL_S`` (8 s), the same frames at any input
+level; within ``LEVEL_RANGE_DB`` (30 dB) either way, following a change by at most ``LEVEL_SLEW_DB``
+(0.1 dB) a frame, but at once over the music's first half-second after 8 s of silence. The level
+chosen is where the renders the analysis was built on are heard (their loudest frames at -38 to -28
+dBFS; FluidSynth's default gain). Silence, rest and the loudness of the moves still read the input's
+own level; under ``QUIET_INPUT_DB`` (-40 dBFS) at its loudest, ``melomotion listen`` says to raise
+the gain (under -50 dBFS all is silence); it says the input's level either way. On the 247 renders
+at their own levels 177 meet 30 / 60 ms and 179 of 233 changes are followed (heard as they came, the
+default, 178 and 180: 6 gained and 7 lost, fiddle tunes whose beat no rhythm tells from the eighth
 between, the eighth the network favours moving with the level); 6 dB quieter (``--gain-db -6``) 177
-and 179 again, where as they came only 157 and 161 did. The singing: 135.4 / 482.0 ms (136.3 /
-481.1). A gain moving by 0.1 dB a frame raised every band's log by 0.005 a frame, flux enough to
-lose the singing's beat for 61 % of it: the flux is taken against the frame before heard with this
-frame's gain.
+and 179 again, where as they came only 157 and 161 did. It is not the default yet: five tests that
+hold a tune's dancing (a clog's held notes, two jigs tapped along, a reel counted in, a jig's long
+notes four beats apart) fail with it, those tunes among the ones it moves at their own level. The
+singing: 135.4 / 482.0 ms (136.3 / 481.1). A gain moving by 0.1 dB a frame raised every band's log
+by 0.005 a frame, flux enough to lose the singing's beat for 61 % of it: the flux is taken against
+the frame before heard with this frame's gain.
 
 **Tempo and beat phase online** (:class:`OnlineBeats`): the forward (filtering) pass of the same
 beat-pointer model the offline decoder searches (Krebs, Boeck and Widmer 2015; beats only, no
@@ -902,10 +905,11 @@ def _bisect_left(seq, x) -> int:
 
 class BeatStream:
     """BeatNet's activations frame by frame as samples arrive (module docstring); ``level``:
-    heard at ``LEVEL_REF_DB`` whatever the input's level (``False``: as it comes, as the offline
-    network hears a file)."""
+    heard at ``LEVEL_REF_DB`` whatever the input's level (``listen --auto-gain``; ``False``, the
+    default: as it comes, as the offline network hears a file; its level is measured either
+    way)."""
 
-    def __init__(self, level: bool = True):
+    def __init__(self, level: bool = False):
         import numpy as np
 
         self.level = level
@@ -980,7 +984,8 @@ class BeatStream:
             hop = seg[bm.FRAME // 2 - bm.HOP // 2 : bm.FRAME // 2 + bm.HOP // 2]
             rms = float(np.sqrt(np.mean(hop.astype(np.float64) ** 2)) + 1e-12)
             self.rms.append(rms)  # the input's own level: silence, rest and loudness use it
-            gains.append(self._gain(rms) if self.level else 1.0)
+            gain = self._gain(rms)  # the level is measured either way
+            gains.append(gain if self.level else 1.0)
             segs.append(seg)
             self.frame += 1
         keep = self.frame * bm.HOP - self.start
@@ -1341,11 +1346,12 @@ class LiveDance:
     tempo: float | None = None  # the music's tempo given, roughly (bpm; module docstring)
     count_in: int = 0  # beats an operator counts in, tapped in a silence (0: none)
     idle: str = "none"  # at rest in a silence: "none" (still at home) or "breathing"
+    auto_gain: bool = False  # hear the input at LEVEL_REF_DB whatever its level (BeatStream)
 
     def __post_init__(self):
         self.joints = list(self.robot.dance_joints)
         self.pose = dict(self.robot.home)
-        self.stream = BeatStream()
+        self.stream = BeatStream(level=self.auto_gain)
         self.beats = TwoTempoBeats(fps=bm.FPS * UPSAMPLE)
         self._give(None if self.tempo is None else check_tempo(self.tempo))
         self.given = self.tempo  # the tempo given at the start; taps replace it for a song
@@ -2274,6 +2280,7 @@ def listen_file(
     taps=None,
     count_in: int = 0,
     idle: str = "none",
+    auto_gain: bool = False,
 ):
     """Stream a recording through the live path (:class:`LiveDance`) at ``pace`` x real time
     (``0``: as fast as it computes, on the clip's own clock); returns the :class:`LiveDance`.
@@ -2282,7 +2289,8 @@ def listen_file(
     operator's taps (:meth:`LiveDance.tap`), a queue of ``time.monotonic()`` times (put by
     another thread as they come; at pace 0, each is taken as the clip's time it arrives at) or
     a list of times on the clip's clock (s). ``count_in``: the beats an operator counts in
-    (:attr:`LiveDance.count_in`); ``idle``: at rest, still or breathing (:attr:`LiveDance.idle`).
+    (:attr:`LiveDance.count_in`); ``idle``: at rest, still or breathing (:attr:`LiveDance.idle`);
+    ``auto_gain``: heard at one level whatever the clip's (:attr:`LiveDance.auto_gain`).
 
     At real-time pace each command leaves at its time on the wall clock (the input clock is the
     clip's sample clock, started when the first block is taken in); faster, the commands are
@@ -2291,7 +2299,15 @@ def listen_file(
     import time
 
     y, sr = read_clip(path, channel)
-    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo, count_in=count_in, idle=idle)
+    dance = LiveDance(
+        driver.robot,
+        driver,
+        log=log,
+        tempo=tempo,
+        count_in=count_in,
+        idle=idle,
+        auto_gain=auto_gain,
+    )
     t0 = time.monotonic()  # the clip's sample 0 is taken in now: the log's zero
     if log is not None:
         log.zero(t0)
@@ -2466,6 +2482,7 @@ def listen_device(
     taps=None,
     count_in: int = 0,
     idle: str = "none",
+    auto_gain: bool = False,
 ):
     """Listen to a sound-card input (``sounddevice``; ``device`` by name or number, ``channel``
     counted from 1: :func:`check_input`) until ``stop`` is set or ``seconds`` pass; returns the
@@ -2490,7 +2507,8 @@ def listen_device(
     an operator's taps, the ``time.monotonic()`` of each (:meth:`LiveDance.tap`), put on the
     input clock by the same tie: a tap is the moment the operator heard the beat. ``count_in``:
     the beats an operator counts in (:attr:`LiveDance.count_in`); ``idle``: at rest, still or
-    breathing (:attr:`LiveDance.idle`)."""
+    breathing (:attr:`LiveDance.idle`); ``auto_gain``: heard at one level whatever the input's
+    (:attr:`LiveDance.auto_gain`)."""
     import queue
     import time
     from collections import deque as ring
@@ -2511,7 +2529,15 @@ def listen_device(
         overflow = bool(getattr(status, "input_overflow", False))
         blocks.put((now, age, adc if adc > 0 else None, overflow, indata[:, channel - 1].copy()))
 
-    dance = LiveDance(driver.robot, driver, log=log, tempo=tempo, count_in=count_in, idle=idle)
+    dance = LiveDance(
+        driver.robot,
+        driver,
+        log=log,
+        tempo=tempo,
+        count_in=count_in,
+        idle=idle,
+        auto_gain=auto_gain,
+    )
     heard = 0
     first = None  # the first block's (stream capture time, monotonic capture time)
     ties: ring = ring(maxlen=CLOCK_BLOCKS)  # monotonic time less input clock, per block
