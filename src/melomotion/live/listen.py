@@ -2267,6 +2267,11 @@ class _Taps:
             dance.tap(self.pending.pop(0))
 
 
+def _dance(driver, log, **options) -> LiveDance:
+    """The :class:`LiveDance` a listening drives ``driver`` with (``options``: its fields)."""
+    return LiveDance(driver.robot, driver, log=log, **options)
+
+
 def listen_file(
     path,
     driver,
@@ -2299,15 +2304,7 @@ def listen_file(
     import time
 
     y, sr = read_clip(path, channel)
-    dance = LiveDance(
-        driver.robot,
-        driver,
-        log=log,
-        tempo=tempo,
-        count_in=count_in,
-        idle=idle,
-        auto_gain=auto_gain,
-    )
+    dance = _dance(driver, log, tempo=tempo, count_in=count_in, idle=idle, auto_gain=auto_gain)
     t0 = time.monotonic()  # the clip's sample 0 is taken in now: the log's zero
     if log is not None:
         log.zero(t0)
@@ -2529,15 +2526,7 @@ def listen_device(
         overflow = bool(getattr(status, "input_overflow", False))
         blocks.put((now, age, adc if adc > 0 else None, overflow, indata[:, channel - 1].copy()))
 
-    dance = LiveDance(
-        driver.robot,
-        driver,
-        log=log,
-        tempo=tempo,
-        count_in=count_in,
-        idle=idle,
-        auto_gain=auto_gain,
-    )
+    dance = _dance(driver, log, tempo=tempo, count_in=count_in, idle=idle, auto_gain=auto_gain)
     heard = 0
     first = None  # the first block's (stream capture time, monotonic capture time)
     ties: ring = ring(maxlen=CLOCK_BLOCKS)  # monotonic time less input clock, per block
