@@ -898,6 +898,11 @@ class Recent:
         return self.start + bisect_left(self.items, x)
 
 
+def _silent(rms: float) -> bool:
+    """Whether a level (RMS, full scale 1) is silence: under ``SILENCE_DB``."""
+    return 20 * math.log10(max(rms, 1e-12)) < SILENCE_DB
+
+
 def _bisect_left(seq, x) -> int:
     """``bisect_left`` over a :class:`Recent` or a list (as a test gives one)."""
     return seq.bisect_left(x) if isinstance(seq, Recent) else bisect_left(seq, x)
@@ -947,7 +952,7 @@ class BeatStream:
         ``LEVEL_REF_DB``, within ``LEVEL_RANGE_DB``; it follows a change by at most
         ``LEVEL_SLEW_DB`` a frame (a crescendo's worth), but the level so far at once for the
         first ``LEVEL_FRAMES`` with sound after ``LEVEL_S`` of none (module docstring)."""
-        sound = 20 * math.log10(max(rms, 1e-12)) >= SILENCE_DB
+        sound = not _silent(rms)
         if len(self._powers) == self._powers.maxlen and self._powers[0][1]:
             self._heard -= 1
         self._powers.append((rms * rms, sound))
@@ -1425,7 +1430,7 @@ class LiveDance:
             # share of the states), not the network's near-zero, which would leave the slowest
             # tempi (the fewest beats to miss) the likeliest when the music comes back
             rms = self.stream.rms[f] if f < len(self.stream.rms) else 0.0
-            quiet = self.resting and 20 * math.log10(max(rms, 1e-12)) < SILENCE_DB
+            quiet = self.resting and _silent(rms)
             obs = 1.0 / bm.OBS_LAMBDA if quiet else self._observation(f, a)
             for u in range(UPSAMPLE):
                 ahead, ivl, _ = self.beats.update(
@@ -1501,7 +1506,7 @@ class LiveDance:
         if (f - self.last_onset) / bm.FPS <= HUSH_BEATS * interval:
             return False
         rms = self.stream.rms[max(0, f + 1 - HUSH_FRAMES) : f + 1]
-        return len(rms) == HUSH_FRAMES and 20 * math.log10(max(max(rms), 1e-12)) < SILENCE_DB
+        return len(rms) == HUSH_FRAMES and _silent(max(rms))
 
     def _give(self, bpm: float | None) -> None:
         """The tempo given (:attr:`tempo`, bpm; ``None``: none) and the tracker kept near it."""
@@ -1864,7 +1869,7 @@ class LiveDance:
         self.loudest = max(self.loudest, rms)
         fps = bm.FPS
         quiet = self.stream.rms[-int(REST_S * fps) :]
-        silent = len(quiet) >= int(REST_S * fps) and 20 * math.log10(max(quiet)) < SILENCE_DB
+        silent = len(quiet) >= int(REST_S * fps) and _silent(max(quiet))
         if silent and not self.resting:
             self.resting = True
             self._rest(t)
@@ -1882,7 +1887,7 @@ class LiveDance:
             # nor a tempo tapped, but in this silence (a count-in): the one given at the start
             if self.tempo != self.given and self.tapped_at < t - REST_S:
                 self._give(self.given)
-        elif not silent and self.resting and 20 * math.log10(rms) >= SILENCE_DB:
+        elif not silent and self.resting and not _silent(rms):
             self.resting = False
             self.awaiting = None
             self.breath_from = None
