@@ -2208,6 +2208,41 @@ def test_the_beat_stream_hears_any_input_level_alike(rag_render):
     assert s_loud.gain_db == pytest.approx(listen.LEVEL_REF_DB - s_loud.level_db, abs=0.5)
 
 
+def test_the_log_says_the_inputs_level_each_second():
+    """Each second of input the log says its level (``level``): the loudest frame's RMS over the
+    second, ``peak_db``, and the level the analysis takes; with ``auto_gain``, the gain it hears
+    the input with. A tone 3 s at -20 dB RMS, 3 s at -45, then 3 s of silence: each second's
+    peak is the tone's RMS in it (a sine's: its amplitude over sqrt 2), the silence's at the
+    floor; the gain brings the level to ``LEVEL_REF_DB``."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    sr = listen.bm.SR
+    t = np.arange(3 * sr) / sr
+    tone = np.sin(2 * np.pi * 440.0 * t) * np.sqrt(2)  # RMS 1 (0 dB)
+    y = np.concatenate([tone * 0.1, tone * 10 ** (-45 / 20), np.zeros(3 * sr)]).astype(np.float32)
+    for auto in (False, True):
+        _dance, log, _emu = _listened(y, seconds=9.0, auto_gain=auto)
+        levels = [r for r in log.records if r["kind"] == "level"]
+        # one a second, at the second's last frame (heard a frame's latency on)
+        assert len(levels) == 8
+        secs = [(r["t"] - listen.LATENCY_S) for r in levels]
+        assert np.allclose(np.diff(secs), 1.0, atol=0.011)
+        peaks = [r["peak_db"] for r in levels]
+        assert peaks[:3] == pytest.approx([-20.0] * 3, abs=0.2)
+        # the 4th and 7th seconds' first frames are centred on the change: half of each level
+        assert peaks[3] == pytest.approx(10 * np.log10((0.01 + 10**-4.5) / 2), abs=0.2)
+        assert peaks[4:6] == pytest.approx([-45.0] * 2, abs=0.2)
+        assert peaks[6] == pytest.approx(-45.0 - 3.0, abs=0.2)
+        assert peaks[7] <= -100.0  # silence
+        assert levels[1]["level_db"] == pytest.approx(-20.0, abs=0.2)
+        if auto:
+            assert levels[1]["gain_db"] == pytest.approx(listen.LEVEL_REF_DB + 20.0, abs=0.3)
+        else:
+            assert all("gain_db" not in r for r in levels)
+
+
 @pytest.mark.slow  # a render, or a song streamed at real-time pace
 def test_moves_land_on_the_beats_of_a_render_heard_live(rag_render):
     import numpy as np

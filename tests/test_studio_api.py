@@ -194,6 +194,50 @@ def test_the_listen_panel_is_told_the_sound_card_inputs(tmp_path, fake_sound_inp
         assert r["audio"] == [] and "libportaudio2" in r["said"]
 
 
+def test_the_listen_panel_says_a_quiet_input_and_hears_it_at_one_level(tmp_path, fake_sound_input):
+    """The Listen panel's status carries the input's level (the log's ``level``, each second):
+    its last second's loudest frame, the loudest so far and, with ``auto_gain`` (``listen
+    --auto-gain``), the gain the input is heard with. K. 545 with its loudest frame at -46 dBFS
+    (a sound card's gain far too low): said quiet after 3 s, heard some 16 dB up, danced to.
+    ``auto_gain`` that is not true or false is refused before anything moves."""
+    import time
+
+    import numpy as np
+
+    import melomotion
+    from melomotion.music.synth import song_audio
+
+    y, sr, _how = song_audio(Path(melomotion.__file__).parent / "data/songs/mozart_k545.mid")
+    y = np.asarray(y, np.float32).reshape(len(y), -1)[: 16 * sr, 0]
+    if sr != 44100:
+        import soxr
+
+        y = soxr.resample(y, sr, 44100).astype(np.float32)
+    hops = y[: len(y) // 441 * 441].reshape(-1, 441).astype(np.float64)
+    y *= 10 ** (-46 / 20) / np.sqrt((hops**2).mean(1)).max()
+    fake_sound_input["audio"] = np.stack([y, y], axis=1)
+    body = {"robot": "al5a", "driver": "sim", "input": "device", "device": "Fake In"}
+    app = create_app(tmp_path / "d", token=TOKEN)
+    with TestClient(app, headers={"X-Studio-Token": TOKEN}) as c:
+        for bad in ("yes", 1, None):
+            r = c.post("/api/listen", json={**body, "auto_gain": bad})
+            assert r.status_code == 400 and "auto_gain is true or false" in r.json()["error"]
+        assert c.get("/api/listen").json()["state"] == "idle"
+        r = c.post("/api/listen", json={**body, "auto_gain": True})
+        assert r.status_code == 200 and r.json()["auto_gain"] is True
+        fake_sound_input["done"].wait(30)  # 16 s of input at 4x real time
+        time.sleep(0.5)
+        st = c.post("/api/listen/stop").json()
+    assert st["quiet"] is True and -47.0 < st["loudest_db"] < -45.0
+    assert st["level"]["peak_db"] <= st["loudest_db"]
+    level, gain = st["level"]["level_db"], st["level"]["gain_db"]
+    assert -50.0 < level < -45.0 and gain > 10.0
+    from melomotion.live.listen import LEVEL_REF_DB
+
+    assert level + gain == pytest.approx(LEVEL_REF_DB, abs=1.0)  # heard at the one level
+    assert st["moves"] >= 10
+
+
 def test_saving_is_atomic_when_the_server_dies_mid_save(tmp_path):
     import os
     import subprocess

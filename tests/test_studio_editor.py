@@ -482,12 +482,21 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
     assert page.get_attribute("#listen-channel", "max") == "2"
     page.fill("#listen-channel", "2")
     page.fill("#listen-tempo", "120")  # as listen --tempo
+    page.check("#listen-auto-gain")  # as listen --auto-gain
     page.click("#listen-start")
     page.wait_for_function(
         "parseInt(document.getElementById('listen-status').dataset.moves) >= 6", timeout=30000
     )
     assert fake_sound_input["streams"][-1] == {"device": "Fake In", "channels": 2, "rate": 44100}
-    assert json.loads(page.request.get(f"{base}/api/listen").text())["tempo_given"] == 120.0
+    st = json.loads(page.request.get(f"{base}/api/listen").text())
+    assert st["tempo_given"] == 120.0 and st["auto_gain"] is True
+    # the level meter: the input's last second, and the gain it is heard with
+    page.wait_for_function("document.getElementById('listen-level-text').dataset.peak")
+    peak = float(page.get_attribute("#listen-level-text", "data-peak"))
+    assert -40.0 < peak < 0.0
+    assert page.eval_on_selector("#listen-level", "m => m.value") == pytest.approx(peak)
+    text = page.inner_text("#listen-level-text")
+    assert re.search(r"dBFS, heard [+-]\d+ dB", text) and "quiet" not in text, text
     page.click("#stop")
     page.wait_for_function(
         "document.getElementById('listen-status').dataset.state !== 'listening'", timeout=10000

@@ -742,6 +742,7 @@ LEVEL_FRAMES = 25  # ... taken at once over the first this many (0.5 s), ...
 LEVEL_RANGE_DB = 30.0  # ... by a gain of at most this either way, ...
 LEVEL_SLEW_DB = 0.1  # ... changing by at most this a frame (5 dB a second)
 QUIET_INPUT_DB = -40.0  # an input whose loudest frame is under this is said to be quiet
+LEVEL_SAY_FRAMES = 50  # the input's level is logged every this many frames (1 s)
 TONAL_HZ = (100.0, 6000.0)  # the band whose lasting spectral peaks say a pitch is heard ...
 TONAL_LAST = 3  # ... peaks in this many frames in a row (60 ms)
 TONAL_FRAMES = 50  # a second's frames, whose median share of power in them ...
@@ -1374,6 +1375,7 @@ class LiveDance:
         self._noise = None  # the breath's Perlin noise (motion.ambient), made at the first breath
         self._last_breath = -1e9
         self._next = 1.0 / bm.FPS  # s until the next frame is heard (feed)
+        self._level_peak = 0.0  # the loudest frame's RMS since the last level said
         self.taps: list[float] = []  # the last series of taps (s, input clock): :meth:`tap`
         self.series = 0  # taps in the series so far that set the tempo
         self.tapped_at = -1e9  # the last tap that set the tempo
@@ -1855,6 +1857,20 @@ class LiveDance:
         elif f >= until:
             self._pending = None
 
+    def _say_level(self, t: float) -> None:
+        """Log the input's level over the last second (``level``: its loudest frame, ``peak_db``;
+        the level the analysis takes, ``level_db``, :meth:`BeatStream._gain`; with
+        :attr:`auto_gain`, the ``gain_db`` it is heard with), for a level meter and a log's
+        reader: a quiet input is the first thing to rule out where the robot misses the music."""
+        st = self.stream
+        extra = {"peak_db": round(20 * math.log10(max(self._level_peak, 1e-6)), 1)}
+        if st.last_level_db is not None:
+            extra["level_db"] = round(st.last_level_db, 1)
+        if self.auto_gain and st.gain_db is not None:
+            extra["gain_db"] = round(st.gain_db, 1)
+        self._level_peak = 0.0
+        self._say("level", t, **extra)
+
     def height(self, t: float) -> float | None:
         """The melody's height, -1 (its lowest of the last 8 s) .. 1 (its highest): the pitch of
         the latest onset with one; ``None`` while none has a pitch."""
@@ -1867,6 +1883,9 @@ class LiveDance:
     def _watch(self, f: int, t: float) -> None:
         rms = self.stream.rms[f] if f < len(self.stream.rms) else 1e-12
         self.loudest = max(self.loudest, rms)
+        self._level_peak = max(self._level_peak, rms)
+        if (f + 1) % LEVEL_SAY_FRAMES == 0:
+            self._say_level(t)
         fps = bm.FPS
         quiet = self.stream.rms[-int(REST_S * fps) :]
         silent = len(quiet) >= int(REST_S * fps) and _silent(max(quiet))

@@ -9,7 +9,9 @@ a move was sent for it), ``command`` (targets sent to the controller, with the b
 listening, the beat it lands on, the beats it ``passed`` over and the share of its travel kept where
 it was ``shortened``), ``tempo`` (a changed tempo heard in the intervals between onsets, told to the
 tracker), ``sway`` (a slow move while the beat is lost), ``rest``, ``listening``, ``beat_lost``,
-``beat_found``, ``dropped`` (input the sound card dropped, ``ms`` of it heard as silence), ``cue``
+``beat_found``, ``level`` (each second of input: its loudest frame, ``peak_db`` dBFS; the level
+the analysis takes, ``level_db``; with ``--auto-gain``, the ``gain_db`` it is heard with),
+``dropped`` (input the sound card dropped, ``ms`` of it heard as silence), ``cue``
 (a show-control cue fired), ``stop``, ``home``, ``error``.
 """
 

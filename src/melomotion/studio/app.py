@@ -653,8 +653,9 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
     sound-card input (a name or number, ``null``: the default; the channel counted from 1),
     checked before the robot is opened; either with ``tempo``, the music's beat roughly (bpm, as
     ``melomotion listen --tempo``), ``count_in``, the beats the Tap button counts in a silence
-    before the music (``listen --count-in``), and ``idle``, ``"none"`` or ``"breathing"`` at rest
-    (``listen --idle``)."""
+    before the music (``listen --count-in``), ``idle``, ``"none"`` or ``"breathing"`` at rest
+    (``listen --idle``), and ``auto_gain``, ``true`` to hear the input at one level whatever its
+    own (``listen --auto-gain``)."""
     from ..live.listen import check_count_in, check_idle, check_input, check_tempo
     from .drive import ListenSession
 
@@ -673,10 +674,13 @@ def start_listen(studio: Studio, body: dict, wav: str | None) -> dict:
     tempo = None if tempo is None else check_tempo(tempo)
     count_in = check_count_in(body.get("count_in", 0))
     idle = check_idle(body.get("idle", "none"))
+    auto_gain = body.get("auto_gain", False)
+    if not isinstance(auto_gain, bool):
+        raise InputError(None, f"auto_gain is true or false, not {auto_gain!r:.60}")
     if studio.listen is not None:
         studio.listen.close()
     studio.listen = ListenSession(
-        robot, cls, port, baud, wav, device, channel, tempo, count_in, idle
+        robot, cls, port, baud, wav, device, channel, tempo, count_in, idle, auto_gain
     )
     return studio.listen.report()
 

@@ -25,6 +25,8 @@ from ..live.log import LiveLog
 
 MIN_PERIOD_S = 0.02  # 50 poses a second at most
 IDLE_S = 120.0
+LEVEL_KEYS = ("peak_db", "level_db", "gain_db")  # a level record's figures the panel shows
+QUIET_AFTER_S = 3  # the Listen panel says a quiet input after this many seconds of it
 
 
 class DriveSession:
@@ -119,6 +121,8 @@ class PanelLog(LiveLog):
         self.pose = dict(home)  # the last target each joint was sent on a beat
         self.tapped_bpm: float | None = None
         self.pitch: float | None = None
+        self.level: dict | None = None  # the last second's level record (LiveDance._say_level)
+        self.loudest_db: float | None = None  # the loudest second's peak so far
 
     def write(self, record: dict, *, stamp: bool = True) -> dict:
         record = super().write(record, stamp=stamp)
@@ -132,6 +136,10 @@ class PanelLog(LiveLog):
                 self.tapped_bpm = record["bpm"]
             elif kind == "pitch":
                 self.pitch = record["pitch"]
+            elif kind == "level":
+                self.level = {k: record[k] for k in LEVEL_KEYS if k in record}
+                peak = record["peak_db"]
+                self.loudest_db = peak if self.loudest_db is None else max(self.loudest_db, peak)
             elif kind in ("rest", "beat_lost", "beat_found", "count_in"):
                 said = {"t": record["t"], "kind": kind}
                 if "reason" in record:
@@ -155,6 +163,8 @@ class PanelLog(LiveLog):
                 "pose": dict(self.pose),
                 "tapped_bpm": self.tapped_bpm,
                 "pitch": self.pitch,
+                "level": None if self.level is None else dict(self.level),
+                "loudest_db": self.loudest_db,
             }
 
 
@@ -177,6 +187,7 @@ class ListenSession:
         tempo=None,
         count_in=0,
         idle="none",
+        auto_gain=False,
     ):
         self.robot = robot
         self.driver = driver_cls(robot, port, baud=baud)
@@ -189,7 +200,9 @@ class ListenSession:
         self.tempo = tempo  # given (bpm): listen --tempo
         self.count_in = count_in  # beats tapped before the music: listen --count-in
         self.idle = idle  # at rest: listen --idle
-        self.options = {"tempo": tempo, "count_in": count_in, "idle": idle}  # to the listener
+        self.auto_gain = auto_gain  # heard at one level: listen --auto-gain
+        # to the listener
+        self.options = {"tempo": tempo, "count_in": count_in, "idle": idle, "auto_gain": auto_gain}
         self.taps: queue.SimpleQueue = queue.SimpleQueue()  # the Tap button's: listen --tap
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -236,6 +249,7 @@ class ListenSession:
     def report(self) -> dict:
         """The panel's status, from :class:`PanelLog`'s running figures: as cheap an hour into a
         show as at its start."""
+        from ..live.listen import QUIET_INPUT_DB
         from ..music.tracks import note_name
 
         got = self.log.summary()
@@ -245,6 +259,7 @@ class ListenSession:
         # on the input's clock, as the beats are (the log's zero: its first sample taken in)
         t = time.monotonic() - (self.log.t0 if self.log.t0 is not None else self.t0)
         pitch = got["pitch"]
+        loudest = got["loudest_db"]
         return {
             "state": "listening" if not self.closed else ("failed" if self.error else "done"),
             "t": round(t, 3),
@@ -261,6 +276,14 @@ class ListenSession:
             "pitch": None if pitch is None else note_name(round(pitch)),
             "pose": {k: round(v, 3) for k, v in got["pose"].items()},
             "sways": counts.get("sway", 0),
+            # the input's level (its last second's; melomotion listen says it at the end)
+            "level": got["level"],
+            "loudest_db": loudest,
+            "auto_gain": self.auto_gain,
+            # heard for QUIET_AFTER_S and never louder than QUIET_INPUT_DB: raise the gain
+            "quiet": counts.get("level", 0) >= QUIET_AFTER_S
+            and loudest is not None
+            and loudest < QUIET_INPUT_DB,
             "said": got["said"],
             "error": self.error,
         }

@@ -558,7 +558,19 @@ function showListen(r) {
   $("listen-status").dataset.breaths = String(r.breaths || 0);
   if (r.tempo_tapped) $("listen-status").dataset.tapped = String(r.tempo_tapped);
   if (r.pose && r.state === "listening") { state.drivePose = { ...r.pose }; state.liveUntil = performance.now() + 400; }
+  showLevel(r);
   pulse(r);
+}
+function showLevel(r) {  // the input's level meter, and a quiet input said (raise the gain)
+  const lv = r.level, text = $("listen-level-text");
+  $("listen-level").value = lv ? Math.max(-60, Math.min(0, lv.peak_db)) : -60;
+  if (!lv) { text.textContent = ""; delete text.dataset.peak; return; }
+  text.dataset.peak = String(lv.peak_db);
+  let s = `${lv.peak_db.toFixed(0)} dBFS`;
+  if (r.auto_gain && lv.gain_db !== undefined) s += `, heard ${lv.gain_db >= 0 ? "+" : ""}${lv.gain_db.toFixed(0)} dB`;
+  if (r.quiet) s += ` · input quiet (its loudest ${r.loudest_db.toFixed(0)} dBFS): raise the sound card's gain`;
+  text.textContent = s;
+  text.dataset.quiet = String(!!r.quiet);
 }
 async function startListen() {
   const device = $("listen-input").value === "device";
@@ -571,6 +583,7 @@ async function startListen() {
   const countIn = parseInt($("listen-count-in").value, 10);
   if (countIn > 0) body.count_in = countIn;
   if ($("listen-idle").value !== "none") body.idle = $("listen-idle").value;
+  if ($("listen-auto-gain").checked) body.auto_gain = true;
   try {
     const r = await api("/api/listen", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const audio = $("audio");
