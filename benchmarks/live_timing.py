@@ -72,6 +72,7 @@ nothing.
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
         [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps |
          --after-silence S] [--block-ms MS] [--gain-db G] [--auto-gain]
+        [--room RT60 [--room-drr DB] [--room-snr DB]]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -103,7 +104,11 @@ a sound card gives them (``listen --device`` takes the host's blocks). ``--gain-
 every clip's level by G dB before either path hears it, as a sound card's input gain does (the
 renders are at -33 to -45 dBFS RMS, FluidSynth's default gain; mastered music is at -8 to -14): a
 clip that would clip stops the run. ``--auto-gain`` has the live path hear every clip at one
-level (``listen --auto-gain``).
+level (``listen --auto-gain``). ``--room RT60`` has both paths hear every clip as a microphone
+in a hall does (:func:`through_room`): reverberation falling 60 dB in RT60 s, ``--room-drr``
+(default 0 dB: a microphone at the hall's critical distance) under the direct sound, and pink
+noise ``--room-snr`` (30 dB) under the music; the renders are dry, as a feed from a mixing
+desk is.
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -343,6 +348,9 @@ COUNT_IN_LEAD_S = 0.5
 # --block-ms: the clip is heard in blocks this long (listen_file's; a sound card gives its own)
 BLOCK_MS = 10.0
 GAIN_DB = 0.0  # --gain-db: every clip's level changed by this much before it is heard
+ROOM_S = 0.0  # --room: the clip heard through a hall with this reverberation time (RT60, s) ...
+ROOM_DRR_DB = 0.0  # ... its direct sound this much louder than the reverberation ...
+ROOM_SNR_DB = 30.0  # ... and the hall's noise (pink) this much under the music's RMS
 AUTO_GAIN = False  # --auto-gain: the live path hears every clip at one level (listen --auto-gain)
 # --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
 # and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
@@ -541,7 +549,9 @@ def score(times, ref, start, change=None, end=None):
     import numpy as np
 
     end = (ref[-1] if end is None else end) + 0.1
-    e = np.abs(asynchrony(times, ref, start, end))
+    signed = np.asarray(asynchrony(times, ref, start, end))
+    e = np.abs(signed)
+    near = signed[e <= 0.07]  # the landings on a beat: how late (+) or early (-) they are
     r = np.asarray([b for b in ref if start <= b <= end])
     tt = np.asarray(times)
     hit = sum(1 for b in r if len(tt) and np.min(np.abs(tt - b)) <= 0.07) / max(1, len(r))
@@ -559,7 +569,41 @@ def score(times, ref, start, change=None, end=None):
         "p95_ms": float(np.percentile(e, 95) * 1e3) if len(e) else float("nan"),
         "hit": hit,
         "follow": follow,
+        "late_ms": float(np.median(near) * 1e3) if len(near) else float("nan"),
     }
+
+
+def through_room(y, sr: int, rt60: float, drr_db: float, snr_db: float, seed: int = 0):
+    """``y`` as a microphone in a hall hears it: convolved with a synthetic impulse response,
+    the direct sound then, from 5 ms, Gaussian noise under an exponential decay that falls by
+    60 dB in ``rt60`` s (Schroeder's statistical model of late reverberation; the usual
+    stand-in for a measured room, e.g. Lehmann and Johansson, JASA 124(1), 2008), its energy
+    ``drr_db`` under the direct sound's; then pink noise (a hall's air handling, an audience)
+    ``snr_db`` under the music's RMS. Scaled back to the clip's own RMS, so that the level is
+    not what changes."""
+    import numpy as np
+    from scipy.signal import fftconvolve
+
+    rng = np.random.default_rng(seed)
+    n = int(rt60 * sr)
+    t = np.arange(n) / sr
+    tail = rng.standard_normal(n) * np.exp(-6.9078 * t / rt60)
+    tail[: int(0.005 * sr)] = 0.0
+    tail *= 10 ** (-drr_db / 20) / np.sqrt(np.sum(tail**2))
+    h = tail
+    h[0] = 1.0
+    x = np.asarray(y, np.float64)
+    rms = float(np.sqrt(np.mean(x**2)))
+    wet = fftconvolve(x, h)[: len(x)]
+    wet *= rms / float(np.sqrt(np.mean(wet**2)))
+    spec = np.fft.rfft(rng.standard_normal(len(x)))
+    f = np.fft.rfftfreq(len(x), 1.0 / sr)
+    spec[1:] /= np.sqrt(f[1:])  # 1/f power: pink
+    spec[0] = 0.0
+    noise = np.fft.irfft(spec, len(x))
+    noise *= rms * 10 ** (-snr_db / 20) / float(np.sqrt(np.mean(noise**2)))
+    out = wet + noise
+    return (out * min(1.0, 0.99 / float(np.max(np.abs(out))))).astype(np.float32)
 
 
 def run_clip(
@@ -604,6 +648,10 @@ def run_clip(
         if float(np.max(np.abs(y))) >= 1.0:
             raise SystemExit(f"live_timing: {path.name} clips at --gain-db {GAIN_DB:g}")
         path = path.with_name(path.stem + f"_gain{GAIN_DB:+g}.wav")
+        sf.write(str(path), y, sr, subtype="FLOAT")
+    if ROOM_S:  # a microphone in a hall: both paths hear it
+        y = through_room(y, sr, ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB)
+        path = path.with_name(path.stem + f"_room{ROOM_S:g}_{ROOM_DRR_DB:g}_{ROOM_SNR_DB:g}.wav")
         sf.write(str(path), y, sr, subtype="FLOAT")
     dur = len(y) / sr
     ref = [b for b in ref if b <= dur]
@@ -961,7 +1009,7 @@ def _piece(job) -> tuple[str, dict]:
 
 
 def main(argv=None) -> int:
-    global BLOCK_MS, GAIN_DB, AUTO_GAIN
+    global BLOCK_MS, GAIN_DB, AUTO_GAIN, ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--set",
@@ -1037,9 +1085,33 @@ def main(argv=None) -> int:
         action="store_true",
         help="the live path hears every clip at one level, whatever --gain-db (listen --auto-gain)",
     )
+    ap.add_argument(
+        "--room",
+        type=float,
+        default=0.0,
+        metavar="RT60",
+        help="hear every clip as a microphone in a hall does: reverberation falling 60 dB in "
+        "RT60 s (a theatre: 0.8-1.5), as loud as the direct sound, and pink noise 30 dB under "
+        "the music (both paths)",
+    )
+    ap.add_argument(
+        "--room-drr",
+        type=float,
+        default=ROOM_DRR_DB,
+        metavar="DB",
+        help="with --room: the direct sound this much louder than the reverberation (default 0)",
+    )
+    ap.add_argument(
+        "--room-snr",
+        type=float,
+        default=ROOM_SNR_DB,
+        metavar="DB",
+        help="with --room: the hall's noise this much under the music (default 30)",
+    )
     args = ap.parse_args(argv)
     BLOCK_MS = args.block_ms  # the processes forked for --jobs see it too
     GAIN_DB = args.gain_db
+    ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB = args.room, args.room_drr, args.room_snr
     AUTO_GAIN = args.auto_gain
     mode = (
         "tempo"
@@ -1170,6 +1242,15 @@ def main(argv=None) -> int:
             f"{statistics.median(r['offline']['mean_ms'] for r in renders):.1f} ms "
             f"(p95 {statistics.median(r['offline']['p95_ms'] for r in renders):.1f})"
         )
+        late = [
+            r["live"]["late_ms"] for r in renders if r["live"]["late_ms"] == r["live"]["late_ms"]
+        ]
+        if late:
+            q = statistics.quantiles(late, n=10)
+            print(
+                f"renders, the landings within 70 ms of a beat: median {statistics.median(late):+.1f}"
+                f" ms late (clips' medians; 10th-90th percentile {q[0]:+.1f} to {q[-1]:+.1f})"
+            )
     if five is not None:
         print(
             f"5-minute render ({FIVE_MINUTES}, {five['duration_s']:.0f} s): "

@@ -2748,6 +2748,40 @@ def test_the_benchmarks_operator_keeps_time_as_people_do():
     assert np.abs(late[60:]).max() < 0.015  # twenty beats on: the new tempo kept
 
 
+def test_the_benchmarks_hall_reverberates_as_it_says():
+    """``live_timing.py --room RT60``: a click heard in the hall decays as a room with that
+    reverberation time does, measured as acousticians measure it (the energy decay curve by
+    Schroeder's backward integration, its slope from -5 to -25 dB extrapolated to -60), its
+    direct sound ``--room-drr`` over the reverberation, and the hall's noise ``--room-snr``
+    under the music; the clip's RMS is kept."""
+    import numpy as np
+
+    _benchmarks()
+    from live_timing import through_room
+
+    sr = 22050
+    y = np.zeros(4 * sr)
+    y[sr // 2] = 0.5
+    for rt60, drr in ((1.0, 0.0), (0.6, 5.0)):
+        h = np.asarray(through_room(y, sr, rt60, drr, 300.0), np.float64)[sr // 2 :]
+        direct, tail = h[0] ** 2, np.sum(h[1:] ** 2)
+        assert 10 * np.log10(direct / tail) == pytest.approx(drr, abs=0.1)
+        edc = 10 * np.log10(np.cumsum(h[1:][::-1] ** 2)[::-1] / tail)
+        t = np.arange(len(edc)) / sr
+        span = (edc <= -5) & (edc >= -25)
+        slope = np.polyfit(t[span], edc[span], 1)[0]  # dB a second
+        assert -60.0 / slope == pytest.approx(rt60, rel=0.05)
+        assert np.sqrt(np.mean(np.asarray(through_room(y, sr, rt60, drr, 300.0)) ** 2)) == (
+            pytest.approx(np.sqrt(np.mean(y**2)), rel=1e-3)
+        )
+    # the noise, on a tone: what the room adds beside the reverberated tone
+    tone = 0.1 * np.sin(2 * np.pi * 440 * np.arange(4 * sr) / sr)
+    noisy = np.asarray(through_room(tone, sr, 0.6, 5.0, 30.0), np.float64)
+    clean = np.asarray(through_room(tone, sr, 0.6, 5.0, 300.0), np.float64)
+    snr = 10 * np.log10(np.mean(clean**2) / np.mean((noisy - clean) ** 2))
+    assert snr == pytest.approx(30.0, abs=0.5)
+
+
 def test_the_benchmarks_clip_filter_names_a_clip_it_cannot_find():
     """``live_timing.py --clip`` picks renders by their corpus name; one that matches none is
     said, with the set it looked in, before anything is rendered."""
