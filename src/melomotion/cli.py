@@ -1639,7 +1639,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     ] = None,
     device: Annotated[
         str | None,
-        typer.Option("--device", help="Listen to a sound-card input (name or number)."),
+        typer.Option(
+            "--device",
+            help="Listen to a sound-card input (name or number; `melomotion inputs` lists them): "
+            "a mixing desk's feed or a close microphone (a distant one in a hall misses beats).",
+        ),
     ] = None,
     channel: Annotated[
         int | None,
