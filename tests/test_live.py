@@ -3228,12 +3228,22 @@ def test_listen_input_file_logs_beats_moves_and_rests(cli, tmp_path, rag_render)
     said = next(line for line in err.splitlines() if line.startswith("input level"))
     heard_at = float(said.split()[2])
     assert abs(heard_at - level) <= 1.0 and "warning: the input is quiet" not in err, said
+    # and as it happened, each with its time on the log's clock: the rest in the silence
+    told = [line.split() for line in err.splitlines() if line.strip()[:1].isdigit()]
+    rests = [float(w[0]) for w in told if w[2:3] == ["rest:"]]
+    assert rests and rests[-1] == pytest.approx(rest, abs=0.05), err
+    assert "silence: the robot rests at home" in err
 
-    # the same, 30 dB quieter (a sound card's gain set too low): said, with what to do
+    # the same, 30 dB quieter (a sound card's gain set too low): said, with what to do, as
+    # soon as 3 s of it are heard, and again at the end
     sf.write(str(clip), y[: sr * 6] * 10 ** (-30 / 20), sr)
     code, _out, err = cli("listen", "--robot", "al5a", "--input-file", clip, "--pace", "0")
     assert code == 0, err
     assert "warning: the input is quiet" in err and "raise the sound card's input gain" in err
+    live = next(line for line in err.splitlines() if "quiet so far" in line)
+    assert float(live.split()[0]) == pytest.approx(3.0, abs=0.1), live
+    lines = err.splitlines()
+    assert lines.index(live) < next(i for i, x in enumerate(lines) if x.startswith("heard:"))
 
 
 @pytest.mark.slow  # a render

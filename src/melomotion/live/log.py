@@ -26,19 +26,23 @@ from pathlib import Path
 class LiveLog:
     """A thread-safe JSON-lines writer; ``path=None`` keeps the records in memory only.
 
+    ``tell``, if given, is called with each record after it is written (from the writer's
+    thread): ``melomotion listen`` says what the robot does as it happens.
+
     The clock's zero is set once, by :meth:`zero`: a listener calls it when the input's first
     sample is taken in, so that every time it logs on the input's clock (an onset, a command's
     send time) is a time since ``t0_unix``. A log whose source sets none is zeroed by its first
     record (a MIDI note's arrival, a cue), and its records are stamped on that clock.
     """
 
-    def __init__(self, path: str | Path | None = None, *, keep: bool = True):
+    def __init__(self, path: str | Path | None = None, *, keep: bool = True, tell=None):
         self.t0: float | None = None  # time.monotonic() at the zero
         self.t0_unix: float | None = None
         self.lock = threading.Lock()
         self.records: list[dict] = []
         self.keep = keep
         self.file = open(path, "w", encoding="utf-8") if path is not None else None  # noqa: SIM115
+        self.tell = tell  # called with each record as it is written (the CLI says some of them)
 
     def zero(self, at: float | None = None) -> None:
         """Set the clock's zero to ``at`` (a ``time.monotonic()`` reading; default: now) and
@@ -67,6 +71,8 @@ class LiveLog:
             if self.file is not None:
                 self.file.write(json.dumps(record) + "\n")
                 self.file.flush()
+        if self.tell is not None:
+            self.tell(record)
         return record
 
     def close(self) -> None:

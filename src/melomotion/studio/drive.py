@@ -26,7 +26,6 @@ from ..live.log import LiveLog
 MIN_PERIOD_S = 0.02  # 50 poses a second at most
 IDLE_S = 120.0
 LEVEL_KEYS = ("peak_db", "level_db", "gain_db")  # a level record's figures the panel shows
-QUIET_AFTER_S = 3  # the Listen panel says a quiet input after this many seconds of it
 
 
 class DriveSession:
@@ -249,7 +248,7 @@ class ListenSession:
     def report(self) -> dict:
         """The panel's status, from :class:`PanelLog`'s running figures: as cheap an hour into a
         show as at its start."""
-        from ..live.listen import QUIET_INPUT_DB
+        from ..live.listen import QUIET_AFTER_S, QUIET_INPUT_DB
         from ..music.tracks import note_name
 
         got = self.log.summary()
