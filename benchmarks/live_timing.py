@@ -589,9 +589,8 @@ def through_room(y, sr: int, rt60: float, drr_db: float, snr_db: float, seed: in
     t = np.arange(n) / sr
     tail = rng.standard_normal(n) * np.exp(-6.9078 * t / rt60)
     tail[: int(0.005 * sr)] = 0.0
-    tail *= 10 ** (-drr_db / 20) / np.sqrt(np.sum(tail**2))
-    h = tail
-    h[0] = 1.0
+    h = tail * 10 ** (-drr_db / 20) / np.sqrt(np.sum(tail**2))
+    h[0] = 1.0  # the direct sound
     x = np.asarray(y, np.float64)
     rms = float(np.sqrt(np.mean(x**2)))
     wet = fftconvolve(x, h)[: len(x)]
@@ -1242,9 +1241,7 @@ def main(argv=None) -> int:
             f"{statistics.median(r['offline']['mean_ms'] for r in renders):.1f} ms "
             f"(p95 {statistics.median(r['offline']['p95_ms'] for r in renders):.1f})"
         )
-        late = [
-            r["live"]["late_ms"] for r in renders if r["live"]["late_ms"] == r["live"]["late_ms"]
-        ]
+        late = [r["live"]["late_ms"] for r in renders if not math.isnan(r["live"]["late_ms"])]
         if late:
             q = statistics.quantiles(late, n=10)
             print(

@@ -129,12 +129,13 @@ def _analysis(song: Path, tempo: float | None, track: int | None, analyzer: str 
 
 
 def _telling(err):
-    """What ``melomotion listen`` says as it happens, from the log's records: the beat lost
-    (and why) and found, a rest in a silence, a count-in, and once, after
-    ``QUIET_AFTER_S`` s of input whose loudest frame is under ``QUIET_INPUT_DB``, that the input
-    is quiet; each line with its time on the log's clock. Until now it said nothing between
-    "listening" and the summary at the end, however long the show."""
-    from .live.listen import QUIET_AFTER_S, QUIET_INPUT_DB, SILENCE_DB
+    """What ``melomotion listen`` says as it happens, from the log's records: the beat lost (and
+    why) and found, a rest in a silence, a count-in, and once, after ``QUIET_AFTER_S`` s of
+    input whose loudest frame is under ``QUIET_INPUT_DB``
+    (:func:`~melomotion.live.listen.quiet_input`), that the input is quiet; each line with its
+    time on the log's clock. Until now it said nothing between "listening" and the summary at
+    the end, however long the show."""
+    from .live.listen import SILENCE_DB, quiet_input
 
     state = {"seconds": 0, "loudest": -1e9, "said": False}
 
@@ -143,15 +144,14 @@ def _telling(err):
         if kind == "level":
             state["seconds"] += 1
             state["loudest"] = max(state["loudest"], record["peak_db"])
-            if state["seconds"] >= QUIET_AFTER_S and not state["said"]:
-                if state["loudest"] < QUIET_INPUT_DB:
-                    state["said"] = True
-                    err.print(
-                        f"{t:8.1f} s  warning: the input is quiet so far (its loudest "
-                        f"{state['loudest']:.0f} dBFS): raise the sound card's input gain; "
-                        f"under {SILENCE_DB:.0f} dBFS it is heard as silence",
-                        markup=False,
-                    )
+            if not state["said"] and quiet_input(state["seconds"], state["loudest"]):
+                state["said"] = True
+                err.print(
+                    f"{t:8.1f} s  warning: the input is quiet so far (its loudest "
+                    f"{state['loudest']:.0f} dBFS): raise the sound card's input gain; "
+                    f"under {SILENCE_DB:.0f} dBFS it is heard as silence",
+                    markup=False,
+                )
         elif kind in ("beat_lost", "rest", "count_in") and "message" in record:
             err.print(f"{t:8.1f} s  {kind.replace('_', ' ')}: {record['message']}", markup=False)
         elif kind == "beat_found":

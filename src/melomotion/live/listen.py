@@ -744,6 +744,14 @@ LEVEL_SLEW_DB = 0.1  # ... changing by at most this a frame (5 dB a second)
 QUIET_INPUT_DB = -40.0  # an input whose loudest frame is under this is said to be quiet
 QUIET_AFTER_S = 3  # ... as it is heard (listen, the Listen panel) after this many seconds
 LEVEL_SAY_FRAMES = 50  # the input's level is logged every this many frames (1 s)
+
+
+def quiet_input(seconds: int, loudest_db: float | None) -> bool:
+    """Whether an input heard for ``seconds`` (its ``level`` records) whose loudest frame is
+    ``loudest_db`` is to be said quiet: ``QUIET_AFTER_S`` of it, none over ``QUIET_INPUT_DB``."""
+    return seconds >= QUIET_AFTER_S and loudest_db is not None and loudest_db < QUIET_INPUT_DB
+
+
 TONAL_HZ = (100.0, 6000.0)  # the band whose lasting spectral peaks say a pitch is heard ...
 TONAL_LAST = 3  # ... peaks in this many frames in a row (60 ms)
 TONAL_FRAMES = 50  # a second's frames, whose median share of power in them ...

@@ -248,7 +248,7 @@ class ListenSession:
     def report(self) -> dict:
         """The panel's status, from :class:`PanelLog`'s running figures: as cheap an hour into a
         show as at its start."""
-        from ..live.listen import QUIET_AFTER_S, QUIET_INPUT_DB
+        from ..live.listen import quiet_input
         from ..music.tracks import note_name
 
         got = self.log.summary()
@@ -279,10 +279,7 @@ class ListenSession:
             "level": got["level"],
             "loudest_db": loudest,
             "auto_gain": self.auto_gain,
-            # heard for QUIET_AFTER_S and never louder than QUIET_INPUT_DB: raise the gain
-            "quiet": counts.get("level", 0) >= QUIET_AFTER_S
-            and loudest is not None
-            and loudest < QUIET_INPUT_DB,
+            "quiet": quiet_input(counts.get("level", 0), loudest),  # raise the gain
             "said": got["said"],
             "error": self.error,
         }
