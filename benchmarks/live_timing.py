@@ -637,47 +637,51 @@ def run_clip(
     from melomotion.music import beat_model
     from melomotion.robots import load_robot
 
-    y, sr = read_clip(path)
-    if max_s and len(y) > max_s * sr:
-        y = y[: int(max_s * sr)]
-        path = path.with_name(path.stem + "_cut.wav")
-        sf.write(str(path), y, sr)
-    if GAIN_DB:  # the input's level, as a sound card's gain sets it (both paths hear it)
-        y = y * 10 ** (GAIN_DB / 20)
-        if float(np.max(np.abs(y))) >= 1.0:
-            raise SystemExit(f"live_timing: {path.name} clips at --gain-db {GAIN_DB:g}")
-        path = path.with_name(path.stem + f"_gain{GAIN_DB:+g}.wav")
-        sf.write(str(path), y, sr, subtype="FLOAT")
-    if ROOM_S:  # a microphone in a hall: both paths hear it
-        y = through_room(y, sr, ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB)
-        path = path.with_name(path.stem + f"_room{ROOM_S:g}_{ROOM_DRR_DB:g}_{ROOM_SNR_DB:g}.wav")
-        sf.write(str(path), y, sr, subtype="FLOAT")
-    dur = len(y) / sr
-    ref = [b for b in ref if b <= dur]
-    end = min(end if end is not None else ref[-1], dur)
-    if change is not None and change > end - 8:  # the change was cut off with the clip's end
-        change = None
-    robot = load_robot("al5a")
-    emu = SSC32Emulator(robot)
-    wire = _wire(emu)
-    drv = get_driver("ssc32")(robot, "/dev/emulated", baud=115200, serial=wire)
-    drv.open()
-    wire.writes.clear()
-    c0 = resource.getrusage(resource.RUSAGE_SELF)
-    t0 = time.perf_counter()
-    block = round(BLOCK_MS / 1000 * sr)  # samples a block, as a sound card gives them
-    dance = listen_file(
-        path,
-        drv,
-        pace=0,
-        tempo=tempo,
-        taps=taps,
-        count_in=count_in,
-        block=block,
-        auto_gain=AUTO_GAIN,
-    )
-    wall = time.perf_counter() - t0
-    c1 = resource.getrusage(resource.RUSAGE_SELF)
+    # a clip cut, or heard at another level or in a hall, is written to a scratch folder:
+    # never next to the clip (the real clips' folder is a read-only reference)
+    with tempfile.TemporaryDirectory(prefix="live_timing_") as tmp:
+        scratch = Path(tmp)
+        y, sr = read_clip(path)
+        if max_s and len(y) > max_s * sr:
+            y = y[: int(max_s * sr)]
+            path = scratch / (path.stem + "_cut.wav")
+            sf.write(str(path), y, sr)
+        if GAIN_DB:  # the input's level, as a sound card's gain sets it (both paths hear it)
+            y = y * 10 ** (GAIN_DB / 20)
+            if float(np.max(np.abs(y))) >= 1.0:
+                raise SystemExit(f"live_timing: {path.name} clips at --gain-db {GAIN_DB:g}")
+            path = scratch / (path.stem + f"_gain{GAIN_DB:+g}.wav")
+            sf.write(str(path), y, sr, subtype="FLOAT")
+        if ROOM_S:  # a microphone in a hall: both paths hear it
+            y = through_room(y, sr, ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB)
+            path = scratch / (path.stem + f"_room{ROOM_S:g}_{ROOM_DRR_DB:g}_{ROOM_SNR_DB:g}.wav")
+            sf.write(str(path), y, sr, subtype="FLOAT")
+        dur = len(y) / sr
+        ref = [b for b in ref if b <= dur]
+        end = min(end if end is not None else ref[-1], dur)
+        if change is not None and change > end - 8:  # the change was cut off with the clip's end
+            change = None
+        robot = load_robot("al5a")
+        emu = SSC32Emulator(robot)
+        wire = _wire(emu)
+        drv = get_driver("ssc32")(robot, "/dev/emulated", baud=115200, serial=wire)
+        drv.open()
+        wire.writes.clear()
+        c0 = resource.getrusage(resource.RUSAGE_SELF)
+        t0 = time.perf_counter()
+        block = round(BLOCK_MS / 1000 * sr)  # samples a block, as a sound card gives them
+        dance = listen_file(
+            path,
+            drv,
+            pace=0,
+            tempo=tempo,
+            taps=taps,
+            count_in=count_in,
+            block=block,
+            auto_gain=AUTO_GAIN,
+        )
+        wall = time.perf_counter() - t0
+        c1 = resource.getrusage(resource.RUSAGE_SELF)
     cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
     land = landings(dance, robot, wire, drv)
     if start is None:
@@ -1170,8 +1174,13 @@ def main(argv=None) -> int:
             mid = to_midi(FIVE_MINUTES, out)
             wav = render(mid, out)
             five = run_clip(wav, ref_beats(mid, FIVE_MINUTES)[0], max_s=300.0)
-            if args.paced:
-                paced = run_paced(wav.with_name(wav.stem + "_cut.wav"), out / "paced.jsonl")
+            if args.paced:  # the same 5 minutes (run_clip cut them in a scratch folder)
+                import soundfile as sf
+
+                y, sr = sf.read(str(wav), dtype="float32", always_2d=True)
+                cut = out / (wav.stem + "_cut.wav")
+                sf.write(str(cut), y[: int(300.0 * sr)], sr)
+                paced = run_paced(cut, out / "paced.jsonl")
     print(
         "| clip | warm-up | live at the annotated beat: mean / p95 (ms) | level kept | "
         "live at that level: mean / p95 (ms) | beats hit (70 ms) | tempo change followed "

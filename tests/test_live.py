@@ -2782,6 +2782,32 @@ def test_the_benchmarks_hall_reverberates_as_it_says():
     assert snr == pytest.approx(30.0, abs=0.5)
 
 
+def test_the_benchmark_writes_the_clips_it_derives_in_a_scratch_folder(
+    tmp_path, monkeypatch, rag_render
+):
+    """A clip cut to the benchmark's length, heard at another level (``--gain-db``) or in a hall
+    (``--room``) is written to a scratch folder, never next to the clip: the real clips' folder
+    is a reference, left as it is (it was not, and a hall's copies of the real clips were left
+    there). The clip is still heard cut, quieter and in the hall, and danced to."""
+    import numpy as np
+    import soundfile as sf
+
+    _benchmarks()
+    import live_timing
+
+    wav, beats = rag_render
+    y, sr = sf.read(str(wav), dtype="float32")
+    folder = tmp_path / "reference"
+    folder.mkdir()
+    sf.write(str(folder / "clip.wav"), y[: 16 * sr], sr)
+    monkeypatch.setattr(live_timing, "GAIN_DB", -6.0)
+    monkeypatch.setattr(live_timing, "ROOM_S", 1.0)
+    r = live_timing.run_clip(folder / "clip.wav", beats, max_s=14.0)
+    assert sorted(p.name for p in folder.iterdir()) == ["clip.wav"]
+    assert r["duration_s"] == pytest.approx(14.0) and r["moves"] > 10
+    assert np.isfinite(r["live"]["mean_ms"])
+
+
 def test_the_benchmarks_clip_filter_names_a_clip_it_cannot_find():
     """``live_timing.py --clip`` picks renders by their corpus name; one that matches none is
     said, with the set it looked in, before anything is rendered."""
