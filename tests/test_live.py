@@ -3495,6 +3495,142 @@ def test_live_onsets_and_pitch_of_a_melody_follow_the_score(tmp_path):
     assert beats and all(60 <= r["bpm"] <= 220 for r in beats[4:])
 
 
+def _ringing(notes, rt60: float = 1.0):
+    """Harmonic notes (``(start s, end s, MIDI pitch)``, six partials each), each ringing on
+    after its end and dying away 60 dB in ``rt60`` s (as a hall rings, or a piano's sustain),
+    at the listener's rate, peaking at -14 dBFS."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    sr = listen.bm.SR
+    total = int((max(end for _s, end, _p in notes) + 1.0) * sr)
+    y = np.zeros(total)
+    for start, end, p in notes:
+        a = int(start * sr)
+        t = np.arange(total - a) / sr
+        hz = 440.0 * 2 ** ((p - 69) / 12)
+        x = sum(np.sin(2 * np.pi * k * hz * t + k) / k for k in range(1, 7))
+        decay = 10 ** (-3 * np.maximum(t - (end - start), 0.0) / rt60)
+        y[a:] += x * np.minimum(1.0, t / 0.01) * decay
+    return (0.2 * y / np.max(np.abs(y))).astype(np.float32)
+
+
+def test_a_note_ringing_under_the_next_is_cancelled_to_hear_the_next():
+    """A4 rings under E4 (a hall's reverberation, a piano's sustain): YIN on the frames finds
+    their common undertone, A2 (110 Hz, of which both are partials), in every frame its pitch is read in;
+    with A4 cancelled (the frame less itself delayed by A4's period, de Cheveigne's
+    cancellation model) it finds E4 to 10 cents in each. A note cancelled at its own pitch
+    leaves no pitch, and a frame no longer kept has none."""
+    import math
+
+    from melomotion.live import listen
+
+    stream = listen.BeatStream()
+    stream.push(_ringing([(0.0, 0.5, 69), (0.5, 1.0, 64)])[: int(1.0 * listen.bm.SR)])
+    onset = int(0.5 * listen.bm.FPS)
+
+    def cents(hz, midi):
+        return 1200 * abs(math.log2(hz / (440.0 * 2 ** ((midi - 69) / 12))))
+
+    for f in range(onset, onset + listen.PITCH_FRAMES + 1):  # where the onset's pitch is read
+        assert stream.pitch[f] > 0 and cents(stream.pitch[f], 45) < 10  # YIN alone: A2
+        assert cents(stream.pitch_under(f, 440.0), 64) < 10
+    assert cents(stream.pitch[onset - 5], 69) < 10  # before E4: A4 alone
+    assert stream.pitch_under(onset - 5, 440.0) == 0.0  # A4 less A4: nothing clear
+    assert stream.pitch_under(0, 440.0) == 0.0  # long gone (PITCH_KEEP frames are kept)
+    assert stream.pitch_under(onset + 5, 0.0) == 0.0
+
+
+def test_a_ringing_lines_pitches_are_heard(monkeypatch):
+    """A melody of 64 notes, each ringing 1 s under the ones after it: with the note before
+    cancelled (:meth:`LiveDance._ringing`) over 75 % of the onsets have their note's pitch,
+    where YIN on the frames alone gives it to under half."""
+    import numpy as np
+
+    from melomotion.live import listen
+
+    rng = np.random.default_rng(0)
+    scale = [62, 64, 66, 67, 69, 71, 73, 74, 76, 78, 79, 81]  # D major
+    i, pitches = 5, []
+    for _ in range(64):  # by steps and leaps of up to a fourth
+        i = int(np.clip(i + rng.choice([-3, -2, -1, 1, 2, 3]), 0, len(scale) - 1))
+        pitches.append(scale[i])
+    y = _ringing([(0.25 * k, 0.25 * (k + 1), p) for k, p in enumerate(pitches)])
+
+    def right(dance):
+        return sum(
+            abs(t - 0.25 * round(t / 0.25)) <= 0.05
+            and round(t / 0.25) < len(pitches)
+            and abs(midi - pitches[round(t / 0.25)]) <= 0.5
+            for t, midi in dance.melody
+        )
+
+    dance, _log, _emu = _listened(y)
+    assert len(dance.onsets) >= 60
+    heard = right(dance)
+    monkeypatch.setattr(listen, "RING_OWN", 10**6)  # never cancelled: YIN alone
+    alone = right(_listened(y)[0])
+    print(f"a ringing line: {heard} of 64 pitches right, YIN alone {alone}")
+    assert heard >= 0.75 * 64 and alone < 0.5 * 64
+
+
+@pytest.mark.slow  # renders
+def test_a_tune_in_a_hall_keeps_its_pitches_and_a_quartet_is_not_made_one_line(
+    tmp_path, monkeypatch
+):
+    """A hornpipe (Ryan's Mammoth, music21's corpus; nothing was chosen on it) rendered with
+    FluidSynth, dry and through the benchmark's hall (reverberation falling 60 dB in 1 s, as
+    loud as the direct sound): each onset's pitch is its note's for over 90 % of the onsets dry
+    and 70 % in the hall, where YIN alone gives 69 % and 49 % (the piano's notes ring under the
+    next, dry too). A string quartet (the first 45 s of Mozart's K. 80) has no more onsets
+    with a pitch than YIN alone gives it: one line is not heard in its frames, so no note is
+    cancelled; without that gate the voices left would give twice as many."""
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live import listen
+    from melomotion.music import read_song
+
+    _benchmarks()
+    from _songs import to_midi
+    from live_timing import render, through_room
+
+    mid = to_midi("ryansMammoth/AldridgesHornpipe", tmp_path)
+    y, sr = sf.read(str(_fluidsynth(mid, tmp_path / "hornpipe.wav")), dtype="float32")
+    y = (y.mean(1) if y.ndim > 1 else y)[: 40 * sr]
+    notes = [n for t in read_song(mid).tracks for n in t.notes]
+    starts = np.array([n.start_s for n in notes])
+    pitch = np.array([n.pitch for n in notes])
+
+    def right(dance):  # onsets within 50 ms of a note's start, with that note's pitch
+        t, m = np.array(list(dance.melody)).T
+        k = np.argmin(np.abs(starts[None, :] - t[:, None]), 1)
+        return int(np.sum((np.abs(starts[k] - t) <= 0.05) & (np.abs(m - pitch[k]) <= 0.5)))
+
+    hall = np.asarray(through_room(y, sr, 1.0, 0.0, 30.0), np.float32)
+    for clip, least, alone_below in ((y, 0.9, 0.75), (hall, 0.7, 0.6)):
+        monkeypatch.undo()
+        dance = _listened(clip)[0]
+        heard, onsets = right(dance), len(dance.onsets)
+        monkeypatch.setattr(listen, "RING_OWN", 10**6)  # never cancelled: YIN alone
+        alone = right(_listened(clip)[0])
+        print(f"{heard} of {onsets} onsets with their note's pitch, YIN alone {alone}")
+        assert heard >= least * onsets and alone < alone_below * onsets
+
+    monkeypatch.undo()
+    y, sr = sf.read(
+        str(render(to_midi("mozart/k80/movement1", tmp_path), tmp_path)), dtype="float32"
+    )
+    y = (y.mean(1) if y.ndim > 1 else y)[: 45 * sr]
+    pitched = []
+    for ring_own in (listen.RING_OWN, 10**6, 0):  # as it is; never cancelled; no gate
+        monkeypatch.setattr(listen, "RING_OWN", ring_own)
+        pitched.append(len(_listened(y)[0].melody))
+    print(f"K. 80: {pitched} onsets with a pitch (as it is, YIN alone, no gate)")
+    assert pitched[0] == pitched[1] and pitched[2] >= 1.5 * pitched[1]
+
+
 # ---- following a DAW's clock -------------------------------------------------------------------
 
 

@@ -13,7 +13,7 @@ clips (``benchmarks/real_audio.py``): onset F 0.889 (excerpt), 0.909 (piano), 0.
 (singing, two annotators), a mean of 0.847 against 0.871 for the offline neural analyzer and 0.741
 for librosa's offline defaults (with ``--auto-gain``, below, 0.814: the excerpt, a mastered
 recording, is heard 11 dB quieter and 11 of its 15 onsets are found, 0.800); the singing's melody
-(onset within 50 ms, pitch within 50 cents) note F 0.587 / 0.672 against the offline analyzer's
+(onset within 50 ms, pitch within 50 cents) note F 0.583 / 0.667 against the offline analyzer's
 0.500 / 0.558.
 
 **The input's level** (:meth:`BeatStream._gain`): a sound card's gain sets it, and the network does
@@ -39,6 +39,24 @@ notes four beats apart) fail with it, those tunes among the ones it moves at the
 singing: 135.4 / 482.0 ms (136.3 / 481.1). A gain moving by 0.1 dB a frame raised every band's log
 by 0.005 a frame, flux enough to lose the singing's beat for 61 % of it: the flux is taken against
 the frame before heard with this frame's gain.
+
+**A note ringing under the next** (:meth:`BeatStream.pitch_under`, :meth:`LiveDance._ringing`): in
+a hall, or under a piano's sustain, the note before still sounds as the next begins, and YIN on the
+frame finds no pitch, or the two notes' common undertone (A4 ringing under E4: A2, of which both
+are partials). Where one line is heard in the frames alone (``RING_OWN``: 8 of the last 16 onsets
+with a pitch YIN found there) and the last pitch was heard at most ``RING_S`` (1 s) before the
+onset, each of the onset's frames is heard again with that note cancelled, the frame less itself
+delayed by the note's period (de Cheveigne's cancellation model, 1993), and the pitch left, where
+YIN finds one clear, is the frame's; where less than ``RING_LEFT_DB`` (-20 dB) of the frame's power
+is left, nothing but that note sounded. The gate keeps a quartet's voices from being cancelled into
+a line: in the first 45 s of K. 80 no onset has a pitch YIN alone does not give it (27 of them),
+where without the gate 54 would. On a hornpipe nothing was chosen on (a test), 220 of 226 onsets
+have their note's pitch dry, where YIN alone gave 157 (the piano's notes ring on), and 174 of 235
+in a 1 s hall (115). On the benchmark's renders (``benchmarks/live_timing.py``) dry, 179 meet 30 /
+60 ms and 182 of 233 changes are followed (178 and 180 without); in a 1 s hall at its critical
+distance (``--room 1.0``) 144 and 149 (140 and 141), the one-line rules heard again there, where a
+third of the onsets had lost their pitch to the note before; 5 dB over a 0.6 s hall, 165 and 173
+(164 and 174).
 
 **Tempo and beat phase online** (:class:`OnlineBeats`): the forward (filtering) pass of the same
 beat-pointer model the offline decoder searches (Krebs, Boeck and Widmer 2015; beats only, no
@@ -722,6 +740,10 @@ PITCH_FMIN, PITCH_FMAX, PITCH_THRESHOLD = 80.0, 1000.0, 0.15
 PITCH_RANGE_S = 8.0  # the melody's recent range, for its height
 PITCH_FRAMES = 5  # frames (100 ms) after an onset in which its pitch is looked for
 PITCH_VOICED = 3  # voiced frames whose median is the pitch
+RING_S = 1.0  # the last pitch heard, at most this long before an onset, is cancelled from its
+RING_OWN = 8  # frames, where this many of the last VOICED_RECENT had a pitch in the frames alone
+PITCH_KEEP = 50  # the last frames (1 s) whose samples are kept for that (module docstring)
+RING_LEFT_DB = -20.0  # a frame left with less than this of its power held only that note
 CLEAR_BEATS = 12  # the latest predicted beats whose salience says whether a beat is heard
 UNCLEAR_BELOW = 1.5  # salience under which the beat is lost ("not clear")
 CLEAR_ABOVE = 1.8  # and over which it is found again, ...
@@ -943,6 +965,7 @@ class BeatStream:
         centres = (freqs[:, None] * self.fb).sum(0) / self.fb.sum(0)
         self.nbass = max(1, int(np.sum(centres < BASS_HZ)))
         self.pitch = Recent(RECALL_FRAMES)  # f0 per frame (Hz; 0: no clear pitch)
+        self._frames: deque = deque(maxlen=PITCH_KEEP)  # (frame, samples) of the last frames
         self.tonal = Recent(RECALL_FRAMES)  # the share of the power in lasting peaks (module doc)
         band = (freqs >= TONAL_HZ[0]) & (freqs <= TONAL_HZ[1])
         self.tonal_bins = np.flatnonzero(band)
@@ -1002,6 +1025,7 @@ class BeatStream:
             gain = self._gain(rms)  # the level is measured either way
             gains.append(gain if self.level else 1.0)
             segs.append(seg)
+            self._frames.append((self.frame, seg.copy()))
             self.frame += 1
         keep = self.frame * bm.HOP - self.start
         if keep > 0:
@@ -1025,6 +1049,34 @@ class BeatStream:
         self.pitch.extend(float(v) for v in yin(np.asarray(segs), bm.SR))
         acts, self.state = bm.network(np.hstack([s, d]), self.state)
         return acts, first
+
+    def pitch_under(self, f: int, ringing_hz: float) -> float:
+        """Frame ``f``'s pitch (Hz; 0 where none is clear, or the frame is no longer kept) with
+        a note of ``ringing_hz`` cancelled: the frame less itself delayed by that note's period (a
+        comb filter whose zeros fall on all its partials; a fractional period by linear
+        interpolation), then :func:`yin` on what is left. The cancellation model of de Cheveigne
+        ("Separation of concurrent harmonic sounds: fundamental frequency estimation and a
+        time-domain cancellation model of auditory processing", JASA 93, 1993): where a hall's
+        reverberation, or a held note, sounds the note before under the next, YIN alone finds
+        neither, or their common undertone. Where less than ``RING_LEFT_DB`` of the frame's
+        power is left (the comb's doubling of the rest allowed for), the frame held only the
+        note cancelled: no pitch."""
+        import numpy as np
+
+        x = next((seg for g, seg in reversed(self._frames) if g == f), None)
+        if x is None or not ringing_hz > 0:
+            return 0.0
+        period = bm.SR / ringing_hz
+        n, frac = int(period), period - int(period)
+        x = np.asarray(x, np.float64)
+        if len(x) - n - 1 < 1024:  # longer than the frame allows (under 57 Hz)
+            return 0.0
+        delayed = (1.0 - frac) * x[1 : len(x) - n] + frac * x[: len(x) - n - 1]
+        left = x[n + 1 :] - delayed
+        # the comb doubles the power of what it does not cancel, on average
+        if np.mean(left**2) < 2.0 * np.mean(x**2) * 10 ** (RING_LEFT_DB / 10):
+            return 0.0  # nothing but the note cancelled
+        return float(yin(left[None, :], bm.SR)[0])
 
     def _tonality(self, mag) -> list[float]:
         """Each frame's share of its power (``TONAL_HZ``) in spectral peaks that are peaks in
@@ -1407,6 +1459,8 @@ class LiveDance:
         self.compound: tuple[float, float] | None = None  # (beat interval s, until s): _meter
         self.melody = Recent(RECALL_EVENTS)  # (time s, MIDI pitch) at each onset
         self._melody_t = Recent(RECALL_EVENTS)  # their times, for a bisection
+        self._own_t = Recent(RECALL_EVENTS)  # of those, the ones YIN heard in the frames alone
+        self._pending_own = False  # whether the pending onset's pitch has a frame of its own
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
         self.bpm = 0.0
         self._tempo_heard: tuple[float, float] | None = None  # the last (onset s, interval s)
@@ -1637,6 +1691,7 @@ class LiveDance:
         self.onsets.append((t_on, v))
         self._say("onset", t_on, strength=round(v, 3), known=round(t, 6))
         self._pending = (t_on, f + PITCH_FRAMES, [])
+        self._pending_own = False
         self._interval_heard(t)
 
     def _interval_heard(self, t: float) -> None:
@@ -1689,6 +1744,20 @@ class LiveDance:
             self.beats.tempo(interval * tfps, PULSE_TEMPO_TOL, IOI_GAIN)
         pairs = int(counts[best])
         self._say("tempo", now, bpm=round(60.0 / interval, 2), pairs=pairs, known=round(t, 6))
+
+    def _ringing(self, t_on: float) -> float | None:
+        """The pitch (Hz) that may ring under the onset at ``t_on``: the last one heard, if at
+        most ``RING_S`` before it and at least ``RING_OWN`` of the ``VOICED_RECENT`` onsets before
+        it had a pitch YIN heard in their frames alone (one line: a quartet's voices are not
+        cancelled into one; module docstring); else ``None``."""
+        if not len(self.melody) or t_on - self.melody[-1][0] > RING_S:
+            return None
+        if len(self.onsets) <= VOICED_RECENT:
+            return None
+        since = self.onsets[-VOICED_RECENT - 1][0]
+        if len(self._own_t) - _bisect_left(self._own_t, since) < RING_OWN:
+            return None
+        return 440.0 * 2 ** ((self.melody[-1][1] - 69) / 12)
 
     def _one_line(self) -> bool:
         """At least ``VOICED_SHARE`` of the last ``VOICED_RECENT`` onsets had a pitch: one line
@@ -1850,17 +1919,28 @@ class LiveDance:
     def _pitch(self, f: int, t: float) -> None:
         """The pitch of the last onset: the median of its first three frames with a clear YIN
         pitch within ``PITCH_FRAMES`` of it (of those there are, at the end of that time); a
-        note's attack often has none yet, and its first voiced frame may still slide."""
+        note's attack often has none yet, and its first voiced frame may still slide. Where one
+        line is heard in the frames alone and its last note may still ring (:meth:`_ringing`),
+        each frame is heard with that note cancelled (:meth:`BeatStream.pitch_under`), and the
+        pitch left, where one is clear, is the frame's: the note before ringing under the next
+        (a hall's reverberation, a piano's sustain) hides it from YIN, or makes YIN hear their
+        common undertone (module docstring)."""
         if self._pending is None or f >= len(self.stream.pitch):
             return
         t_on, until, voiced = self._pending
         hz = self.stream.pitch[f]
+        self._pending_own |= hz > 0
+        ringing = self._ringing(t_on)
+        under = self.stream.pitch_under(f, ringing) if ringing else 0.0
+        hz = under if under > 0 else hz  # the note before cancelled, where it leaves one
         if hz > 0:
             voiced.append(69 + 12 * math.log2(hz / 440.0))
         if len(voiced) >= PITCH_VOICED or (f >= until and voiced):
             midi = sorted(voiced)[len(voiced) // 2]
             self.melody.append((t_on, midi))
             self._melody_t.append(t_on)
+            if self._pending_own:
+                self._own_t.append(t_on)
             self._say("pitch", t_on, pitch=round(midi, 2), known=round(t, 6))
             self._pending = None
         elif f >= until:
