@@ -120,6 +120,13 @@ def test_host_origin_content_type_and_headers(client):
 
 # 3. STOP never waits behind work ------------------------------------------------------------------
 def test_stop_answers_while_heavy_work_runs(client):
+    """STOP answers within 0.1 s while four generations keep the job slots and the queue busy.
+    The server runs in the test's process here (a TestClient), so the objects earlier tests left
+    alive are frozen out of the collector first: a full collection traversing them took 0.2-0.6 s
+    late in the suite (measured with a gc callback) and once held STOP up for 0.38 s; the
+    studio's own process does not hold those objects."""
+    import gc
+
     pid = _perf(client)
     assert client.post(f"/api/performances/{pid}/play", json={"driver": "sim"}).status_code == 200
     results = {}
@@ -127,16 +134,21 @@ def test_stop_answers_while_heavy_work_runs(client):
     def heavy(k):  # generations keep both job slots and the queue busy
         results[k] = _perf(client, preset="expressive")
 
-    threads = [threading.Thread(target=heavy, args=(k,)) for k in range(4)]
-    for t in threads:
-        t.start()
-    time.sleep(0.3)
-    t0 = time.perf_counter()
-    r = client.post("/api/show/stop")
-    took = time.perf_counter() - t0
-    assert r.status_code == 200 and took < 0.1, took
-    for t in threads:
-        t.join()
+    gc.collect()
+    gc.freeze()
+    try:
+        threads = [threading.Thread(target=heavy, args=(k,)) for k in range(4)]
+        for t in threads:
+            t.start()
+        time.sleep(0.3)
+        t0 = time.perf_counter()
+        r = client.post("/api/show/stop")
+        took = time.perf_counter() - t0
+        assert r.status_code == 200 and took < 0.1, took
+        for t in threads:
+            t.join()
+    finally:
+        gc.unfreeze()
     assert len(results) == 4
 
 
