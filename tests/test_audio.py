@@ -15,6 +15,7 @@ import soundfile as sf
 from melomotion.analysis import analyze
 from melomotion.errors import InputError
 from melomotion.music import read_song
+from melomotion.music.audio import read_audio
 
 SONGS = Path(str(resources.files("melomotion").joinpath("data", "songs")))
 # the targets hold on FluidR3 renders (Debian's fluid-soundfont-gm, which apt installs with
@@ -155,6 +156,8 @@ def test_bad_audio(tmp_path, cli):
     sf.write(str(silent), np.zeros(22050 * 2, np.float32), 22050)
     short = tmp_path / "short.wav"
     sf.write(str(short), np.zeros(100, np.float32), 22050)
+    folder = tmp_path / "takes.wav"  # a folder named like a recording: said, not "not found"
+    folder.mkdir()
     for path, message in (
         (empty, "file is empty"),
         (text, "not a readable audio file"),
@@ -165,6 +168,13 @@ def test_bad_audio(tmp_path, cli):
             read_song(path)
         code, _, err = cli("dance", path, "--robot", "al5a", "-o", tmp_path / "o.json")
         assert code == 2 and message in err and err.count("\n") == 1
+    from melomotion.live.listen import read_clip
+
+    for reader in (read_audio, read_clip):
+        with pytest.raises(InputError, match="is a directory, expected an audio file"):
+            reader(folder)
+    code, _, err = cli("listen", "--robot", "al5a", "--input-file", folder)
+    assert code == 2 and "takes.wav: is a directory" in err and err.count("\n") == 1
     # an MP3 with a broken frame: a sensible result or a one-line error, never a crash
     mp3 = tmp_path / "tones.mp3"
     with sf.SoundFile(str(mp3), "w", samplerate=44100, channels=1, format="MP3") as f:
