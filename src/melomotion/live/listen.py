@@ -515,6 +515,28 @@ at 80 (9.4 / 17.2 to 75.0 / 250.8: a jig heard at two eighths has a bar every th
 on twenty of O'Neill's 1850 dances nothing had seen (``--set oneills-dances``, ten reels and ten
 hornpipes): 11 of 20 meet either way, one failing hornpipe worse (152.3 to 167.7 ms).
 
+**A confident phase is not overturned by long notes** (measured; left as it is). In a reel of even
+eighths at music21's tempo (the All the Way to Galway Reel) the network peaks on the off-beat
+eighths (in the first bars, 0.25 s apart at ``LONG_NOTE_S``, they are accented as long notes too),
+and within a few beats the states at the quarter notes' phase hold under 1e-3 of the posterior: the
+quarter notes on the beat, a run of regular long notes (``ACCENT_GAIN_STREAK``), leave them under
+1e-3, and the robot dances the off-beat. Tried: before a regular accent weighs its states, those at
+the tempo heard (to ``PULSE_TEMPO_TOL``) that had a beat at the note given 0.4 of their tempo's mass
+between them (a phase reset at a regular long note). Of all 250 clips 165 met 30 / 60 ms instead of
+179, 172 changes were followed instead of 182: the off-beat reels land closer (Galway 123.5 / 249.6
+to 40.6 / 249.5 ms, the Red Cross Hornpipe 227.4 to 119.4 mean) and two met (the Albemarle Hornpipe
+38.4 / 249.6 to 10.6 / 38.1), but strathspeys, jigs at 80 and O'Neill's hornpipes, whose regular
+long notes fall off the beat at times, were pulled off it (Barney's Goat 8.5 / 25.8 to 53.4 / 270.6;
+O'Neill 1625-1700 #4 7.4 / 12.2 to 114.6 / 240.4), and Haydn op. 1/1 lost its beat (20.0 / 57.2 to
+48.3 / 209.8). Given to every tempo, not the one heard, the reset moved the tracker to another tempo
+on a dotted rhythm. Also tried: long notes eight beats apart regular too (178 meet, a jig at 116
+lost, none gained); a melody's long notes judged against the note before from its first onsets, not
+from the sixteenth onset on (178 meet and 181 followed: Der Lindenbaum and the Belle of the Kitchen
+at 80 lost, one jig gained). The melodic cues of the beat, measured on 99 of the corpus's 2/4 reels
+and hornpipes in sixteenths (the leap into a note, a turn of the contour, a high or low note, a
+repeat), tell the beat's sixteenth from the off-beat eighth in at most 68 % of the tunes: not
+pursued.
+
 **A tempo given** (:attr:`LiveDance.tempo`, ``listen --tempo``): where the music's beat is known
 roughly (a band's count-in, a set list), the tracker is kept at that level. Every frame, the tempi
 further than ``TEMPO_GIVEN_BAND`` (1.3) from it keep ``TEMPO_GIVEN_DAMP`` (0.9) of their posterior,
