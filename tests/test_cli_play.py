@@ -1,4 +1,5 @@
 import json
+import os
 
 from conftest import mido_file
 
@@ -82,6 +83,17 @@ def test_play_faults_are_one_line_and_non_zero(cli, tmp_path):
     assert code == 2 and "unknown driver 'warp'" in err
     code, _, err = cli("play", perf, "--driver", "rcb1", "--dry-run")
     assert code == 2 and "has no rcb1 calibration" in err
+    # --audio given a folder or a pipe: said so (it was "audio file not found"), and the
+    # pipe is never opened (a read would wait for a writer)
+    pipe = tmp_path / "live.wav"
+    os.mkfifo(pipe)
+    for audio, said in (
+        (tmp_path, "is a directory, expected an audio or song file"),
+        (pipe, "is not a regular file, expected an audio or song file"),
+        (tmp_path / "none.wav", "audio file not found"),
+    ):
+        code, _, err = cli("play", perf, "--driver", "sim", "--audio", audio)
+        assert code == 2 and said in err and err.count("\n") == 1, err
     d = json.loads(perf.read_text())
     d["source"]["path"] = None
     perf.write_text(json.dumps(d))

@@ -1385,6 +1385,14 @@ def play(
         except TypeError as exc:
             raise InputError(None, f"driver {driver}: {exc}") from None
 
+    src = None
+    if not no_audio and not dry_run:  # the song to play, checked before the show is planned
+        from .music.synth import audio_path
+
+        src = audio or (Path(perf.source["path"]) if perf.source.get("path") else None)
+        if src is None:
+            raise InputError(performance, "names no song to play; pass --audio FILE or --no-audio")
+        src = audio_path(src)
     err = _console(stderr=True)
     plan = plan_show(perf, make)
     summary = plan.commands.summary()
@@ -1427,9 +1435,6 @@ def play(
         from .music.synth import song_audio
         from .show.audio import FakeSink, Player, SoundDeviceSink
 
-        src = audio or (Path(perf.source["path"]) if perf.source.get("path") else None)
-        if src is None:
-            raise InputError(performance, "names no song to play; pass --audio FILE or --no-audio")
         samples, sr, how = song_audio(src)
         err.print(f"audio: {src} ({how}, {len(samples) / sr:.1f} s)")
         out = FakeSink() if sink == "fake" else SoundDeviceSink()

@@ -168,12 +168,25 @@ def score_audio(score, *, midi: Path | None = None, prefer_fluidsynth: bool = Tr
     return data, sr, "built-in synthesiser"
 
 
+def audio_path(path: str | os.PathLike) -> Path:
+    """``path`` as the file :func:`song_audio` would play: a one-line :class:`InputError` if it
+    is missing, a directory, or not a regular file (a pipe or a device is never opened: a
+    read could wait for ever). Cheap: a caller checks it before any work starts."""
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(p, "is a directory, expected an audio or song file")
+    if not p.exists():
+        raise InputError(p, "audio file not found")
+    if not p.is_file():
+        raise InputError(p, "is not a regular file, expected an audio or song file")
+    return p
+
+
 def song_audio(path: str | os.PathLike, *, prefer_fluidsynth: bool = True):
     """Samples ``(array (n, ch) float32, sample_rate, how)`` for a song file."""
-    p = Path(path)
-    head = p.read_bytes()[:4] if p.is_file() else b""
-    if not p.is_file():
-        raise InputError(p, "audio file not found")
+    p = audio_path(path)
+    with open(p, "rb") as f:  # the first bytes, not the whole file
+        head = f.read(4)
     if head == b"RIFF" and p.suffix.lower() == ".wav":
         data, sr = read_wav(p)
         return data, sr, "wav"
