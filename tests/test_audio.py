@@ -2,7 +2,6 @@
 mode from a recording, the formats and the bad inputs."""
 
 import json
-import os
 import shutil
 import subprocess
 import warnings
@@ -176,10 +175,6 @@ def test_bad_audio(tmp_path, cli):
             reader(folder)
     code, _, err = cli("listen", "--robot", "al5a", "--input-file", folder)
     assert code == 2 and "takes.wav: is a directory" in err and err.count("\n") == 1
-    pipe = tmp_path / "live.wav"  # a named pipe: never opened (a read would block)
-    os.mkfifo(pipe)
-    with pytest.raises(InputError, match="is not a regular file, expected an audio file"):
-        read_audio(pipe)
     # an MP3 with a broken frame: a sensible result or a one-line error, never a crash
     mp3 = tmp_path / "tones.mp3"
     with sf.SoundFile(str(mp3), "w", samplerate=44100, channels=1, format="MP3") as f:

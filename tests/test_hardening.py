@@ -370,12 +370,14 @@ def test_a_60_minute_midi_file_in_bounded_memory(tmp_path):
         ("melomotion.music.muse:read_muse", "MusE project"),
         ("melomotion.performance:load_performance", "performance file"),
         ("melomotion.robots:load_robot", "YAML file"),
+        ("melomotion.music.audio:read_audio", "audio file"),  # the analysers' and listen's
+        ("melomotion.music.synth:audio_path", "audio or song file"),  # what a show plays
     ],
 )
 def test_every_file_reader_refuses_a_fifo_a_directory_and_a_missing_file(tmp_path, reader, what):
-    """One capped read (``_io.read_capped``) behind every file the tool reads: a FIFO is refused
-    at once (a plain read would block forever), as are a directory and a missing file, each
-    naming the path."""
+    """Every file the tool reads (through one capped read, ``_io.read_capped``, or an audio
+    reader's own checks before soundfile opens it): a FIFO is refused at once (a plain read
+    would block forever), as are a directory and a missing file, each naming the path."""
     import importlib
     import os
 
