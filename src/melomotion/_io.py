@@ -12,6 +12,29 @@ from pathlib import Path
 from .errors import InputError, OutputError
 
 
+def check_readable(
+    path: str | os.PathLike,
+    what: str,
+    error: type[InputError] = InputError,
+    missing: str = "file not found",
+) -> Path:
+    """``path``, if it is a regular file; else ``error`` naming it (``missing`` where there is
+    none, a directory or anything else, a FIFO or a device, as not ``what``, "a MIDI file"). No
+    byte is read: a FIFO is refused before an open could wait for a writer."""
+    p = Path(path)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise error(p, missing) from None
+    except OSError as exc:
+        raise error(p, f"cannot read: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise error(p, f"is a directory, expected {what}")
+    if not stat.S_ISREG(st.st_mode):
+        raise error(p, f"is not a regular file, expected {what}")
+    return p
+
+
 def read_capped(
     path: str | os.PathLike,
     limit: int,
@@ -22,14 +45,9 @@ def read_capped(
     is missing, a directory, not a regular file, unreadable, or larger than ``limit`` bytes
     (checked before reading, and again on the bytes read, so a file that grows meanwhile is
     refused too). ``what`` names the expected kind in messages ("a MIDI file")."""
-    p = Path(path)
+    p = check_readable(path, what, error)
     try:
-        st = p.stat()
-        if stat.S_ISDIR(st.st_mode):
-            raise error(p, f"is a directory, expected {what}")
-        if not stat.S_ISREG(st.st_mode):
-            raise error(p, f"is not a regular file, expected {what}")
-        if st.st_size > limit:
+        if p.stat().st_size > limit:
             raise error(p, f"file is larger than {_size(limit)}; expected {what}")
         with open(p, "rb") as f:
             data = f.read(limit + 1)

@@ -100,13 +100,9 @@ def read_audio(path: str | os.PathLike, sr: int = SR, channel: int | None = None
     """
     import numpy as np
 
-    p = Path(path)
-    if p.is_dir():
-        raise InputError(p, "is a directory, expected an audio file")
-    if not p.exists():
-        raise InputError(p, "file not found")
-    if not p.is_file():
-        raise InputError(p, "is not a regular file, expected an audio file")
+    from .._io import check_readable
+
+    p = check_readable(path, "an audio file")
     if p.stat().st_size == 0:
         raise InputError(p, "file is empty")
     try:

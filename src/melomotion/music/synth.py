@@ -172,14 +172,9 @@ def audio_path(path: str | os.PathLike) -> Path:
     """``path`` as the file :func:`song_audio` would play: a one-line :class:`InputError` if it
     is missing, a directory, or not a regular file (a pipe or a device is never opened: a
     read could wait for ever). Cheap: a caller checks it before any work starts."""
-    p = Path(path)
-    if p.is_dir():
-        raise InputError(p, "is a directory, expected an audio or song file")
-    if not p.exists():
-        raise InputError(p, "audio file not found")
-    if not p.is_file():
-        raise InputError(p, "is not a regular file, expected an audio or song file")
-    return p
+    from .._io import check_readable
+
+    return check_readable(path, "an audio or song file", missing="audio file not found")
 
 
 def song_audio(path: str | os.PathLike, *, prefer_fluidsynth: bool = True):
