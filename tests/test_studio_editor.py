@@ -492,10 +492,14 @@ def test_listen_panel_hears_a_sound_card_input(server, browser, fake_sound_input
     assert st["tempo_given"] == 120.0 and st["auto_gain"] is True
     # the level meter: the input's last second, and the gain it is heard with
     page.wait_for_function("document.getElementById('listen-level-text').dataset.peak")
-    peak = float(page.get_attribute("#listen-level-text", "data-peak"))
+    # read in one go: the panel redraws the meter on every poll, so two reads can straddle one
+    meter, peak, text = page.evaluate(
+        "() => { const t = document.getElementById('listen-level-text');"
+        " return [document.getElementById('listen-level').value, t.dataset.peak, t.innerText]; }"
+    )
+    peak = float(peak)
     assert -40.0 < peak < 0.0
-    assert page.eval_on_selector("#listen-level", "m => m.value") == pytest.approx(peak)
-    text = page.inner_text("#listen-level-text")
+    assert meter == pytest.approx(peak)
     assert re.search(r"dBFS, heard [+-]\d+ dB", text) and "quiet" not in text, text
     page.click("#stop")
     page.wait_for_function(
