@@ -2,6 +2,7 @@
 Control) fires prepared performances from a cue list; the JSON-lines log."""
 
 import json
+import re
 import sys
 import threading
 import time
@@ -3634,46 +3635,203 @@ def test_a_tune_in_a_hall_keeps_its_pitches_and_a_quartet_is_not_made_one_line(
 # ---- following a DAW's clock -------------------------------------------------------------------
 
 
+def _follow(f, clocks: int, period: float, now: float, step_ms: int = 1) -> float:
+    """Feed ``f`` ``clocks`` clocks ``period`` apart from ``now``, woken every ``step_ms`` between
+    them as :func:`follow_clock` is; the time of the last clock."""
+    for k in range(clocks):
+        t = now + k * period
+        f.handle(mido.Message("clock"), t)
+        for ms in range(step_ms, int(period * 1000) + 1, step_ms):
+            f.tick(t + ms / 1000)
+            assert 0 <= f.wait(t + ms / 1000) <= 0.05
+    return now + (clocks - 1) * period
+
+
+class _Frames(EmulatorPort):
+    """The emulator's port, keeping each write's bytes and what they decoded to."""
+
+    def __init__(self, emu):
+        super().__init__(emu)
+        self.frames = []
+
+    def written(self, data, received, settings):
+        self.frames.append((data, list(received)))
+
+
 def test_a_performance_follows_midi_clock_tempo_and_song_position():
     from melomotion.live import ClockFollower
+    from melomotion.show import plan_show
 
-    cues = tuple(Cue(0.5 * k, {"base": 10.0 if k % 2 else -10.0}) for k in range(1, 13))
+    cues = tuple(
+        Cue(0.5 * k, {"base": 8.0 if k == 8 else 10.0 if k % 2 else -10.0}, speed=60.0)
+        for k in range(1, 13)
+    )
     perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 6.5})
-    emu, drv = _ssc32()
+    emu = SSC32Emulator(AL5A)
+    drv = get_driver("ssc32")(AL5A, "/dev/emulated", serial=_Frames(emu))
     drv.open()
     log = LiveLog()
     f = ClockFollower(perf, drv, bpm=120.0, log=log)
     period = 60 / 132 / 24  # the DAW runs 10 % faster than the performance was made
-    now = 0.0
-    f.handle(mido.Message("start"), now)
-    sent_at = {}
-    for _k in range(24 * 4):  # four beats
-        now += period
-        f.handle(mido.Message("clock"), now)
-        for t, i in f.sent:
-            sent_at.setdefault(i, t)
-    assert f.rate() == pytest.approx(132 / 120, rel=1e-3)
-    # cue k (at 0.5 k s of the performance) leaves by its lead before 0.5 k / 1.1 s of the DAW
-    assert f.fixed == pytest.approx(drv.transmit_time(drv.frame_bytes(perf.joints)))
-    for i, t in sent_at.items():
-        lead = abs(cues[i].targets["base"] - (cues[i - 1].targets["base"] if i else 0.0)) / 186.0
-        due = cues[i].t / 1.1 - lead - f.fixed  # f.fixed: the wire's time and the latency
-        assert due - period * 1.5 <= t <= due + period, (i, t, due)
-    assert sorted(sent_at) == list(range(len(sent_at))) and len(sent_at) == 4
-    # stop holds; a song position jump to beat 8 (32 sixteenths) skips to the cue at 4.0 s
+    f.handle(mido.Message("start"), 0.0)
+    first = 0.004  # the first clock after start is beat 0 (MIDI 1.0), each after it a 24th
+    f.handle(mido.Message("clock"), first)
+    assert f.position == 0.0
+    now = _follow(f, 24 * 4, period, first + period)  # four beats more
+    assert f.position == pytest.approx(4 * 0.5)
+    assert f.rate() == pytest.approx(1.1, rel=1e-3)
+    # the bytes are play's, frame for frame: the cue's own speed (60 deg/s), not the limit's
+    played = plan_show(perf, lambda: _ssc32()[1]).dispatches
+    wrote = [data for data, got in drv._serial.frames if got]
+    assert len(wrote) == len(f.sent) == 4 and wrote == [d.data for d in played[:4]]
+    # each frame leaves its lead (travel at 60 deg/s, the wire's time) before the DAW plays its
+    # note, 0.5 k / 1.1 s after the first clock, to the millisecond it is woken at
+    assert [i for _t, i in f.sent] == [0, 1, 2, 3]
+    for (t, i), d in zip(f.sent, played, strict=False):
+        step = abs(cues[i].targets["base"] - (cues[i - 1].targets["base"] if i else 0.0))
+        travel = step / 60 + 60 / AL5A.joint("base").max_accel_dps2  # the trapezoid's time
+        assert d.cue == i and d.lead == pytest.approx(travel + d.tx, abs=0.002)
+        due = first + d.cue_t / 1.1 - d.lead
+        assert due - 0.0005 <= t <= due + 0.0015, (i, t, due)
+    assert _degrees(AL5A, emu)["base"] == pytest.approx(cues[3].targets["base"], abs=0.3)
+    # stop holds; a song position jump to beat 9 (36 sixteenths) skips to the cue at 4.5 s
+    # (+10), its move planned again from where the robot is (-10): play's frame for it moves
+    # the 2 degrees from the cue before (+8) in its group time, which over these 20 degrees is
+    # faster than the speed limit
     f.handle(mido.Message("stop"), now)
     n = len(f.sent)
     f.handle(mido.Message("clock"), now + period)
     assert len(f.sent) == n
-    f.handle(mido.Message("songpos", pos=32), now)
-    f.handle(mido.Message("continue"), now)
-    for _k in range(24):
-        now += period
-        f.handle(mido.Message("clock"), now)
-    skipped_to = f.sent[n][1]
-    assert cues[skipped_to].t == pytest.approx(4.0)
+    f.handle(mido.Message("songpos", pos=36), now)
+    f.handle(mido.Message("continue"), now + 1.0)
+    _follow(f, 24, period, now + 1.0 + period)
+    assert f.sent[n][1] == 8 and cues[8].t == pytest.approx(4.5)
+
+    def group_s(data):
+        return int(re.search(rb"T(\d+)", data).group(1)) / 1000
+
+    data = [d for d, got in drv._serial.frames if got][n]
+    limit = AL5A.joint("base").max_speed_dps
+    assert 20 / group_s(data) <= limit  # late (it leaves at the jump), within the limit
+    assert 20 / group_s(played[8].data) > limit  # what the jump would have sent unplanned
     assert _degrees(AL5A, emu)["base"] == pytest.approx(
         cues[f.sent[-1][1]].targets["base"], abs=0.3
     )
     kinds = [r["kind"] for r in log.records]
     assert {"start", "stop", "songpos", "continue", "command"} <= set(kinds)
+
+
+def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planned():
+    """The ASC16 takes no speed: a move is a ramp of set-points, each a step the speed limit
+    allows in the frame's time. A DAW 10 % faster brings the notes closer: until a beat of its
+    clocks is measured the frames are play's, byte for byte; then the rest is planned again at
+    the DAW's tempo, between two moves. A move's frames never come closer together than
+    planned, the rest between two moves shrinks to one frame's time at most, and every step the
+    emulator decoded is within what the speed limit allows in the wall time between frames."""
+    from melomotion.drivers.base import GATE_SLACK
+    from melomotion.drivers.emulators.protocols import ASC16Emulator
+    from melomotion.live import ClockFollower
+    from melomotion.show import plan_show
+
+    cues = tuple(Cue(0.5 * k, {"base": 25.0 if k % 2 else -25.0}) for k in range(1, 9))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 4.5})
+    drv = get_driver("asc16")(AL5A, serial=_Frames(ASC16Emulator(AL5A)))
+    drv.open()
+    log = LiveLog()
+    f = ClockFollower(perf, drv, bpm=120.0, log=log)
+    played = plan_show(perf, lambda: get_driver("asc16")(AL5A, serial=object())).dispatches
+    assert len(played) > 2 * len(cues)  # ramps: several frames a move
+    f.handle(mido.Message("start"), 0.0)
+    _follow(f, 24 * 9, 60 / 132 / 24, 0.0)
+    kinds = [r["kind"] for r in log.records]
+    assert kinds.count("replan") == 1
+    before = kinds[: kinds.index("replan")].count("command")
+    frames = [(data, got) for data, got in drv._serial.frames if got]
+    assert 0 < before < len(frames)
+    assert [data for data, _got in frames[:before]] == [d.data for d in played[:before]]
+    # every decoded step within what the limit allows in the wall time since the frame before
+    j = AL5A.joint("base")
+    cal = j.controllers["asc16"]
+    stop = j.max_speed_dps**2 / (2 * j.max_accel_dps2)  # the gate's allowance (drivers.base)
+    times = [t for t, _i in f.sent]
+    degrees = [cal.to_degrees(got[-1][1]) for _data, got in frames]
+    for k in range(1, len(frames)):
+        room = j.max_speed_dps * (times[k] - times[k - 1]) * GATE_SLACK + 0.5 + stop
+        assert abs(degrees[k] - degrees[k - 1]) <= room + 1e-6, k
+    # and the moves land on the DAW's notes: each cue's last frame leaves its lead before it
+    last = {i: t for t, i in f.sent}
+    late = [last[d.cue] - (d.cue_t / 1.1 - d.lead) for d in f.dispatches if d.final]
+    assert late and max(late) < 0.06 and sorted(late)[len(late) // 2] < 0.0015, late
+    assert degrees[-1] == pytest.approx(cues[-1].targets["base"], abs=0.1)
+
+
+def test_follow_clock_wakes_between_clocks_to_send_on_time():
+    """:func:`follow_clock` over an in-process port, in real time, a DAW at 60 bpm (a clock
+    every 41.7 ms): each frame leaves when it is due, not at the next clock. Judged on the
+    median, so a loaded machine's late wake-up does not fail it."""
+    import statistics
+
+    from melomotion.live import ClockFollower, follow_clock
+
+    cues = tuple(Cue(0.25 + 0.25 * k, {"base": 10.0 if k % 2 else -10.0}) for k in range(8))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 2.5})
+    emu, drv = _ssc32()
+    drv.open()
+    f = ClockFollower(perf, drv, bpm=60.0)
+    port, stop = QueuePort(), threading.Event()
+    reader = threading.Thread(target=follow_clock, args=(port, f), kwargs={"stop": stop})
+    reader.start()
+    period = 1.0 / 24
+    port.send(mido.Message("start"))
+    first = time.perf_counter() + 0.01
+    for k in range(24 * 3):
+        while time.perf_counter() < first + k * period:
+            time.sleep(0.0005)
+        port.send(mido.Message("clock"))
+    stop.set()
+    reader.join()
+    start = port.q.queue[0][0] if port.q.queue else None
+    assert start is None  # every message was read
+    assert len(f.sent) == len(f.dispatches) == len(cues)
+    errors = [t - (first + d.cue_t - d.lead) for (t, _i), d in zip(f.sent, f.dispatches, strict=1)]
+    assert min(errors) > -0.002  # never early
+    assert abs(statistics.median(errors)) < 0.005, errors  # not up to 42 ms early, or late
+
+
+def test_listen_follow_says_the_tempo_it_follows_and_refuses_a_bad_one(cli, tmp_path):
+    def save_performance(perf, path):
+        path.write_text(json.dumps(perf.to_dict()))
+
+    cues = (Cue(0.5, {"base": 10.0}),)
+    old = tmp_path / "old.json"  # made before performances kept their song's tempo
+    save_performance(Performance(AL5A, "dance", "thesis", cues, {"duration_s": 1.0}), old)
+    code, _out, err = cli("listen", "-r", "al5a", "--follow", old, "--midi-in", "no such port")
+    assert code == 2 and "old.json: the performance does not say its song's tempo" in err
+    assert "followed as made at 120 bpm; give --bpm" in err
+    bad = tmp_path / "bad.json"
+    source = {"duration_s": 1.0, "tempo_map": [[0, 120.0], [0, 90.0]]}
+    save_performance(Performance(AL5A, "dance", "thesis", cues, source), bad)
+    code, _out, err = cli("listen", "-r", "al5a", "--follow", bad, "--midi-in", "no such port")
+    line = err.strip().splitlines()[-1]
+    assert code == 2 and "bad.json: source.tempo_map[1]: quarter notes start at 0 and rise" in line
+    assert "Traceback" not in err
+    code, _out, err = cli("listen", "-r", "al5a", "--follow", old, "--bpm", "500", "--midi-in", "x")
+    assert code == 2 and "--bpm: the performance's tempo must be 10..400 bpm, got 500" in err
+
+
+def test_a_dance_keeps_its_songs_tempo_map_for_a_daws_clock(corpus_midi):
+    """A performance keeps its song's tempo map, so a DAW's clock (quarter notes) is followed
+    through the song's tempo changes: the song's time at each quarter note is the MIDI file's."""
+    from melomotion.analysis import analyze
+    from melomotion.choreography import dance
+    from melomotion.live import ClockFollower
+    from melomotion.music import read_song
+
+    a = analyze(read_song(corpus_midi["bach/bwv66.6"]))
+    perf = dance(a, AL5A, preset="expressive")
+    tm = a.score.tempo_map
+    assert perf.source["tempo_map"][0] == [0.0, pytest.approx(tm.bpm_at(0))]
+    f = ClockFollower(perf, _ssc32()[1])
+    assert not f.assumed
+    for q in (0, 3.5, 17, 40.25):
+        assert f.seconds(q) == pytest.approx(tm.tick_to_seconds(q * tm.ticks_per_beat), abs=1e-5)

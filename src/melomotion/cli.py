@@ -1757,7 +1757,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
     ] = None,
     bpm: Annotated[
         float | None,
-        typer.Option("--bpm", help="With --follow: the tempo the performance was made at."),
+        typer.Option(
+            "--bpm",
+            help="With --follow: the tempo the performance was made at (default: its song's "
+            "tempo map, kept in the performance).",
+        ),
     ] = None,
     midi_file: Annotated[
         Path | None,
@@ -1902,8 +1906,22 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
 
         if midi_in is None and midi_file is None:
             raise InputError(None, "--follow plays to a DAW's clock: give --midi-in PORT too")
+        from .live.clock_follow import song_tempo
+
         perf_follow = load_performance(follow)
-        follow_bpm = bpm or perf_follow.source.get("tempo_bpm") or 120.0
+        try:
+            tempo, assumed = song_tempo(perf_follow, bpm)
+        except InputError as exc:  # --bpm, or the performance's own tempo map
+            if bpm is not None:
+                raise InputError(None, f"--bpm: {exc.problem}") from None
+            raise InputError(follow, exc.problem) from None
+        if assumed:
+            _console(stderr=True).print(
+                f"{follow}: the performance does not say its song's tempo (made before "
+                f"performances kept it): followed as made at {tempo[0][1]:g} bpm; give --bpm",
+                markup=False,
+            )
+        follow_bpm = bpm
     cue_list = CueList.load(cues) if cues is not None else None
     bot = cue_list.performances[next(iter(cue_list.performances))].robot if cue_list else None
     bot = bot or (perf_follow.robot if perf_follow is not None else None) or load_robot(robot)

@@ -140,8 +140,11 @@ def _danced(analysis: Analysis, robot: Robot, p, cues, extra: dict) -> Performan
 
 def source_info(analysis: Analysis) -> dict:
     """The ``source`` block of a performance: which song, which track, how long, which tempo
-    (and, for a recording, which analyzer transcribed it)."""
+    (and, for a recording, which analyzer transcribed it). ``tempo_map`` is the song's tempo as
+    ``[quarter note, bpm]`` pairs, each tempo from that quarter note (counted from 0) on: what a
+    DAW's clock, which counts quarter notes, is followed by (``listen --follow``)."""
     path = analysis.source
+    tm = analysis.score.tempo_map
     sha = sha256_file(path) if path and os.path.isfile(path) else None
     audio = analysis.score.audio
     extra = {"analyzer": audio["analyzer"]} if audio and audio.get("analyzer") else {}
@@ -153,4 +156,7 @@ def source_info(analysis: Analysis) -> dict:
         "track_name": analysis.track.name,
         "duration_s": analysis.duration_s,
         "tempo_bpm": analysis.score.tempo_overridden,
+        "tempo_map": [
+            [round(tick / tm.ticks_per_beat, 6), round(60e6 / us, 6)] for tick, us in tm.changes
+        ],
     }

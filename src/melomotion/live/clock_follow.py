@@ -3,100 +3,336 @@
 MIDI beat clock (MIDI 1.0 specification, System Real-Time messages): 24 ``clock`` messages per
 quarter note while the sequencer runs; ``start`` plays from the top, ``continue`` from where it
 stopped, ``stop`` halts; ``songpos`` (Song Position Pointer) sets the position in sixteenth notes
-(6 clocks each). The performance's own beat is ``bpm`` (the tempo it was made at); its time is
-``position_in_beats * 60 / bpm``, so a DAW running faster plays it faster. Each cue is sent when
-the performance time, run on at the DAW's current rate (measured from the last clocks), reaches
-the cue's time minus its servo lead (travel at the speed limit plus the wire's time), so moves
-land on their beats at any tempo. ``stop`` holds the pose (a transport stop is not an emergency
-stop); a jump of the song position sends nothing for the cues skipped and moves on from there.
+(6 clocks each). After ``start`` or ``continue`` the sequence plays "at the time of the next
+clock": that clock is the position itself (beat 0 after ``start``), and each clock after it one
+more 24th of a beat. Counted from the message instead, every move went a clock early.
+
+**The song's tempo.** The clock counts quarter notes; a performance's cues are in seconds of its
+song. A performance keeps its song's tempo map (``source["tempo_map"]``: ``[quarter, bpm]``
+pairs, as the song's MIDI file has them, or a recording's tracked beats), and the DAW's position
+in quarter notes is the song's time through that map (:meth:`ClockFollower.seconds`), so a song
+with tempo changes, played by a DAW with the same tempo map, is followed through them, and a DAW
+running faster plays the performance faster. ``listen --bpm`` instead says the performance's tempo
+(one tempo); a performance made before it kept its map, with neither, is followed as made at 120
+bpm, and ``listen`` says so. Each cue is sent when the song's time, run on at the DAW's current
+rate (measured from the last clocks), reaches the cue's time minus its servo lead (travel at the
+speed limit plus the wire's time), so moves land on their beats at any tempo. ``stop`` holds the
+pose (a transport stop is not an emergency stop); a jump of the song position sends nothing for the
+cues skipped and moves on from there. Before the tempo map, a performance made from K. 545 (132
+bpm) was followed as made at 120: at the DAW's 132 it ran 10 % fast.
+
+**Between clocks.** A clock comes every 1/24 of a beat: 20.8 ms at 120 bpm, 41.7 ms at 60. The
+position runs on between clocks at the measured rate (:meth:`ClockFollower.position_at`), never
+more than one clock past the last (a DAW that stops sending clocks stops the song there), and
+:func:`follow_clock` wakes when the next frame is due (:meth:`ClockFollower.wait`), not only when
+a message comes. The DAW's rate is measured over the last beat's clocks (``SPEED_CLOCKS``).
+
+**Play's frames.** The frames sent are the ones ``play`` sends (:func:`melomotion.show.plan_show`
+on the driver itself: the cue's own speed and acceleration, an SSC-32 group move's time, a ramp of
+set-points where the controller takes no speed), each leaving its lead before its note, the lead
+(travel, the wire's time, the latency) in wall seconds and the note where the DAW plays it. Where
+the DAW's tempo stays ``REPLAN_SHARE`` (3 %) or more from the plan's for a beat, the rest is
+planned again at the DAW's tempo between two moves, so moves made for the song's own tempo are
+not cut short by a faster DAW; a song position jump plans again from where the robot is, so no
+move is sped from a pose it is not at. A ramp's frames never come closer together than planned
+(``RAMP_JITTER_S``), the rest between two ramps never under one frame's time.
+
+Measured (``benchmarks/clock_follow.py``: a dance of K. 545 through the SSC-32 emulator, the
+decoded bytes through the servo model, the DAW at 0.5 to 1.5 times the song's 132 bpm with 0.5 ms
+of clock jitter, in real time): at 0.5-1.1 times, 21 of 21 moves land, 1.5-1.9 ms mean, p95 under
+3.6 ms (1.5-1.8 ms late in the median); at 1.5 times 21 of 21, 28.3 / 97.6 ms (the first beat's
+moves, planned for the song's tempo, and moves that cannot fit at the speed limits). Before (cues
+sent as a clock came, at the limits' speed with a lead that left out the acceleration, the first
+clock counted): 59-104 ms late in the mean, 13 of 21 landed at 1.5 times.
 """
 
 from __future__ import annotations
 
+import math
 import time
-from bisect import bisect_left
+from bisect import bisect_left, bisect_right
+from collections import deque
+from dataclasses import dataclass
 
 CLOCKS_PER_BEAT = 24
+SPEED_CLOCKS = 24  # the DAW's tempo: measured over the last beat's clocks (fewer after a start)
+RAMP_JITTER_S = 0.001  # a ramp's frame may leave this much sooner after its first than planned
+REPLAN_SHARE = 0.03  # the DAW this far from the plan's tempo for a beat: planned again at its
+PLAN_AHEAD = 1.0  # s: the plan's time is the song's plus this (a pose before the first cue)
+
+
+@dataclass(frozen=True, slots=True)
+class Frame:
+    """One frame of the plan: its cue (the performance's index), the cue's note (song s), how
+    long before the note it leaves at the song's own tempo (wall s), its planned send time, its
+    bytes and the commanded pose once it is sent."""
+
+    cue: int
+    cue_t: float
+    lead: float
+    send_t: float
+    data: bytes
+    positions: dict
+    final: bool = True  # the frame that carries the cue's own targets (a ramp's last)
+
+
+ASSUMED_BPM = 120.0  # a performance that says nothing of its tempo is followed as made at this
+
+
+def song_tempo(perf, bpm: float | None = None) -> tuple[list[tuple[float, float]], bool]:
+    """The tempo a performance's song was at, as ``(quarter note, bpm)`` pairs from quarter 0,
+    and whether it was assumed: ``bpm`` where given, else its ``source["tempo_map"]``, else its
+    ``source["tempo_bpm"]``, else ``ASSUMED_BPM`` (``True``). Raises :class:`InputError` on a
+    tempo out of range or a map that is not one."""
+    from ..errors import InputError
+
+    if bpm is not None:
+        if not (isinstance(bpm, int | float) and math.isfinite(bpm) and 10 <= bpm <= 400):
+            raise InputError(None, f"the performance's tempo must be 10..400 bpm, got {bpm!r}")
+        return [(0.0, float(bpm))], False
+    source = perf.source or {}
+    raw = source.get("tempo_map")
+    if raw is None:
+        given = source.get("tempo_bpm")
+        if given is None:
+            return [(0.0, ASSUMED_BPM)], True
+        return song_tempo(perf, given)
+    if not isinstance(raw, list) or not raw:
+        raise InputError(None, "source.tempo_map must be a list of [quarter note, bpm] pairs")
+    out: list[tuple[float, float]] = []
+    for k, pair in enumerate(raw):
+        ok = isinstance(pair, list | tuple) and len(pair) == 2
+        ok = ok and all(isinstance(v, int | float) and math.isfinite(v) for v in pair)
+        if not ok or not 1 <= pair[1] <= 1000:
+            raise InputError(
+                None, f"source.tempo_map[{k}] must be [quarter note, bpm 1..1000], got {pair!r}"
+            )
+        if (k == 0 and pair[0] != 0) or (k and pair[0] <= out[-1][0]):
+            raise InputError(
+                None,
+                f"source.tempo_map[{k}]: quarter notes start at 0 and rise, got {pair[0]!r}",
+            )
+        out.append((float(pair[0]), float(pair[1])))
+    return out, False
 
 
 class ClockFollower:
-    def __init__(self, perf, driver, *, bpm: float, log=None):
-        from ..errors import InputError
+    """Send a prepared performance to ``driver`` as a DAW's MIDI clock, start, stop, continue and
+    song position say (module docstring): :meth:`handle` each message, and :meth:`tick` between
+    them (:func:`follow_clock` does both). ``bpm``: the performance's tempo, where its own tempo
+    map (:func:`song_tempo`) should not be used."""
 
-        if not 10 <= bpm <= 400:
-            raise InputError(None, f"the performance's tempo must be 10..400 bpm, got {bpm:g}")
+    def __init__(self, perf, driver, *, bpm: float | None = None, log=None):
+        self.tempo, self.assumed = song_tempo(perf, bpm)
+        self._quarters = [q for q, _ in self.tempo]
+        self._starts = [0.0]  # the song's seconds at each tempo's first quarter
+        for (q0, b0), (q1, _b1) in zip(self.tempo, self.tempo[1:], strict=False):
+            self._starts.append(self._starts[-1] + (q1 - q0) * 60.0 / b0)
+        self.bpm = self.tempo[0][1]
         self.perf = perf
         self.driver = driver
-        self.bpm = bpm
         self.log = log
         self.times = [c.t for c in perf.cues]
-        self.next = 0  # the next cue to send
         self.clocks = 0  # clocks since the song's start
         self.playing = False
         self.last_clock: float | None = None
-        self.period = 60.0 / bpm / CLOCKS_PER_BEAT  # seconds per clock, measured
-        self.pose = dict(perf.robot.home)
-        self.sent: list[tuple[float, int]] = []  # (perf_counter, cue index)
-        caps = driver.capabilities()
-        self.fixed = caps.latency + (caps.tx_time(perf.joints) if caps.tx_time else 0.0)
+        self.armed = False  # start / continue came: the next clock is the position itself
+        self.speed = 1.0  # the song's seconds per wall second at the DAW's tempo, measured ...
+        self.recent: deque[tuple[float, float]] = deque(maxlen=SPEED_CLOCKS + 1)  # ... over these
+        self.pose = dict(perf.robot.home)  # the commanded pose: the last frame's
+        self.sent: list[tuple[float, int]] = []  # (perf_counter, cue index) of each frame
+        self.ramps = not driver.speed_control  # frames never closer than planned (docstring)
+        self.wire_free = -math.inf  # when the last frame's bytes are out
+        self.last_sent: tuple[float, float, int] | None = None  # (wall, planned send, cue)
+        self.frame_gap = math.inf
+        self.ramp_first = (0.0, 0.0)  # (wall, planned send) of the last move's first frame
+        self.plan_rate = 1.0  # the DAW's rate the plan was made at
+        self.last_cue: int | None = None  # the cue of the last frame sent, ...
+        self.last_final = True  # ... and whether it was the move's last
+        self.moved = False  # the song position jumped: plan again from there at continue
+        self._plan(0.0)
+
+    def _plan(self, at: float, rate: float = 1.0, first: int | None = None) -> None:
+        """Plan the cues from the song's time ``at`` on (from cue ``first``, where given), from
+        the commanded pose: the frames ``play`` would send (:func:`melomotion.show.plan_show`),
+        encoded by the driver itself, with the song's time run at ``rate`` (the DAW's). Where
+        the robot is not home, or a move is on its way, a pose where the robot will be (not
+        sent) starts the plan, so each move is timed and sped from there, not from the cue
+        before, and leaves only once the move on its way has landed."""
+        from dataclasses import replace
+
+        from ..drivers.base import SafetyGate
+        from ..performance import Cue, Performance
+        from ..show.scheduler import plan_show
+
+        first = bisect_left(self.times, at) if first is None else first
+        robot = self.perf.robot
+        after = at  # the song's time from which the robot is free to move
+        if self.last_cue is not None:
+            after = max(at, self.times[self.last_cue])
+        # planned PLAN_AHEAD s later than ``at`` (times must be >= 0), at the DAW's rate
+        cues = tuple(
+            replace(c, t=max(PLAN_AHEAD + (c.t - at) / rate, 0.0)) for c in self.perf.cues[first:]
+        )
+        marker = after > at or any(abs(v - robot.home[n]) > 1e-9 for n, v in self.pose.items())
+        if marker:
+            t = PLAN_AHEAD + (after - at) / rate - 0.001
+            cues = (Cue(min([t, *(c.t for c in cues[:1])]), dict(self.pose)), *cues)
+        self.dispatches, self.k, self.plan_rate = [], 0, rate
+        if self.last_sent is not None:  # the next ramp a frame's time after the last frame
+            self.last_sent = (self.last_sent[0], -math.inf, -1)
+        if not cues:
+            return
+        sub = Performance(robot, self.perf.mode, self.perf.preset, cues, dict(self.perf.source))
+        drv = self.driver
+        drv.gate = SafetyGate(robot, speed_control=drv.speed_control)
+        plan = plan_show(sub, lambda: drv, final=drv)
+        drv.gate.position.update(self.pose)
+        self.dispatches = [
+            Frame(
+                first + d.cue - marker,
+                self.times[first + d.cue - marker],
+                d.lead,
+                d.send_t,
+                d.data,
+                dict(d.positions),
+                d.final,
+            )
+            for d in plan.dispatches
+            if not (marker and d.cue == 0)
+        ]
+        same = zip(self.dispatches, self.dispatches[1:], strict=False)
+        gaps = [b.send_t - a.send_t for a, b in same if a.cue == b.cue]
+        if gaps:
+            self.frame_gap = min(gaps)  # a ramp's frames apart, as planned
+
+    def seconds(self, quarters: float) -> float:
+        """The song's time (s) at ``quarters`` quarter notes from its start."""
+        i = max(bisect_right(self._quarters, quarters) - 1, 0)
+        return self._starts[i] + (quarters - self._quarters[i]) * 60.0 / self.tempo[i][1]
 
     @property
     def position(self) -> float:
-        """Where the song is, in the performance's seconds."""
-        return self.clocks / CLOCKS_PER_BEAT * 60.0 / self.bpm
+        """Where the song is at the last clock, in the performance's seconds."""
+        return self.seconds(self.clocks / CLOCKS_PER_BEAT)
+
+    def position_at(self, now: float) -> float:
+        """Where the song is at ``now``: the last clock's position run on at the DAW's rate, at
+        most one clock past it (a DAW that stops sending clocks stops the song there)."""
+        pos = self.position
+        if not self.playing or self.last_clock is None:
+            return pos
+        most = self.seconds((self.clocks + 1) / CLOCKS_PER_BEAT)
+        return min(pos + max(now - self.last_clock, 0.0) * self.speed, most)
 
     def rate(self) -> float:
-        """Performance seconds per wall second at the DAW's current tempo."""
-        return (60.0 / self.bpm / CLOCKS_PER_BEAT) / self.period
+        """The song's seconds per wall second at the DAW's current tempo: 1 where the DAW plays
+        the song's own tempo (its tempo map's, through its changes), 1.1 where 10 % faster. It
+        is measured from the clocks, so a DAW with the song's tempo map changes it at none."""
+        return self.speed
+
+    def tick(self, now: float | None = None) -> None:
+        """Send the frames due by ``now`` between clocks (:func:`follow_clock` calls it)."""
+        if self.playing:
+            self._dispatch(time.perf_counter() if now is None else now)
+
+    def wait(self, now: float, most: float = 0.05) -> float:
+        """Seconds from ``now`` until the next frame is due, at most ``most`` (0 if it is)."""
+        if not self.playing or self.last_clock is None or self.k >= len(self.dispatches):
+            return most
+        d = self.dispatches[self.k]
+        left = (self._due(d) - self.position_at(now)) / self.speed
+        left = max(left, self._not_before(d) - now)
+        return min(max(left, 0.0), most)
+
+    def _due(self, d) -> float:
+        """The song's time at which frame ``d`` leaves: its cue's note less the frame's lead
+        (its move's travel, the wire's time and the latency: wall seconds), the lead run at the
+        DAW's rate, so the move lands on the note at any tempo."""
+        return d.cue_t - d.lead * self.speed
+
+    def _not_before(self, d) -> float:
+        """The wall time before which frame ``d`` must not leave: the wire free, and a ramp's
+        frames never closer together than planned, so each step stays within the speed limit:
+        each frame of a move's ramp no sooner after the ramp's first frame than planned (to
+        ``RAMP_JITTER_S``), and between two moves' ramps the rest may shrink (a faster DAW) to
+        one frame's time, a ramp's first step being one frame's from rest."""
+        t = self.wire_free
+        if self.ramps and self.last_sent is not None:
+            at, planned, cue = self.last_sent
+            if cue == d.cue:
+                at, planned = self.ramp_first
+                t = max(t, at + d.send_t - planned - RAMP_JITTER_S)
+            else:
+                t = max(t, at + min(d.send_t - planned, self.frame_gap))
+        return t
 
     def handle(self, msg, now: float | None = None) -> None:
         now = time.perf_counter() if now is None else now
         kind = msg.type
         if kind == "start":
-            self.clocks, self.playing, self.last_clock = 0, True, None
-            self.next = 0
+            self.clocks, self.playing, self.last_clock, self.armed = 0, True, None, True
+            self.moved, self.last_sent, self.last_cue = False, None, None
+            self._plan(0.0)
             self._say("start")
         elif kind == "continue":
-            self.playing, self.last_clock = True, None
+            self.playing, self.last_clock, self.armed = True, None, True
+            if self.moved:
+                self.moved, self.last_sent, self.last_cue = False, None, None
+                self._plan(self.position)
             self._say("continue")
         elif kind == "stop":
             self.playing = False
             self._say("stop", message="transport stopped: holding the pose")
         elif kind == "songpos":
             self.clocks = msg.pos * 6
-            self.next = bisect_left(self.times, self.position)
+            self.moved = True
             self._say("songpos", position_s=round(self.position, 6))
         elif kind == "clock" and self.playing:
-            if self.last_clock is not None:
-                dt = now - self.last_clock
-                if 0 < dt < 1.0:
-                    self.period += 0.2 * (dt - self.period)
+            if self.armed:  # the clock the sequence starts at: the position itself
+                self.armed = False
+                self.recent.clear()
+            else:
+                if self.last_clock is not None and now - self.last_clock > 1.0:
+                    self.recent.clear()  # a pause in the clocks: measure the tempo afresh
+                self.clocks += 1
             self.last_clock = now
-            self.clocks += 1
+            self.recent.append((now, self.position))
+            (t0, p0), (t1, p1) = self.recent[0], self.recent[-1]
+            if t1 - t0 > 0 and p1 > p0:
+                self.speed = (p1 - p0) / (t1 - t0)
         if self.playing:
             self._dispatch(now)
 
     def _dispatch(self, now: float) -> None:
-        from ..drivers.base import Command
-
-        pos, rate = self.position, self.rate()
-        while self.next < len(self.times):
-            cue = self.perf.cues[self.next]
-            travel = max(
-                (
-                    abs(v - self.pose[n]) / self.perf.robot.joint(n).max_speed_dps
-                    for n, v in cue.targets.items()
-                ),
-                default=0.0,
-            )
-            # the cue's time less its lead, the lead run at the performance's current rate
-            if cue.t - (travel + self.fixed) * rate > pos + 1.0 / CLOCKS_PER_BEAT * 60 / self.bpm:
+        pos = self.position_at(now)
+        self._replan(now, pos)
+        while self.k < len(self.dispatches):
+            d = self.dispatches[self.k]
+            if self._due(d) > pos or now < self._not_before(d):
                 break
-            self.driver.send(Command(now, dict(cue.targets), None, cue.acceleration))
-            self.pose.update(cue.targets)
-            self.sent.append((now, self.next))
-            self._say("command", cue=self.next, position_s=round(pos, 6))
-            self.next += 1
+            tx = self.driver.write(d.data, now)
+            if self.last_sent is None or self.last_sent[2] != d.cue:
+                self.ramp_first = (now, d.send_t)  # a move's first frame
+            self.wire_free, self.last_sent = now + tx, (now, d.send_t, d.cue)
+            self.last_cue, self.last_final = d.cue, d.final
+            self.pose = dict(d.positions)
+            self.driver.gate.position.update(d.positions)  # homing starts from here
+            self.sent.append((now, d.cue))
+            self._say("command", cue=d.cue, position_s=round(pos, 6))
+            self.k += 1
+
+    def _replan(self, now: float, pos: float) -> None:
+        """Plan again at the DAW's tempo where it has stayed ``REPLAN_SHARE`` or more from the
+        plan's for a beat of clocks, between two moves (module docstring)."""
+        if len(self.recent) <= SPEED_CLOCKS or self.k >= len(self.dispatches):
+            return
+        if abs(self.speed / self.plan_rate - 1.0) < REPLAN_SHARE:
+            return
+        if not self.last_final:
+            return  # a ramp on its way: not in the middle of a move
+        self._plan(pos, self.speed, self.dispatches[self.k].cue)
+        self._say("replan", rate=round(self.speed, 4), position_s=round(pos, 6))
 
     def _say(self, kind: str, **extra) -> None:
         if self.log is not None:
@@ -104,8 +340,21 @@ class ClockFollower:
 
 
 def follow_clock(port, follower: ClockFollower, *, stop=None) -> None:
-    """Feed a MIDI input ``port``'s real-time messages to ``follower`` until ``stop`` is set."""
-    from .midi import messages
+    """Feed a MIDI input ``port``'s real-time messages to ``follower`` until ``stop`` is set or
+    the port closes, and wake between them when a cue is due (module docstring)."""
+    from .midi import QueuePort
 
-    for stamp, msg in messages(port, stop):
-        follower.handle(msg, stamp)
+    while stop is None or not stop.is_set():
+        if isinstance(port, QueuePort):
+            got = port.receive(timeout=follower.wait(time.perf_counter()))
+        else:  # a mido port: polled (its messages stamped as they are taken)
+            msg = port.poll()
+            got = None if msg is None else (time.perf_counter(), msg)
+            if got is None:
+                time.sleep(min(0.0005, follower.wait(time.perf_counter())))
+        if got is not None:
+            follower.handle(got[1], got[0])
+        elif getattr(port, "closed", False):
+            return
+        else:
+            follower.tick()
