@@ -23,14 +23,17 @@ AL5A = load_robot("al5a")
 
 
 class Wire(EmulatorPort):
-    """The emulator's port, recording when each write returned."""
+    """The emulator's port, recording when each write returned, and each write's bytes and what
+    they decoded to."""
 
     def __init__(self, emu):
         super().__init__(emu)
         self.writes = []
+        self.frames = []
 
     def written(self, data, received, settings):
         self.writes.append((time.perf_counter(), len(self.emu.received)))
+        self.frames.append((data, list(received)))
 
 
 def _ssc32(robot=AL5A):
@@ -3647,17 +3650,6 @@ def _follow(f, clocks: int, period: float, now: float, step_ms: int = 1) -> floa
     return now + (clocks - 1) * period
 
 
-class _Frames(EmulatorPort):
-    """The emulator's port, keeping each write's bytes and what they decoded to."""
-
-    def __init__(self, emu):
-        super().__init__(emu)
-        self.frames = []
-
-    def written(self, data, received, settings):
-        self.frames.append((data, list(received)))
-
-
 def test_a_performance_follows_midi_clock_tempo_and_song_position():
     from melomotion.live import ClockFollower
     from melomotion.show import plan_show
@@ -3667,8 +3659,7 @@ def test_a_performance_follows_midi_clock_tempo_and_song_position():
         for k in range(1, 13)
     )
     perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 6.5})
-    emu = SSC32Emulator(AL5A)
-    drv = get_driver("ssc32")(AL5A, "/dev/emulated", serial=_Frames(emu))
+    emu, drv = _ssc32()
     drv.open()
     log = LiveLog()
     f = ClockFollower(perf, drv, bpm=120.0, log=log)
@@ -3735,7 +3726,7 @@ def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planne
 
     cues = tuple(Cue(0.5 * k, {"base": 25.0 if k % 2 else -25.0}) for k in range(1, 9))
     perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 4.5})
-    drv = get_driver("asc16")(AL5A, serial=_Frames(ASC16Emulator(AL5A)))
+    drv = get_driver("asc16")(AL5A, serial=Wire(ASC16Emulator(AL5A)))
     drv.open()
     log = LiveLog()
     f = ClockFollower(perf, drv, bpm=120.0, log=log)

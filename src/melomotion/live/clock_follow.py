@@ -8,18 +8,18 @@ clock": that clock is the position itself (beat 0 after ``start``), and each clo
 more 24th of a beat. Counted from the message instead, every move went a clock early.
 
 **The song's tempo.** The clock counts quarter notes; a performance's cues are in seconds of its
-song. A performance keeps its song's tempo map (``source["tempo_map"]``: ``[quarter, bpm]``
-pairs, as the song's MIDI file has them, or a recording's tracked beats), and the DAW's position
-in quarter notes is the song's time through that map (:meth:`ClockFollower.seconds`), so a song
-with tempo changes, played by a DAW with the same tempo map, is followed through them, and a DAW
-running faster plays the performance faster. ``listen --bpm`` instead says the performance's tempo
-(one tempo); a performance made before it kept its map, with neither, is followed as made at 120
-bpm, and ``listen`` says so. Each cue is sent when the song's time, run on at the DAW's current
-rate (measured from the last clocks), reaches the cue's time minus its servo lead (travel at the
-speed limit plus the wire's time), so moves land on their beats at any tempo. ``stop`` holds the
-pose (a transport stop is not an emergency stop); a jump of the song position sends nothing for the
-cues skipped and moves on from there. Before the tempo map, a performance made from K. 545 (132
-bpm) was followed as made at 120: at the DAW's 132 it ran 10 % fast.
+song. A performance keeps its song's tempo map (``source["tempo_map"]``: ``[quarter, bpm]`` pairs,
+as the song's MIDI file has them, or a recording's tracked beats), and the DAW's position in quarter
+notes is the song's time through that map (:meth:`ClockFollower.seconds`), so a song with tempo
+changes, played by a DAW with the same tempo map, is followed through them, and a DAW running faster
+plays the performance faster. ``listen --bpm`` instead says the performance's tempo (one tempo); a
+performance made before it kept its map, with neither, is followed as made at 120 bpm, and
+``listen`` says so. Each frame is sent when the song's time, run on at the DAW's current rate
+(measured from the last clocks), reaches its cue's time minus its lead (below), so moves land on
+their beats at any tempo. ``stop`` holds the pose (a transport stop is not an emergency stop); a
+jump of the song position sends nothing for the cues skipped and moves on from there. Before the
+tempo map, a performance made from K. 545 (132 bpm) was followed as made at 120: at the DAW's 132 it
+ran 10 % fast.
 
 **Between clocks.** A clock comes every 1/24 of a beat: 20.8 ms at 120 bpm, 41.7 ms at 60. The
 position runs on between clocks at the measured rate (:meth:`ClockFollower.position_at`), never
@@ -64,8 +64,8 @@ PLAN_AHEAD = 1.0  # s: the plan's time is the song's plus this (a pose before th
 @dataclass(frozen=True, slots=True)
 class Frame:
     """One frame of the plan: its cue (the performance's index), the cue's note (song s), how
-    long before the note it leaves at the song's own tempo (wall s), its planned send time, its
-    bytes and the commanded pose once it is sent."""
+    long before the note it leaves (wall s, at the tempo planned for), its planned send time,
+    its bytes and the commanded pose once it is sent."""
 
     cue: int
     cue_t: float
@@ -128,7 +128,6 @@ class ClockFollower:
         self._starts = [0.0]  # the song's seconds at each tempo's first quarter
         for (q0, b0), (q1, _b1) in zip(self.tempo, self.tempo[1:], strict=False):
             self._starts.append(self._starts[-1] + (q1 - q0) * 60.0 / b0)
-        self.bpm = self.tempo[0][1]
         self.perf = perf
         self.driver = driver
         self.log = log
@@ -143,12 +142,11 @@ class ClockFollower:
         self.sent: list[tuple[float, int]] = []  # (perf_counter, cue index) of each frame
         self.ramps = not driver.speed_control  # frames never closer than planned (docstring)
         self.wire_free = -math.inf  # when the last frame's bytes are out
-        self.last_sent: tuple[float, float, int] | None = None  # (wall, planned send, cue)
+        # the last frame sent: (wall time, planned send time, cue, the move's last frame?)
+        self.last_sent: tuple[float, float, int, bool] | None = None
         self.frame_gap = math.inf
         self.ramp_first = (0.0, 0.0)  # (wall, planned send) of the last move's first frame
         self.plan_rate = 1.0  # the DAW's rate the plan was made at
-        self.last_cue: int | None = None  # the cue of the last frame sent, ...
-        self.last_final = True  # ... and whether it was the move's last
         self.moved = False  # the song position jumped: plan again from there at continue
         self._plan(0.0)
 
@@ -168,8 +166,8 @@ class ClockFollower:
         first = bisect_left(self.times, at) if first is None else first
         robot = self.perf.robot
         after = at  # the song's time from which the robot is free to move
-        if self.last_cue is not None:
-            after = max(at, self.times[self.last_cue])
+        if self.last_sent is not None:
+            after = max(at, self.times[self.last_sent[2]])
         # planned PLAN_AHEAD s later than ``at`` (times must be >= 0), at the DAW's rate
         cues = tuple(
             replace(c, t=max(PLAN_AHEAD + (c.t - at) / rate, 0.0)) for c in self.perf.cues[first:]
@@ -180,7 +178,7 @@ class ClockFollower:
             cues = (Cue(min([t, *(c.t for c in cues[:1])]), dict(self.pose)), *cues)
         self.dispatches, self.k, self.plan_rate = [], 0, rate
         if self.last_sent is not None:  # the next ramp a frame's time after the last frame
-            self.last_sent = (self.last_sent[0], -math.inf, -1)
+            self.last_sent = (self.last_sent[0], -math.inf, *self.last_sent[2:])
         if not cues:
             return
         sub = Performance(robot, self.perf.mode, self.perf.preset, cues, dict(self.perf.source))
@@ -259,7 +257,7 @@ class ClockFollower:
         one frame's time, a ramp's first step being one frame's from rest."""
         t = self.wire_free
         if self.ramps and self.last_sent is not None:
-            at, planned, cue = self.last_sent
+            at, planned, cue, _final = self.last_sent
             if cue == d.cue:
                 at, planned = self.ramp_first
                 t = max(t, at + d.send_t - planned - RAMP_JITTER_S)
@@ -272,13 +270,13 @@ class ClockFollower:
         kind = msg.type
         if kind == "start":
             self.clocks, self.playing, self.last_clock, self.armed = 0, True, None, True
-            self.moved, self.last_sent, self.last_cue = False, None, None
+            self.moved, self.last_sent = False, None
             self._plan(0.0)
             self._say("start")
         elif kind == "continue":
             self.playing, self.last_clock, self.armed = True, None, True
             if self.moved:
-                self.moved, self.last_sent, self.last_cue = False, None, None
+                self.moved, self.last_sent = False, None
                 self._plan(self.position)
             self._say("continue")
         elif kind == "stop":
@@ -314,8 +312,7 @@ class ClockFollower:
             tx = self.driver.write(d.data, now)
             if self.last_sent is None or self.last_sent[2] != d.cue:
                 self.ramp_first = (now, d.send_t)  # a move's first frame
-            self.wire_free, self.last_sent = now + tx, (now, d.send_t, d.cue)
-            self.last_cue, self.last_final = d.cue, d.final
+            self.wire_free, self.last_sent = now + tx, (now, d.send_t, d.cue, d.final)
             self.pose = dict(d.positions)
             self.driver.gate.position.update(d.positions)  # homing starts from here
             self.sent.append((now, d.cue))
@@ -329,7 +326,7 @@ class ClockFollower:
             return
         if abs(self.speed / self.plan_rate - 1.0) < REPLAN_SHARE:
             return
-        if not self.last_final:
+        if self.last_sent is not None and not self.last_sent[3]:
             return  # a ramp on its way: not in the middle of a move
         self._plan(pos, self.speed, self.dispatches[self.k].cue)
         self._say("replan", rate=round(self.speed, 4), position_s=round(pos, 6))
@@ -342,16 +339,10 @@ class ClockFollower:
 def follow_clock(port, follower: ClockFollower, *, stop=None) -> None:
     """Feed a MIDI input ``port``'s real-time messages to ``follower`` until ``stop`` is set or
     the port closes, and wake between them when a cue is due (module docstring)."""
-    from .midi import QueuePort
+    from .midi import _receive
 
     while stop is None or not stop.is_set():
-        if isinstance(port, QueuePort):
-            got = port.receive(timeout=follower.wait(time.perf_counter()))
-        else:  # a mido port: polled (its messages stamped as they are taken)
-            msg = port.poll()
-            got = None if msg is None else (time.perf_counter(), msg)
-            if got is None:
-                time.sleep(min(0.0005, follower.wait(time.perf_counter())))
+        got = _receive(port, follower.wait(time.perf_counter()))
         if got is not None:
             follower.handle(got[1], got[0])
         elif getattr(port, "closed", False):

@@ -203,13 +203,14 @@ def messages(port, stop: threading.Event | None = None):
             return
 
 
-def _receive(port):
-    """(arrival stamp, message) from a port, waiting at most 50 ms, or ``None``."""
+def _receive(port, timeout: float = 0.05):
+    """(arrival stamp, message) from a port, waiting at most ``timeout`` (s), or ``None``; a
+    mido port is polled, its message stamped as it is taken."""
     if isinstance(port, QueuePort):
-        return port.receive(timeout=0.05)
+        return port.receive(timeout=timeout)
     msg = port.poll()
     if msg is None:
-        time.sleep(0.0005)
+        time.sleep(min(0.0005, timeout))
         return None
     return time.perf_counter(), msg
 
