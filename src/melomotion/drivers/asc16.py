@@ -39,6 +39,7 @@ class ASC16Driver(ServoController):
     controller = "asc16"
     default_baud = 9600
     speed_control = False  # the speed is the servo's own: moves are sent as ramps
+    ENCODER_STATE = ("_acc",)
     acceleration_control = True  # set per channel
     description = "Medonis ASC16 (the thesis board): binary move-absolute + set-acceleration"
 

@@ -181,6 +181,9 @@ class ServoController:
     acceleration_control = False  # the cue's acceleration reaches the servo
     ramp_period = RAMP_PERIOD  # fastest set-point stream for ramps (no speed control)
     description = ""
+    # the attributes the next command's bytes depend on: what the controller has been told
+    # (a Maestro's speeds, an RCB-1's whole frame); see :meth:`encoder_state`
+    ENCODER_STATE: tuple[str, ...] = ()
 
     def __init__(
         self,
@@ -214,6 +217,23 @@ class ServoController:
             )
         self.driven = {j.name for j in self.joints}
         self.skipped = [j.name for j in robot.joints if j.name not in self.driven]
+
+    def encoder_state(self) -> dict:
+        """A copy of what the encoder remembers of the commands before (``ENCODER_STATE``): an
+        RCB-1 sends every channel's position in each frame, a Maestro a speed only where it
+        changed. Encoding commands ahead of sending them (a show planned a stretch at a time)
+        moves it on; :meth:`restore_encoder` takes it back to the last frame sent, so the next
+        frame is encoded against what the controller was really told."""
+        import copy
+
+        return {name: copy.deepcopy(getattr(self, name)) for name in self.ENCODER_STATE}
+
+    def restore_encoder(self, state: dict) -> None:
+        """Put back an :meth:`encoder_state`."""
+        import copy
+
+        for name, value in state.items():
+            setattr(self, name, copy.deepcopy(value))
 
     def capabilities(self) -> Capabilities:
         """What this controller can be told and what its wire costs, for the command plan."""

@@ -96,6 +96,7 @@ class DynamixelDriver(ServoController):
     controller = "dynamixel"
     default_baud = 57600
     speed_control = True
+    ENCODER_STATE = ("_velocity",)
     description = "ROBOTIS Dynamixel Protocol 2.0 (X series): sync write, CRC-16, byte stuffing"
 
     def __init__(self, *args, probe: bool = True, **kwargs):

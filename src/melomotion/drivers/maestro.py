@@ -51,6 +51,7 @@ class MaestroDriver(ServoController):
     controller = "maestro"
     default_baud = 115200
     speed_control = True
+    ENCODER_STATE = ("_speed",)
     position_step = 0.25  # quarter-microseconds
     description = "Pololu Maestro: compact or Pololu protocol, optional CRC-7, speed + acceleration"
 

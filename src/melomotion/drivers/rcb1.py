@@ -30,6 +30,7 @@ class RCB1Driver(ServoController):
     controller = "rcb1"
     default_baud = 115200
     speed_control = False  # SPD's meaning is unconfirmed: moves are ramps of frames at SPD 0
+    ENCODER_STATE = ("_frame",)
     description = "Kondo RCB-1: 12-channel frames FD ID SPD CH1..12 SUM, reply ID 06"
 
     def __init__(self, *args, ack: bool = True, **kwargs):

@@ -54,6 +54,24 @@ class SimDriver(ServoController):
         self._base: dict[str, tuple[float, float, float, float]] = {}  # after the folded entries
         self.folded = 0  # the trace's entries folded into _base
 
+    def encoder_state(self) -> dict:
+        """Where the simulation is (its trace's length and each joint's state after it): what it
+        simulates are the commands encoded, so commands encoded ahead of sending them are
+        taken back out by :meth:`restore_encoder`."""
+        return {
+            "entries": len(self.trace) + self.folded,
+            "now": dict(self._now),
+            "last_t": self._last_t,
+            "ordered": self._ordered,
+        }
+
+    def restore_encoder(self, state: dict) -> None:
+        """The simulation back as :meth:`encoder_state` found it: the trace's later entries
+        dropped (entries folded since stay folded: they are older than the kept ones)."""
+        del self.trace[max(state["entries"] - self.folded, 0) :]
+        self._now, self._last_t = dict(state["now"]), state["last_t"]
+        self._ordered = state["ordered"]
+
     def capabilities(self):
         """The ideal controller: speed and acceleration, no wire cost; ``simulate``'s default."""
         from ..motion.commanded import IDEAL

@@ -28,6 +28,7 @@ class SSC32Driver(ServoController):
     controller = "ssc32"
     default_baud = 9600
     speed_control = True  # through the group move time T
+    ENCODER_STATE = ("_prev",)
     description = "Lynxmotion SSC-32/32U: ASCII group moves #chPpw...T<ms>"
 
     def __init__(self, *args, probe: bool = True, **kwargs):
