@@ -100,6 +100,22 @@ IDEAL = Capabilities()
 
 
 @dataclass(frozen=True, slots=True)
+class Resume:
+    """Where a plan takes up from a plan before it (a show planned a stretch at a time, as
+    ``listen --follow`` does): the commanded ``pose`` (each joint's last target), the moment
+    ``free_at`` before which no move may leave (the last pose's note, or its landing where that
+    is later), and when the wire is free: ``wire_free`` by the plan's estimate of a frame's
+    time (the set-points'), ``sent_free`` by the bytes' own (:func:`melomotion.show.plan_show`'s
+    frames). Planned from the cue after that plan's last planned (not merged) cue, the frames
+    are the ones the whole plan has there."""
+
+    pose: dict[str, float]
+    free_at: float = -math.inf
+    wire_free: float = -math.inf
+    sent_free: float = -math.inf
+
+
+@dataclass(frozen=True, slots=True)
 class SetPoint:
     """One frame of commands: these joints to these angles (degrees), taking effect at ``t``.
 
@@ -284,19 +300,22 @@ def plan_commands(
     *,
     lead: str = "robot",
     latency: float | None = None,
+    resume: Resume | None = None,
 ) -> CommandPlan:
     """The commanded trajectory of ``perf`` on a controller that can do ``caps`` (see the module
     docstring). ``lead``: ``"robot"`` (the robot file's ``show.lead``), ``"land"``, ``"start"``
-    or ``"none"`` (both: moves leave on their notes)."""
+    or ``"none"`` (both: moves leave on their notes). ``resume``: take up from a plan before
+    (:class:`Resume`) instead of from the robot's home pose at rest."""
     robot = perf.robot
     mode = robot.show.lead if lead == "robot" else lead
     if latency is None:
         latency = caps.latency
     cues, merged_into, passages = _thin(perf, caps)
     joints = {j.name: j for j in robot.joints}
-    pos = dict(robot.home)  # where the commanded trajectory is, per joint
-    prev_t = -math.inf  # the previous pose's moment
-    prev_land = -math.inf  # when the previous move lands
+    resume = resume or Resume(dict(robot.home))
+    pos = {**robot.home, **resume.pose}  # where the commanded trajectory is, per joint
+    prev_t = resume.free_at  # the previous pose's moment
+    prev_land = resume.free_at  # when the previous move lands
     setpoints: list[SetPoint] = []
     plans: list[CuePlan] = []
     carried: tuple[int, Cue] | None = None  # a pose with no time, joining the next cue
@@ -365,7 +384,7 @@ def plan_commands(
             replace(sp, targets={n: caps.position_of(n, v) for n, v in sp.targets.items()})
             for sp in setpoints
         ]
-    setpoints = _on_the_wire(setpoints, caps, latency)
+    setpoints = _on_the_wire(setpoints, caps, latency, resume.wire_free)
     return CommandPlan(caps, setpoints, plans, passages)
 
 
@@ -441,10 +460,12 @@ def _ramp(k, cue, depart, mv, travel, caps, acc) -> list[SetPoint]:
     return out
 
 
-def _on_the_wire(setpoints: list[SetPoint], caps: Capabilities, latency: float) -> list[SetPoint]:
-    """Give each set-point its send time; a set-point waits while the wire is still busy."""
+def _on_the_wire(
+    setpoints: list[SetPoint], caps: Capabilities, latency: float, wire_free: float = -math.inf
+) -> list[SetPoint]:
+    """Give each set-point its send time; a set-point waits while the wire is still busy (from
+    ``wire_free`` on)."""
     out = []
-    wire_free = -math.inf
     for sp in sorted(setpoints, key=lambda s: s.t):
         tx = caps.tx(list(sp.targets))
         send = max(sp.t - tx - latency, wire_free)

@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..drivers.base import Command, ServoController
-from ..motion.commanded import CommandPlan, CuePlan, Passage, plan_commands
+from ..motion.commanded import CommandPlan, CuePlan, Passage, Resume, plan_commands
 from ..performance import Performance
 
 
@@ -79,20 +79,26 @@ def plan_show(
     final: ServoController | None = None,
     lead_mode: str | None = None,
     latency: float | None = None,
+    resume: Resume | None = None,
+    states: list | None = None,
 ) -> Plan:
     """Plan ``perf`` for a driver: its commanded trajectory, encoded by ``final`` (the driver
     that will play the show, built with ``make_driver()`` when not given), whose gate then knows
-    every commanded pose."""
+    every commanded pose. ``resume``: take up from a plan before (``plan_commands``'); the gate
+    must then be the one that encoded that plan, so each frame is checked as the whole plan's
+    would be. ``states``: where given, each frame's encoder state after it
+    (:meth:`~melomotion.drivers.base.ServoController.encoder_state`) is appended to it, so a
+    show planned ahead of what it sent can take its encoder back to the last frame sent."""
     final = final or make_driver()
     caps = final.capabilities()
     if latency is not None:
         from dataclasses import replace
 
         caps = replace(caps, latency=latency)
-    cplan = plan_commands(perf, caps, lead=lead_mode or "robot", latency=latency)
+    cplan = plan_commands(perf, caps, lead=lead_mode or "robot", latency=latency, resume=resume)
     travel = {c.cue: c.travel for c in cplan.cues}
     dispatches = []
-    wire_free = -float("inf")
+    wire_free = resume.sent_free if resume is not None else -float("inf")
     for sp in cplan.setpoints:
         data = final.prepare(
             Command(sp.t, dict(sp.targets), sp.speed, sp.acceleration, sp.duration)
@@ -117,5 +123,7 @@ def plan_show(
             )
         )
         wire_free = send + tx
+        if states is not None:
+            states.append(final.encoder_state())
     n_in = sum(1 for c in perf.cues if c.targets)
     return Plan(dispatches, cplan.passages, final.baud, final.name, n_in, final, cplan)
