@@ -3756,6 +3756,95 @@ def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planne
     assert degrees[-1] == pytest.approx(cues[-1].targets["base"], abs=0.1)
 
 
+def test_an_rcb1_following_a_faster_daw_moves_no_joint_ahead_of_its_cue():
+    """An RCB-1 frame carries every channel's position, from what its encoder remembers. The
+    follower encodes a stretch ahead of what it sends, so at a re-plan (a DAW 10 % faster) the
+    encoder is taken back to the last frame sent: the frames after it carry each joint where
+    the robot was told, not where a later cue will send it. Every decoded step of every channel
+    is within what the speed limit allows in the wall time between frames, and homing after
+    the follower starts from the last pose sent."""
+    from melomotion.drivers.base import GATE_SLACK
+    from melomotion.drivers.emulators.protocols import RCB1Emulator
+    from melomotion.live import ClockFollower, follow_clock
+
+    khr = load_robot("khr1")
+    arms = ("head_pan", "l_elbow_roll")
+    swing = (-60.0, 50.0, -40.0, 30.0, -20.0, 60.0, -50.0)  # each cue's target another
+    cues = tuple(Cue(0.5 * k, {arms[k % 2]: swing[(k // 2) % 7]}) for k in range(1, 15))
+    perf = Performance(khr, "dance", "thesis", cues, {"duration_s": 8.0})
+    emu = RCB1Emulator(khr)
+    drv = get_driver("rcb1")(khr, serial=Wire(emu))
+    drv.open()
+    log = LiveLog()
+    f = ClockFollower(perf, drv, bpm=120.0, log=log)
+    f.handle(mido.Message("start"), 0.0)
+    _follow(f, 24 * 14, 60 / 132 / 24, 0.0)
+    assert [r["kind"] for r in log.records].count("replan") == 1
+    by_key = {
+        (j.controllers["rcb1"].board, j.controllers["rcb1"].channel): j
+        for j in khr.joints
+        if "rcb1" in j.controllers
+    }
+    frames = [got for _data, got in drv._serial.frames if got]
+    times = [t for t, _i in f.sent]
+    assert len(frames) == len(times) > 2 * len(cues)
+    at = {n: khr.joint(n).home for n in arms}
+    for k, got in enumerate(frames):
+        moving = cues[f.sent[k][1]].targets
+        for key, units in got:
+            j = by_key.get(key)
+            if j is None or j.name not in arms:
+                continue
+            deg = j.controllers["rcb1"].to_degrees(units)
+            if j.name not in moving:  # a joint its cue does not move stays where it was told
+                assert abs(deg - at[j.name]) <= 1.0, (k, j.name, deg, at[j.name])
+            elif k:
+                stop = j.max_speed_dps**2 / (2 * j.max_accel_dps2)
+                room = j.max_speed_dps * (times[k] - times[k - 1]) * GATE_SLACK + 0.5 + stop
+                assert abs(deg - at[j.name]) <= room + 1.0, (k, j.name, deg, at[j.name])
+            at[j.name] = deg
+    port = QueuePort()
+    port.close()
+    follow_clock(port, f)  # returns at once, the encoder as the wire was left
+    assert drv.encoder_state() == f.dispatches[f.k - 1].state
+
+
+def test_the_sim_driver_following_a_faster_daw_simulates_only_what_was_sent():
+    """The ``sim`` driver simulates the commands it encodes; the follower encodes a stretch
+    ahead and plans again at a faster DAW's tempo, so the commands encoded but never sent are
+    taken back out: its trace is what went out, entry for entry."""
+    from melomotion.live import ClockFollower
+
+    class Sent:
+        def __init__(self):
+            self.data = []
+
+        def write(self, data):
+            self.data.append(bytes(data))
+            return len(data)
+
+        def close(self):
+            pass
+
+    cues = tuple(Cue(0.5 * k, {"base": 10.0 if k % 2 else -10.0}) for k in range(1, 13))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 6.5})
+    port = Sent()
+    drv = get_driver("sim")(AL5A, serial=port)
+    drv.open()
+    log = LiveLog()
+    f = ClockFollower(perf, drv, bpm=120.0, log=log)
+    f.handle(mido.Message("start"), 0.0)
+    _follow(f, 24 * 6, 60 / 132 / 24, 0.0)
+    assert [r["kind"] for r in log.records].count("replan") == 1
+    f.rewind()
+    sent = [d for d in port.data if d.strip()]
+    assert 0 < len(sent) < len(cues)
+    assert len(drv.trace) == sum(d.count(b"=") for d in sent)
+    assert [round(e[2], 3) for e in drv.trace] == [
+        float(x.split(b"=")[1].split(b"@")[0]) for d in sent for x in d.split()
+    ]
+
+
 def test_follow_clock_wakes_between_clocks_to_send_on_time():
     """:func:`follow_clock` over an in-process port, in real time, a DAW at 60 bpm (a clock
     every 41.7 ms): each frame leaves when it is due, not at the next clock. Judged on the
@@ -3810,6 +3899,52 @@ def test_listen_follow_says_the_tempo_it_follows_and_refuses_a_bad_one(cli, tmp_
     assert code == 2 and "--bpm: the performance's tempo must be 10..400 bpm, got 500" in err
 
 
+@pytest.mark.slow  # 4 s at real-time pace
+def test_listen_follow_rehearses_to_a_midi_files_clock(cli, tmp_path, corpus_midi):
+    """``listen --follow P.json --midi-file F`` plays F's clock as a DAW playing it would send
+    (a Standard MIDI File holds none): here the chorale the dance was made from, 25 % faster.
+    End to end through the command: the DAW's tempo is measured and the rest planned again at
+    it, and each move leaves when the song reaches its note less its lead at the DAW's tempo."""
+    from dataclasses import replace
+
+    from melomotion.analysis import analyze
+    from melomotion.choreography import dance
+    from melomotion.music import read_song
+    from melomotion.show import plan_show
+
+    perf = dance(analyze(read_song(corpus_midi["bach/bwv66.6"])), AL5A, preset="expressive")
+    made = tmp_path / "chorale.json"
+    perf.save(made)
+    mid = mido.MidiFile(str(corpus_midi["bach/bwv66.6"]))
+    for track in mid.tracks:
+        for msg in track:
+            if msg.type == "set_tempo":
+                msg.tempo = round(msg.tempo / 1.25)
+    daw = tmp_path / "faster.mid"
+    mid.save(str(daw))
+    log = tmp_path / "follow.jsonl"
+    code, _out, err = cli(
+        "listen", "-r", "al5a", "--follow", made, "--midi-file", daw, "--seconds", "4",
+        "--log", log,
+    )  # fmt: skip
+    assert code == 0, err
+    assert "the robot is home" in err
+    records = [json.loads(x) for x in log.read_text().splitlines()]
+    kinds = [r["kind"] for r in records]
+    assert kinds.count("start") == 1 and kinds.count("replan") >= 1
+    replan = records[kinds.index("replan")]
+    assert replan["rate"] == pytest.approx(1.25, abs=0.01)
+    after = [r for r in records[kinds.index("replan") :] if r["kind"] == "command"][2:]
+    assert len(after) >= 4
+    # the moves' leads at the DAW's tempo: the show planned with its notes 1.25 times closer
+    sim = get_driver("sim")(AL5A)
+    faster = tuple(replace(c, t=c.t / 1.25) for c in perf.cues)
+    plan = plan_show(Performance(AL5A, perf.mode, perf.preset, faster, {}), lambda: sim)
+    lead = {d.cue: d.lead for d in plan.dispatches if d.final}
+    errors = [r["position_s"] - (perf.cues[r["cue"]].t - 1.25 * lead[r["cue"]]) for r in after]
+    assert max(map(abs, errors)) < 0.025 and sorted(map(abs, errors))[len(errors) // 2] < 0.003
+
+
 def test_a_dance_keeps_its_songs_tempo_map_for_a_daws_clock(corpus_midi):
     """A performance keeps its song's tempo map, so a DAW's clock (quarter notes) is followed
     through the song's tempo changes: the song's time at each quarter note is the MIDI file's."""
@@ -3826,3 +3961,133 @@ def test_a_dance_keeps_its_songs_tempo_map_for_a_daws_clock(corpus_midi):
     assert not f.assumed
     for q in (0, 3.5, 17, 40.25):
         assert f.seconds(q) == pytest.approx(tm.tick_to_seconds(q * tm.ticks_per_beat), abs=1e-5)
+
+
+def _tiled(perf, copies: int):
+    """``perf`` played ``copies`` times over, each a whole number of its song's beats later."""
+    import math
+    from dataclasses import replace
+
+    bpm = perf.source["tempo_map"][-1][1]
+    span = math.ceil((perf.cues[-1].t + 0.5) * bpm / 60) * 60 / bpm
+    cues = tuple(replace(c, t=c.t + k * span) for k in range(copies) for c in perf.cues)
+    return Performance(perf.robot, perf.mode, perf.preset, cues, dict(perf.source))
+
+
+def test_a_long_show_is_planned_a_stretch_at_a_time_and_sent_as_play_plans_it(corpus_midi):
+    """A show is planned a few seconds of cues at a time, not all at once (a 5-minute show
+    planned at once stalled the follower 50-100 ms at every re-plan): each stretch is at most
+    ``WINDOW_S + OVERLAP_S`` of the song, and the next is planned before any of its frames is
+    due. Followed at its own tempo from start to end, the show sends play's frames, byte for
+    byte, each its lead before the DAW plays its note."""
+    from melomotion.analysis import analyze
+    from melomotion.choreography import dance
+    from melomotion.live import ClockFollower
+    from melomotion.live.clock_follow import OVERLAP_S, WINDOW_S
+    from melomotion.music import read_song
+    from melomotion.show import plan_show
+
+    one = dance(analyze(read_song(corpus_midi["bach/bwv66.6"])), AL5A, preset="expressive")
+    perf = _tiled(one, 3)
+    emu, drv = _ssc32()
+    drv.open()
+    f = ClockFollower(perf, drv)
+    stretches = []
+    extend = f._extend
+
+    def planned():
+        before = f.next_cue
+        extend()
+        stretches.append((before, f.next_cue))
+
+    f._extend = planned
+    f.handle(mido.Message("start"), 0.0)
+    first, k, t = 0.004, 0, 0.004
+    end = f.times[-1] + 1.0
+    while f.seconds(k / 24) < end:  # the DAW at the song's own tempo, woken every 2 ms
+        t = first + f.seconds(k / 24)
+        f.handle(mido.Message("clock"), t)
+        gap = f.seconds((k + 1) / 24) - f.seconds(k / 24)
+        for ms in range(2, int(gap * 1000) + 1, 2):
+            f.tick(t + ms / 1000)
+        k += 1
+    played = plan_show(perf, lambda: _ssc32()[1]).dispatches
+    wrote = [data for data, got in drv._serial.frames if got]
+    assert len(wrote) == len(played) > 3 * len(one.cues) // 2
+    assert wrote == [d.data for d in played]
+    for (sent, i), d in zip(f.sent, played, strict=True):
+        due = max(first + d.cue_t - d.lead, 0.0)  # a frame due before the start leaves at it
+        assert i == d.cue and due - 0.0005 <= sent <= due + 0.0025 + d.tx, (i, sent, due)
+    assert len(stretches) >= perf.cues[-1].t // (WINDOW_S + OVERLAP_S)
+    for a, b in stretches:
+        assert f.times[b - 1] - f.times[a] <= WINDOW_S + OVERLAP_S, (a, b)
+    assert _degrees(AL5A, emu)["base"] == pytest.approx(perf.cues[-1].targets["base"], abs=0.3)
+
+
+def _dense(robot, seed: int, lead: str = "land"):
+    """120 cues at random, some milliseconds apart, some too far for their time: a performance
+    whose plan merges cues for want of wire time and of time to move."""
+    import random
+
+    rng = random.Random(seed)
+    if lead != robot.show.lead:
+        robot = robot.model_copy(update={"show": robot.show.model_copy(update={"lead": lead})})
+    t, cues = 0.0, []
+    for _ in range(120):
+        t += rng.choice([0.002, 0.005, 0.05, 0.1, 0.3, 0.5, 1.0])
+        joints = rng.sample(list(robot.joints), k=rng.randint(0, 3))
+        targets = {j.name: rng.uniform(j.min, j.max) for j in joints}
+        cues.append(Cue(t, targets, speed=rng.choice([None, 30.0, 90.0])))
+    return Performance(robot, "dance", "expressive", tuple(cues), {})
+
+
+def _chain(robot):
+    """Moves too far for the tenth of a second between them, for 3 s at a time: with moves
+    leaving on their notes (``lead: start``) each pose joins the next, one chain of merges 3 s
+    long, longer than the plan's look past a stretch's end."""
+    robot = robot.model_copy(update={"show": robot.show.model_copy(update={"lead": "start"})})
+    cues = []
+    for rep in range(3):
+        for k in range(30):
+            cues.append(Cue(rep * 5.0 + 0.1 * (k + 1), {"base": 25.0 if k % 2 else -25.0}, 30.0))
+    return Performance(robot, "dance", "expressive", tuple(cues), {})
+
+
+@pytest.mark.parametrize(
+    "robot, driver, baud, make",
+    [
+        ("al5a", "ssc32", 9600, lambda r: _dense(r, 1)),
+        ("al5a", "asc16", None, lambda r: _dense(r, 2, "start")),
+        ("khr1", "asc16", 9600, lambda r: _dense(r, 3)),
+        ("khr1", "rcb1", None, lambda r: _dense(r, 4, "start")),
+        ("al5a", "ssc32", None, _chain),
+    ],
+)
+def test_a_show_planned_a_stretch_at_a_time_is_the_show_planned_at_once(robot, driver, baud, make):
+    """Stretches a third of a second long, through passages whose cues are merged for want of
+    wire time or of time to move (chains of them longer than the look past a stretch's end),
+    give the frames of the plan made at once: the same cues, bytes, send times and ends."""
+    from dataclasses import replace
+
+    from melomotion.live import ClockFollower
+    from melomotion.live.clock_follow import PLAN_AHEAD
+    from melomotion.show import plan_show
+
+    perf = make(load_robot(robot))
+
+    def driven():
+        return get_driver(driver)(perf.robot, "/dev/x", serial=object(), baud=baud)
+
+    f = ClockFollower(perf, driven())
+    f.window_s = 0.3
+    f._plan(0.0)
+    while f.next_cue < len(f.times):
+        f._extend()
+    later = tuple(replace(c, t=c.t + PLAN_AHEAD) for c in perf.cues)  # as the follower plans
+    whole = plan_show(Performance(perf.robot, perf.mode, perf.preset, later, {}), driven)
+    merged = [c for c in whole.cue_plans if c.status == "merged"]
+    assert len(merged) >= 20
+    assert [(d.cue, d.data, d.final) for d in f.dispatches] == [
+        (d.cue, d.data, d.final) for d in whole.dispatches
+    ]
+    assert [d.send_t for d in f.dispatches] == pytest.approx([d.send_t for d in whole.dispatches])

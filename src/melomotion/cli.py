@@ -1767,7 +1767,8 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         Path | None,
         typer.Option(
             "--midi-file",
-            help="Rehearse: stream a MIDI file's notes at real-time pace, as --midi-in would.",
+            help="Rehearse: stream a MIDI file's notes at real-time pace, as --midi-in would "
+            "(with --follow: its clock, at its own tempo map, as a DAW playing it sends).",
         ),
     ] = None,
     cues: Annotated[
@@ -1905,7 +1906,11 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
         from .performance import load_performance
 
         if midi_in is None and midi_file is None:
-            raise InputError(None, "--follow plays to a DAW's clock: give --midi-in PORT too")
+            raise InputError(
+                None,
+                "--follow plays to a DAW's clock: give --midi-in PORT too (or --midi-file F to "
+                "rehearse to F's tempo)",
+            )
         from .live.clock_follow import song_tempo
 
         perf_follow = load_performance(follow)
@@ -2059,6 +2064,16 @@ def listen(  # noqa: C901 - one command wiring four live sources; each branch is
                     import mido
 
                     try:
+                        if follow is not None:  # the file's clock, as a DAW playing it sends
+                            from .live.clock_follow import daw_clock
+                            from .music import read_song
+
+                            t0 = time.perf_counter()
+                            for t, msg in daw_clock(read_song(midi_file)):
+                                if stop.wait(max(t0 + t - time.perf_counter(), 0.0)):
+                                    break
+                                port_.send(msg)
+                            return
                         for msg in mido.MidiFile(str(midi_file)).play():
                             if stop.is_set():
                                 break

@@ -37,10 +37,32 @@ not cut short by a faster DAW; a song position jump plans again from where the r
 move is sped from a pose it is not at. A ramp's frames never come closer together than planned
 (``RAMP_JITTER_S``), the rest between two ramps never under one frame's time.
 
+**A stretch at a time.** The show is planned ``WINDOW_S`` (4 s) of cues at a time, each stretch
+taking up where the one before left off (the commanded pose, when the robot is free to move,
+when the wire is free: :class:`melomotion.motion.commanded.Resume`) and ending after a cue the
+plan will not merge forward (it looks past the end until it knows), so the frames are the ones
+the whole plan has. The whole rest planned at once cost 93 ms in the median (137 ms at most)
+on a 5-minute show at each re-plan, the frames due meanwhile late by as much; a stretch costs
+2.3 ms (3.9 at most). A DAW 4 % slower and faster on alternate beats, planned again on every
+beat or two over the show's first 20 s: 60 of 60 moves land, 17.5 / 36.1 ms (the tempo cannot
+be foreseen a beat ahead), where planning the whole rest landed 50 of 60, 42.7 / 188.1 ms.
+
+Planning encodes ahead of sending, and an encoder remembers what it encoded (an RCB-1's frame
+carries every channel, a Maestro's speed is sent only where it changes), so each frame keeps
+the encoder's state after it, and a plan made again, or homing after the follower, starts from
+the state of the last frame sent (:meth:`ClockFollower.rewind`). Without that, an RCB-1
+following a DAW sent its first frame with the other joints already where the end of the show
+puts them: a 60 degree step in one frame.
+
+**Rehearsal.** ``listen --follow P.json --midi-file F`` plays F's clock as a DAW playing it
+sends (:func:`daw_clock`: a Standard MIDI File holds no real-time messages, so the clock is made
+from its tempo map): F at another tempo, or with the DAW's tempo changes, shows the follow
+without a DAW.
+
 Measured (``benchmarks/clock_follow.py``: a dance of K. 545 through the SSC-32 emulator, the
 decoded bytes through the servo model, the DAW at 0.5 to 1.5 times the song's 132 bpm with 0.5 ms
-of clock jitter, in real time): at 0.5-1.1 times, 21 of 21 moves land, 1.5-1.9 ms mean, p95 under
-3.6 ms (1.5-1.8 ms late in the median); at 1.5 times 21 of 21, 28.3 / 97.6 ms (the first beat's
+of clock jitter, in real time): at 0.5-1.1 times, 21 of 21 moves land, 1.4-1.8 ms mean, p95 under
+3.6 ms (1.3-1.8 ms late in the median); at 1.5 times 21 of 21, 28.3 / 97.5 ms (the first beat's
 moves, planned for the song's tempo, and moves that cannot fit at the speed limits). Before (cues
 sent as a clock came, at the limits' speed with a lead that left out the acceleration, the first
 clock counted): 59-104 ms late in the mean, 13 of 21 landed at 1.5 times.
@@ -59,6 +81,9 @@ SPEED_CLOCKS = 24  # the DAW's tempo: measured over the last beat's clocks (fewe
 RAMP_JITTER_S = 0.001  # a ramp's frame may leave this much sooner after its first than planned
 REPLAN_SHARE = 0.03  # the DAW this far from the plan's tempo for a beat: planned again at its
 PLAN_AHEAD = 1.0  # s: the plan's time is the song's plus this (a pose before the first cue)
+WINDOW_S = 4.0  # song s: the cues planned at a time (ClockFollower._extend)
+OVERLAP_S = 1.0  # song s: cues planned past a stretch's end to decide where it ends
+REFILL_S = 1.0  # song s: the next stretch is planned this long before the last one's last note
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,6 +99,7 @@ class Frame:
     data: bytes
     positions: dict
     final: bool = True  # the frame that carries the cue's own targets (a ramp's last)
+    state: dict | None = None  # the driver's encoder state once it is encoded
 
 
 ASSUMED_BPM = 120.0  # a performance that says nothing of its tempo is followed as made at this
@@ -122,6 +148,8 @@ class ClockFollower:
     them (:func:`follow_clock` does both). ``bpm``: the performance's tempo, where its own tempo
     map (:func:`song_tempo`) should not be used."""
 
+    window_s = WINDOW_S  # song s of cues planned at a time (inf: the whole rest at once)
+
     def __init__(self, perf, driver, *, bpm: float | None = None, log=None):
         self.tempo, self.assumed = song_tempo(perf, bpm)
         self._quarters = [q for q, _ in self.tempo]
@@ -148,61 +176,136 @@ class ClockFollower:
         self.ramp_first = (0.0, 0.0)  # (wall, planned send) of the last move's first frame
         self.plan_rate = 1.0  # the DAW's rate the plan was made at
         self.moved = False  # the song position jumped: plan again from there at continue
+        self.told = driver.encoder_state()  # the encoder as of the last frame sent (rewind)
         self._plan(0.0)
 
     def _plan(self, at: float, rate: float = 1.0, first: int | None = None) -> None:
         """Plan the cues from the song's time ``at`` on (from cue ``first``, where given), from
-        the commanded pose: the frames ``play`` would send (:func:`melomotion.show.plan_show`),
-        encoded by the driver itself, with the song's time run at ``rate`` (the DAW's). Where
-        the robot is not home, or a move is on its way, a pose where the robot will be (not
-        sent) starts the plan, so each move is timed and sped from there, not from the cue
-        before, and leaves only once the move on its way has landed."""
-        from dataclasses import replace
-
+        the commanded pose, with the song's time run at ``rate`` (the DAW's): the frames ``play``
+        would send (:func:`melomotion.show.plan_show`), encoded by the driver itself, a stretch
+        at a time (:meth:`_extend`). Where the robot is not home, or a move is on its way, the
+        plan takes up from the commanded pose, and no move leaves before the move on its way
+        has landed, so each move is timed and sped from where the robot will be."""
         from ..drivers.base import SafetyGate
-        from ..performance import Cue, Performance
-        from ..show.scheduler import plan_show
+        from ..motion.commanded import Resume
 
         first = bisect_left(self.times, at) if first is None else first
         robot = self.perf.robot
         after = at  # the song's time from which the robot is free to move
         if self.last_sent is not None:
             after = max(at, self.times[self.last_sent[2]])
-        # planned PLAN_AHEAD s later than ``at`` (times must be >= 0), at the DAW's rate
-        cues = tuple(
-            replace(c, t=max(PLAN_AHEAD + (c.t - at) / rate, 0.0)) for c in self.perf.cues[first:]
-        )
-        marker = after > at or any(abs(v - robot.home[n]) > 1e-9 for n, v in self.pose.items())
-        if marker:
-            t = PLAN_AHEAD + (after - at) / rate - 0.001
-            cues = (Cue(min([t, *(c.t for c in cues[:1])]), dict(self.pose)), *cues)
-        self.dispatches, self.k, self.plan_rate = [], 0, rate
+        free_at = -math.inf
+        if after > at or any(abs(v - robot.home[n]) > 1e-9 for n, v in self.pose.items()):
+            free_at = self._plan_time(after, at, rate) - 0.001
+            if first < len(self.times):
+                free_at = min(free_at, self._plan_time(self.times[first], at, rate))
+        self.dispatches, self.k, self.plan_rate, self.plan_at = [], 0, rate, at
+        self.frame_gap = math.inf
         if self.last_sent is not None:  # the next ramp a frame's time after the last frame
             self.last_sent = (self.last_sent[0], -math.inf, *self.last_sent[2:])
-        if not cues:
-            return
-        sub = Performance(robot, self.perf.mode, self.perf.preset, cues, dict(self.perf.source))
         drv = self.driver
-        drv.gate = SafetyGate(robot, speed_control=drv.speed_control)
-        plan = plan_show(sub, lambda: drv, final=drv)
-        drv.gate.position.update(self.pose)
-        self.dispatches = [
+        drv.restore_encoder(self.told)  # encoded ahead: from what the controller was told
+        self.plan_gate = SafetyGate(robot, speed_control=drv.speed_control)
+        self.plan_gate.position.update(self.pose)
+        self.next_cue = first
+        self.resume = Resume(dict(self.pose), free_at)
+        self._extend()
+
+    @staticmethod
+    def _plan_time(t: float, at: float, rate: float) -> float:
+        """A song time's moment in a plan made from the song's ``at`` at ``rate``: the plan runs
+        ``PLAN_AHEAD`` s ahead (its times are >= 0)."""
+        return max(PLAN_AHEAD + (t - at) / rate, 0.0)
+
+    def _extend(self) -> None:
+        """Plan the next stretch of the show: the cues from ``next_cue`` on within ``window_s``
+        (song s) of it, taking up from where the stretch before left off
+        (:class:`melomotion.motion.commanded.Resume`), so the frames are those the plan of the
+        whole rest would have, at the cost of a few cues (module docstring). The stretch ends
+        after a cue the plan does not merge into the next: the cues within ``OVERLAP_S`` after
+        it (more, while a chain of merges runs on) are planned to decide it and left for the
+        next stretch. No move leaves before the note before it, so the next stretch's frames
+        cannot be due before this one's last note, and it is planned ``REFILL_S`` before that
+        (:meth:`_dispatch`). Each frame keeps the driver's encoder state after it
+        (:meth:`rewind`)."""
+        from dataclasses import replace
+
+        from ..motion.commanded import Resume, plan_commands
+        from ..performance import Performance
+        from ..show.scheduler import plan_show
+
+        first, n = self.next_cue, len(self.times)
+        if first >= n:
+            return
+        at, rate = self.plan_at, self.plan_rate
+        stop = bisect_right(self.times, self.times[first] + self.window_s, lo=first + 1)
+        more = bisect_right(self.times, self.times[stop - 1] + OVERLAP_S, lo=stop)
+        more = min(max(more, stop + 2), n)
+        robot, cues = self.perf.robot, self.perf.cues
+        drv = self.driver
+        caps = drv.capabilities()
+
+        def timed(upto: int) -> tuple:
+            return tuple(replace(c, t=self._plan_time(c.t, at, rate)) for c in cues[first:upto])
+
+        while stop < n:  # where to end: after a cue planned as itself, not merged forward
+            seen = plan_commands(
+                Performance(robot, self.perf.mode, self.perf.preset, timed(more), {}),
+                caps,
+                resume=self.resume,
+            )
+            merged = {first + c.cue for c in seen.cues if c.status == "merged"}
+            moving = [j for j in range(first, more) if cues[j].targets]
+            decided = False  # the stretch's last moving cue planned as itself, a cue after it
+            while stop <= more:
+                i = bisect_left(moving, stop) - 1  # the last moving cue before ``stop``
+                if i < 0 or (moving[i] not in merged and i + 1 < len(moving)):
+                    decided = True
+                    break
+                stop += 1
+            if decided or more == n:
+                stop = min(stop, more)
+                break
+            more = min(n, more + max(more - first, 2))  # a chain of merges past the overlap
+        window = timed(stop)
+        sub = Performance(robot, self.perf.mode, self.perf.preset, window, dict(self.perf.source))
+        live_gate, drv.gate, states = drv.gate, self.plan_gate, []
+        try:
+            plan = plan_show(sub, lambda: drv, final=drv, resume=self.resume, states=states)
+        finally:
+            drv.gate = live_gate
+        frames = [
             Frame(
-                first + d.cue - marker,
-                self.times[first + d.cue - marker],
+                first + d.cue,
+                self.times[first + d.cue],
                 d.lead,
                 d.send_t,
                 d.data,
                 dict(d.positions),
                 d.final,
+                state,
             )
-            for d in plan.dispatches
-            if not (marker and d.cue == 0)
+            for d, state in zip(plan.dispatches, states, strict=True)
         ]
-        same = zip(self.dispatches, self.dispatches[1:], strict=False)
+        self.dispatches.extend(frames)
+        same = zip(frames, frames[1:], strict=False)
         gaps = [b.send_t - a.send_t for a, b in same if a.cue == b.cue]
-        if gaps:
-            self.frame_gap = min(gaps)  # a ramp's frames apart, as planned
+        self.frame_gap = min([self.frame_gap, *gaps])  # a ramp's frames apart, as planned
+        pose = dict(self.resume.pose)
+        for c in window:
+            pose.update(c.targets)
+        free_at = self.resume.free_at
+        planned = [c for c in plan.cue_plans if c.status != "merged"]
+        if planned:
+            free_at = max(planned[-1].t, planned[-1].land)
+        wire_free, sent_free = self.resume.wire_free, self.resume.sent_free
+        if plan.commands is not None and plan.commands.setpoints:
+            sp = plan.commands.setpoints[-1]
+            wire_free = sp.send_t + caps.tx(list(sp.targets))
+        if plan.dispatches:
+            sent_free = plan.dispatches[-1].send_t + plan.dispatches[-1].tx
+        self.resume = Resume(pose, free_at, wire_free, sent_free)
+        self.next_cue = stop
 
     def seconds(self, quarters: float) -> float:
         """The song's time (s) at ``quarters`` quarter notes from its start."""
@@ -305,6 +408,10 @@ class ClockFollower:
     def _dispatch(self, now: float) -> None:
         pos = self.position_at(now)
         self._replan(now, pos)
+        while self.next_cue < len(self.times) and (
+            self.k >= len(self.dispatches) or pos >= self.times[self.next_cue - 1] - REFILL_S
+        ):
+            self._extend()
         while self.k < len(self.dispatches):
             d = self.dispatches[self.k]
             if self._due(d) > pos or now < self._not_before(d):
@@ -313,22 +420,30 @@ class ClockFollower:
             if self.last_sent is None or self.last_sent[2] != d.cue:
                 self.ramp_first = (now, d.send_t)  # a move's first frame
             self.wire_free, self.last_sent = now + tx, (now, d.send_t, d.cue, d.final)
-            self.pose = dict(d.positions)
+            self.pose, self.told = dict(d.positions), d.state
             self.driver.gate.position.update(d.positions)  # homing starts from here
             self.sent.append((now, d.cue))
             self._say("command", cue=d.cue, position_s=round(pos, 6))
             self.k += 1
 
+    def rewind(self) -> None:
+        """Take the driver's encoder back to the last frame sent (planning encodes ahead of
+        sending), so a command after the follower's (homing) is encoded against what the
+        controller was really told: an RCB-1's frame carries every channel, a Maestro's speed
+        is sent only where it changes."""
+        self.driver.restore_encoder(self.told)
+
     def _replan(self, now: float, pos: float) -> None:
         """Plan again at the DAW's tempo where it has stayed ``REPLAN_SHARE`` or more from the
         plan's for a beat of clocks, between two moves (module docstring)."""
-        if len(self.recent) <= SPEED_CLOCKS or self.k >= len(self.dispatches):
+        left = self.k < len(self.dispatches)
+        if len(self.recent) <= SPEED_CLOCKS or not (left or self.next_cue < len(self.times)):
             return
         if abs(self.speed / self.plan_rate - 1.0) < REPLAN_SHARE:
             return
         if self.last_sent is not None and not self.last_sent[3]:
             return  # a ramp on its way: not in the middle of a move
-        self._plan(pos, self.speed, self.dispatches[self.k].cue)
+        self._plan(pos, self.speed, self.dispatches[self.k].cue if left else self.next_cue)
         self._say("replan", rate=round(self.speed, 4), position_s=round(pos, 6))
 
     def _say(self, kind: str, **extra) -> None:
@@ -336,16 +451,38 @@ class ClockFollower:
             self.log.write({"kind": kind, **extra})
 
 
+def daw_clock(score, *, after_beats: float = 1.0):
+    """What a DAW playing ``score`` from the top sends (``listen --follow P.json --midi-file
+    F``, a rehearsal without one): ``start``, a ``clock`` each 24th of a quarter note at the
+    score's own tempo map from its first tick (the first clock is the position itself) to
+    ``after_beats`` past its end, then ``stop``; as ``(seconds after the start, message)``.
+    A Standard MIDI File holds no real-time messages, so the clock is made from its tempo."""
+    import mido
+
+    tm = score.tempo_map
+    tpb = tm.ticks_per_beat
+    last = (score.end_tick / tpb + after_beats) * CLOCKS_PER_BEAT
+    yield 0.0, mido.Message("start")
+    k = 0
+    while k <= last:
+        yield tm.tick_to_seconds(k * tpb / CLOCKS_PER_BEAT), mido.Message("clock")
+        k += 1
+    yield tm.tick_to_seconds(k * tpb / CLOCKS_PER_BEAT), mido.Message("stop")
+
+
 def follow_clock(port, follower: ClockFollower, *, stop=None) -> None:
     """Feed a MIDI input ``port``'s real-time messages to ``follower`` until ``stop`` is set or
     the port closes, and wake between them when a cue is due (module docstring)."""
     from .midi import _receive
 
-    while stop is None or not stop.is_set():
-        got = _receive(port, follower.wait(time.perf_counter()))
-        if got is not None:
-            follower.handle(got[1], got[0])
-        elif getattr(port, "closed", False):
-            return
-        else:
-            follower.tick()
+    try:
+        while stop is None or not stop.is_set():
+            got = _receive(port, follower.wait(time.perf_counter()))
+            if got is not None:
+                follower.handle(got[1], got[0])
+            elif getattr(port, "closed", False):
+                return
+            else:
+                follower.tick()
+    finally:
+        follower.rewind()
