@@ -19,15 +19,26 @@ clock of its time less a lead at the joints' speed limits, with no speed of its 
 clock after ``start`` counted as the first 24th of a beat; given the song's tempo, where
 ``listen`` assumed 120 bpm).
 
-    python benchmarks/clock_follow.py [--song mozart_k545.mid] [--seconds 8]
-        [--ratios 0.5 0.75 1.0 1.1 1.5] [--jitter-ms 0.5] [--check]
+Then **a long show** (``--long-minutes``, 5): the dance repeated to five minutes, its first
+``--long-follow`` (20) s followed with the DAW's tempo ``--wander`` (4 %) slower and faster on
+alternate beats, so the follower plans again on every beat or two; as it is (a stretch of
+cues at a time, :meth:`melomotion.live.ClockFollower._extend`) and, in the same run, planning
+the whole rest each time, as it did before: how many times it planned, how long each took
+(the follower waits for it), and where the moves landed.
 
-``--check`` fails (exit 1) where a tempo's p95 is over 5 ms as it is.
+    python benchmarks/clock_follow.py [--song mozart_k545.mid] [--seconds 8]
+        [--ratios 0.5 0.75 1.0 1.1 1.5] [--jitter-ms 0.5] [--long-minutes 5]
+        [--long-follow 20] [--wander 0.04] [--check]
+
+``--check`` fails (exit 1) where a p95 is over 5 ms as it is (the 1.5 times row and the
+wandering long show do, on purpose: the first beat's moves, and a tempo that changes every
+beat, cannot be foreseen).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import random
 import statistics
 import sys
@@ -95,13 +106,28 @@ class AtClocks:
     def wait(self, now, most=0.05):
         return most
 
+    def rewind(self):
+        pass  # it encodes as it sends
 
-def _run(perf, bpm: float, ratio: float, baseline: bool, jitter_s: float, seed: int):
-    """Follow the DAW at ``ratio`` times the song's tempo; each move's landing error (s)."""
+
+def _clocks(bpm: float, tempo_of_beat, seconds: float) -> list[float]:
+    """Each clock's time after the first (s), for ``seconds`` of the song at ``bpm``: beat ``b``
+    played at ``bpm * tempo_of_beat(b)``."""
+    out, t = [], 0.0
+    for k in range(int(seconds * bpm / 60 * 24) + 25):
+        out.append(t)
+        t += 60.0 / (bpm * tempo_of_beat(k // 24)) / 24
+    return out
+
+
+def _run(perf, bpm: float, offsets: list[float], follower_of, jitter_s: float, seed: int):
+    """Follow a DAW whose clocks come at ``offsets`` after the first (a song at ``bpm``, one
+    tempo) with the follower ``follower_of(perf, driver)`` builds: each move's landing error (s)
+    and the follower."""
     from melomotion.drivers import get_driver
     from melomotion.drivers.emulators import EmulatorPort
     from melomotion.drivers.emulators.protocols import SSC32Emulator
-    from melomotion.live import ClockFollower, QueuePort, follow_clock
+    from melomotion.live import QueuePort, follow_clock
 
     robot = perf.robot
     writes: list[tuple[float, bytes, list, list]] = []
@@ -112,28 +138,35 @@ def _run(perf, bpm: float, ratio: float, baseline: bool, jitter_s: float, seed: 
 
     drv = get_driver("ssc32")(robot, "/dev/emulated", serial=Wire(SSC32Emulator(robot)))
     drv.open()
-    follower = AtClocks(perf, drv, bpm) if baseline else ClockFollower(perf, drv)
+    follower = follower_of(perf, drv)
     port, stop = QueuePort(), threading.Event()
     reader = threading.Thread(target=follow_clock, args=(port, follower), kwargs={"stop": stop})
     reader.start()
-    period = 60.0 / (bpm * ratio) / 24
-    clocks = int((perf.cues[-1].t / ratio + 1.0) / period) + 1
     rng = random.Random(seed)
     first = time.perf_counter() + 0.05
     _sleep_until(first - 0.01)
     port.send(_msg("start"))
-    for k in range(clocks):
-        _sleep_until(first + k * period + rng.gauss(0.0, jitter_s))
+    for off in offsets:
+        _sleep_until(first + off + rng.gauss(0.0, jitter_s))
         port.send(_msg("clock"))
     stop.set()
     reader.join()
-    return _landings(perf, drv, writes, first, ratio)
+    clocks = list(range(len(offsets)))
+
+    def note(t: float) -> float:  # when the DAW plays the song's time t, after the first clock
+        import numpy as np
+
+        return float(np.interp(t * bpm / 60 * 24, clocks, offsets))
+
+    until = (len(offsets) - 1) / 24 * 60 / bpm  # the song's time the clocks reach
+    return _landings(perf, drv, writes, first, note, until), follower
 
 
-def _landings(perf, drv, writes, first: float, ratio: float) -> list[float]:
+def _landings(perf, drv, writes, first: float, note, until: float) -> list[float]:
     """Each cue's landing error: the wire's decoded moves through the servo model, against the
-    DAW's notes, on the clock of the first clock after ``start``; a cue never reached is left
-    out (counted as not landed)."""
+    DAW's notes (``note(t)``: when the DAW plays the song's time t, on the clock of the first
+    clock after ``start``), for the cues before ``until``; a cue never reached is left out
+    (counted as not landed)."""
     from melomotion.motion import follow
     from melomotion.motion.commanded import SetPoint
     from melomotion.performance import Cue, Performance
@@ -142,8 +175,8 @@ def _landings(perf, drv, writes, first: float, ratio: float) -> list[float]:
     by_ch = {j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers}
     lat = robot.show.latency_ms / 1000
     units = {ch: j.controllers["ssc32"].to_units(j.home) for ch, j in by_ch.items()}
-    end = perf.cues[-1].t / ratio + 1.0
-    cues = tuple(Cue(c.t / ratio, dict(c.targets)) for c in perf.cues)
+    cues = tuple(Cue(note(c.t), dict(c.targets)) for c in perf.cues if c.t <= until)
+    end = cues[-1].t + 1.0
     wall = Performance(robot, perf.mode, perf.preset, cues, {"duration_s": end})
     sps, k = [], 0
     for stamp, data, received, settings in writes:
@@ -202,12 +235,94 @@ def _figures(errors, cues: int) -> str:
     )
 
 
+def _following(window_s: float | None = None):
+    """A :class:`melomotion.live.ClockFollower` that plans ``window_s`` song s of cues at a time
+    (its own where ``None``; ``inf``: the whole rest, as it did before), timing each time it
+    plans (``costs``, s)."""
+    from melomotion.live import ClockFollower
+
+    class Timed(ClockFollower):
+        def __init__(self, perf, driver):
+            self.costs, self.inside = [], False
+            if window_s is not None:
+                self.window_s = window_s
+            super().__init__(perf, driver)
+
+        def _plan(self, *a, **k):
+            t0, self.inside = time.perf_counter(), True
+            try:
+                super()._plan(*a, **k)
+            finally:
+                self.inside = False
+                if self.playing:  # the plan before the start costs the show nothing
+                    self.costs.append(("plan", time.perf_counter() - t0))
+
+        def _extend(self):
+            if self.inside:
+                return super()._extend()
+            t0 = time.perf_counter()
+            super()._extend()
+            self.costs.append(("stretch", time.perf_counter() - t0))
+
+    return lambda perf, driver: Timed(perf, driver)
+
+
+def _long(args, bpm: float, jitter: float) -> float:
+    """The long show: the song's dance repeated to ``--long-minutes``, its first
+    ``--long-follow`` s followed with the DAW's tempo ``--wander`` faster and slower on
+    alternate beats, so it is planned again on every beat; as it is (a stretch at a time)
+    and planning the whole rest each time (as before). Returns the p95 as it is."""
+    from dataclasses import replace
+
+    from melomotion.performance import Performance
+
+    one, _ = _performance(args.song, 1e9)
+    beats = math.ceil((one.cues[-1].t + 0.25) * bpm / 60)
+    span = beats * 60 / bpm
+    copies = max(1, round(args.long_minutes * 60 / span))
+    cues = tuple(replace(c, t=c.t + k * span) for k in range(copies) for c in one.cues)
+    perf = Performance(one.robot, one.mode, one.preset, cues, dict(one.source))
+    w = args.wander
+    offsets = _clocks(bpm, lambda b: 1 + (w if b % 2 else -w), args.long_follow)
+    until = (len(offsets) - 1) / 24 * 60 / bpm  # as _run counts them
+    followed = sum(1 for c in cues if 0.5 < c.t <= until)
+    print(
+        f"\nA long show: the dance repeated {copies} times ({cues[-1].t / 60:.1f} min, "
+        f"{len(cues)} cues), its first {args.long_follow:g} s followed ({followed} cues after "
+        f"0.5 s), the DAW {w * 100:g} % slower and faster on alternate beats: planned again "
+        "on each beat (from the start on, each time it plans: the follower waits for it).\n"
+    )
+    print(
+        "| planned | again + stretches | each time: median / max (ms) | moves landed "
+        "| mean / p95 (ms) "
+        "| median | largest |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    p95 = math.inf
+    for label, window in (("a stretch at a time", None), ("the whole rest (before)", math.inf)):
+        errors, f = _run(perf, bpm, offsets, _following(window), jitter, 99)
+        costs = sorted(dt for _kind, dt in f.costs)
+        plans = sum(1 for kind, _dt in f.costs if kind == "plan") - 1  # less the start's
+        print(
+            f"| {label} | {plans} + {len(costs) - plans - 1} | "
+            f"{statistics.median(costs) * 1e3:.1f} / {costs[-1] * 1e3:.1f} | "
+            f"{_figures(errors, followed)} |"
+        )
+        if window is None:
+            mags = sorted(abs(e) for e in errors) or [math.inf]
+            p95 = mags[min(len(mags) - 1, int(0.95 * len(mags)))]
+    return p95
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--song", default="mozart_k545.mid", help="a bundled song")
     ap.add_argument("--seconds", type=float, default=8.0, help="of the performance followed")
     ap.add_argument("--ratios", type=float, nargs="+", default=[0.5, 0.75, 1.0, 1.1, 1.5])
     ap.add_argument("--jitter-ms", type=float, default=0.5, help="SD of each clock's jitter")
+    ap.add_argument("--long-minutes", type=float, default=5.0, help="the long show (0: none)")
+    ap.add_argument("--long-follow", type=float, default=20.0, help="s of it followed")
+    ap.add_argument("--wander", type=float, default=0.04, help="the DAW's tempo, each beat")
     ap.add_argument("--check", action="store_true", help="fail where a p95 is over 5 ms")
     args = ap.parse_args(argv)
     perf, bpm = _performance(args.song, args.seconds)
@@ -222,14 +337,18 @@ def main(argv=None) -> int:
     )
     print("|---|---|---|---|---|---|---|---|---|")
     worst = 0.0
+    jitter = args.jitter_ms / 1e3
     for seed, ratio in enumerate(args.ratios):
-        now = _run(perf, bpm, ratio, False, args.jitter_ms / 1e3, seed)
-        before = _run(perf, bpm, ratio, True, args.jitter_ms / 1e3, seed)
+        offsets = _clocks(bpm, lambda _b, r=ratio: r, perf.cues[-1].t + 1.0)
+        now, _ = _run(perf, bpm, offsets, _following(), jitter, seed)
+        before, _ = _run(perf, bpm, offsets, lambda p, d: AtClocks(p, d, bpm), jitter, seed)
         mags = sorted(abs(e) for e in now) or [float("inf")]
         worst = max(worst, mags[min(len(mags) - 1, int(0.95 * len(mags)))])
         print(
             f"| {bpm * ratio:.1f} bpm (x{ratio:g}) | {_figures(now, n)} | {_figures(before, n)} |"
         )
+    if args.long_minutes > 0:
+        worst = max(worst, _long(args, bpm, jitter))
     if args.check and worst > 0.005:
         print(f"clock_follow: a p95 of {worst * 1e3:.1f} ms, over 5 ms", file=sys.stderr)
         return 1
