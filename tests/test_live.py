@@ -3712,6 +3712,61 @@ def test_a_performance_follows_midi_clock_tempo_and_song_position():
     assert {"start", "stop", "songpos", "continue", "command"} <= set(kinds)
 
 
+def test_a_daw_looping_while_it_plays_is_followed_into_the_loop():
+    """A DAW in loop (cycle) mode sends a song position between two clocks while it plays, no
+    stop or continue: the next clock is the new position. The show is planned again from there
+    at once, so the loop's moves are sent again, each its lead before the DAW plays its note,
+    none before the move on its way at the jump has landed, every one within the speed limit.
+    (Before, the jump was kept for a ``continue`` that never came: the robot stood still until
+    the song came back to where it had been.)"""
+    from melomotion.live import ClockFollower
+
+    cues = tuple(Cue(0.5 * k, {"base": 10.0 if k % 2 else -10.0}, speed=60.0) for k in range(1, 13))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 6.5})
+    emu, drv = _ssc32()
+    drv.open()
+    log = LiveLog()
+    f = ClockFollower(perf, drv, bpm=120.0, log=log)
+    period = 60 / 120 / 24
+    f.handle(mido.Message("start"), 0.0)
+    first = 0.004
+    now = _follow(f, 24 * 3 + 12 + 1, period, first)  # to 1.75 s: cue 3 (2.0 s) on its way
+    n = len(f.sent)
+    assert [i for _t, i in f.sent] == [0, 1, 2, 3]
+    lands = f.sent[-1][0] + [d for d in f.dispatches if d.cue == 3][-1].lead
+    assert lands > now + period  # the move to cue 3 is on its way at the jump
+    f.handle(mido.Message("songpos", pos=2), now + 0.001)  # back to beat 0.5 (0.25 s)
+    jump = now + period  # the next clock: the loop's start
+    f.handle(mido.Message("clock"), jump)
+    assert f.position == pytest.approx(0.25)
+    _follow(f, 24 * 3, period, jump + period)
+    again = f.sent[n:]
+    assert {1, 2, 3} <= {i for _t, i in again}  # the loop's moves, sent again
+    assert again[0][0] >= lands - 0.001  # none before the move on its way has landed
+    planned = {d.cue: d for d in f.dispatches}
+    for t, i in again:
+        d = planned[i]
+        due = jump + (d.cue_t - 0.25) - d.lead
+        if due > lands:
+            assert due - 0.0005 <= t <= due + 0.0015, (i, t, due)
+    limit = AL5A.joint("base").max_speed_dps
+    frames = [data for data, got in drv._serial.frames if got]
+    at = cues[3].targets["base"]
+    for data in frames[n:]:
+        target = float(_degrees_of(data))
+        group = int(re.search(rb"T(\d+)", data).group(1)) / 1000
+        assert abs(target - at) / group <= limit * 1.01
+        at = target
+    kinds = [r["kind"] for r in log.records]
+    assert "songpos" in kinds and "continue" not in kinds
+
+
+def _degrees_of(data: bytes) -> float:
+    """The AL5A base's target in an SSC-32 group move, in degrees (its calibration)."""
+    cal = AL5A.joint("base").controllers["ssc32"]
+    return cal.to_degrees(int(re.search(rb"#%dP(\d+)" % cal.channel, data).group(1)))
+
+
 def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planned():
     """The ASC16 takes no speed: a move is a ramp of set-points, each a step the speed limit
     allows in the frame's time. A DAW 10 % faster brings the notes closer: until a beat of its

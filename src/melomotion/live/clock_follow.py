@@ -17,7 +17,10 @@ performance made before it kept its map, with neither, is followed as made at 12
 ``listen`` says so. Each frame is sent when the song's time, run on at the DAW's current rate
 (measured from the last clocks), reaches its cue's time minus its lead (below), so moves land on
 their beats at any tempo. ``stop`` holds the pose (a transport stop is not an emergency stop); a
-jump of the song position sends nothing for the cues skipped and moves on from there. Before the
+jump of the song position sends nothing for the cues skipped and moves on from there, stopped
+(``stop``, ``songpos``, ``continue``) or playing (a DAW's loop sends ``songpos`` between two
+clocks: the next clock is the new position, and the show is planned again from it at once, no
+move leaving before the one on its way has landed). Before the
 tempo map, a performance made from K. 545 (132 bpm) was followed as made at 120: at the DAW's 132 it
 ran 10 % fast.
 
@@ -177,15 +180,19 @@ class ClockFollower:
         self.plan_rate = 1.0  # the DAW's rate the plan was made at
         self.moved = False  # the song position jumped: plan again from there at continue
         self.told = driver.encoder_state()  # the encoder as of the last frame sent (rewind)
+        self.lands = -math.inf  # when the last move sent is on its targets (wall)
         self._plan(0.0)
 
-    def _plan(self, at: float, rate: float = 1.0, first: int | None = None) -> None:
+    def _plan(
+        self, at: float, rate: float = 1.0, first: int | None = None, free_in: float | None = None
+    ) -> None:
         """Plan the cues from the song's time ``at`` on (from cue ``first``, where given), from
         the commanded pose, with the song's time run at ``rate`` (the DAW's): the frames ``play``
         would send (:func:`melomotion.show.plan_show`), encoded by the driver itself, a stretch
         at a time (:meth:`_extend`). Where the robot is not home, or a move is on its way, the
         plan takes up from the commanded pose, and no move leaves before the move on its way
-        has landed, so each move is timed and sped from where the robot will be."""
+        has landed (at its cue's time, or ``free_in`` wall s from now after a jump), so each
+        move is timed and sped from where the robot will be."""
         from ..drivers.base import SafetyGate
         from ..motion.commanded import Resume
 
@@ -195,7 +202,11 @@ class ClockFollower:
         if self.last_sent is not None:
             after = max(at, self.times[self.last_sent[2]])
         free_at = -math.inf
-        if after > at or any(abs(v - robot.home[n]) > 1e-9 for n, v in self.pose.items()):
+        away = any(abs(v - robot.home[n]) > 1e-9 for n, v in self.pose.items())
+        if free_in is not None:  # a jump: the song's times before and after it are not one line
+            if free_in > 0 or away:
+                free_at = PLAN_AHEAD + free_in - 0.001
+        elif after > at or away:
             free_at = self._plan_time(after, at, rate) - 0.001
             if first < len(self.times):
                 free_at = min(free_at, self._plan_time(self.times[first], at, rate))
@@ -374,20 +385,24 @@ class ClockFollower:
         if kind == "start":
             self.clocks, self.playing, self.last_clock, self.armed = 0, True, None, True
             self.moved, self.last_sent = False, None
-            self._plan(0.0)
+            self._plan(0.0, free_in=max(self.lands - now, 0.0))
             self._say("start")
         elif kind == "continue":
             self.playing, self.last_clock, self.armed = True, None, True
             if self.moved:
                 self.moved, self.last_sent = False, None
-                self._plan(self.position)
+                self._plan(self.position, free_in=max(self.lands - now, 0.0))
             self._say("continue")
         elif kind == "stop":
             self.playing = False
             self._say("stop", message="transport stopped: holding the pose")
         elif kind == "songpos":
             self.clocks = msg.pos * 6
-            self.moved = True
+            self.moved = not self.playing
+            if self.playing:  # a jump while playing (a DAW's loop): from the next clock on
+                self.last_clock, self.armed = None, True
+                self.recent.clear()
+                self._plan(self.position, self.speed, free_in=max(self.lands - now, 0.0))
             self._say("songpos", position_s=round(self.position, 6))
         elif kind == "clock" and self.playing:
             if self.armed:  # the clock the sequence starts at: the position itself
@@ -421,6 +436,7 @@ class ClockFollower:
                 self.ramp_first = (now, d.send_t)  # a move's first frame
             self.wire_free, self.last_sent = now + tx, (now, d.send_t, d.cue, d.final)
             self.pose, self.told = dict(d.positions), d.state
+            self.lands = now + d.lead  # when this frame's move is on its targets
             self.driver.gate.position.update(d.positions)  # homing starts from here
             self.sent.append((now, d.cue))
             self._say("command", cue=d.cue, position_s=round(pos, 6))
