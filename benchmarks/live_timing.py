@@ -503,26 +503,101 @@ def _wire(emu):
             self.writes: list[tuple[bytes, list]] = []
 
         def written(self, data, received, settings):
-            self.writes.append((data, received))
+            self.writes.append((data, received, settings))
 
     return Wire(emu)
 
 
-def landings(dance, robot, wire, drv) -> list[float]:
-    """Each move's landing from the emulator's decoded targets through the servo model. A move
-    is paired with the write of its own bytes: the writes between (set-up, the slow way home
-    in a silence) move the servos too and are followed, but land nothing."""
+def emulated(robot, baud: int | None = None):
+    """An open SSC-32 driver whose wire is the SSC-32 emulator: ``(emulator, wire, driver)``.
+    The wire keeps what each write decoded to and, from the driver, the input clock's time each
+    was sent at (what :func:`landings` times the moves by)."""
+    from melomotion.drivers import get_driver
+    from melomotion.drivers.emulators.protocols import SSC32Emulator
+
+    emu = SSC32Emulator(robot)
+    wire = _wire(emu)
+    drv = get_driver("ssc32")(robot, "/dev/emulated", baud=baud, serial=wire)
+    drv.open()
+    wire.writes.clear()
+    wire.times = []
+    write = drv.write
+
+    def timed(data, at=None):
+        if data:
+            wire.times.append(at)
+        return write(data, at)
+
+    drv.write = timed
+    return emu, wire, drv
+
+
+def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
+    """Each move's landing: the emulator's decoded targets, each group move at its distance
+    over its time (``T``), taking effect the bytes' transmit time and the robot's latency after
+    they were sent, through the servo model (:func:`melomotion.motion.follow`: each joint's
+    speed and acceleration limits, as ``simulate`` and ``tests/test_plan_to_wire.py`` run it);
+    a move lands when its joints arrive on its targets. A move is paired with the write of its
+    own bytes: the writes between (set-up, the slow way home in a silence) move the servos too
+    and are followed, but land nothing.
+
+    ``model="speed"``: as the listener times its moves, each joint at its speed limit from the
+    moment its bytes take effect, with no acceleration (the benchmark's only model until
+    December 2026; by the servo model every move lands some 125 ms after that)."""
+    if model == "speed":
+        return _at_speed(dance, robot, wire, drv)
+    from melomotion.motion import follow
+    from melomotion.motion.commanded import SetPoint
+    from melomotion.performance import Cue, Performance
+
+    by_ch = {j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers}
+    units = {ch: j.controllers["ssc32"].to_units(j.home) for ch, j in by_ch.items()}
+    lat = robot.show.latency_ms / 1000
+    if getattr(dance.sent, "start", 0):  # a clip longer than the moves a listener keeps
+        raise SystemExit(
+            f"live_timing: the listener kept only its last {len(dance.sent.items)} moves"
+        )
+    moves = iter(dance.sent)
+    c = next(moves, None)
+    sps, cues = [], []
+    for at, (data, decoded, settings) in zip(wire.times, wire.writes, strict=True):
+        group = [v for what, _ch, v in settings if what == "time_ms"]
+        targets, speeds = {}, {}
+        for ch, u in decoded:
+            j = by_ch[ch]
+            cal = j.controllers["ssc32"]
+            targets[j.name] = cal.to_degrees(u)
+            if group and group[0] > 0:  # a group move: its distance over its time
+                du = abs(u - units[ch]) / abs(cal.per_degree)
+                speeds[j.name] = max(du / group[0] * 1e3, 1e-6)
+            units[ch] = u
+        if not targets:
+            continue
+        t = at + drv.transmit_time(len(data)) + lat
+        mine = c is not None and data == c.data and abs(at - c.send) < 1e-9
+        sps.append(SetPoint(t, targets, speeds or None, None, len(cues) if mine else -1, mine, t))
+        if mine:
+            cues.append(Cue(max(c.beat, 0.0), dict(targets)))
+            c = next(moves, None)
+    if not cues:
+        return []
+    end = max(c.t for c in cues) + 2.0
+    perf = Performance(robot, "dance", "expressive", tuple(cues), {"duration_s": end})
+    arrivals: dict[int, list] = {}
+    for r in follow(perf, sps, rate=1000.0).report.reaches:
+        arrivals.setdefault(r.cue, []).append(r.arrival)
+    return [cues[k].t + max(a) for k, a in sorted(arrivals.items()) if k >= 0 and None not in a]
+
+
+def _at_speed(dance, robot, wire, drv) -> list[float]:
+    """:func:`landings` with each joint at its speed limit, no acceleration."""
     by_ch = {j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers}
     pose = dict(robot.home)
     lat = robot.show.latency_ms / 1000
     out = []
     writes = iter(wire.writes)
-    if getattr(dance.sent, "start", 0):  # a clip longer than the moves a listener keeps
-        raise SystemExit(
-            f"live_timing: the listener kept only its last {len(dance.sent.items)} moves"
-        )
     for c in dance.sent:
-        for data, decoded in writes:
+        for data, decoded, _settings in writes:
             travel = 0.0
             for ch, units in decoded:
                 j = by_ch[ch]
@@ -631,8 +706,6 @@ def run_clip(
     import numpy as np
     import soundfile as sf
 
-    from melomotion.drivers import get_driver
-    from melomotion.drivers.emulators.protocols import SSC32Emulator
     from melomotion.live.listen import listen_file, read_clip
     from melomotion.music import beat_model
     from melomotion.robots import load_robot
@@ -662,11 +735,7 @@ def run_clip(
         if change is not None and change > end - 8:  # the change was cut off with the clip's end
             change = None
         robot = load_robot("al5a")
-        emu = SSC32Emulator(robot)
-        wire = _wire(emu)
-        drv = get_driver("ssc32")(robot, "/dev/emulated", baud=115200, serial=wire)
-        drv.open()
-        wire.writes.clear()
+        emu, wire, drv = emulated(robot, 115200)
         c0 = resource.getrusage(resource.RUSAGE_SELF)
         t0 = time.perf_counter()
         block = round(BLOCK_MS / 1000 * sr)  # samples a block, as a sound card gives them
@@ -698,6 +767,10 @@ def run_clip(
         "change": change,
         "live_annotated": score(land, ref, start, change, end),
         "live": score(land, list(grid), start, change, end),
+        # the same moves timed as the listener times them (the speed limit alone), for scale
+        "live_speed": score(
+            landings(dance, robot, wire, drv, model="speed"), list(grid), start, change, end
+        ),
         "level": k,
         "offline": score(off, list(ogrid), start, change, end),
         "offline_level": ok,
@@ -1188,14 +1261,17 @@ def main(argv=None) -> int:
         "beat contrast in the audio | beat lost (share of the time) | CPU (cores) | x real time |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    met = 0
+    met = met_speed = 0
+
+    def meets(lv) -> bool:  # a robot that seldom moves lands close on the few beats it takes:
+        return lv["mean_ms"] <= 30 and lv["p95_ms"] <= 60 and lv["hit"] >= MIN_HIT  # most too
+
     for label, r in rows:
         la, lv, of = r["live_annotated"], r["live"], r["offline"]
         follow = "-" if lv["follow"] is None else str(lv["follow"])
-        # a robot that seldom moves lands close on the few beats it takes: the clip counts
-        # only where it also lands on most of the beats
-        ok = lv["mean_ms"] <= 30 and lv["p95_ms"] <= 60 and lv["hit"] >= MIN_HIT
+        ok = meets(lv)
         met += ok
+        met_speed += meets(r["live_speed"])
         print(
             f"| {label} | {r['warmup']:.0f} s | {la['mean_ms']:.1f} / {la['p95_ms']:.1f} | "
             f"{_level(r['level'])} | {'**' if ok else ''}{lv['mean_ms']:.1f} / "
@@ -1232,7 +1308,9 @@ def main(argv=None) -> int:
     changes = [r for _label, r in rows if r["change"] is not None]
     print(
         f"\nclips within 30 ms mean and 60 ms p95 (at the level kept), with at least "
-        f"{MIN_HIT:.0%} of their beats landed on: {met} of {len(rows)}"
+        f"{MIN_HIT:.0%} of their beats landed on: {met} of {len(rows)} (the servo model); "
+        f"{met_speed} with the moves timed as the listener times them (each joint at its speed "
+        "limit, no acceleration: how the benchmark timed them until December 2026)"
     )
     if changes:
         within = sum(1 for r in changes if r["live"]["follow"] <= 4)
@@ -1248,10 +1326,13 @@ def main(argv=None) -> int:
             f"{statistics.median(r['live']['mean_ms'] for r in renders):.1f} ms "
             f"(p95 {statistics.median(r['live']['p95_ms'] for r in renders):.1f}), offline "
             f"{statistics.median(r['offline']['mean_ms'] for r in renders):.1f} ms "
-            f"(p95 {statistics.median(r['offline']['p95_ms'] for r in renders):.1f})"
+            f"(p95 {statistics.median(r['offline']['p95_ms'] for r in renders):.1f}); live at "
+            f"the speed limit alone "
+            f"{statistics.median(r['live_speed']['mean_ms'] for r in renders):.1f} ms "
+            f"(p95 {statistics.median(r['live_speed']['p95_ms'] for r in renders):.1f})"
         )
         late = [r["live"]["late_ms"] for r in renders if not math.isnan(r["live"]["late_ms"])]
-        if late:
+        if len(late) > 1:  # one clip (``--clip``) has no spread to tell
             q = statistics.quantiles(late, n=10)
             print(
                 f"renders, the landings within 70 ms of a beat: median {statistics.median(late):+.1f}"

@@ -894,7 +894,7 @@ def _counted_rag(rag_render, count_in, late_s=0.0, seconds=9.0, music=True):
     import numpy as np
 
     _benchmarks()
-    from live_timing import _wire, landings
+    from live_timing import emulated, landings
 
     from melomotion.live import listen
 
@@ -909,11 +909,7 @@ def _counted_rag(rag_render, count_in, late_s=0.0, seconds=9.0, music=True):
     downbeat = pad
     rng = np.random.default_rng(3)
     taps = [downbeat - k * ivl + rng.normal(0.0, 0.02) for k in (4, 3, 2, 1)]
-    emu = SSC32Emulator(AL5A)
-    wire = _wire(emu)
-    drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=115200, serial=wire)
-    drv.open()
-    wire.writes.clear()
+    emu, wire, drv = emulated(AL5A, 115200)
     log = LiveLog()
     dance = listen.LiveDance(AL5A, drv, log=log, count_in=count_in)
     t = 0.0
@@ -922,7 +918,9 @@ def _counted_rag(rag_render, count_in, late_s=0.0, seconds=9.0, music=True):
         dance.feed(clip[a : int(round(t * sr))], t)
         while taps and taps[0] + (late_s if len(taps) == 1 else 0.0) <= dance.heard_s:
             dance.tap(taps.pop(0))
-    return dance, log, landings(dance, AL5A, wire, drv), downbeat, ivl, emu
+    # timed as the listener times its moves: each joint at its speed limit (by the
+    # servo model, with its acceleration, they land some 125 ms later: live_timing)
+    return dance, log, landings(dance, AL5A, wire, drv, model="speed"), downbeat, ivl, emu
 
 
 def test_a_count_in_lands_the_first_move_as_the_music_comes_in(rag_render):
@@ -1327,21 +1325,19 @@ def _landed(clip, block_s: float = 0.1):
     default 9,600 baud) in blocks of ``block_s``, as a sound card gives them: ``(dance, log,
     landings decoded from the emulator's bytes through the servo model)``."""
     _benchmarks()
-    from live_timing import _wire, landings
+    from live_timing import emulated, landings
 
     from melomotion.live import listen
 
-    emu = SSC32Emulator(AL5A)
-    wire = _wire(emu)
-    drv = get_driver("ssc32")(AL5A, "/dev/emulated", serial=wire)
-    drv.open()
-    wire.writes.clear()
+    _emu, wire, drv = emulated(AL5A)
     log = LiveLog()
     dance = listen.LiveDance(AL5A, drv, log=log)
     sr, n = listen.bm.SR, int(round(block_s * listen.bm.SR))
     for a in range(0, len(clip) - n + 1, n):
         dance.feed(clip[a : a + n], (a + n) / sr)
-    return dance, log, landings(dance, AL5A, wire, drv)
+    # timed as the listener times its moves: each joint at its speed limit (by the
+    # servo model, with its acceleration, they land some 125 ms later: live_timing)
+    return dance, log, landings(dance, AL5A, wire, drv, model="speed")
 
 
 def test_the_band_after_the_mc_is_danced_to_in_a_sound_cards_blocks(tmp_path, rag_render):
@@ -2867,10 +2863,10 @@ def _heard_with_tempo_change(
     _benchmarks()
     from _songs import to_midi
     from live_timing import (
-        _wire,
         at_beat_tempo,
         at_level,
         counted_clip,
+        emulated,
         landings,
         ref_beats,
         render,
@@ -2888,11 +2884,7 @@ def _heard_with_tempo_change(
     beats, last = ref_beats(mid, piece)
     assert 8.0 < change < last - 8.0
     wav = render(mid, tmp_path)
-    emu = SSC32Emulator(AL5A)
-    wire = _wire(emu)
-    drv = get_driver("ssc32")(AL5A, "/dev/emulated", baud=115200, serial=wire)
-    drv.open()
-    wire.writes.clear()
+    emu, wire, drv = emulated(AL5A, 115200)
     finer = {n: ref_beats(mid, piece, per=n)[0] for n in (2, 3)}
     name = piece + (f"@{beat_bpm:g}" if beat_bpm else "")  # the benchmark's, which seeds the taps
     taps = taps_of(name, beats, finer, along=along) if (tapped or along) else None
@@ -2902,7 +2894,9 @@ def _heard_with_tempo_change(
         change, last = change + start, last + start
     count_in = 4 if counted else 0  # the listener told the count, as the benchmark's
     dance = listen_file(wav, drv, log=log, pace=0, tempo=tempo, taps=taps, count_in=count_in)
-    land = landings(dance, AL5A, wire, drv)
+    # timed as the listener times its moves: each joint at its speed limit (by the
+    # servo model, with its acceleration, they land some 125 ms later: live_timing)
+    land = landings(dance, AL5A, wire, drv, model="speed")
     assert len(land) == len(dance.sent) and not emu.malformed
     heard = [t for t in land if t >= start]
     grid, level = at_level(beats, heard, finer)
