@@ -167,6 +167,7 @@ def _landings(perf, drv, writes, first: float, note, until: float) -> list[float
     DAW's notes (``note(t)``: when the DAW plays the song's time t, on the clock of the first
     clock after ``start``), for the cues before ``until``; a cue never reached is left out
     (counted as not landed)."""
+    from melomotion.drivers.emulators.protocols import SSC32Emulator
     from melomotion.motion import follow
     from melomotion.motion.commanded import SetPoint
     from melomotion.performance import Cue, Performance
@@ -183,17 +184,7 @@ def _landings(perf, drv, writes, first: float, note, until: float) -> list[float
         if not received:
             continue
         t = stamp - first + drv.transmit_time(len(data)) + lat
-        group = [v for what, _ch, v in settings if what == "time_ms"]
-        targets, speeds = {}, {}
-        for ch, u in received:
-            j = by_ch[ch]
-            cal = j.controllers["ssc32"]
-            targets[j.name] = cal.to_degrees(u)
-            if group:  # a group move: its distance over its time
-                speeds[j.name] = max(
-                    abs(u - units[ch]) / abs(cal.per_degree) / group[0] * 1e3, 1e-6
-                )
-            units[ch] = u
+        targets, speeds = SSC32Emulator.move(robot, received, settings, units)
         # the frames serve the cues in order: a frame is the next cue whose joints it moves
         while k < len(cues) - 1 and not set(cues[k].targets) <= set(targets):
             k += 1

@@ -546,6 +546,7 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
     December 2026; by the servo model every move lands some 125 ms after that)."""
     if model == "speed":
         return _at_speed(dance, robot, wire, drv)
+    from melomotion.drivers.emulators.protocols import SSC32Emulator
     from melomotion.motion import follow
     from melomotion.motion.commanded import SetPoint
     from melomotion.performance import Cue, Performance
@@ -561,16 +562,7 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
     c = next(moves, None)
     sps, cues = [], []
     for at, (data, decoded, settings) in zip(wire.times, wire.writes, strict=True):
-        group = [v for what, _ch, v in settings if what == "time_ms"]
-        targets, speeds = {}, {}
-        for ch, u in decoded:
-            j = by_ch[ch]
-            cal = j.controllers["ssc32"]
-            targets[j.name] = cal.to_degrees(u)
-            if group and group[0] > 0:  # a group move: its distance over its time
-                du = abs(u - units[ch]) / abs(cal.per_degree)
-                speeds[j.name] = max(du / group[0] * 1e3, 1e-6)
-            units[ch] = u
+        targets, speeds = SSC32Emulator.move(robot, decoded, settings, units)
         if not targets:
             continue
         t = at + drv.transmit_time(len(data)) + lat

@@ -94,6 +94,29 @@ class SSC32Emulator(Emulator):
                     self.settings.append(("time_ms", None, t))
         return out
 
+    @staticmethod
+    def move(robot, received, settings, units: dict) -> tuple[dict, dict]:
+        """One write's group move, as the robot's joints see it: each joint's target (degrees,
+        by its SSC-32 calibration) and, where the move has a time (``T``), its speed (its
+        distance over that time, deg/s: the SSC-32 moves every channel to arrive together).
+        ``received`` and ``settings`` are what :meth:`parse` decoded from the write; ``units``
+        (channel -> pulse width, each joint's home to start) is the pulse each channel was at,
+        and is moved on."""
+        by_ch = {
+            j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers
+        }
+        group = [v for what, _ch, v in settings if what == "time_ms"]
+        targets, speeds = {}, {}
+        for ch, u in received:
+            j = by_ch[ch]
+            cal = j.controllers["ssc32"]
+            targets[j.name] = cal.to_degrees(u)
+            if group and group[0] > 0:
+                du = abs(u - units[ch]) / abs(cal.per_degree)
+                speeds[j.name] = max(du / group[0] * 1e3, 1e-6)
+            units[ch] = u
+        return targets, speeds
+
 
 class MaestroEmulator(Emulator):
     controller = "maestro"
