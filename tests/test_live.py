@@ -3805,6 +3805,21 @@ def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planne
     assert degrees[-1] == pytest.approx(cues[-1].targets["base"], abs=0.1)
 
 
+def _faster_daw(perf, drv, beats: int):
+    """``perf`` (made at 120 bpm) followed on ``drv`` (opened here) for ``beats`` beats of a DAW
+    10 % faster, its clocks fed as :func:`follow_clock` would; the follower, which planned the
+    rest again once at the DAW's tempo."""
+    from melomotion.live import ClockFollower
+
+    drv.open()
+    log = LiveLog()
+    f = ClockFollower(perf, drv, bpm=120.0, log=log)
+    f.handle(mido.Message("start"), 0.0)
+    _follow(f, 24 * beats, 60 / 132 / 24, 0.0)
+    assert [r["kind"] for r in log.records].count("replan") == 1
+    return f
+
+
 def test_an_rcb1_following_a_faster_daw_moves_no_joint_ahead_of_its_cue():
     """An RCB-1 frame carries every channel's position, from what its encoder remembers. The
     follower encodes a stretch ahead of what it sends, so at a re-plan (a DAW 10 % faster) the
@@ -3814,7 +3829,7 @@ def test_an_rcb1_following_a_faster_daw_moves_no_joint_ahead_of_its_cue():
     the follower starts from the last pose sent."""
     from melomotion.drivers.base import GATE_SLACK
     from melomotion.drivers.emulators.protocols import RCB1Emulator
-    from melomotion.live import ClockFollower, follow_clock
+    from melomotion.live import follow_clock
 
     khr = load_robot("khr1")
     arms = ("head_pan", "l_elbow_roll")
@@ -3823,12 +3838,7 @@ def test_an_rcb1_following_a_faster_daw_moves_no_joint_ahead_of_its_cue():
     perf = Performance(khr, "dance", "thesis", cues, {"duration_s": 8.0})
     emu = RCB1Emulator(khr)
     drv = get_driver("rcb1")(khr, serial=Wire(emu))
-    drv.open()
-    log = LiveLog()
-    f = ClockFollower(perf, drv, bpm=120.0, log=log)
-    f.handle(mido.Message("start"), 0.0)
-    _follow(f, 24 * 14, 60 / 132 / 24, 0.0)
-    assert [r["kind"] for r in log.records].count("replan") == 1
+    f = _faster_daw(perf, drv, beats=14)
     by_key = {
         (j.controllers["rcb1"].board, j.controllers["rcb1"].channel): j
         for j in khr.joints
@@ -3862,7 +3872,6 @@ def test_the_sim_driver_following_a_faster_daw_simulates_only_what_was_sent():
     """The ``sim`` driver simulates the commands it encodes; the follower encodes a stretch
     ahead and plans again at a faster DAW's tempo, so the commands encoded but never sent are
     taken back out: its trace is what went out, entry for entry."""
-    from melomotion.live import ClockFollower
 
     class Sent:
         def __init__(self):
@@ -3879,12 +3888,7 @@ def test_the_sim_driver_following_a_faster_daw_simulates_only_what_was_sent():
     perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 6.5})
     port = Sent()
     drv = get_driver("sim")(AL5A, serial=port)
-    drv.open()
-    log = LiveLog()
-    f = ClockFollower(perf, drv, bpm=120.0, log=log)
-    f.handle(mido.Message("start"), 0.0)
-    _follow(f, 24 * 6, 60 / 132 / 24, 0.0)
-    assert [r["kind"] for r in log.records].count("replan") == 1
+    f = _faster_daw(perf, drv, beats=6)
     f.rewind()
     sent = [d for d in port.data if d.strip()]
     assert 0 < len(sent) < len(cues)
