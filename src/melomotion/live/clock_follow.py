@@ -241,7 +241,7 @@ class ClockFollower:
         (:meth:`rewind`)."""
         from dataclasses import replace
 
-        from ..motion.commanded import Resume, plan_commands
+        from ..motion.commanded import plan_commands
         from ..performance import Performance
         from ..show.scheduler import plan_show
 
@@ -302,20 +302,7 @@ class ClockFollower:
         same = zip(frames, frames[1:], strict=False)
         gaps = [b.send_t - a.send_t for a, b in same if a.cue == b.cue]
         self.frame_gap = min([self.frame_gap, *gaps])  # a ramp's frames apart, as planned
-        pose = dict(self.resume.pose)
-        for c in window:
-            pose.update(c.targets)
-        free_at = self.resume.free_at
-        planned = [c for c in plan.cue_plans if c.status != "merged"]
-        if planned:
-            free_at = max(planned[-1].t, planned[-1].land)
-        wire_free, sent_free = self.resume.wire_free, self.resume.sent_free
-        if plan.commands is not None and plan.commands.setpoints:
-            sp = plan.commands.setpoints[-1]
-            wire_free = sp.send_t + caps.tx(list(sp.targets))
-        if plan.dispatches:
-            sent_free = plan.dispatches[-1].send_t + plan.dispatches[-1].tx
-        self.resume = Resume(pose, free_at, wire_free, sent_free)
+        self.resume = plan.end
         self.next_cue = stop
 
     def seconds(self, quarters: float) -> float:

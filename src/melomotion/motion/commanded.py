@@ -186,6 +186,7 @@ class CommandPlan:
     setpoints: list[SetPoint]
     cues: list[CuePlan]
     passages: list[Passage] = field(default_factory=list)
+    end: Resume | None = None  # where a plan of the cues after these takes up (``resume``)
 
     @property
     def late(self) -> list[CuePlan]:
@@ -385,7 +386,11 @@ def plan_commands(
             for sp in setpoints
         ]
     setpoints = _on_the_wire(setpoints, caps, latency, resume.wire_free)
-    return CommandPlan(caps, setpoints, plans, passages)
+    wire_free = resume.wire_free
+    if setpoints:
+        wire_free = setpoints[-1].send_t + caps.tx(list(setpoints[-1].targets))
+    end = Resume(pos, max(prev_t, prev_land), wire_free, resume.sent_free)
+    return CommandPlan(caps, setpoints, plans, passages, end)
 
 
 def _limits(cue: Cue, joints, caps: Capabilities, acc_value, pos) -> tuple[dict, dict, float]:

@@ -17,7 +17,7 @@ reports every thinned passage, instead of falling behind silently.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..drivers.base import Command, ServoController
 from ..motion.commanded import CommandPlan, CuePlan, Passage, Resume, plan_commands
@@ -50,6 +50,7 @@ class Plan:
     cues_in: int = 0
     encoder: ServoController | None = None  # the driver whose encoder state matches the bytes
     commands: CommandPlan | None = None  # the commanded trajectory the bytes encode
+    end: Resume | None = None  # where a plan of the cues after these takes up (``resume``)
 
     @property
     def preroll(self) -> float:
@@ -92,8 +93,6 @@ def plan_show(
     final = final or make_driver()
     caps = final.capabilities()
     if latency is not None:
-        from dataclasses import replace
-
         caps = replace(caps, latency=latency)
     cplan = plan_commands(perf, caps, lead=lead_mode or "robot", latency=latency, resume=resume)
     travel = {c.cue: c.travel for c in cplan.cues}
@@ -126,4 +125,5 @@ def plan_show(
         if states is not None:
             states.append(final.encoder_state())
     n_in = sum(1 for c in perf.cues if c.targets)
-    return Plan(dispatches, cplan.passages, final.baud, final.name, n_in, final, cplan)
+    end = replace(cplan.end, sent_free=wire_free) if cplan.end is not None else None
+    return Plan(dispatches, cplan.passages, final.baud, final.name, n_in, final, cplan, end)
