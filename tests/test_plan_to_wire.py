@@ -16,7 +16,7 @@ import pytest
 from conftest import THESIS_MED
 
 from melomotion.analysis import analyze
-from melomotion.choreography import dance
+from melomotion.choreography import Cue, Performance, dance
 from melomotion.drivers import get_driver
 from melomotion.drivers.dynamixel import VELOCITY_UNIT_RPM
 from melomotion.drivers.emulators import EMULATORS, EmulatorPort
@@ -235,8 +235,6 @@ def test_fig53_thesis_preset_every_target_reaches_the_asc16_in_order():
 
 
 def test_a_move_without_time_lands_late_and_says_so():
-    from melomotion.choreography import Cue, Performance
-
     # 30 -> -25 degrees is 55 degrees: 0.42 s on the base; the second cue gives it 0.2 s
     cues = (Cue(1.0, {"base": 30.0}), Cue(1.2, {"base": -25.0}), Cue(3.0, {"base": 0.0}))
     perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 3.5})
@@ -265,3 +263,49 @@ def test_a_move_without_time_lands_late_and_says_so():
     for a, b in zip(plan.cues, plan.cues[1:], strict=False):
         if a.status != "merged" and b.status != "merged":
             assert b.depart >= a.land - 1e-9
+
+
+@pytest.mark.parametrize("name", ["ssc32", "maestro", "asc16"])
+def test_a_moves_travel_alone_is_the_plans_and_the_servo_models(name):
+    """:func:`melomotion.motion.commanded.move_travel` (the lead ``listen`` sends a move by) is
+    the travel the plan gives each cue of a real dance, cue for cue (on the controller's own
+    rounding and synchronisation), and a move sent alone by it lands, through the servo model,
+    when it says: acceleration included, a move takes far longer than at the speed limit."""
+    from melomotion.motion.commanded import ACC_FULL, move_travel
+
+    robot, opts, _ = DRIVERS[name]
+    caps = get_driver(name)(robot, serial=object(), **_no_probe(opts)).capabilities()
+    perf = _song_perf(robot, "expressive", SONGS / "mozart_k545.mid")
+    plan = plan_commands(perf, caps)
+    pose, after_merge, checked = dict(robot.home), False, 0
+    for cp in plan.cues:
+        cue = perf.cues[cp.cue]
+        if cp.status == "merged" or not cue.targets:
+            after_merge = after_merge or cp.status == "merged"
+            continue
+        if not after_merge:  # a cue carrying merged targets moves more than its own
+            acc = cue.acceleration
+            speed = cue.speed
+            if cp.escalated:  # at the robot's own limits
+                acc, speed = (ACC_FULL if acc is not None else None), None
+            assert move_travel(robot, caps, pose, cue.targets, speed, acc) == pytest.approx(
+                cp.travel, abs=1e-9
+            )
+            checked += 1
+        after_merge = False
+        pose.update(cue.targets)
+    assert checked > 40
+    # alone, sent as the plan sends it, through the servo model
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        targets = {j.name: j.clamp(float(rng.uniform(-40, 40))) for j in robot.joints[:3]}
+        one = Performance(robot, "dance", "expressive", (Cue(0.5, targets),), {"duration_s": 3.0})
+        sps = plan_commands(one, caps, lead="start", latency=0.0).setpoints
+        traj = follow(one, sps, rate=1000.0)
+        arrival = max(r.arrival for r in traj.report.reaches)
+        travel = move_travel(robot, caps, robot.home, targets)
+        assert arrival == pytest.approx(travel, abs=0.003)
+        at_speed = max(
+            abs(v - robot.home[n]) / robot.joint(n).max_speed_dps for n, v in targets.items()
+        )
+        assert travel > at_speed + 0.02

@@ -393,6 +393,30 @@ def plan_commands(
     return CommandPlan(caps, setpoints, plans, passages, end)
 
 
+def move_travel(
+    robot,
+    caps: Capabilities,
+    pose: dict[str, float],
+    targets: dict[str, float],
+    speed: float | None = None,
+    acceleration: float | None = None,
+) -> float:
+    """Seconds from a move's taking effect until the commanded trajectory is on ``targets``,
+    from ``pose``, as :func:`plan_commands` times a cue's move on a controller that can do
+    ``caps``: the slowest joint's rest-to-rest trapezoid at the speed the controller runs it
+    (``speed`` within each joint's limit; on a synchronized controller every joint at the
+    slowest one's time, rounded as the controller rounds it) and at ``acceleration`` (an ASC16
+    value, or the joint's limit where the controller takes none). A live listener leaves by
+    this, so its moves land where the servo model (:func:`melomotion.motion.follow`) says they
+    do, acceleration included: by the speed limit alone a 10 degree move of an AL5A's base
+    takes 54 ms, by its trapezoid at 1500 deg/s^2, 163 ms."""
+    joints = {j.name: j for j in robot.joints}
+    pos = {**robot.home, **pose}
+    cue = Cue(0.0, dict(targets), acceleration, speed)
+    speeds, accs, _span = _limits(cue, joints, caps, caps.acceleration_of(acceleration), pos)
+    return _travel(cue, pos, speeds, accs)
+
+
 def _limits(cue: Cue, joints, caps: Capabilities, acc_value, pos) -> tuple[dict, dict, float]:
     """Each joint's peak speed and acceleration for a cue's move, as the controller will run them:
     the cue's speed within the joint's limit (rounded as the controller can express it), and on a
