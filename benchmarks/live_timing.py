@@ -2,8 +2,9 @@
 
 Each clip is streamed through ``melomotion listen``'s code path (:func:`melomotion.live.listen.
 listen_file`, on the clip's own clock) into an SSC-32 driver whose wire is the SSC-32 emulator; the
-emulator's decoded targets go through the servo model (each joint at its speed limit, after the
-bytes' transmit time and the robot's latency) to give each move's landing.
+emulator's decoded group moves go through the servo model (:func:`melomotion.motion.follow`: each
+joint's speed and acceleration limits, from the bytes' transmit time and the robot's latency on)
+to give each move's landing.
 
 Reference beats: for renders of corpus pieces, the beats the score's bars name (a quarter in 4/4,
 a dotted quarter in 6/8), each bar's counted from its own downbeat and a pickup's from its
@@ -541,9 +542,10 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
     own bytes: the writes between (set-up, the slow way home in a silence) move the servos too
     and are followed, but land nothing.
 
-    ``model="speed"``: as the listener times its moves, each joint at its speed limit from the
-    moment its bytes take effect, with no acceleration (the benchmark's only model until
-    December 2026; by the servo model every move lands some 125 ms after that)."""
+    ``model="speed"``: each joint at its speed limit from the moment its bytes take effect,
+    with no acceleration (the benchmark's only model until December 2026, and how the listener
+    timed its moves then; by the servo model those moves landed some 125 ms after that; the
+    listener now leads by the trapezoid, so by this model its moves land that much early)."""
     if model == "speed":
         return _at_speed(dance, robot, wire, drv)
     from melomotion.drivers.emulators.protocols import SSC32Emulator
@@ -759,7 +761,8 @@ def run_clip(
         "change": change,
         "live_annotated": score(land, ref, start, change, end),
         "live": score(land, list(grid), start, change, end),
-        # the same moves timed as the listener times them (the speed limit alone), for scale
+        # the same moves timed at the speed limit alone (as the listener did until December
+        # 2026), for scale
         "live_speed": score(
             landings(dance, robot, wire, drv, model="speed"), list(grid), start, change, end
         ),
@@ -1301,8 +1304,8 @@ def main(argv=None) -> int:
     print(
         f"\nclips within 30 ms mean and 60 ms p95 (at the level kept), with at least "
         f"{MIN_HIT:.0%} of their beats landed on: {met} of {len(rows)} (the servo model); "
-        f"{met_speed} with the moves timed as the listener times them (each joint at its speed "
-        "limit, no acceleration: how the benchmark timed them until December 2026)"
+        f"{met_speed} with the moves timed at the speed limit alone (no acceleration: how the "
+        "benchmark and the listener timed them until December 2026)"
     )
     if changes:
         within = sum(1 for r in changes if r["live"]["follow"] <= 4)

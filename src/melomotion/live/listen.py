@@ -645,22 +645,29 @@ what has been heard: on every predicted beat the joints the robot marks for danc
 grows with the loudness of the last beat against the loudest heard (``AMPLITUDE_DEG`` at the
 loudest), the up-and-down joints reaching out less on a low note than on a high one (the melody's
 height; as far as the loudness says while no pitch is heard). The move for a beat leaves at ``beat -
-lead`` where ``lead`` is the servos' travel at their speed limit plus the wire's transmit time and
-the robot's latency, so it lands on the beat. It is decided at the last frame heard before it must
+lead`` where ``lead`` is the servos' travel as the plan times a move on this controller
+(:func:`melomotion.motion.commanded.move_travel`: each joint's trapezoid within its speed and
+acceleration limits) plus the wire's transmit time and the robot's latency, so it lands on the beat
+by the servo model (until December 2026 the travel was each joint at its speed limit with no
+acceleration, and by the servo model every move landed some 125 ms late: a 10 degree move of an
+AL5A's base takes 163 ms, not 54). The beat itself is still judged (its clarity, the activation on
+it) at the moment a move at the speed limits would leave for it, as the tuning below was made on
+(:meth:`LiveDance._judge`). A move is decided at the last frame heard before it must
 leave, where a sound card's block of frames comes at once, at the block's last frame if it must
 leave before the next block (:meth:`LiveDance.feed`; until December 2026 only within a frame, and in
 100 ms blocks every beat whose move had to leave in the 80 ms after a block was passed over); a
 prediction that moves later is absorbed by the next beat (moves are never re-sent). A move leaves no
 earlier than the wire is free and the last move has landed: where the lead is longer than a beat (a
 slow wire, a wide move at a fast tempo), the move goes to the first predicted beat it can still land
-on (``passed`` in the log counts the beats passed over), never late. A move whose lead grew past its
-beat at the last frame (a louder beat or a higher note heard just before it was due) is shortened
-instead, towards where the servos are, if at least ``SHORTEN_MIN`` (0.6) of its travel still fits
-(:meth:`LiveDance._shortened`). A beat whose move would be decided once the music has ended (the
-last ``HUSH_FRAMES``, 60 ms, below ``SILENCE_DB`` and no onset for ``HUSH_BEATS``, two beats: a last
-chord held and died away) gets none: the robot holds its pose, as a dancer does when the song is
-over, where it made two to four more moves into the silence after a chorale's, a song's or the rag's
-last chord (logged as a beat ``hushed``). A band's stop on a beat is not taken for an end: its
+on (``passed`` in the log counts the beats passed over), never late. The way home in a silence and a
+sway wait for the move on its way to land (before, both cut it short). A move whose lead grew past
+its beat at the last frame (a louder beat or a higher note heard just before it was due) is
+shortened instead, towards where the servos are, if at least ``SHORTEN_MIN`` (0.6) of its way still
+fits (:meth:`LiveDance._shortened`). A beat whose move would be decided once the music has ended
+(the last ``HUSH_FRAMES``, 60 ms, below ``SILENCE_DB`` and no onset for ``HUSH_BEATS``, two beats: a
+last chord held and died away) gets none: the robot holds its pose, as a dancer does when the song
+is over, where it made two to four more moves into the silence after a chorale's, a song's or the
+rag's last chord (logged as a beat ``hushed``). A band's stop on a beat is not taken for an end: its
 silence comes within two beats of an onset, and a move decided in it is the one for the beat the
 band comes back on (a general pause of 0.8 s in the rag: with silence alone, that move was lost).
 Silence (the last ``REST_S`` below ``SILENCE_DB``) sends the robot home slowly, where it rests still
@@ -777,6 +784,7 @@ PULSE_LOST = 0.12  # under which the beat is lost: no steady pulse (applause, a 
 PULSE_FOUND = 0.2  # ... and at least which, at each of those beats, for a beat lost as unclear
 # to be found again
 SHORTEN_MIN = 0.6  # a move whose lead grew past its beat is shortened if this much still fits
+SERVED = 0.7  # a beat predicted within this share of a beat after the last moved on is that one
 SWAY_S = 2.0  # while the beat is lost: a slow sway every 2 s, not a move on a guessed beat
 SWAY_SHARE = 0.4  # of the loudness's displacement
 LEVEL_REF_DB = -29.5  # the analysis hears the input at this level (dBFS, module docstring): ...
@@ -1464,7 +1472,8 @@ class LiveDance:
         self.tapped_at = -1e9  # the last tap that set the tempo
         self.lost_at = 0  # the frame from which a beat lost as quiet may be found again
         self.prev_obs = 0.0
-        self.last_beat = -1e9
+        self.last_beat = -1e9  # the last beat moved on, or said with no move
+        self.last_judged = -1e9  # the last beat judged (:meth:`_judge`)
         self.acts = Recent(RECALL_FRAMES)  # the network's beat activation per frame heard
         self.predicted = Recent(RECALL_EVENTS)  # the predicted beats that came due (s)
         self.pulses: deque[float] = deque(maxlen=PULSE_BEATS)  # :meth:`_periodicity`'s
@@ -1486,7 +1495,7 @@ class LiveDance:
         self._pending: tuple[float, int, list] | None = None  # an onset waiting for its pitch
         self.bpm = 0.0
         self._tempo_heard: tuple[float, float] | None = None  # the last (onset s, interval s)
-        caps = self.driver.capabilities()
+        caps = self.caps = self.driver.capabilities()
         self.latency = caps.latency
         self.tx = caps.tx_time([j.name for j in self.joints]) if caps.tx_time else 0.0
         self.wire_free = -1e9  # when the last command sent has left the wire (input clock)
@@ -1532,7 +1541,7 @@ class LiveDance:
             # the next frame: in this block, or about a block on (docstring)
             self._next = 1.0 / fps if i < len(acts) - 1 else block
             self.acts.append(a)
-            self._watch(f, t_known)
+            self._watch(f, t_known, send)
             if self.lost and not self.resting and t_known - self.last_sway >= SWAY_S:
                 self._sway(f, t_known, send)
             if self.resting and self.idle == "breathing":
@@ -1545,13 +1554,16 @@ class LiveDance:
             if self.downbeat is not None:
                 self._downbeat(f, t_known, send)
             targets = self._targets(f)
+            # the beat coming due is judged (its clarity, the activation there) at the moment
+            # a move at the speed limits would leave for it, as the tuning was made on
+            self._judge(f, t_known, beat, ivl_s, self._judge_lead(targets))
             lead = self._lead(targets)
             # the first predicted beat not yet served that a move can land on: it leaves no
             # earlier than now, than the wire is free and than the last move has landed (a
             # lead longer than a beat, or a slow wire, passes over the beats it cannot make)
             earliest = max(t_known, self.wire_free, self.last_land)
             shortened = 1.0
-            served = beat - self.last_beat < 0.5 * ivl_s  # the next beat has had its move
+            served = beat - self.last_beat < SERVED * ivl_s  # the next beat has had its move
             k = int(served)
             if earliest + lead > beat + k * ivl_s:
                 # a move that no longer fits before the beat it was waiting for (its lead grew
@@ -1566,24 +1578,48 @@ class LiveDance:
             target = beat + k * ivl_s
             if target - lead > t_known + self._next:
                 continue  # not due yet: the prediction may still be refined
+            if self.lost or self.resting or self._hushed(f, ivl_s):
+                continue  # no move: the beat is said when it is judged
             passed = k - int(served)
-            if not self.resting:  # at rest nothing is judged: the next song is heard afresh
-                self._clarity(f, t_known)
+            at = max(target - lead, t_known)
+            self._commit(target, at, targets, send, passed, shortened)
+
+    def _judge(self, f: int, t_known: float, beat: float, ivl_s: float, lead: float) -> None:
+        """The next predicted beat not yet judged, at the last frame heard before a move at the
+        speed limits (``lead``, :meth:`_judge_lead`) would leave for it: its clarity
+        (:meth:`_clarity`, on the beat as the tracker now predicts it), and the activation where
+        a move was taken for it (the beat lost as quiet: :meth:`_watch`). Its move, sent by the
+        servos' whole lead, left before (:meth:`feed`); a beat with none (resting, lost, the
+        music ended) is said now. Until December 2026 a beat was judged when its move left,
+        which was this moment: a move's lead counted no acceleration."""
+        k = int(beat - self.last_judged < 0.5 * ivl_s)
+        target = beat + k * ivl_s
+        if target - lead > t_known + self._next:
+            return
+        self.last_judged = target
+        if self.resting:  # at rest nothing is judged: the next song is heard afresh
+            moved = False
+        else:
+            self._clarity(f, t_known)
             self.predicted.append(target)
-            hush = self._hushed(f, ivl_s)
-            if not self.lost and not self.resting and not hush:
-                at = max(target - lead, t_known)
-                self._commit(target, at, targets, send, passed, shortened)
-            else:  # resting, lost or hushed: the beat is said, no move
-                self.last_beat = target
-                self._say(
-                    "beat",
-                    target,
-                    bpm=round(self.bpm, 2),
-                    moved=False,
-                    known=round(t_known, 6),
-                    **({"hushed": True} if hush and not (self.lost or self.resting) else {}),
-                )
+            moved = bool(len(self.sent)) and abs(self.sent[-1].beat - target) < 0.5 * ivl_s
+            if moved:
+                self.beats_heard.append((target, max(self.acts[-10:], default=0.0)))
+                del self.beats_heard[:-LOST_BEATS]  # all that is read of it
+        if moved or target - self.last_beat < 0.5 * ivl_s:
+            return
+        if len(self.sent) and self.sent[-1].beat > target:
+            return  # passed over: the move in flight is for a later beat
+        hush = self._hushed(f, ivl_s)
+        self.last_beat = target
+        self._say(
+            "beat",
+            target,
+            bpm=round(self.bpm, 2),
+            moved=False,
+            known=round(t_known, 6),
+            **({"hushed": True} if hush and not (self.lost or self.resting) else {}),
+        )
 
     def _hushed(self, f: int, interval: float) -> bool:
         """Whether the music has ended: the last ``HUSH_FRAMES`` frames below ``SILENCE_DB`` and
@@ -1991,7 +2027,7 @@ class LiveDance:
         lo, hi = min(recent), max(recent)
         return 0.0 if hi - lo < 1.0 else 2 * (recent[-1] - lo) / (hi - lo) - 1
 
-    def _watch(self, f: int, t: float) -> None:
+    def _watch(self, f: int, t: float, send=None) -> None:
         rms = self.stream.rms[f] if f < len(self.stream.rms) else 1e-12
         self.loudest = max(self.loudest, rms)
         self._level_peak = max(self._level_peak, rms)
@@ -2002,7 +2038,7 @@ class LiveDance:
         silent = len(quiet) >= int(REST_S * fps) and _silent(max(quiet))
         if silent and not self.resting:
             self.resting = True
-            self._rest(t)
+            self._rest(t, send)
             if not self._tapping(t):  # the next song starts free, but for a count-in begun
                 self.beats.restart()
             if self.lost:  # nor is its beat lost: the robot rests, and the next song is heard
@@ -2025,7 +2061,7 @@ class LiveDance:
             self._say("listening", t)
         elif self.awaiting is not None and self.resting and t >= self.awaiting:
             self.awaiting = None  # counted in, moved on the downbeat, and no music came
-            self._rest(t)
+            self._rest(t, send)
         taken = self.beats_heard[-LOST_BEATS:]
         weak = len(taken) == LOST_BEATS and max(a for _, a in taken) < LOST_ACT
         if weak and not self.lost and not self._tapping(t):
@@ -2184,8 +2220,8 @@ class LiveDance:
         (taking most of ``SWAY_S``), by ``SWAY_SHARE`` of the loudness's displacement; a move
         with no beat to land on (logged as ``sway``, not as a command on a beat)."""
 
-        if t < self.wire_free:
-            return  # the next frame tries again
+        if t < max(self.wire_free, self.last_land):
+            return  # the next frame tries again (the move on its way lands first)
         amp = SWAY_SHARE * self._displacement(f, bm.FPS)
         side = 1 if self.sways % 2 == 0 else -1
         targets, speeds = {}, {}
@@ -2243,18 +2279,40 @@ class LiveDance:
 
     def _shortened(self, targets, time: float) -> tuple[dict[str, float], float] | None:
         """``targets`` moved towards the current pose so that the move's lead fits in ``time``
-        (s), with the share of the travel kept; ``None`` where less than ``SHORTEN_MIN`` of it
-        would be (or there is no travel). Each joint stays between where it is and its target:
-        within its limits."""
-        full = self._lead(targets) - self.tx - self.latency
-        left = time - self.tx - self.latency
-        if full <= 0.0 or left < SHORTEN_MIN * full:
+        (s), with the share of the way kept; ``None`` where even ``SHORTEN_MIN`` of the way
+        would not fit (or there is no travel). A move's time grows with its distance but not in
+        proportion to it (its trapezoid's acceleration), so the share is found by bisection.
+        Each joint stays between where it is and its target: within its limits."""
+        fixed = self.tx + self.latency
+        full = self._lead(targets) - fixed
+        left = time - fixed
+        if full <= 0.0 or left <= 0.0:
             return None
-        share = min(1.0, left / full)
-        return {n: self.pose[n] + share * (v - self.pose[n]) for n, v in targets.items()}, share
+
+        def part(share):
+            return {n: self.pose[n] + share * (v - self.pose[n]) for n, v in targets.items()}
+
+        if self._lead(part(SHORTEN_MIN)) - fixed > left:
+            return None
+        lo, hi = SHORTEN_MIN, 1.0  # lo fits, hi does not
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self._lead(part(mid)) - fixed <= left else (lo, mid)
+        return part(lo), lo
 
     def _lead(self, targets) -> float:
-        """Travel from the current pose at the speed limits, the wire's time and the latency."""
+        """How long before its beat a move to ``targets`` leaves: the servos' travel from the
+        current pose as the plan times a move on this controller
+        (:func:`melomotion.motion.commanded.move_travel`: each joint's trapezoid, acceleration
+        included), the wire's time and the latency."""
+        from ..motion.commanded import move_travel
+
+        return move_travel(self.robot, self.caps, self.pose, targets) + self.tx + self.latency
+
+    def _judge_lead(self, targets) -> float:
+        """The lead as it was timed until December 2026 (each joint at its speed limit, no
+        acceleration, plus the wire's time and the latency): the moment a beat is judged
+        (:meth:`_judge`), as the listener's tuning was made on."""
         travel = max(
             abs(v - self.pose[n]) / self.robot.joint(n).max_speed_dps for n, v in targets.items()
         )
@@ -2276,8 +2334,6 @@ class LiveDance:
         self.pose.update(targets)
         self.count += 1
         self.last_beat = beat
-        self.beats_heard.append((beat, max(self.acts[-10:], default=0.0)))
-        del self.beats_heard[:-LOST_BEATS]  # all that is read of it
         self.sent.append(LiveCommand(beat, at, land, dict(targets), data))
         self._say("beat", beat, bpm=round(self.bpm, 2), moved=True, known=round(at, 6))
         self._say(
@@ -2308,18 +2364,31 @@ class LiveDance:
         if beat - lead < max(t, self.wire_free, self.last_land) - 1.0 / bm.FPS:
             self._say("count_in", t, missed=round(beat, 6), message="too late to land on it")
             return
-        self.predicted.append(beat)  # a predicted beat as any: its salience is measured
         self._commit(beat, max(beat - lead, t), targets, send)
+        # judged now, as a predicted beat as any: its salience is measured
+        self.predicted.append(beat)
+        self.beats_heard.append((beat, max(self.acts[-10:], default=0.0)))
+        del self.beats_heard[:-LOST_BEATS]
+        self.last_judged = beat
         self.awaiting = beat + interval
 
-    def _rest(self, t: float) -> None:
+    def _rest(self, t: float, send=None) -> None:
+        """Home, slowly (a quarter of each joint's speed limit): sent once the move on its way
+        has landed and the wire is free (``send``, or written then), so a silence never cuts a
+        move short (a move leaves by the servos' whole lead, acceleration included, so one is
+        often still on its way when the silence is heard)."""
         from ..drivers.base import Command
 
         home = {j.name: j.home for j in self.joints}
         slow = {j.name: j.max_speed_dps * 0.25 for j in self.joints}
         travel = max(abs(self.pose[n] - v) / slow[n] for n, v in home.items())
-        self.driver.write(self.driver.prepare(Command(t, home, slow)), t)
-        self.wire_free = max(self.wire_free, t) + self.tx
+        at = max(t, self.wire_free, self.last_land)
+        data = self.driver.prepare(Command(at, home, slow))
+        if send is not None:
+            send(at, data)
+        else:
+            self.driver.write(data, at)
+        self.wire_free = at + self.tx
         self.rest_until = self.wire_free + self.latency + travel
         self.pose.update(home)
         self.breath_from = None
