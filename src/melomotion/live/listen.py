@@ -652,14 +652,17 @@ by the servo model (until December 2026 the travel was each joint at its speed l
 acceleration, and by the servo model every move landed some 125 ms late: a 10 degree move of an
 AL5A's base takes 163 ms, not 54). The beat itself is still judged (its clarity, the activation on
 it) at the moment a move at the speed limits would leave for it, as the tuning below was made on
-(:meth:`LiveDance._judge`). A move is decided at the last frame heard before it must
-leave, where a sound card's block of frames comes at once, at the block's last frame if it must
-leave before the next block (:meth:`LiveDance.feed`; until December 2026 only within a frame, and in
-100 ms blocks every beat whose move had to leave in the 80 ms after a block was passed over); a
-prediction that moves later is absorbed by the next beat (moves are never re-sent). A move leaves no
-earlier than the wire is free and the last move has landed: where the lead is longer than a beat (a
-slow wire, a wide move at a fast tempo), the move goes to the first predicted beat it can still land
-on (``passed`` in the log counts the beats passed over), never late. The way home in a silence and a
+(:meth:`LiveDance._judge`). A move is decided at the last frame heard before it must leave, where a
+sound card's block of frames comes at once, at the block's last frame if it must leave before the
+next block (:meth:`LiveDance.feed`; until December 2026 only within a frame, and in 100 ms blocks
+every beat whose move had to leave in the 80 ms after a block was passed over); a prediction that
+moves later is absorbed by the next beat (moves are never re-sent); a beat predicted less than
+``SERVED`` (0.7) of a beat after the last one moved on is taken for that beat, its phase moved, not
+the next (decided a trapezoid's lead ahead, the tracker's phase flips by half a beat made two moves
+a quarter of a beat apart: Lindenbaum 17.7 / 132.2 ms, now 12.2 / 21.0). A move leaves no earlier
+than the wire is free and the last move has landed: where the lead is longer than a beat (a slow
+wire, a wide move at a fast tempo), the move goes to the first predicted beat it can still land on
+(``passed`` in the log counts the beats passed over), never late. The way home in a silence and a
 sway wait for the move on its way to land (before, both cut it short). A move whose lead grew past
 its beat at the last frame (a louder beat or a higher note heard just before it was due) is
 shortened instead, towards where the servos are, if at least ``SHORTEN_MIN`` (0.6) of its way still
