@@ -2242,16 +2242,23 @@ class LiveDance:
     def _glide(self, t: float, targets, speeds, send, kind: str) -> None:
         """A move with no beat to land on (a sway, a breath), at ``speeds``, sent at ``t``
         (``send``, or written at once) and logged as ``kind``."""
-        from ..drivers.base import Command
-
-        data = self.driver.prepare(Command(t, targets, speeds))
-        if send is not None:
-            send(t, data)
-        else:
-            self.driver.write(data, t)
-        self.wire_free = t + self.tx
+        self._out(t, targets, speeds, send)
         self.pose.update(targets)
         self._say(kind, t, targets={k: round(v, 3) for k, v in targets.items()})
+
+    def _out(self, at: float, targets, speeds, send) -> bytes:
+        """A command to ``targets`` (at ``speeds``, or the limits) leaving at ``at``: through
+        ``send`` (queued for its time), or written at once; the wire busy for its transmit
+        time. Returns its bytes."""
+        from ..drivers.base import Command
+
+        data = self.driver.prepare(Command(at, targets, speeds))
+        if send is not None:
+            send(at, data)
+        else:
+            self.driver.write(data, at)
+        self.wire_free = at + self.tx
+        return data
 
     def _displacement(self, f: int, frames: int) -> float:
         """Degrees of displacement for the loudness of the last ``frames`` frames against the
@@ -2324,14 +2331,8 @@ class LiveDance:
     def _commit(
         self, beat: float, at: float, targets, send, passed: int = 0, shortened: float = 1.0
     ) -> None:
-        from ..drivers.base import Command
 
-        data = self.driver.prepare(Command(at, targets))
-        if send is not None:
-            send(at, data)
-        else:
-            self.driver.write(data, at)
-        self.wire_free = at + self.tx
+        data = self._out(at, targets, None, send)
         land = at + self._lead(targets)  # the lead from where the servos were
         self.last_land = land
         self.pose.update(targets)
@@ -2380,18 +2381,12 @@ class LiveDance:
         has landed and the wire is free (``send``, or written then), so a silence never cuts a
         move short (a move leaves by the servos' whole lead, acceleration included, so one is
         often still on its way when the silence is heard)."""
-        from ..drivers.base import Command
 
         home = {j.name: j.home for j in self.joints}
         slow = {j.name: j.max_speed_dps * 0.25 for j in self.joints}
         travel = max(abs(self.pose[n] - v) / slow[n] for n, v in home.items())
         at = max(t, self.wire_free, self.last_land)
-        data = self.driver.prepare(Command(at, home, slow))
-        if send is not None:
-            send(at, data)
-        else:
-            self.driver.write(data, at)
-        self.wire_free = at + self.tx
+        self._out(at, home, slow, send)
         self.rest_until = self.wire_free + self.latency + travel
         self.pose.update(home)
         self.breath_from = None
