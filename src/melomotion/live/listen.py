@@ -1607,8 +1607,7 @@ class LiveDance:
             self.predicted.append(target)
             moved = bool(len(self.sent)) and abs(self.sent[-1].beat - target) < 0.5 * ivl_s
             if moved:
-                self.beats_heard.append((target, max(self.acts[-10:], default=0.0)))
-                del self.beats_heard[:-LOST_BEATS]  # all that is read of it
+                self._taken(target)
         if moved or target - self.last_beat < 0.5 * ivl_s:
             return
         if len(self.sent) and self.sent[-1].beat > target:
@@ -1623,6 +1622,12 @@ class LiveDance:
             known=round(t_known, 6),
             **({"hushed": True} if hush and not (self.lost or self.resting) else {}),
         )
+
+    def _taken(self, beat: float) -> None:
+        """A beat moved on, with the activation of the last frames heard (the beat lost as
+        quiet: :meth:`_watch`)."""
+        self.beats_heard.append((beat, max(self.acts[-10:], default=0.0)))
+        del self.beats_heard[:-LOST_BEATS]  # all that is read of it
 
     def _hushed(self, f: int, interval: float) -> bool:
         """Whether the music has ended: the last ``HUSH_FRAMES`` frames below ``SILENCE_DB`` and
@@ -2371,8 +2376,7 @@ class LiveDance:
         self._commit(beat, max(beat - lead, t), targets, send)
         # judged now, as a predicted beat as any: its salience is measured
         self.predicted.append(beat)
-        self.beats_heard.append((beat, max(self.acts[-10:], default=0.0)))
-        del self.beats_heard[:-LOST_BEATS]
+        self._taken(beat)
         self.last_judged = beat
         self.awaiting = beat + interval
 
