@@ -3843,6 +3843,130 @@ def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planne
     assert degrees[-1] == pytest.approx(cues[-1].targets["base"], abs=0.1)
 
 
+@pytest.mark.parametrize("robot_name, ctrl", [("al5a", "asc16"), ("khr1", "rcb1")])
+def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
+    robot_name, ctrl, rag_render, tmp_path
+):
+    """The ASC16 and the RCB-1 take no speed: ``play`` sends a move there as a ramp of frames
+    along its trapezoid, and now the listener does too. Listening to 30 s of the rag, no frame
+    steps a joint further than its speed limit allows in one ramp period (plus the stopping
+    distance by which a ramp's frames lead the servo); before, each move was one frame, a step
+    of up to 44 degrees the servo ran at its own speed. Each move's frames are the ones play's
+    plan makes for that move from that pose, leaving when the plan says. Through the servo
+    model the decoded frames land every move when the listener says it lands, acceleration
+    included: 2-4 ms after on the ASC16 (a frame holds for its period), up to a period after
+    on the RCB-1 (whole-unit positions: play's ramps there do the same). A move's frames never
+    leave before the move in flight has landed, and the log says each move's frames."""
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.drivers.base import GATE_SLACK
+    from melomotion.drivers.emulators import EMULATORS
+    from melomotion.live.listen import listen_file
+    from melomotion.motion import follow
+    from melomotion.motion.commanded import (
+        WIRE_SHARE,
+        Resume,
+        SetPoint,
+        move_ramp,
+        plan_commands,
+    )
+
+    robot = load_robot(robot_name)
+    path, _beats = rag_render
+    y, sr = sf.read(str(path), dtype="float32")
+    sf.write(str(tmp_path / "rag30.wav"), y[: 30 * sr], sr)
+    emu = EMULATORS[ctrl](robot)
+    drv = get_driver(ctrl)(robot, serial=Wire(emu))
+    drv.open()
+    times = []
+    write = drv.write
+
+    def timed(data, at=None):
+        times.append(at)
+        return write(data, at)
+
+    drv.write = timed
+    skip = len(drv._serial.frames)  # the set-up's
+    log = LiveLog()
+    dance = listen_file(tmp_path / "rag30.wav", drv, pace=0, log=log)
+    said = [r for r in log.records if r["kind"] == "command"]
+    assert [(r["bytes"], r["frames"] > 1) for r in said] == [
+        (len(c.data), True) for c in dance.sent
+    ]
+    caps = drv.capabilities()
+    by_key = {
+        EMULATORS[ctrl].key_of(j.controllers[ctrl]): j
+        for j in robot.joints
+        if ctrl in j.controllers
+    }
+    frames = drv._serial.frames[skip:]
+    assert len(dance.sent) > 40 and len(frames) > 4 * len(dance.sent)  # ramps
+    period = max(caps.frame_period, caps.tx([j.name for j in dance.joints]) / WIRE_SHARE)
+    last: dict[str, float] = dict(robot.home)
+    sps = []
+    for at, (_data, received) in zip(times, frames, strict=True):
+        targets = {}
+        for key, units in received:
+            if key not in by_key:  # an RCB-1 frame carries every channel, driven or not
+                continue
+            j = by_key[key]
+            deg = j.controllers[ctrl].to_degrees(units)
+            stop = j.max_speed_dps**2 / (2 * j.max_accel_dps2)
+            room = j.max_speed_dps * period * GATE_SLACK + stop + 0.5
+            assert abs(deg - last[j.name]) <= room, (at, j.name, deg, last[j.name])
+            if deg != last[j.name] or j.name in dance.sent[0].targets:
+                targets[j.name] = deg
+            last[j.name] = deg
+        t = at + caps.tx(list(targets)) + caps.latency
+        sps.append(SetPoint(t, targets, None, None, -1, False, t))
+    # through the servo model: each move's frames are its bytes, the last carries its targets
+    cues, k, i = [], 0, 0
+    while i < len(frames) and k < len(dance.sent):
+        c = dance.sent[k]
+        if abs(times[i] - c.send) > 1e-9 or not c.data.startswith(frames[i][0]):
+            i += 1  # a write of its own (the set-up, a sway, the way home)
+            continue
+        got = b""
+        while got != c.data:
+            got += frames[i][0]
+            i += 1
+        sp = sps[i - 1]
+        sps[i - 1] = SetPoint(sp.t, sp.targets, None, None, len(cues), True, sp.t)
+        # on the targets as the controller received them (its own rounding)
+        cues.append((c, Cue(c.send, {n: sp.targets[n] for n in c.targets})))
+        k += 1
+    assert k == len(dance.sent)
+    perf = Performance(
+        robot, "dance", "expressive", tuple(q for _c, q in cues), {"duration_s": 32.0}
+    )
+    arrivals: dict[int, list] = {}
+    for r in follow(perf, sps, rate=1000.0).report.reaches:
+        arrivals.setdefault(r.cue, []).append(r.arrival)
+    off = [
+        cues[i][0].send + max(a) - cues[i][0].land
+        for i, a in sorted(arrivals.items())
+        if None not in a
+    ]
+    assert len(off) >= 0.9 * len(cues)
+    # a frame holds for its period: the servo trails the profile by a few milliseconds
+    # a frame holds for its period: the servo trails the profile by a few milliseconds; on the
+    # RCB-1, whose positions are whole units, a ramp's first frame often rounds to where the
+    # joint is, and the move lands up to a period late (play's ramps there do the same)
+    late_ms = (3, 5) if ctrl == "asc16" else (8, 25)
+    assert float(np.median(np.abs(off))) * 1e3 <= late_ms[0], off
+    assert float(np.max(np.abs(off))) * 1e3 <= late_ms[1], off
+    # each move's frames are the ones play's plan makes for that move from that pose
+    for (prev, _q), (c, _r) in zip(cues, cues[1:], strict=False):
+        one = Performance(robot, "dance", "expressive", (Cue(c.land, c.targets),), {})
+        plan = plan_commands(one, caps, lead="land", resume=Resume(prev.targets, prev.land))
+        want = [sp.targets for sp in plan.setpoints]
+        assert [sp.targets for sp in move_ramp(robot, caps, prev.targets, c.targets, 0.0)] == want
+        assert plan.setpoints[0].send_t == pytest.approx(c.send, abs=1e-6)
+    for prev, nxt in zip(dance.sent, dance.sent[1:], strict=False):
+        assert nxt.send >= prev.land - 1e-9
+
+
 def _faster_daw(perf, drv, beats: int):
     """``perf`` (made at 120 bpm) followed on ``drv`` (opened here) for ``beats`` beats of a DAW
     10 % faster, its clocks fed as :func:`follow_clock` would; the follower, which planned the

@@ -1417,7 +1417,7 @@ class LiveCommand:
     send: float  # when it leaves (s, input clock)
     land: float  # when the servos are on its targets, by the servo model (s)
     targets: dict[str, float]
-    data: bytes = b""
+    data: bytes = b""  # its bytes (on a ramp controller, its frames' joined)
 
 
 @dataclass
@@ -1461,6 +1461,7 @@ class LiveDance:
         self.heard_since = 0.0  # the frame (s) the music was first heard after a silence
         self.idle = check_idle(self.idle)
         self.rest_until = 0.0  # the slow way home lands by then (s): breathing starts after
+        self.frames_out = 0  # the frames the last command was sent as (a ramp's: several)
         self.breath_from: float | None = None  # this rest's first breath (s)
         self.breaths = 0
         from ..motion.ambient import breathing_joints
@@ -2254,16 +2255,40 @@ class LiveDance:
     def _out(self, at: float, targets, speeds, send) -> bytes:
         """A command to ``targets`` (at ``speeds``, or the limits) leaving at ``at``: through
         ``send`` (queued for its time), or written at once; the wire busy for its transmit
-        time. Returns its bytes."""
+        time. Returns its bytes. On a controller without speed commands (the ASC16, the RCB-1)
+        the move is a ramp of frames along its trapezoid from the current pose, as ``play``
+        sends a show's (:func:`melomotion.motion.commanded.move_ramp`), each frame sent at its
+        time, the wire busy until the last has gone (the bytes returned are the frames'
+        joined). Until December 2026 it was one frame: a step of up to 44 degrees that the
+        servo ran at its own speed, whatever the robot file's limit."""
         from ..drivers.base import Command
+        from ..motion.commanded import move_ramp
 
-        data = self.driver.prepare(Command(at, targets, speeds))
-        if send is not None:
-            send(at, data)
+        if self.caps.speed:
+            frames = [(at, targets, speeds)]
+            self.wire_free = at + self.tx
         else:
-            self.driver.write(data, at)
-        self.wire_free = at + self.tx
-        return data
+            ramp = move_ramp(
+                self.robot,
+                self.caps,
+                self.pose,
+                targets,
+                at + self.tx + self.latency,
+                speeds,
+                wire_free=at,
+            )
+            frames = [(sp.send_t, sp.targets, None) for sp in ramp]
+            self.wire_free = ramp[-1].send_t + self.caps.tx(list(ramp[-1].targets))
+        out = []
+        for t, tg, sp in frames:
+            data = self.driver.prepare(Command(t, tg, sp))
+            if send is not None:
+                send(t, data)
+            else:
+                self.driver.write(data, t)
+            out.append(data)
+        self.frames_out = len(out)
+        return b"".join(out)
 
     def _displacement(self, f: int, frames: int) -> float:
         """Degrees of displacement for the loudness of the last ``frames`` frames against the
@@ -2352,6 +2377,7 @@ class LiveDance:
             land=round(land, 6),
             targets={k: round(v, 3) for k, v in targets.items()},
             bytes=len(data),
+            **({"frames": self.frames_out} if self.frames_out > 1 else {}),  # a ramp's
             **({"passed": passed} if passed else {}),
             **({"shortened": round(shortened, 3)} if shortened < 1.0 else {}),
         )
@@ -2391,7 +2417,7 @@ class LiveDance:
         travel = max(abs(self.pose[n] - v) / slow[n] for n, v in home.items())
         at = max(t, self.wire_free, self.last_land)
         self._out(at, home, slow, send)
-        self.rest_until = self.wire_free + self.latency + travel
+        self.rest_until = at + self.tx + self.latency + travel  # on a ramp controller too
         self.pose.update(home)
         self.breath_from = None
         self._say("rest", t, message="silence: the robot rests at home")

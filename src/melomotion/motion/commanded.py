@@ -417,6 +417,43 @@ def move_travel(
     return _travel(cue, pos, speeds, accs)
 
 
+def move_ramp(
+    robot,
+    caps: Capabilities,
+    pose: dict[str, float],
+    targets: dict[str, float],
+    depart: float,
+    speeds: dict[str, float] | None = None,
+    wire_free: float = -math.inf,
+) -> list[SetPoint]:
+    """One move from ``pose`` to ``targets`` on a controller without speed commands (the ASC16,
+    the RCB-1), as :func:`plan_commands` realises a cue's move there: a ramp of set-points
+    along each joint's trapezoid, one frame a period, the last exactly on the targets (with
+    each set-point's ``send_t``, none leaving before ``wire_free``). The first takes effect at
+    ``depart``; each joint runs at its ``speeds`` entry (deg/s, within its limit; default:
+    the limit) and accelerates at its limit. A live listener sends its moves so, as ``play``
+    sends a show's: a single frame to the targets would be a step the servo runs at whatever
+    speed it has, not the robot file's limit, and its landing would not be the one
+    :func:`move_travel` gives."""
+    joints = {j.name: j for j in robot.joints}
+    pos = {**robot.home, **pose}
+    acc_value = caps.acceleration_of(None)
+    mv = {}
+    for n, x1 in targets.items():
+        j = joints[n]
+        v = min((speeds or {}).get(n) or j.max_speed_dps, j.max_speed_dps)
+        a = accel_dps2(j, acc_value)
+        mv[n] = _Move(pos[n], x1, depart, v, a, move_time(x1 - pos[n], v, a))
+    travel = max((m.T for m in mv.values()), default=0.0)
+    sps = _ramp(-1, Cue(depart, dict(targets)), depart, mv, travel, caps, acc_value)
+    if caps.realize_position is not None:
+        sps = [
+            replace(sp, targets={n: caps.position_of(n, v) for n, v in sp.targets.items()})
+            for sp in sps
+        ]
+    return _on_the_wire(sps, caps, caps.latency, wire_free)
+
+
 def _limits(cue: Cue, joints, caps: Capabilities, acc_value, pos) -> tuple[dict, dict, float]:
     """Each joint's peak speed and acceleration for a cue's move, as the controller will run them:
     the cue's speed within the joint's limit (rounded as the controller can express it), and on a
