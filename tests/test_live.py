@@ -148,6 +148,79 @@ def test_note_on_to_the_wire_within_5_ms_p99(corpus_midi):
     assert not emu.malformed
 
 
+@pytest.mark.parametrize("robot_name, ctrl", [("al5a", "asc16"), ("khr1", "rcb1")])
+def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_midi):
+    """On the ASC16 and the RCB-1, which take no speed, a note-on's move leaves as a ramp of
+    frames (its first within 5 ms p99 of the note, as on the SSC-32), each frame a step within
+    the speed limit over one period (plus the stopping distance a ramp's frames lead the servo
+    by): before, each note was one frame, cut by the gate to what the limit allows since the
+    note before. A note that comes before the ramp has ended takes over from its last frame
+    sent; one that comes after gets its pose, and once the port closes the last ramp runs to
+    its end."""
+    from melomotion.drivers.base import GATE_SLACK
+    from melomotion.drivers.emulators import EMULATORS
+    from melomotion.motion.commanded import WIRE_SHARE
+
+    robot = load_robot(robot_name)
+    notes = [
+        m
+        for m in mido.MidiFile(str(corpus_midi["bach/bwv66.6"]))
+        if m.type == "note_on" and m.velocity > 0
+    ][:48]
+    emu = EMULATORS[ctrl](robot)
+    drv = get_driver(ctrl)(robot, serial=Wire(emu))
+    drv.open()
+    skip = len(drv._serial.frames)
+    port, stop, ready = QueuePort(), threading.Event(), threading.Event()
+    log = LiveLog()
+    rules = LiveNotes(robot)
+    out = {}
+    th = threading.Thread(
+        target=lambda: out.setdefault(
+            "lat", run_midi(port, drv, log=log, stop=stop, rules=rules, ready=ready)
+        )
+    )
+    th.start()
+    assert ready.wait(5)
+    for k, m in enumerate(notes):
+        port.send(m)
+        time.sleep(0.3 if k % 8 == 7 else 0.07)  # a phrase's notes, then a breath
+    port.close()
+    th.join(10)
+    assert not th.is_alive()
+    lat = sorted(out["lat"])
+    commands = [r for r in log.records if r.get("kind") == "command"]
+    assert len(lat) == len(commands) >= 24
+    assert lat[int(0.99 * (len(lat) - 1))] <= 0.005
+    assert all(r["frames"] > 1 for r in commands)
+    caps = drv.capabilities()
+    by_key = {
+        EMULATORS[ctrl].key_of(j.controllers[ctrl]): j
+        for j in robot.joints
+        if ctrl in j.controllers
+    }
+    frames = drv._serial.frames[skip:]
+    assert len(frames) > 3 * len(commands)
+    period = max(caps.frame_period, caps.tx([j.name for j in rules.joints]) / WIRE_SHARE)
+    last = dict(robot.home)
+    for _data, received in frames:
+        for key, units in received:
+            if key not in by_key:
+                continue
+            j = by_key[key]
+            deg = j.controllers[ctrl].to_degrees(units)
+            stop_d = j.max_speed_dps**2 / (2 * j.max_accel_dps2)
+            room = j.max_speed_dps * period * GATE_SLACK + stop_d + 0.5
+            assert abs(deg - last[j.name]) <= room, (j.name, deg, last[j.name])
+            last[j.name] = deg
+    assert drv.gate.report.step_limited == 0
+    # the last note's pose, reached once the port closed
+    for name, v in commands[-1]["targets"].items():
+        assert last[name] == pytest.approx(v, abs=0.6)
+    drv.close(home=False)
+    assert not emu.malformed
+
+
 # ---- show control ------------------------------------------------------------------------------
 
 

@@ -1,9 +1,11 @@
 """Live MIDI in: notes from a keyboard or a DAW move the robot as they are played.
 
 The thesis's Free mode (section 5.3.3) on the live note stream, the lowest-latency path: each
-note-on becomes one command the moment it arrives. Its displacement is the thesis's eq. 5.14 with
-what has been heard: ``Pos = |pitch - basenote| / (|highest - basenote| + 1) * maxrange`` where
-``highest`` is the pitch farthest from the base note among the notes of the last ``window_s``
+note-on becomes one command the moment it arrives (on a controller without speed commands, a
+ramp of frames whose first leaves at once: :func:`run_midi`). Its displacement is the thesis's
+eq. 5.14 with what has been heard:
+``Pos = |pitch - basenote| / (|highest - basenote| + 1) * maxrange`` where ``highest`` is the
+pitch farthest from the base note among the notes of the last ``window_s``
 (the thesis takes the beat's notes; a live stream has no beat grid yet); the joints the robot
 marks for dance move by it away from home in their allowed direction, ``both`` joints alternating
 (the first note adds), clamped to the limits as in :func:`melomotion.choreography.free.dance`.
@@ -160,13 +162,42 @@ def run_midi(
     ``port``: a ``mido`` input port or a :class:`QueuePort`. Returns the per-note latencies (s) from
     the message's arrival (its stamp for a :class:`QueuePort`, else the moment it was read) to the
     return of the serial write of its command. ``ready`` (an event) is set once it listens.
+
+    On a controller without speed commands (the ASC16, the RCB-1) a note's move is a ramp of
+    frames along its trapezoid from where the last frame sent put the joints, as ``play`` sends
+    a move there (:func:`melomotion.motion.commanded.move_ramp`): the first frame leaves at
+    once, the others at their times, and the next note's ramp replaces the frames not yet sent.
+    Until December 2026 a note was one frame there: a step the servo ran at its own speed, cut
+    by the gate to what the limit allows since the note before, so the pose was often not
+    reached (48 of a chorale's notes, 70 ms apart in phrases of eight: steps of up to 56 degrees
+    on the AL5A's ASC16 and 61 on the KHR-1's RCB-1, 93 and 107 joint steps cut; now at most
+    6.4 and 10 degrees a frame, none cut, the first frame on the wire 1.6 and 2.2 ms p99 after
+    its note). Where the port closes the last ramp is sent to its end; STOP drops it.
     """
+    from ..drivers.base import Command
+    from ..motion.commanded import move_ramp
+
     rules = rules or LiveNotes(driver.robot)
+    caps = driver.capabilities()
     latencies: list[float] = []
+    pending: list = []  # a ramp's frames still to leave: (perf_counter s, Command)
     t0 = time.perf_counter()
+
+    def due(until: float) -> None:
+        while pending and pending[0][0] <= until:
+            driver.send(pending.pop(0)[1])
+
     if ready is not None:
         ready.set()
-    for stamp, msg in messages(port, stop):
+    while stop is None or not stop.is_set():
+        wait = 0.05 if not pending else max(0.0, min(0.05, pending[0][0] - time.perf_counter()))
+        got = _receive(port, wait)
+        due(time.perf_counter() + 0.0005)
+        if got is None:
+            if getattr(port, "closed", False):
+                break
+            continue
+        stamp, msg = got
         if msg.type != "note_on" or msg.velocity == 0:
             continue
         t = stamp - t0
@@ -176,20 +207,48 @@ def run_midi(
         if cmd is None:
             continue
         n = driver.bytes_sent
-        driver.send(cmd)
+        frames = 1
+        if caps.speed:
+            driver.send(cmd)
+        else:
+            pending.clear()  # the frames of the move before, not yet sent: this one takes over
+            now = time.perf_counter() - t0
+            joints = [j for j in cmd.targets if j in driver.driven]
+            ramp = move_ramp(
+                driver.robot,
+                caps,
+                dict(driver.gate.position),
+                {k: v for k, v in cmd.targets.items() if k in joints},
+                now + caps.tx(joints) + caps.latency,
+                wire_free=now,
+                acceleration=cmd.acceleration,
+            )
+            frames = len(ramp)
+            first, *rest = [Command(sp.send_t, sp.targets, None, sp.acceleration) for sp in ramp]
+            driver.send(first)
+            pending.extend((t0 + c.t, c) for c in rest)
         done = time.perf_counter()
         latencies.append(done - stamp)
         if log is not None:
+            targets = {k: round(driver.gate.position[k], 3) for k in cmd.targets}
+            if not caps.speed:  # where the ramp ends (the gate has seen its first frame)
+                targets = {k: round(v, 3) for k, v in ramp[-1].targets.items()}
             log.write(
                 {
                     "kind": "command",
-                    "targets": {
-                        k: round(v, 3) for k, v in driver.gate.position.items() if k in cmd.targets
-                    },
+                    "targets": targets,
                     "bytes": driver.bytes_sent - n,
                     "latency_ms": round((done - stamp) * 1e3, 3),
+                    **({"frames": frames} if frames > 1 else {}),
                 }
             )
+    if stop is None or not stop.is_set():
+        while pending:  # the port has closed: the last move to its end, unless STOP comes
+            if stop is not None and stop.wait(max(0.0, pending[0][0] - time.perf_counter())):
+                break
+            if stop is None:
+                time.sleep(max(0.0, pending[0][0] - time.perf_counter()))
+            due(time.perf_counter() + 0.0005)
     return latencies
 
 

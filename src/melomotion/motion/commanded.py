@@ -425,19 +425,21 @@ def move_ramp(
     depart: float,
     speeds: dict[str, float] | None = None,
     wire_free: float = -math.inf,
+    acceleration: float | None = None,
 ) -> list[SetPoint]:
     """One move from ``pose`` to ``targets`` on a controller without speed commands (the ASC16,
     the RCB-1), as :func:`plan_commands` realises a cue's move there: a ramp of set-points
     along each joint's trapezoid, one frame a period, the last exactly on the targets (with
     each set-point's ``send_t``, none leaving before ``wire_free``). The first takes effect at
     ``depart``; each joint runs at its ``speeds`` entry (deg/s, within its limit; default:
-    the limit) and accelerates at its limit. A live listener sends its moves so, as ``play``
+    the limit) and accelerates at ``acceleration`` (an ASC16 value, where the controller takes
+    one, sent with each frame) or its limit. A live listener sends its moves so, as ``play``
     sends a show's: a single frame to the targets would be a step the servo runs at whatever
     speed it has, not the robot file's limit, and its landing would not be the one
     :func:`move_travel` gives."""
     joints = {j.name: j for j in robot.joints}
     pos = {**robot.home, **pose}
-    acc_value = caps.acceleration_of(None)
+    acc_value = caps.acceleration_of(acceleration)
     mv = {}
     for n, x1 in targets.items():
         j = joints[n]
