@@ -148,6 +148,39 @@ def test_note_on_to_the_wire_within_5_ms_p99(corpus_midi):
     assert not emu.malformed
 
 
+def _ramp_frames(robot, ctrl, drv, frames, joints) -> list[dict[str, float]]:
+    """Each frame ``drv`` (a controller without speed commands) sent, as the degrees of the
+    joints it drives, each step asserted within the speed limit over one ramp period, plus the
+    stopping distance a ramp's frames lead the servo by (the plan's ramps, and the gate's
+    allowance)."""
+    from melomotion.drivers.base import GATE_SLACK
+    from melomotion.drivers.emulators import EMULATORS
+    from melomotion.motion.commanded import WIRE_SHARE
+
+    caps = drv.capabilities()
+    by_key = {
+        EMULATORS[ctrl].key_of(j.controllers[ctrl]): j
+        for j in robot.joints
+        if ctrl in j.controllers
+    }
+    period = max(caps.frame_period, caps.tx([j.name for j in joints]) / WIRE_SHARE)
+    last = dict(robot.home)
+    out = []
+    for _data, received in frames:
+        got = {}
+        for key, units in received:
+            if key not in by_key:  # an RCB-1 frame carries every channel, driven or not
+                continue
+            j = by_key[key]
+            deg = j.controllers[ctrl].to_degrees(units)
+            stop = j.max_speed_dps**2 / (2 * j.max_accel_dps2)
+            room = j.max_speed_dps * period * GATE_SLACK + stop + 0.5
+            assert abs(deg - last[j.name]) <= room, (j.name, deg, last[j.name])
+            last[j.name] = got[j.name] = deg
+        out.append(got)
+    return out
+
+
 @pytest.mark.parametrize("robot_name, ctrl", [("al5a", "asc16"), ("khr1", "rcb1")])
 def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_midi):
     """On the ASC16 and the RCB-1, which take no speed, a note-on's move leaves as a ramp of
@@ -157,9 +190,7 @@ def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_mi
     note before. A note that comes before the ramp has ended takes over from its last frame
     sent; one that comes after gets its pose, and once the port closes the last ramp runs to
     its end."""
-    from melomotion.drivers.base import GATE_SLACK
     from melomotion.drivers.emulators import EMULATORS
-    from melomotion.motion.commanded import WIRE_SHARE
 
     robot = load_robot(robot_name)
     notes = [
@@ -193,26 +224,11 @@ def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_mi
     assert len(lat) == len(commands) >= 24
     assert lat[int(0.99 * (len(lat) - 1))] <= 0.005
     assert all(r["frames"] > 1 for r in commands)
-    caps = drv.capabilities()
-    by_key = {
-        EMULATORS[ctrl].key_of(j.controllers[ctrl]): j
-        for j in robot.joints
-        if ctrl in j.controllers
-    }
     frames = drv._serial.frames[skip:]
     assert len(frames) > 3 * len(commands)
-    period = max(caps.frame_period, caps.tx([j.name for j in rules.joints]) / WIRE_SHARE)
     last = dict(robot.home)
-    for _data, received in frames:
-        for key, units in received:
-            if key not in by_key:
-                continue
-            j = by_key[key]
-            deg = j.controllers[ctrl].to_degrees(units)
-            stop_d = j.max_speed_dps**2 / (2 * j.max_accel_dps2)
-            room = j.max_speed_dps * period * GATE_SLACK + stop_d + 0.5
-            assert abs(deg - last[j.name]) <= room, (j.name, deg, last[j.name])
-            last[j.name] = deg
+    for got in _ramp_frames(robot, ctrl, drv, frames, rules.joints):
+        last.update(got)
     assert drv.gate.report.step_limited == 0
     # the last note's pose, reached once the port closed
     for name, v in commands[-1]["targets"].items():
@@ -3933,17 +3949,10 @@ def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
     import numpy as np
     import soundfile as sf
 
-    from melomotion.drivers.base import GATE_SLACK
     from melomotion.drivers.emulators import EMULATORS
     from melomotion.live.listen import listen_file
     from melomotion.motion import follow
-    from melomotion.motion.commanded import (
-        WIRE_SHARE,
-        Resume,
-        SetPoint,
-        move_ramp,
-        plan_commands,
-    )
+    from melomotion.motion.commanded import Resume, SetPoint, move_ramp, plan_commands
 
     robot = load_robot(robot_name)
     path, _beats = rag_render
@@ -3968,29 +3977,13 @@ def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
         (len(c.data), True) for c in dance.sent
     ]
     caps = drv.capabilities()
-    by_key = {
-        EMULATORS[ctrl].key_of(j.controllers[ctrl]): j
-        for j in robot.joints
-        if ctrl in j.controllers
-    }
     frames = drv._serial.frames[skip:]
     assert len(dance.sent) > 40 and len(frames) > 4 * len(dance.sent)  # ramps
-    period = max(caps.frame_period, caps.tx([j.name for j in dance.joints]) / WIRE_SHARE)
     last: dict[str, float] = dict(robot.home)
     sps = []
-    for at, (_data, received) in zip(times, frames, strict=True):
-        targets = {}
-        for key, units in received:
-            if key not in by_key:  # an RCB-1 frame carries every channel, driven or not
-                continue
-            j = by_key[key]
-            deg = j.controllers[ctrl].to_degrees(units)
-            stop = j.max_speed_dps**2 / (2 * j.max_accel_dps2)
-            room = j.max_speed_dps * period * GATE_SLACK + stop + 0.5
-            assert abs(deg - last[j.name]) <= room, (at, j.name, deg, last[j.name])
-            if deg != last[j.name] or j.name in dance.sent[0].targets:
-                targets[j.name] = deg
-            last[j.name] = deg
+    for at, got in zip(times, _ramp_frames(robot, ctrl, drv, frames, dance.joints), strict=True):
+        targets = {n: d for n, d in got.items() if d != last[n] or n in dance.sent[0].targets}
+        last.update(got)
         t = at + caps.tx(list(targets)) + caps.latency
         sps.append(SetPoint(t, targets, None, None, -1, False, t))
     # through the servo model: each move's frames are its bytes, the last carries its targets
