@@ -3939,8 +3939,8 @@ def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
     """The ASC16 and the RCB-1 take no speed: ``play`` sends a move there as a ramp of frames
     along its trapezoid, and now the listener does too. Listening to 30 s of the rag, no frame
     steps a joint further than its speed limit allows in one ramp period (plus the stopping
-    distance by which a ramp's frames lead the servo); before, each move was one frame, a step
-    of up to 44 degrees the servo ran at its own speed. Each move's frames are the ones play's
+    distance by which a ramp's frames lead the servo); before, each move was one frame (on BWV 66.6's
+    render, steps of up to 44 degrees) that the servo ran at its own speed. Each move's frames are the ones play's
     plan makes for that move from that pose, leaving when the plan says. Through the servo
     model the decoded frames land every move when the listener says it lands, acceleration
     included: 2-4 ms after on the ASC16 (a frame holds for its period), up to a period after
