@@ -1461,7 +1461,6 @@ class LiveDance:
         self.heard_since = 0.0  # the frame (s) the music was first heard after a silence
         self.idle = check_idle(self.idle)
         self.rest_until = 0.0  # the slow way home lands by then (s): breathing starts after
-        self.frames_out = 0  # the frames the last command was sent as (a ramp's: several)
         self.breath_from: float | None = None  # this rest's first breath (s)
         self.breaths = 0
         from ..motion.ambient import breathing_joints
@@ -2228,7 +2227,6 @@ class LiveDance:
         """While the beat is lost and the music plays: to one side and then the other, slowly
         (taking most of ``SWAY_S``), by ``SWAY_SHARE`` of the loudness's displacement; a move
         with no beat to land on (logged as ``sway``, not as a command on a beat)."""
-
         if t < max(self.wire_free, self.last_land):
             return  # the next frame tries again (the move on its way lands first)
         amp = SWAY_SHARE * self._displacement(f, bm.FPS)
@@ -2252,15 +2250,15 @@ class LiveDance:
         self.pose.update(targets)
         self._say(kind, t, targets={k: round(v, 3) for k, v in targets.items()})
 
-    def _out(self, at: float, targets, speeds, send) -> bytes:
+    def _out(self, at: float, targets, speeds, send) -> list[bytes]:
         """A command to ``targets`` (at ``speeds``, or the limits) leaving at ``at``: through
         ``send`` (queued for its time), or written at once; the wire busy for its transmit
-        time. Returns its bytes. On a controller without speed commands (the ASC16, the RCB-1)
-        the move is a ramp of frames along its trapezoid from the current pose, as ``play``
-        sends a show's (:func:`melomotion.motion.commanded.move_ramp`), each frame sent at its
-        time, the wire busy until the last has gone (the bytes returned are the frames'
-        joined). Until December 2026 it was one frame: a step of up to 44 degrees that the
-        servo ran at its own speed, whatever the robot file's limit."""
+        time. Returns its frames' bytes (one frame where the controller takes speeds). On a
+        controller without speed commands (the ASC16, the RCB-1) the move is a ramp of frames
+        along its trapezoid from the current pose, as ``play`` sends a show's
+        (:func:`melomotion.motion.commanded.move_ramp`), each frame sent at its time, the wire
+        busy until the last has gone. Until December 2026 it was one frame: a step of up to 44
+        degrees that the servo ran at its own speed, whatever the robot file's limit."""
         from ..drivers.base import Command
         from ..motion.commanded import move_ramp
 
@@ -2287,8 +2285,7 @@ class LiveDance:
             else:
                 self.driver.write(data, t)
             out.append(data)
-        self.frames_out = len(out)
-        return b"".join(out)
+        return out
 
     def _displacement(self, f: int, frames: int) -> float:
         """Degrees of displacement for the loudness of the last ``frames`` frames against the
@@ -2361,8 +2358,8 @@ class LiveDance:
     def _commit(
         self, beat: float, at: float, targets, send, passed: int = 0, shortened: float = 1.0
     ) -> None:
-
-        data = self._out(at, targets, None, send)
+        frames = self._out(at, targets, None, send)
+        data = b"".join(frames)
         land = at + self._lead(targets)  # the lead from where the servos were
         self.last_land = land
         self.pose.update(targets)
@@ -2377,7 +2374,7 @@ class LiveDance:
             land=round(land, 6),
             targets={k: round(v, 3) for k, v in targets.items()},
             bytes=len(data),
-            **({"frames": self.frames_out} if self.frames_out > 1 else {}),  # a ramp's
+            **({"frames": len(frames)} if len(frames) > 1 else {}),  # a ramp's
             **({"passed": passed} if passed else {}),
             **({"shortened": round(shortened, 3)} if shortened < 1.0 else {}),
         )
@@ -2411,7 +2408,6 @@ class LiveDance:
         has landed and the wire is free (``send``, or written then), so a silence never cuts a
         move short (a move leaves by the servos' whole lead, acceleration included, so one is
         often still on its way when the silence is heard)."""
-
         home = {j.name: j.home for j in self.joints}
         slow = {j.name: j.max_speed_dps * 0.25 for j in self.joints}
         travel = max(abs(self.pose[n] - v) / slow[n] for n, v in home.items())

@@ -210,6 +210,7 @@ def run_midi(
         frames = 1
         if caps.speed:
             driver.send(cmd)
+            end = {k: v for k, v in driver.gate.position.items() if k in cmd.targets}
         else:
             pending.clear()  # the frames of the move before, not yet sent: this one takes over
             now = time.perf_counter() - t0
@@ -227,28 +228,24 @@ def run_midi(
             first, *rest = [Command(sp.send_t, sp.targets, None, sp.acceleration) for sp in ramp]
             driver.send(first)
             pending.extend((t0 + c.t, c) for c in rest)
+            end = ramp[-1].targets  # where the ramp ends (the gate has seen its first frame)
         done = time.perf_counter()
         latencies.append(done - stamp)
         if log is not None:
-            targets = {k: round(driver.gate.position[k], 3) for k in cmd.targets}
-            if not caps.speed:  # where the ramp ends (the gate has seen its first frame)
-                targets = {k: round(v, 3) for k, v in ramp[-1].targets.items()}
             log.write(
                 {
                     "kind": "command",
-                    "targets": targets,
+                    "targets": {k: round(v, 3) for k, v in end.items()},
                     "bytes": driver.bytes_sent - n,
                     "latency_ms": round((done - stamp) * 1e3, 3),
                     **({"frames": frames} if frames > 1 else {}),
                 }
             )
-    if stop is None or not stop.is_set():
-        while pending:  # the port has closed: the last move to its end, unless STOP comes
-            if stop is not None and stop.wait(max(0.0, pending[0][0] - time.perf_counter())):
-                break
-            if stop is None:
-                time.sleep(max(0.0, pending[0][0] - time.perf_counter()))
-            due(time.perf_counter() + 0.0005)
+    while pending and (stop is None or not stop.is_set()):  # the port has closed: the last
+        wait = max(0.0, pending[0][0] - time.perf_counter())  # move to its end, unless STOP
+        if stop.wait(wait) if stop is not None else time.sleep(wait):
+            break
+        due(time.perf_counter() + 0.0005)
     return latencies
 
 
