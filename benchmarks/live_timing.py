@@ -73,7 +73,7 @@ nothing.
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
         [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps |
          --after-silence S] [--block-ms MS] [--gain-db G] [--auto-gain]
-        [--room RT60 [--room-drr DB] [--room-snr DB]]
+        [--room RT60 [--room-drr DB] [--room-snr DB]] [--controller ssc32|asc16|rcb1]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -110,6 +110,10 @@ in a hall does (:func:`through_room`): reverberation falling 60 dB in RT60 s, ``
 (default 0 dB: a microphone at the hall's critical distance) under the direct sound, and pink
 noise ``--room-snr`` (30 dB) under the music; the renders are dry, as a feed from a mixing
 desk is.
+``--controller`` sends the moves to another board's emulator: ``asc16`` (the AL5A on the
+thesis's board) or ``rcb1`` (the KHR-1's), which take no speed: there each move leaves as a ramp
+of frames (as ``play`` sends a move there), and lands when the servo model's joints arrive on its
+last frame's positions (:func:`_ramp_landings`); the speed-limit timing is the SSC-32's alone.
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -353,6 +357,12 @@ ROOM_S = 0.0  # --room: the clip heard through a hall with this reverberation ti
 ROOM_DRR_DB = 0.0  # ... its direct sound this much louder than the reverberation ...
 ROOM_SNR_DB = 30.0  # ... and the hall's noise (pink) this much under the music's RMS
 AUTO_GAIN = False  # --auto-gain: the live path hears every clip at one level (listen --auto-gain)
+# --controller: the board the moves are sent to, and the robot it drives: the SSC-32 (the
+# default: group moves with a time, T) or, taking no speed, the ASC16 (the thesis's board) and
+# the RCB-1, where each move leaves as a ramp of frames (LiveDance._out)
+CONTROLLER = "ssc32"
+ROBOT_OF = {"ssc32": "al5a", "asc16": "al5a", "rcb1": "khr1"}
+BAUD_OF = {"ssc32": 115200}  # the others at their driver's default
 # --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
 # and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
 # Biol. Cybern. 70, 1994; Repp and Keller, "Adaptation to tempo changes in sensorimotor
@@ -509,16 +519,18 @@ def _wire(emu):
     return Wire(emu)
 
 
-def emulated(robot, baud: int | None = None):
-    """An open SSC-32 driver whose wire is the SSC-32 emulator: ``(emulator, wire, driver)``.
-    The wire keeps what each write decoded to and, from the driver, the input clock's time each
-    was sent at (what :func:`landings` times the moves by)."""
+def emulated(robot, baud: int | None = None, ctrl: str = "ssc32"):
+    """An open driver for controller ``ctrl`` (the SSC-32 by default) whose wire is that
+    controller's emulator: ``(emulator, wire, driver)``. The wire keeps what each write decoded
+    to and, from the driver, the input clock's time each was sent at (what :func:`landings`
+    times the moves by)."""
     from melomotion.drivers import get_driver
-    from melomotion.drivers.emulators.protocols import SSC32Emulator
+    from melomotion.drivers.emulators import EMULATORS
 
-    emu = SSC32Emulator(robot)
+    emu = EMULATORS[ctrl](robot)
     wire = _wire(emu)
-    drv = get_driver("ssc32")(robot, "/dev/emulated", baud=baud, serial=wire)
+    opts = {"baud": baud} if baud else {}
+    drv = get_driver(ctrl)(robot, "/dev/emulated", serial=wire, **opts)
     drv.open()
     wire.writes.clear()
     wire.times = []
@@ -548,10 +560,11 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
     listener now leads by the trapezoid, so by this model its moves land that much early)."""
     if model == "speed":
         return _at_speed(dance, robot, wire, drv)
+    if not drv.capabilities().speed:
+        return _ramp_landings(dance, robot, wire, drv)
     from melomotion.drivers.emulators.protocols import SSC32Emulator
-    from melomotion.motion import follow
     from melomotion.motion.commanded import SetPoint
-    from melomotion.performance import Cue, Performance
+    from melomotion.performance import Cue
 
     by_ch = {j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers}
     units = {ch: j.controllers["ssc32"].to_units(j.home) for ch, j in by_ch.items()}
@@ -573,6 +586,75 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
         if mine:
             cues.append(Cue(max(c.beat, 0.0), dict(targets)))
             c = next(moves, None)
+    return _followed(robot, sps, cues)
+
+
+def _ramp_landings(dance, robot, wire, drv) -> list[float]:
+    """:func:`landings` on a controller that takes no speed (the ASC16, the RCB-1): each move
+    left as a ramp of frames, each frame a write of its own at its own time, the move's bytes
+    (``dance.sent``'s ``data``) those frames' bytes in a row; each frame's decoded positions (an
+    RCB-1 frame names every channel: those a frame does not change are left out) take effect its
+    transmit time and the robot's latency after it was sent, and the move lands when the servo
+    model's joints arrive on its last frame's."""
+    from melomotion.drivers.emulators import EMULATORS
+    from melomotion.motion.commanded import SetPoint
+    from melomotion.performance import Cue
+
+    ctrl = drv.name
+    key_of = EMULATORS[ctrl].key_of
+    by_key = {key_of(j.controllers[ctrl]): j for j in robot.joints if ctrl in j.controllers}
+    lat = robot.show.latency_ms / 1000
+    if getattr(dance.sent, "start", 0):
+        raise SystemExit(
+            f"live_timing: the listener kept only its last {len(dance.sent.items)} moves"
+        )
+    last = dict(robot.home)
+    sps, cues = [], []
+    writes = list(zip(wire.times, wire.writes, strict=True))
+
+    def frame(i: int) -> SetPoint:
+        at, (data, decoded, _settings) = writes[i]
+        got = {}
+        for key, units in decoded:
+            j = by_key.get(key)
+            if j is not None:
+                deg = j.controllers[ctrl].to_degrees(units)
+                if deg != last[j.name]:
+                    got[j.name] = deg
+                last[j.name] = deg
+        t = at + drv.transmit_time(len(data)) + lat
+        return SetPoint(t, got, None, None, -1, False, t)
+
+    moves = iter(dance.sent)
+    c = next(moves, None)
+    i = 0
+    while i < len(writes):
+        at, (data, _decoded, _settings) = writes[i]
+        if c is None or abs(at - c.send) > 1e-9 or not c.data.startswith(data):
+            sps.append(frame(i))  # a write of its own: the set-up, a sway, the way home
+            i += 1
+            continue
+        got = b""
+        while got != c.data and i < len(writes):
+            got += writes[i][1][0]
+            sps.append(frame(i))
+            i += 1
+        if got != c.data:
+            raise SystemExit("live_timing: a move's frames are not its bytes")
+        sp = sps[-1]
+        targets = {n: last[n] for n in c.targets}  # as the controller took them (its rounding)
+        sps[-1] = SetPoint(sp.t, {**sp.targets, **targets}, None, None, len(cues), True, sp.t)
+        cues.append(Cue(max(c.beat, 0.0), targets))
+        c = next(moves, None)
+    return _followed(robot, sps, cues)
+
+
+def _followed(robot, sps, cues) -> list[float]:
+    """The landings of ``cues`` (the set-points ``sps`` marked with their index, on the
+    controller's own values), through the servo model (:func:`melomotion.motion.follow`)."""
+    from melomotion.motion import follow
+    from melomotion.performance import Performance
+
     if not cues:
         return []
     end = max(c.t for c in cues) + 2.0
@@ -728,8 +810,8 @@ def run_clip(
         end = min(end if end is not None else ref[-1], dur)
         if change is not None and change > end - 8:  # the change was cut off with the clip's end
             change = None
-        robot = load_robot("al5a")
-        emu, wire, drv = emulated(robot, 115200)
+        robot = load_robot(ROBOT_OF[CONTROLLER])
+        emu, wire, drv = emulated(robot, BAUD_OF.get(CONTROLLER), CONTROLLER)
         c0 = resource.getrusage(resource.RUSAGE_SELF)
         t0 = time.perf_counter()
         block = round(BLOCK_MS / 1000 * sr)  # samples a block, as a sound card gives them
@@ -762,10 +844,12 @@ def run_clip(
         "live_annotated": score(land, ref, start, change, end),
         "live": score(land, list(grid), start, change, end),
         # the same moves timed at the speed limit alone (as the listener did until December
-        # 2026), for scale
+        # 2026), for scale: SSC-32 group moves only
         "live_speed": score(
             landings(dance, robot, wire, drv, model="speed"), list(grid), start, change, end
-        ),
+        )
+        if CONTROLLER == "ssc32"
+        else None,
         "level": k,
         "offline": score(off, list(ogrid), start, change, end),
         "offline_level": ok,
@@ -1080,7 +1164,7 @@ def _piece(job) -> tuple[str, dict]:
 
 
 def main(argv=None) -> int:
-    global BLOCK_MS, GAIN_DB, AUTO_GAIN, ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB
+    global BLOCK_MS, GAIN_DB, AUTO_GAIN, ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB, CONTROLLER
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--set",
@@ -1088,6 +1172,14 @@ def main(argv=None) -> int:
         default="all",
     )
     ap.add_argument("--no-five-minutes", action="store_true", help="leave out the CPU clip")
+    ap.add_argument(
+        "--controller",
+        choices=tuple(ROBOT_OF),
+        default=CONTROLLER,
+        help="the board the moves go to (its emulator): ssc32 (the AL5A's, default), asc16 "
+        "(the AL5A on the thesis's board) or rcb1 (the KHR-1's); the last two take no speed: "
+        "each move is a ramp of frames",
+    )
     ap.add_argument(
         "--no-warm-up",
         action="store_true",
@@ -1184,6 +1276,7 @@ def main(argv=None) -> int:
     GAIN_DB = args.gain_db
     ROOM_S, ROOM_DRR_DB, ROOM_SNR_DB = args.room, args.room_drr, args.room_snr
     AUTO_GAIN = args.auto_gain
+    CONTROLLER = args.controller
     mode = (
         "tempo"
         if args.tempo_given
@@ -1266,7 +1359,7 @@ def main(argv=None) -> int:
         follow = "-" if lv["follow"] is None else str(lv["follow"])
         ok = meets(lv)
         met += ok
-        met_speed += meets(r["live_speed"])
+        met_speed += r["live_speed"] is not None and meets(r["live_speed"])
         print(
             f"| {label} | {r['warmup']:.0f} s | {la['mean_ms']:.1f} / {la['p95_ms']:.1f} | "
             f"{_level(r['level'])} | {'**' if ok else ''}{lv['mean_ms']:.1f} / "
@@ -1301,11 +1394,17 @@ def main(argv=None) -> int:
             )
         )
     changes = [r for _label, r in rows if r["change"] is not None]
+    speed = CONTROLLER == "ssc32"  # the speed-limit timing: SSC-32 group moves only
     print(
         f"\nclips within 30 ms mean and 60 ms p95 (at the level kept), with at least "
-        f"{MIN_HIT:.0%} of their beats landed on: {met} of {len(rows)} (the servo model); "
-        f"{met_speed} with the moves timed at the speed limit alone (no acceleration: how the "
-        "benchmark and the listener timed them until December 2026)"
+        f"{MIN_HIT:.0%} of their beats landed on: {met} of {len(rows)} (the servo model, "
+        f"{CONTROLLER}: the {ROBOT_OF[CONTROLLER].upper()}'s moves as its emulator decoded them)"
+        + (
+            f"; {met_speed} with the moves timed at the speed limit alone (no acceleration: how "
+            "the benchmark and the listener timed them until December 2026)"
+            if speed
+            else ""
+        )
     )
     if changes:
         within = sum(1 for r in changes if r["live"]["follow"] <= 4)
@@ -1321,10 +1420,14 @@ def main(argv=None) -> int:
             f"{statistics.median(r['live']['mean_ms'] for r in renders):.1f} ms "
             f"(p95 {statistics.median(r['live']['p95_ms'] for r in renders):.1f}), offline "
             f"{statistics.median(r['offline']['mean_ms'] for r in renders):.1f} ms "
-            f"(p95 {statistics.median(r['offline']['p95_ms'] for r in renders):.1f}); live at "
-            f"the speed limit alone "
-            f"{statistics.median(r['live_speed']['mean_ms'] for r in renders):.1f} ms "
-            f"(p95 {statistics.median(r['live_speed']['p95_ms'] for r in renders):.1f})"
+            f"(p95 {statistics.median(r['offline']['p95_ms'] for r in renders):.1f})"
+            + (
+                f"; live at the speed limit alone "
+                f"{statistics.median(r['live_speed']['mean_ms'] for r in renders):.1f} ms "
+                f"(p95 {statistics.median(r['live_speed']['p95_ms'] for r in renders):.1f})"
+                if speed
+                else ""
+            )
         )
         late = [r["live"]["late_ms"] for r in renders if not math.isnan(r["live"]["late_ms"])]
         if len(late) > 1:  # one clip (``--clip``) has no spread to tell
