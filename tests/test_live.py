@@ -2718,7 +2718,9 @@ def test_a_slow_wire_never_queues_moves_that_would_land_late(rag_render):
     assert len(sends) > 10
     assert all(b - a >= dance.tx - 1e-9 for a, b in zip(sends, sends[1:], strict=False))
     assert all(b.send >= a.land - 1e-9 for a, b in zip(dance.sent, dance.sent[1:], strict=False))
-    assert any(r["kind"] == "command" and r.get("passed", 0) >= 2 for r in log.records)
+    # a move every third beat (its 33 bytes take 1.1 s: budgeted 39, 1.3 s, it was every fourth)
+    passed = [r.get("passed", 0) for r in log.records if r["kind"] == "command"]
+    assert sum(p >= 1 for p in passed) >= 0.8 * len(passed)
     late = [c.land - c.beat for c in dance.sent if c.beat > 8.0]
     assert late and max(abs(x) for x in late) < 0.06
     assert not emu.malformed
@@ -3932,6 +3934,42 @@ def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planne
     assert degrees[-1] == pytest.approx(cues[-1].targets["base"], abs=0.1)
 
 
+@pytest.mark.parametrize(
+    "robot_name, ctrl, baud",
+    [("al5a", "ssc32", 9600), ("al5a", "ssc32", 115200), ("al5a", "asc16", 9600)],
+)
+def test_a_live_move_lands_when_the_listener_says_whatever_the_baud(
+    robot_name, ctrl, baud, rag_render, tmp_path
+):
+    """The listener leaves a move its travel, the wire's time and the latency before its beat;
+    the wire's time is the frame's own bytes (``Capabilities.tx_expected``), not the bound the
+    wire is budgeted by. Through the servo model, the emulator's decoded bytes, each on the wire
+    for its own length (as the benchmark times them), land every move of 20 s of the rag when
+    the listener says, 1-3 ms after (the servo trails a frame), at 9600 baud as at 115200. By
+    the bound they took effect, and landed, 4-6 ms early at 9600 (SSC-32 group moves of four
+    joints: 33 bytes, budgeted 39; ASC16 frames 3 bytes a joint, budgeted 5)."""
+    import numpy as np
+    import soundfile as sf
+
+    from melomotion.live.listen import listen_file
+
+    _benchmarks()
+    import live_timing
+
+    robot = load_robot(robot_name)
+    y, sr = sf.read(str(rag_render[0]), dtype="float32")
+    sf.write(str(tmp_path / "rag20.wav"), y[: 20 * sr], sr)
+    _emu, wire, drv = live_timing.emulated(robot, baud, ctrl)
+    assert drv.baud == baud
+    dance = listen_file(tmp_path / "rag20.wav", drv, pace=0)
+    land = live_timing.landings(dance, robot, wire, drv)
+    assert len(land) == len(dance.sent) >= 20
+    off = (np.asarray(land) - np.asarray([c.land for c in dance.sent])) * 1e3
+    print(f"{ctrl} at {baud}: landing - listener's land, ms: {np.percentile(off, [0, 50, 100])}")
+    assert 0.0 <= float(np.median(off)) <= 3.0, off
+    assert float(np.min(off)) >= -1.0 and float(np.max(off)) <= 5.0, off
+
+
 @pytest.mark.parametrize("robot_name, ctrl", [("al5a", "asc16"), ("khr1", "rcb1")])
 def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
     robot_name, ctrl, rag_render, tmp_path
@@ -3981,18 +4019,21 @@ def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
     assert len(dance.sent) > 40 and len(frames) > 4 * len(dance.sent)  # ramps
     last: dict[str, float] = dict(robot.home)
     sps = []
-    for at, got in zip(times, _ramp_frames(robot, ctrl, drv, frames, dance.joints), strict=True):
+    got_frames = _ramp_frames(robot, ctrl, drv, frames, dance.joints)
+    for at, (data, _r), got in zip(times, frames, got_frames, strict=True):
         targets = {n: d for n, d in got.items() if d != last[n] or n in dance.sent[0].targets}
         last.update(got)
-        t = at + caps.tx(list(targets)) + caps.latency
+        t = at + drv.transmit_time(len(data)) + caps.latency  # its own bytes on the wire
         sps.append(SetPoint(t, targets, None, None, -1, False, t))
     # through the servo model: each move's frames are its bytes, the last carries its targets
     cues, k, i = [], 0, 0
+    first: list[bytes] = []  # each move's first frame
     while i < len(frames) and k < len(dance.sent):
         c = dance.sent[k]
         if abs(times[i] - c.send) > 1e-9 or not c.data.startswith(frames[i][0]):
             i += 1  # a write of its own (the set-up, a sway, the way home)
             continue
+        first.append(frames[i][0])
         got = b""
         while got != c.data:
             got += frames[i][0]
@@ -4015,20 +4056,21 @@ def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
         if None not in a
     ]
     assert len(off) >= 0.9 * len(cues)
-    # a frame holds for its period: the servo trails the profile by a few milliseconds
     # a frame holds for its period: the servo trails the profile by a few milliseconds; on the
     # RCB-1, whose positions are whole units, a ramp's first frame often rounds to where the
     # joint is, and the move lands up to a period late (play's ramps there do the same)
     late_ms = (3, 5) if ctrl == "asc16" else (8, 25)
     assert float(np.median(np.abs(off))) * 1e3 <= late_ms[0], off
     assert float(np.max(np.abs(off))) * 1e3 <= late_ms[1], off
-    # each move's frames are the ones play's plan makes for that move from that pose
-    for (prev, _q), (c, _r) in zip(cues, cues[1:], strict=False):
+    # each move's frames are the ones play's plan makes for that move from that pose, and its
+    # first leaves when play's scheduler sends that frame: its own bytes before it is due
+    for (prev, _q), (c, _r), data in zip(cues, cues[1:], first[1:], strict=False):
         one = Performance(robot, "dance", "expressive", (Cue(c.land, c.targets),), {})
         plan = plan_commands(one, caps, lead="land", resume=Resume(prev.targets, prev.land))
         want = [sp.targets for sp in plan.setpoints]
         assert [sp.targets for sp in move_ramp(robot, caps, prev.targets, c.targets, 0.0)] == want
-        assert plan.setpoints[0].send_t == pytest.approx(c.send, abs=1e-6)
+        due = plan.setpoints[0].t
+        assert due - drv.transmit_time(len(data)) - caps.latency == pytest.approx(c.send, abs=1e-6)
     for prev, nxt in zip(dance.sent, dance.sent[1:], strict=False):
         assert nxt.send >= prev.land - 1e-9
 

@@ -76,6 +76,34 @@ def test_ssc32_group_move():
     assert out == b"#0P1700#3P1400T100\r"  # 18 degrees at 180 deg/s: 100 ms, both together
 
 
+def test_a_frames_expected_bytes_are_its_encoding_and_the_bound_is_above_them():
+    """A move's timing is reckoned from the bytes its frame most likely takes (the plan's
+    ``tx_expected``), its wire budget from an upper bound: on the SSC-32, the ASC16 (no
+    acceleration change) and the RCB-1 the expected bytes are the encoder's own, here for the
+    thesis's poses and every pulse width's digits; the bound is never under them. At 9600 baud
+    the bound is 4-8 ms over an AL5A frame, and moves timed by it took effect that early."""
+    cases = [
+        ("ssc32", AL5A, {"probe": False}, {"base": 18.0, "head": -9.0}),  # 100 ms: T100
+        ("ssc32", AL5A, {"probe": False}, {"base": 60.0, "shoulder": -60.0, "elbow": 0.0}),
+        ("asc16", AL5A, {}, {"base": 18.0, "shoulder": -6.8, "elbow": -6.8, "head": 17.0}),
+        ("rcb1", KHR1, {}, {j.name: j.home + 5.0 for j in KHR1.joints[:4]}),
+        ("rcb1", KHR1, {}, {j.name: j.home - 5.0 for j in KHR1.joints}),
+    ]
+    for name, robot, opts, targets in cases:
+        drv = get_driver(name)(robot, serial=object(), **opts)
+        speeds = {n: 180.0 for n in targets} if name == "ssc32" else None
+        want = len(drv.encode([Command(0, targets, speeds)]))
+        assert drv.expected_frame_bytes(targets) == want, (name, targets)
+        assert drv.frame_bytes(list(targets)) >= want
+        caps = drv.capabilities()
+        assert caps.tx_expected(targets) == drv.transmit_time(want)
+    # the SSC-32's pulse widths of three digits and four, channels of one digit and two
+    drv = get_driver("ssc32")(load_robot("al5a"), serial=object(), probe=False)
+    for deg in (-89.0, -30.0, 0.0, 45.0, 89.0):
+        t = {"base": deg}
+        assert drv.expected_frame_bytes(t) == len(drv.encode([Command(0, t, {"base": 1.8 * 90})]))
+
+
 class _FakeSDKPort:
     """What dynamixel_sdk's PacketHandler needs of a PortHandler, recording the bytes."""
 

@@ -54,6 +54,9 @@ class ASC16Driver(ServoController):
         n = len([j for j in joints if j in self.driven])
         return 5 * n  # move (3) and, where it changes, acceleration (2)
 
+    def expected_frame_bytes(self, targets) -> int:
+        return 3 * len([j for j in targets if j in self.driven])  # the move alone
+
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = bytearray()
         for cmd in commands:

@@ -49,6 +49,10 @@ class RCB1Driver(ServoController):
         boards = {self.channel(j).board for j in joints if j in self.driven}
         return 18 * len(boards)  # a 16-byte frame per board and its 2-byte acknowledgement
 
+    def expected_frame_bytes(self, targets) -> int:
+        # the frames take effect once their 16 bytes are in: the acknowledgement comes after
+        return 16 * len({self.channel(j).board for j in targets if j in self.driven})
+
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = bytearray()
         for cmd in commands:

@@ -69,6 +69,16 @@ class SSC32Driver(ServoController):
         n = len([j for j in joints if j in self.driven])
         return 8 * n + 7  # "#31P2500" per joint, "T65535\r"
 
+    def expected_frame_bytes(self, targets) -> int:
+        """``#<channel>P<pulse width>`` per joint, as :meth:`encode` writes it, and a group time
+        of three digits (``T100`` to ``T999``: most moves) and the carriage return."""
+        n = 0
+        for name, deg in targets.items():
+            if name in self.driven:
+                pw = min(max(int(self.wire_units(name, deg)), PW_RANGE[0]), PW_RANGE[1])
+                n += len(f"#{self.channel(name).channel}P{pw}")
+        return n + 5 if n else 0
+
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = []
         for cmd in commands:

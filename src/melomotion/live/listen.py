@@ -2271,7 +2271,7 @@ class LiveDance:
                 self.caps,
                 self.pose,
                 targets,
-                at + self.tx + self.latency,
+                at + self._arrive(targets),
                 speeds,
                 wire_free=at,
             )
@@ -2320,22 +2320,26 @@ class LiveDance:
         would not fit (or there is no travel). A move's time grows with its distance but not in
         proportion to it (its trapezoid's acceleration), so the share is found by bisection.
         Each joint stays between where it is and its target: within its limits."""
-        fixed = self.tx + self.latency
-        full = self._lead(targets) - fixed
-        left = time - fixed
-        if full <= 0.0 or left <= 0.0:
-            return None
+        if self._lead(targets) <= self._arrive(targets) or time <= self._arrive(targets):
+            return None  # no travel, or not even the wire's time left
 
         def part(share):
             return {n: self.pose[n] + share * (v - self.pose[n]) for n, v in targets.items()}
 
-        if self._lead(part(SHORTEN_MIN)) - fixed > left:
+        if self._lead(part(SHORTEN_MIN)) > time:
             return None
         lo, hi = SHORTEN_MIN, 1.0  # lo fits, hi does not
         for _ in range(30):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if self._lead(part(mid)) - fixed <= left else (lo, mid)
+            lo, hi = (mid, hi) if self._lead(part(mid)) <= time else (lo, mid)
         return part(lo), lo
+
+    def _arrive(self, targets) -> float:
+        """From a command to ``targets`` leaving until it takes effect: its bytes' expected
+        transmit time (:meth:`melomotion.motion.commanded.Capabilities.tx_expected`, the frame's
+        own encoding; ``self.tx``, the wire's budget, is an upper bound of it) and the
+        latency."""
+        return self.caps.tx_expected(targets) + self.latency
 
     def _lead(self, targets) -> float:
         """How long before its beat a move to ``targets`` leaves: the servos' travel from the
@@ -2344,7 +2348,7 @@ class LiveDance:
         included), the wire's time and the latency."""
         from ..motion.commanded import move_travel
 
-        return move_travel(self.robot, self.caps, self.pose, targets) + self.tx + self.latency
+        return move_travel(self.robot, self.caps, self.pose, targets) + self._arrive(targets)
 
     def _judge_lead(self, targets) -> float:
         """The lead as it was timed until December 2026 (each joint at its speed limit, no
@@ -2413,7 +2417,7 @@ class LiveDance:
         travel = max(abs(self.pose[n] - v) / slow[n] for n, v in home.items())
         at = max(t, self.wire_free, self.last_land)
         self._out(at, home, slow, send)
-        self.rest_until = at + self.tx + self.latency + travel  # on a ramp controller too
+        self.rest_until = at + self._arrive(home) + travel  # on a ramp controller too
         self.pose.update(home)
         self.breath_from = None
         self._say("rest", t, message="silence: the robot rests at home")

@@ -220,7 +220,7 @@ def run_midi(
                 caps,
                 dict(driver.gate.position),
                 {k: v for k, v in cmd.targets.items() if k in joints},
-                now + caps.tx(joints) + caps.latency,
+                now + caps.tx_expected({k: cmd.targets[k] for k in joints}) + caps.latency,
                 wire_free=now,
                 acceleration=cmd.acceleration,
             )

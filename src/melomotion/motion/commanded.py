@@ -40,7 +40,7 @@ How a cue becomes set-points (``plan_commands``):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 from ..performance import Cue, Performance
@@ -59,9 +59,14 @@ class Capabilities:
     command start and finish together (an SSC-32 group move), ``realize_group_time`` its
     rounding. ``acceleration``: the cue's acceleration is sent (else the servo accelerates at
     its own limit). ``tx_time(joints)``: seconds to transmit one frame that moves these joints
-    (0: an ideal wire). ``realize_speed(joint, dps)``: the speed the controller will really run
-    when asked for ``dps`` (unit rounding). ``latency``: the controller's processing delay
-    before a move starts.
+    (0: an ideal wire): an upper bound, the wire's budget. ``tx_expected_time(targets)``: the
+    seconds a frame setting these targets (degrees, as the controller rounds them) most likely
+    takes, by its own encoding (the set-ups a frame carries only where a setting changes left
+    out): when its bytes have arrived, what a move's timing is reckoned from (default: the bound;
+    at 9600 baud the bound is 4-8 ms over an AL5A's frame on the SSC-32 and the ASC16, and moves
+    timed by it took effect, and landed, that much early). ``realize_speed(joint, dps)``: the
+    speed the controller will really run when asked for ``dps`` (unit rounding). ``latency``:
+    the controller's processing delay before a move starts.
     """
 
     name: str = "ideal"
@@ -70,6 +75,7 @@ class Capabilities:
     frame_period: float = RAMP_PERIOD
     latency: float = 0.0
     tx_time: Callable[[Sequence[str]], float] | None = None
+    tx_expected_time: Callable[[Mapping[str, float]], float] | None = None
     realize_speed: Callable[[str, float], float] | None = None
     realize_acceleration: Callable[[float], float] | None = None
     synchronized: bool = False  # one command's joints start and finish together (group moves)
@@ -85,6 +91,12 @@ class Capabilities:
 
     def tx(self, joints: Sequence[str]) -> float:
         return self.tx_time(joints) if self.tx_time is not None else 0.0
+
+    def tx_expected(self, targets: Mapping[str, float]) -> float:
+        """When a frame setting ``targets`` has most likely arrived, after it was sent (s)."""
+        if self.tx_expected_time is not None:
+            return self.tx_expected_time(targets)
+        return self.tx(list(targets))
 
     def speed_of(self, joint: str, dps: float) -> float:
         return self.realize_speed(joint, dps) if self.realize_speed is not None else dps
@@ -430,13 +442,15 @@ def move_ramp(
     """One move from ``pose`` to ``targets`` on a controller without speed commands (the ASC16,
     the RCB-1), as :func:`plan_commands` realises a cue's move there: a ramp of set-points
     along each joint's trapezoid, one frame a period, the last exactly on the targets (with
-    each set-point's ``send_t``, none leaving before ``wire_free``). The first takes effect at
-    ``depart``; each joint runs at its ``speeds`` entry (deg/s, within its limit; default:
-    the limit) and accelerates at ``acceleration`` (an ASC16 value, where the controller takes
-    one, sent with each frame) or its limit. A live listener sends its moves so, as ``play``
-    sends a show's: a single frame to the targets would be a step the servo runs at whatever
-    speed it has, not the robot file's limit, and its landing would not be the one
-    :func:`move_travel` gives."""
+    each set-point's ``send_t``, none leaving before ``wire_free``, each timed by the bytes it
+    most likely takes, as ``play``'s scheduler sends a frame by its real bytes: where a frame
+    also carries an acceleration that changed, it takes effect 2 bytes a joint later). The
+    first takes effect at ``depart``; each joint runs at its ``speeds`` entry (deg/s, within
+    its limit; default: the limit) and accelerates at ``acceleration`` (an ASC16 value, where
+    the controller takes one, sent with each frame) or its limit. A live listener sends its
+    moves so, as ``play`` sends a show's: a single frame to the targets would be a step the
+    servo runs at whatever speed it has, not the robot file's limit, and its landing would not
+    be the one :func:`move_travel` gives."""
     joints = {j.name: j for j in robot.joints}
     pos = {**robot.home, **pose}
     acc_value = caps.acceleration_of(acceleration)
@@ -453,7 +467,7 @@ def move_ramp(
             replace(sp, targets={n: caps.position_of(n, v) for n, v in sp.targets.items()})
             for sp in sps
         ]
-    return _on_the_wire(sps, caps, caps.latency, wire_free)
+    return _on_the_wire(sps, caps, caps.latency, wire_free, expected=True)
 
 
 def _limits(cue: Cue, joints, caps: Capabilities, acc_value, pos) -> tuple[dict, dict, float]:
@@ -529,14 +543,22 @@ def _ramp(k, cue, depart, mv, travel, caps, acc) -> list[SetPoint]:
 
 
 def _on_the_wire(
-    setpoints: list[SetPoint], caps: Capabilities, latency: float, wire_free: float = -math.inf
+    setpoints: list[SetPoint],
+    caps: Capabilities,
+    latency: float,
+    wire_free: float = -math.inf,
+    expected: bool = False,
 ) -> list[SetPoint]:
     """Give each set-point its send time; a set-point waits while the wire is still busy (from
-    ``wire_free`` on)."""
+    ``wire_free`` on, each frame's bound). It takes effect its transmit time and the latency
+    after it leaves: by the bound (``tx``; a show's scheduler then sends each frame by its real
+    bytes, :func:`melomotion.show.plan_show`), or, ``expected``, by the bytes it most likely
+    takes (:meth:`Capabilities.tx_expected`: a live move's frames, sent at these times)."""
     out = []
     for sp in sorted(setpoints, key=lambda s: s.t):
         tx = caps.tx(list(sp.targets))
-        send = max(sp.t - tx - latency, wire_free)
+        arrive = caps.tx_expected(sp.targets) if expected else tx
+        send = max(sp.t - arrive - latency, wire_free)
         wire_free = send + tx
-        out.append(replace(sp, t=send + tx + latency, send_t=send))
+        out.append(replace(sp, t=send + arrive + latency, send_t=send))
     return out
