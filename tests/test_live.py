@@ -237,6 +237,83 @@ def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_mi
     assert not emu.malformed
 
 
+class _OneWay(LiveNotes):
+    """Each note moves every joint 7 degrees further from home, the way it may move (a line that
+    climbs: the thesis's rule on a rising line, without its saturation), within its limits."""
+
+    def note_on(self, t, pitch, velocity):
+        self.count += 1
+        step = 7.0 * self.count
+        return self._command(
+            t,
+            {j.name: j.clamp(j.home + self._sign.get(j.directions, 1) * step) for j in self.joints},
+            None,
+            30.0,
+        )
+
+
+@pytest.mark.parametrize("robot_name, ctrl", [("al5a", "asc16"), ("khr1", "rcb1")])
+def test_a_live_note_takes_over_the_ramp_in_flight_from_where_the_joints_are_going(
+    robot_name, ctrl
+):
+    """Eight notes 80 ms apart, each 7 degrees further the same way: each note's ramp takes over
+    the one before while it is on its way, from where its profile has the joints and how fast
+    they go (``move_ramp``'s ``velocity``). Through the servo model of the decoded frames every
+    joint is on the last note's pose within 0.16 s of that note (the AL5A's shoulder, the
+    slowest: 0.12 s; the KHR-1's joints 0.084 s). Before, each ramp started from rest at the
+    last frame sent, the servos fell behind the line a little more at each note, and the
+    shoulder got there 0.235 s after the last note (the KHR-1's, 0.099 s). Every frame's step stays within the speed limit over its period
+    (:func:`_ramp_frames`); no gate cut."""
+    import numpy as np
+
+    from melomotion.drivers.emulators import EMULATORS
+    from melomotion.motion import follow
+    from melomotion.motion.commanded import SetPoint
+
+    robot = load_robot(robot_name)
+    emu = EMULATORS[ctrl](robot)
+    drv = get_driver(ctrl)(robot, serial=Wire(emu))
+    drv.open()
+    skip = len(drv._serial.frames)
+    port, stop, ready = QueuePort(), threading.Event(), threading.Event()
+    log = LiveLog()
+    rules = _OneWay(robot)
+    th = threading.Thread(
+        target=lambda: run_midi(port, drv, log=log, stop=stop, rules=rules, ready=ready)
+    )
+    th.start()
+    assert ready.wait(5)
+    notes = []
+    for _k in range(8):
+        notes.append(time.perf_counter())
+        port.send(mido.Message("note_on", note=64, velocity=100))
+        time.sleep(0.08)
+    port.close()
+    th.join(10)
+    assert not th.is_alive()
+    assert drv.gate.report.step_limited == 0
+    commands = [r for r in log.records if r.get("kind") == "command"]
+    assert len(commands) == 8 and all(r["frames"] > 1 for r in commands)
+    frames = drv._serial.frames[skip:]
+    at = [t - notes[0] for t, _n in drv._serial.writes[skip:]]
+    got = _ramp_frames(robot, ctrl, drv, frames, rules.joints)
+    sps = [SetPoint(t, g, None, None, -1, False, t) for t, g in zip(at, got, strict=True) if g]
+    traj = follow(
+        Performance(robot, "dance", "expressive", (), {"duration_s": 2.0}), sps, rate=1000.0
+    )
+    last = commands[-1]["targets"]
+    after = []
+    for j in rules.joints:
+        q = traj.q[:, robot.joint_names.index(j.name)]
+        there = np.flatnonzero(np.abs(q - last[j.name]) <= 0.5)
+        assert len(there), j.name
+        after.append(float(traj.t[there[0]]) - (notes[-1] - notes[0]))
+    print(f"{ctrl}: on the last note's pose after it, s: {np.round(after, 3)}")
+    assert max(after) <= 0.16, after
+    drv.close(home=False)
+    assert not emu.malformed
+
+
 # ---- show control ------------------------------------------------------------------------------
 
 

@@ -309,3 +309,49 @@ def test_a_moves_travel_alone_is_the_plans_and_the_servo_models(name):
             abs(v - robot.home[n]) / robot.joint(n).max_speed_dps for n, v in targets.items()
         )
         assert travel > at_speed + 0.02
+
+
+def test_a_move_taken_over_in_flight_goes_on_within_the_limits_to_rest_on_its_target():
+    """``move_ramp``'s profile from a moving start (:class:`_MoveOn`, a live note taking over a
+    ramp on its way): from any position and signed speed (up to 1.5 times the move's peak: a
+    move before may have run faster) it starts where and as fast as it is told, its velocity
+    changes by at most the acceleration, it never runs faster than the peak or the speed it
+    came with, it ends at rest on the target, and the pieces meet; moving away from the target
+    or too fast to stop on it, it brakes first. From rest it is the rest-to-rest trapezoid."""
+    import random
+
+    from melomotion.motion.commanded import _Move, _MoveOn
+    from melomotion.robots.dynamics import move_time
+
+    rng = random.Random(7)
+    for k in range(1500):
+        x0, x1 = rng.uniform(-50, 50), rng.uniform(-50, 50)
+        if k % 7 == 0:
+            x1 = x0  # told to stay: it brakes and comes back
+        v, a = rng.uniform(50, 400), rng.uniform(300, 3000)
+        u0 = rng.uniform(-1.5 * v, 1.5 * v) if k % 5 else 0.0
+        m = _MoveOn(x0, x1, 1.0, u0, v, a)
+        assert m.at(1.0) == pytest.approx(x0) and m.velocity(1.0) == pytest.approx(u0)
+        assert m.at(1.0 + m.T) == pytest.approx(x1, abs=1e-6)
+        if m.T == 0:
+            assert x1 == x0 and u0 == 0
+            continue
+        ts = np.linspace(1.0, 1.0 + m.T, 401)
+        us = np.array([m.velocity(t) for t in ts])
+        assert np.all(np.abs(np.diff(us)) <= a * (ts[1] - ts[0]) * (1 + 1e-6) + 1e-9)
+        assert np.all(np.abs(us) <= max(v, abs(u0)) + 1e-9)
+        for (t1, x, u, acc), (t2, x2, u2, _) in zip(m.pieces, m.pieces[1:], strict=False):
+            r = t2 - t1
+            assert x + u * r + 0.5 * acc * r * r == pytest.approx(x2, abs=1e-6)
+            assert u + acc * r == pytest.approx(u2, abs=1e-6)
+        t1, x, u, acc = m.pieces[-1]
+        assert u + acc * (m.T - t1) == pytest.approx(0.0, abs=1e-6)
+        away = (x1 - x0) * u0 < 0 or u0 * u0 / (2 * a) > abs(x1 - x0) + 1e-9
+        if away:  # brakes first: its first piece slows it to rest
+            assert m.pieces[0][3] * u0 < 0 and abs(u0) / a == pytest.approx(m.pieces[1][0])
+        if u0 == 0:
+            assert m.T == pytest.approx(move_time(x1 - x0, v, a))
+            rest = _Move(x0, x1, 1.0, v, a, move_time(x1 - x0, v, a))
+            for t in ts[::40]:
+                assert m.at(t) == pytest.approx(rest.at(t), abs=1e-6)
+                assert m.lead(t) == pytest.approx(rest.lead(t), abs=1e-6)

@@ -166,7 +166,9 @@ def run_midi(
     On a controller without speed commands (the ASC16, the RCB-1) a note's move is a ramp of
     frames along its trapezoid from where the last frame sent put the joints, as ``play`` sends
     a move there (:func:`melomotion.motion.commanded.move_ramp`): the first frame leaves at
-    once, the others at their times, and the next note's ramp replaces the frames not yet sent.
+    once, the others at their times, and the next note's ramp replaces the frames not yet sent,
+    going on from where the ramp before has the joints and how fast (until December 2026 it
+    started from rest at the last frame sent: the servos braked to it and set off again).
     Until December 2026 a note was one frame there: a step the servo ran at its own speed, cut
     by the gate to what the limit allows since the note before, so the pose was often not
     reached (48 of a chorale's notes, 70 ms apart in phrases of eight: steps of up to 56 degrees
@@ -181,6 +183,7 @@ def run_midi(
     caps = driver.capabilities()
     latencies: list[float] = []
     pending: list = []  # a ramp's frames still to leave: (perf_counter s, Command)
+    flight = None  # the last ramp sent (its profiles), for the next note's to take over from
     t0 = time.perf_counter()
 
     def due(until: float) -> None:
@@ -215,15 +218,23 @@ def run_midi(
             pending.clear()  # the frames of the move before, not yet sent: this one takes over
             now = time.perf_counter() - t0
             joints = [j for j in cmd.targets if j in driver.driven]
+            targets = {k: v for k, v in cmd.targets.items() if k in joints}
+            depart = now + caps.tx_expected(targets) + caps.latency
+            pose, velocity = dict(driver.gate.position), None
+            if flight is not None and depart < flight.end:  # from where it is, as fast as it goes
+                on, velocity = flight.state(depart)
+                pose.update(on)
             ramp = move_ramp(
                 driver.robot,
                 caps,
-                dict(driver.gate.position),
-                {k: v for k, v in cmd.targets.items() if k in joints},
-                now + caps.tx_expected({k: cmd.targets[k] for k in joints}) + caps.latency,
+                pose,
+                targets,
+                depart,
                 wire_free=now,
                 acceleration=cmd.acceleration,
+                velocity=velocity,
             )
+            flight = ramp
             frames = len(ramp)
             first, *rest = [Command(sp.send_t, sp.targets, None, sp.acceleration) for sp in ramp]
             driver.send(first)

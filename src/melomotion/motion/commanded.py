@@ -281,6 +281,110 @@ class _Move:
         return self.x0 + math.copysign(min(s, D), d)
 
 
+@dataclass(slots=True)
+class _MoveOn:
+    """One joint's move to rest on ``x1`` from ``x0`` at ``t0`` where it is already moving at
+    ``u0`` (deg/s, signed), at peak speed ``v`` and acceleration ``a``: a move taken over in
+    flight (:func:`move_ramp`'s ``velocity``). Pieces of constant acceleration: moving away from
+    ``x1``, or too fast to stop on it, it brakes to rest first and comes back; else it goes on
+    at up to ``v`` (down to it first, if faster) and brakes onto ``x1``. The same interface as
+    :class:`_Move` (``T``, ``at``, ``speed``, ``lead``), which it equals where ``u0`` is 0."""
+
+    x0: float
+    x1: float
+    t0: float
+    u0: float
+    v: float
+    a: float
+    T: float = 0.0
+    pieces: tuple = ()  # (start s after t0, position, velocity, acceleration)
+
+    def __post_init__(self):
+        a, v = self.a, self.v
+        x, u, t = self.x0, self.u0, 0.0
+        out = []
+
+        def piece(dt: float, acc: float) -> None:
+            nonlocal x, u, t
+            if dt > 0:
+                out.append((t, x, u, acc))
+                x, u, t = x + u * dt + 0.5 * acc * dt * dt, u + acc * dt, t + dt
+
+        d = self.x1 - x
+        s = math.copysign(1.0, d) if d else -math.copysign(1.0, u)
+        if u * s < 0 or u * u / (2 * a) > abs(d) + 1e-12:  # away, or would overshoot: brake
+            piece(abs(u) / a, -math.copysign(a, u))
+            u = 0.0
+            d = self.x1 - x
+            s = math.copysign(1.0, d)
+        w, D = max(u * s, 0.0), abs(d)
+        if w > v:  # faster than this move runs: down to its speed first
+            piece((w - v) / a, -s * a)
+            D, w = abs(self.x1 - x), v
+        peak = min(v, math.sqrt(a * D + w * w / 2))
+        piece((peak - w) / a, s * a)
+        cruise = D - (peak * peak - w * w) / (2 * a) - peak * peak / (2 * a)
+        if peak > 0:
+            piece(max(cruise, 0.0) / peak, 0.0)
+            piece(peak / a, -s * a)
+        self.pieces, self.T = tuple(out), t
+
+    def velocity(self, t: float) -> float:
+        """The profile's signed velocity (deg/s) at time ``t``."""
+        tau = t - self.t0
+        if not self.pieces or tau >= self.T:
+            return 0.0
+        if tau <= 0:
+            return self.u0
+        t1, _x, u, acc = next(p for p in reversed(self.pieces) if p[0] <= tau)
+        return u + acc * (tau - t1)
+
+    def speed(self, t: float) -> float:
+        return abs(self.velocity(t))
+
+    def at(self, t: float) -> float:
+        tau = t - self.t0
+        if not self.pieces or tau <= 0:
+            return self.x0
+        if tau >= self.T:
+            return self.x1
+        t1, x, u, acc = next(p for p in reversed(self.pieces) if p[0] <= tau)
+        r = tau - t1
+        return x + u * r + 0.5 * acc * r * r
+
+    def lead(self, t: float) -> float:
+        """Where to command the servo so that it is on the profile at ``t``: its position plus
+        its stopping distance the way it moves (:meth:`_Move.lead`), never past ``x1`` on the
+        way to it (braking away from it, the point where it comes to rest)."""
+        u = self.velocity(t)
+        ahead = self.at(t) + u * abs(u) / (2 * self.a)
+        toward = (self.x1 - self.at(t)) * u > 0
+        if toward:
+            return min(ahead, self.x1) if u > 0 else max(ahead, self.x1)
+        return ahead
+
+
+class Ramp(list):
+    """:func:`move_ramp`'s set-points, and each joint's profile (:attr:`moves`), so that a move
+    that takes this one over in flight starts from where it is and how fast it goes
+    (:meth:`state`)."""
+
+    def __init__(self, setpoints, moves: dict, end: float):
+        super().__init__(setpoints)
+        self.moves, self.end = moves, end
+
+    def state(self, t: float) -> tuple[dict[str, float], dict[str, float]]:
+        """Each joint's position (degrees) and signed velocity (deg/s) on its profile at ``t``."""
+        pose, vel = {}, {}
+        for n, m in self.moves.items():
+            pose[n] = m.at(t)
+            if isinstance(m, _MoveOn):
+                vel[n] = m.velocity(t)
+            else:
+                vel[n] = math.copysign(m.speed(t), m.x1 - m.x0)
+        return pose, vel
+
+
 def _thin(perf: Performance, caps: Capabilities) -> tuple[list[tuple[int, Cue]], dict, list]:
     """The bandwidth check: a cue whose frame cannot be sent before the next cue's moment is
     merged into the next one (its targets join it; the later cue wins a shared joint)."""
@@ -438,7 +542,8 @@ def move_ramp(
     speeds: dict[str, float] | None = None,
     wire_free: float = -math.inf,
     acceleration: float | None = None,
-) -> list[SetPoint]:
+    velocity: dict[str, float] | None = None,
+) -> Ramp:
     """One move from ``pose`` to ``targets`` on a controller without speed commands (the ASC16,
     the RCB-1), as :func:`plan_commands` realises a cue's move there: a ramp of set-points
     along each joint's trapezoid, one frame a period, the last exactly on the targets (with
@@ -450,16 +555,26 @@ def move_ramp(
     the controller takes one, sent with each frame) or its limit. A live listener sends its
     moves so, as ``play`` sends a show's: a single frame to the targets would be a step the
     servo runs at whatever speed it has, not the robot file's limit, and its landing would not
-    be the one :func:`move_travel` gives."""
+    be the one :func:`move_travel` gives.
+
+    ``velocity``: each joint's signed speed (deg/s) at ``pose`` when the move takes effect,
+    where it takes over one in flight (:meth:`Ramp.state` of that move's ramp at ``depart``):
+    the joint goes on from it (:class:`_MoveOn`), braking first where it moves away or could
+    not stop on its target, instead of starting from rest (where the servo would brake to the
+    last frame and set off again). Returned: a :class:`Ramp`, the set-points and the profiles."""
     joints = {j.name: j for j in robot.joints}
     pos = {**robot.home, **pose}
     acc_value = caps.acceleration_of(acceleration)
-    mv = {}
+    mv: dict = {}
     for n, x1 in targets.items():
         j = joints[n]
         v = min((speeds or {}).get(n) or j.max_speed_dps, j.max_speed_dps)
         a = accel_dps2(j, acc_value)
-        mv[n] = _Move(pos[n], x1, depart, v, a, move_time(x1 - pos[n], v, a))
+        u0 = (velocity or {}).get(n, 0.0)
+        if u0:
+            mv[n] = _MoveOn(pos[n], x1, depart, u0, v, a)
+        else:
+            mv[n] = _Move(pos[n], x1, depart, v, a, move_time(x1 - pos[n], v, a))
     travel = max((m.T for m in mv.values()), default=0.0)
     sps = _ramp(-1, Cue(depart, dict(targets)), depart, mv, travel, caps, acc_value)
     if caps.realize_position is not None:
@@ -467,7 +582,9 @@ def move_ramp(
             replace(sp, targets={n: caps.position_of(n, v) for n, v in sp.targets.items()})
             for sp in sps
         ]
-    return _on_the_wire(sps, caps, caps.latency, wire_free, expected=True)
+    return Ramp(
+        _on_the_wire(sps, caps, caps.latency, wire_free, expected=True), mv, depart + travel
+    )
 
 
 def _limits(cue: Cue, joints, caps: Capabilities, acc_value, pos) -> tuple[dict, dict, float]:
