@@ -168,7 +168,9 @@ def run_midi(
     a move there (:func:`melomotion.motion.commanded.move_ramp`): the first frame leaves at
     once, the others at their times, and the next note's ramp replaces the frames not yet sent,
     going on from where the ramp before has the joints and how fast (until December 2026 it
-    started from rest at the last frame sent: the servos braked to it and set off again).
+    started from rest at the last frame sent, and the servos fell a little further behind a
+    line of notes at each: 0.235 s after the last of eight, 80 ms apart and 7 degrees each, on
+    the AL5A's shoulder; now 0.12 s).
     Until December 2026 a note was one frame there: a step the servo ran at its own speed, cut
     by the gate to what the limit allows since the note before, so the pose was often not
     reached (48 of a chorale's notes, 70 ms apart in phrases of eight: steps of up to 56 degrees

@@ -560,8 +560,9 @@ def move_ramp(
     ``velocity``: each joint's signed speed (deg/s) at ``pose`` when the move takes effect,
     where it takes over one in flight (:meth:`Ramp.state` of that move's ramp at ``depart``):
     the joint goes on from it (:class:`_MoveOn`), braking first where it moves away or could
-    not stop on its target, instead of starting from rest (where the servo would brake to the
-    last frame and set off again). Returned: a :class:`Ramp`, the set-points and the profiles."""
+    not stop on its target, instead of starting from rest at the last frame sent (where the
+    servos fell behind a line of live notes a little more at each). Returned: a
+    :class:`Ramp`, the set-points and the profiles."""
     joints = {j.name: j for j in robot.joints}
     pos = {**robot.home, **pose}
     acc_value = caps.acceleration_of(acceleration)
