@@ -181,6 +181,19 @@ def _ramp_frames(robot, ctrl, drv, frames, joints) -> list[dict[str, float]]:
     return out
 
 
+def _live_notes_on(robot, ctrl):
+    """For :func:`run_midi` on controller ``ctrl``: its emulator, an open driver on the
+    emulator's wire (:class:`Wire`), how many frames its set-up sent, an in-process port, the
+    stop and ready events and a log."""
+    from melomotion.drivers.emulators import EMULATORS
+
+    emu = EMULATORS[ctrl](robot)
+    drv = get_driver(ctrl)(robot, serial=Wire(emu))
+    drv.open()
+    skip = len(drv._serial.frames)
+    return emu, drv, skip, QueuePort(), threading.Event(), threading.Event(), LiveLog()
+
+
 @pytest.mark.parametrize("robot_name, ctrl", [("al5a", "asc16"), ("khr1", "rcb1")])
 def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_midi):
     """On the ASC16 and the RCB-1, which take no speed, a note-on's move leaves as a ramp of
@@ -190,7 +203,6 @@ def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_mi
     note before. A note that comes before the ramp has ended takes over from its last frame
     sent; one that comes after gets its pose, and once the port closes the last ramp runs to
     its end."""
-    from melomotion.drivers.emulators import EMULATORS
 
     robot = load_robot(robot_name)
     notes = [
@@ -198,12 +210,7 @@ def test_live_notes_reach_a_ramp_controller_as_ramps(robot_name, ctrl, corpus_mi
         for m in mido.MidiFile(str(corpus_midi["bach/bwv66.6"]))
         if m.type == "note_on" and m.velocity > 0
     ][:48]
-    emu = EMULATORS[ctrl](robot)
-    drv = get_driver(ctrl)(robot, serial=Wire(emu))
-    drv.open()
-    skip = len(drv._serial.frames)
-    port, stop, ready = QueuePort(), threading.Event(), threading.Event()
-    log = LiveLog()
+    emu, drv, skip, port, stop, ready, log = _live_notes_on(robot, ctrl)
     rules = LiveNotes(robot)
     out = {}
     th = threading.Thread(
@@ -266,17 +273,11 @@ def test_a_live_note_takes_over_the_ramp_in_flight_from_where_the_joints_are_goi
     (:func:`_ramp_frames`); no gate cut."""
     import numpy as np
 
-    from melomotion.drivers.emulators import EMULATORS
     from melomotion.motion import follow
     from melomotion.motion.commanded import SetPoint
 
     robot = load_robot(robot_name)
-    emu = EMULATORS[ctrl](robot)
-    drv = get_driver(ctrl)(robot, serial=Wire(emu))
-    drv.open()
-    skip = len(drv._serial.frames)
-    port, stop, ready = QueuePort(), threading.Event(), threading.Event()
-    log = LiveLog()
+    emu, drv, skip, port, stop, ready, log = _live_notes_on(robot, ctrl)
     rules = _OneWay(robot)
     th = threading.Thread(
         target=lambda: run_midi(port, drv, log=log, stop=stop, rules=rules, ready=ready)
