@@ -75,9 +75,12 @@ class SSC32Driver(ServoController):
         n = 0
         for name, deg in targets.items():
             if name in self.driven:
-                pw = min(max(int(self.wire_units(name, deg)), PW_RANGE[0]), PW_RANGE[1])
-                n += len(f"#{self.channel(name).channel}P{pw}")
+                n += len(f"#{self.channel(name).channel}P{self._pulse_width(name, deg)}")
         return n + 5 if n else 0
+
+    def _pulse_width(self, name: str, deg: float) -> int:
+        """The pulse width (us) a frame names for joint ``name`` at ``deg``."""
+        return min(max(int(self.wire_units(name, deg)), PW_RANGE[0]), PW_RANGE[1])
 
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = []
@@ -86,9 +89,7 @@ class SSC32Driver(ServoController):
             t_needed = 0.0
             for name, deg in cmd.targets.items():
                 cal = self.channel(name)
-                pw = int(self.wire_units(name, deg))
-                pw = min(max(pw, PW_RANGE[0]), PW_RANGE[1])
-                parts.append(f"#{cal.channel}P{pw}")
+                parts.append(f"#{cal.channel}P{self._pulse_width(name, deg)}")
                 prev = self._prev.get(name, self.robot.joint(name).home)
                 limit = self.robot.joint(name).max_speed_dps
                 # a planned group time (the command's duration) holds, never faster than a limit

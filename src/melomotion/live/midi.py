@@ -219,8 +219,7 @@ def run_midi(
         else:
             pending.clear()  # the frames of the move before, not yet sent: this one takes over
             now = time.perf_counter() - t0
-            joints = [j for j in cmd.targets if j in driver.driven]
-            targets = {k: v for k, v in cmd.targets.items() if k in joints}
+            targets = {k: v for k, v in cmd.targets.items() if k in driver.driven}
             depart = now + caps.tx_expected(targets) + caps.latency
             pose, velocity = dict(driver.gate.position), None
             if flight is not None and depart < flight.end:  # from where it is, as fast as it goes

@@ -234,6 +234,10 @@ class _Move:
     a: float
     T: float
 
+    def velocity(self, t: float) -> float:
+        """The profile's signed velocity (deg/s) at time ``t``."""
+        return math.copysign(self.speed(t), self.x1 - self.x0)
+
     def speed(self, t: float) -> float:
         """The profile's speed (deg/s, >= 0) at time ``t``."""
         tau = t - self.t0
@@ -375,14 +379,10 @@ class Ramp(list):
 
     def state(self, t: float) -> tuple[dict[str, float], dict[str, float]]:
         """Each joint's position (degrees) and signed velocity (deg/s) on its profile at ``t``."""
-        pose, vel = {}, {}
-        for n, m in self.moves.items():
-            pose[n] = m.at(t)
-            if isinstance(m, _MoveOn):
-                vel[n] = m.velocity(t)
-            else:
-                vel[n] = math.copysign(m.speed(t), m.x1 - m.x0)
-        return pose, vel
+        return (
+            {n: m.at(t) for n, m in self.moves.items()},
+            {n: m.velocity(t) for n, m in self.moves.items()},
+        )
 
 
 def _thin(perf: Performance, caps: Capabilities) -> tuple[list[tuple[int, Cue]], dict, list]:
