@@ -4059,8 +4059,9 @@ def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
     render, steps of up to 44 degrees) that the servo ran at its own speed. Each move's frames are the ones play's
     plan makes for that move from that pose, leaving when the plan says. Through the servo
     model the decoded frames land every move when the listener says it lands, acceleration
-    included: 2-4 ms after on the ASC16 (a frame holds for its period), up to a period after
-    on the RCB-1 (whole-unit positions: play's ramps there do the same). A move's frames never
+    included: 1-3 ms after on the ASC16 (a frame holds for its period), 0-6 ms after on the
+    RCB-1 (its frames' whole degrees rounded toward the target: to the nearest, its moves
+    landed up to 22 ms after, a period, median 5 ms). A move's frames never
     leave before the move in flight has landed, and the log says each move's frames."""
     import numpy as np
     import soundfile as sf
@@ -4135,9 +4136,8 @@ def test_listening_on_a_ramp_controller_sends_each_move_as_a_ramp(
     ]
     assert len(off) >= 0.9 * len(cues)
     # a frame holds for its period: the servo trails the profile by a few milliseconds; on the
-    # RCB-1, whose positions are whole units, a ramp's first frame often rounds to where the
-    # joint is, and the move lands up to a period late (play's ramps there do the same)
-    late_ms = (3, 5) if ctrl == "asc16" else (8, 25)
+    # RCB-1, whose positions are whole units, a little more (its frames round toward the target)
+    late_ms = (3, 5) if ctrl == "asc16" else (3, 8)
     assert float(np.median(np.abs(off))) * 1e3 <= late_ms[0], off
     assert float(np.max(np.abs(off))) * 1e3 <= late_ms[1], off
     # each move's frames are the ones play's plan makes for that move from that pose, and its

@@ -355,3 +355,54 @@ def test_a_move_taken_over_in_flight_goes_on_within_the_limits_to_rest_on_its_ta
             for t in ts[::40]:
                 assert m.at(t) == pytest.approx(rest.at(t), abs=1e-6)
                 assert m.lead(t) == pytest.approx(rest.lead(t), abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["rcb1", "asc16"])
+def test_a_ramps_frames_round_toward_the_target_and_the_move_lands_on_time(name):
+    """A ramp's frame names a position the controller can express: its units rounded toward
+    the move's target, never past it, less than a unit ahead of the profile's own lead (the
+    last frame: the target, rounded to the nearest unit). Rounded to the nearest unit, a
+    frame early in a move often named where the joint already was: on the RCB-1's whole
+    degrees the servo then started a frame late, and through the servo model a move alone
+    landed 3.4 ms after its travel (median; at most 5.7 ms); now 1.3 ms (at most 3.7), and
+    on the ASC16 1.4 ms (at most 2.1), joints inverted or not, moving either way."""
+    from dataclasses import replace
+
+    from melomotion.motion.commanded import move_ramp, move_travel
+
+    robot, opts, _ = DRIVERS[name]
+    drv = get_driver(name)(robot, serial=object(), **_no_probe(opts))
+    caps = drv.capabilities()
+    exact = replace(caps, realize_position=None, realize_position_toward=None)
+    rng = np.random.default_rng(11)
+    late = []
+    for _ in range(60):
+        joints = [robot.joints[i] for i in rng.choice(len(robot.joints), 3, replace=False)]
+        pose = {
+            j.name: caps.position_of(j.name, j.clamp(float(rng.uniform(-40, 40)))) for j in joints
+        }
+        targets = {j.name: j.clamp(float(rng.uniform(-40, 40))) for j in joints}
+        frames = move_ramp(robot, caps, pose, targets, 0.5)
+        leads = move_ramp(robot, exact, pose, targets, 0.5)
+        assert [sp.t for sp in frames] == [sp.t for sp in leads]
+        for sp, ideal in zip(frames[:-1], leads[:-1], strict=True):
+            assert sp.targets.keys() == ideal.targets.keys()
+            for n, v in sp.targets.items():
+                unit = 1.0 / abs(robot.joint(n).controllers[drv.controller].per_degree)
+                to = caps.position_of(n, targets[n])
+                assert caps.position_of(n, v) == pytest.approx(v, abs=1e-9)  # a unit's angle
+                ahead = (v - ideal.targets[n]) * np.sign(to - pose[n])
+                # ahead of the lead by less than a unit, or on the target (the lead, going
+                # to the exact target, may pass its rounding)
+                assert -1e-9 <= ahead < unit + 1e-9 or v == to, (n, v, ideal.targets[n], to)
+                assert (to - v) * np.sign(to - pose[n]) >= -1e-9  # never past the target
+        assert frames[-1].targets == {n: caps.position_of(n, v) for n, v in targets.items()}
+        # alone, through the servo model: it lands when its travel says
+        to = {n: caps.position_of(n, v) for n, v in targets.items()}
+        perf = Performance(robot, "dance", "expressive", (Cue(0.5, to),), {"duration_s": 3.0})
+        start = {**robot.home, **pose}
+        sps = [SetPoint(0.0, start, None, None, -1, False, 0.0), *frames]
+        sps[-1] = SetPoint(sps[-1].t, sps[-1].targets, None, None, 0, True, sps[-1].t)
+        arrival = max(r.arrival for r in follow(perf, sps, rate=1000.0).report.reaches)
+        late.append(arrival - move_travel(robot, caps, pose, targets))  # from the cue's time
+    assert float(np.median(late)) <= 0.0025 and max(late) <= 0.0045, sorted(late)[-5:]

@@ -248,6 +248,7 @@ class ServoController:
             realize_speed=self.realized_speed,
             realize_acceleration=self.realized_acceleration,
             realize_position=self.realized_position,
+            realize_position_toward=self.realized_position_toward,
         )
 
     def frame_bytes(self, joints) -> int:
@@ -285,6 +286,26 @@ class ServoController:
         if cal is None:
             return degrees
         return cal.to_degrees(self.wire_units(name, degrees))
+
+    def realized_position_toward(self, name: str, degrees: float, target: float) -> float:
+        """The angle the controller really receives for a ramp's frame at ``degrees`` on its way
+        to ``target``: its units rounded toward the target, never past the target's own units
+        (:meth:`wire_units`). Rounded to the nearest unit instead, a frame early in a move often
+        names where the joint already is, and the servo starts a frame late: on the RCB-1's whole
+        degrees a KHR-1's move alone landed 3.4 ms after its travel (median; listening, 5.5 ms
+        after the beat). Rounded toward the target, a frame leads the profile by less than a
+        unit more than the ramp's feed-forward does, and the servo never passes the target."""
+        cal = self.robot.joint(name).controllers.get(self.controller)
+        if cal is None:
+            return degrees
+        q = self.position_step
+        u = cal.to_units(degrees) / q
+        end = self.wire_units(name, target)
+        if end > u * q:
+            units = min(math.ceil(u - 1e-9) * q, end)
+        else:
+            units = max(math.floor(u + 1e-9) * q, end)
+        return cal.to_degrees(units)
 
     def realized_acceleration(self, value: float) -> float:
         """The acceleration value the controller really receives (ASC16 units)."""

@@ -80,11 +80,20 @@ class Capabilities:
     realize_acceleration: Callable[[float], float] | None = None
     synchronized: bool = False  # one command's joints start and finish together (group moves)
     realize_position: Callable[[str, float], float] | None = None  # the controller's rounding
+    # ... and a ramp frame's, toward the move's target (joint, degrees, target)
+    realize_position_toward: Callable[[str, float, float], float] | None = None
     realize_group_time: Callable[[float], float] | None = None
 
     def position_of(self, joint: str, degrees: float) -> float:
         """The angle the controller really receives for ``degrees`` (its unit rounding)."""
         return self.realize_position(joint, degrees) if self.realize_position else degrees
+
+    def position_toward(self, joint: str, degrees: float, target: float) -> float:
+        """The angle the controller really receives for a ramp's frame at ``degrees`` on its way
+        to ``target``: its units rounded toward the target (where it rounds at all)."""
+        if self.realize_position_toward is not None:
+            return self.realize_position_toward(joint, degrees, target)
+        return self.position_of(joint, degrees)
 
     def group_time(self, seconds: float) -> float:
         return self.realize_group_time(seconds) if self.realize_group_time else seconds
@@ -639,7 +648,10 @@ def _ramp(k, cue, depart, mv, travel, caps, acc) -> list[SetPoint]:
     trailed by ``v^2 / (2 a)``. Each frame therefore names the profile's position one period
     ahead (it holds for a period) plus that stopping distance (feed-forward): the servo then
     follows the profile itself and lands on its note. The lead is never more than the joint's
-    stopping distance at its speed limit, and ends at zero on the target.
+    stopping distance at its speed limit, and ends at zero on the target. Where the controller
+    rounds positions, a frame's is rounded toward the target (never past it): less than a unit
+    more lead, where the nearest unit often named where the joint already was
+    (:meth:`melomotion.drivers.base.ServoController.realized_position_toward`).
     """
     moving = [n for n, m in mv.items() if m.T > 0]
     period = max(caps.frame_period, caps.tx(moving or list(mv)) / WIRE_SHARE)
@@ -654,7 +666,7 @@ def _ramp(k, cue, depart, mv, travel, caps, acc) -> list[SetPoint]:
         tgt = {}
         for name, m in mv.items():
             if m.T > 0 and t < m.t0 + m.T:
-                tgt[name] = m.lead(ahead)
+                tgt[name] = caps.position_toward(name, m.lead(ahead), cue.targets[name])
         if tgt:
             out.append(SetPoint(t, tgt, None, acc, k, False, t))
     return out
