@@ -406,3 +406,27 @@ def test_a_ramps_frames_round_toward_the_target_and_the_move_lands_on_time(name)
         arrival = max(r.arrival for r in follow(perf, sps, rate=1000.0).report.reaches)
         late.append(arrival - move_travel(robot, caps, pose, targets))  # from the cue's time
     assert float(np.median(late)) <= 0.0025 and max(late) <= 0.0045, sorted(late)[-5:]
+
+
+def test_a_ramps_frames_take_effect_when_their_own_bytes_have_arrived_acceleration_included():
+    """A live move's frames are timed by the bytes each will take (``move_ramp``): on the
+    ASC16, the first frame of a move at a new acceleration also tells each channel that (2
+    bytes a joint: 8.3 ms more for four joints at 9600 baud), the frames after it do not. Each
+    frame takes effect when the driver's own encoding of it, frame after frame, has arrived."""
+    from melomotion.drivers.base import Command
+    from melomotion.motion.commanded import move_ramp
+
+    drv = get_driver("asc16")(AL5A, serial=object())
+    caps = drv.capabilities()
+    pose = dict(AL5A.home)
+    for acc, first in ((20.0, 5), (20.0, 3), (42.0, 5), (None, 3)):  # bytes a joint
+        targets = {n: pose[n] + 25.0 for n in ("base", "shoulder", "elbow", "head")}
+        ramp = move_ramp(AL5A, caps, pose, targets, 1.0, acceleration=acc)
+        assert len(ramp) > 3
+        sizes = []
+        for sp in ramp:
+            data = drv.encode([Command(sp.send_t, sp.targets, None, sp.acceleration)])
+            assert sp.t - sp.send_t == pytest.approx(drv.transmit_time(len(data)) + caps.latency)
+            sizes.append(len(data) // len(sp.targets))
+        assert sizes == [first] + [3] * (len(ramp) - 1), (acc, sizes)
+        pose = dict(ramp[-1].targets)

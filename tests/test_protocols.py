@@ -97,6 +97,21 @@ def test_a_frames_expected_bytes_are_its_encoding_and_the_bound_is_above_them():
         assert drv.frame_bytes(list(targets)) >= want
         caps = drv.capabilities()
         assert caps.tx_expected(targets) == drv.transmit_time(want)
+    # the ASC16 tells a channel's acceleration only where it was told another: the bytes
+    # expected with an acceleration are the encoder's from its state, frame after frame
+    drv = get_driver("asc16")(AL5A, serial=object())
+    caps = drv.capabilities()
+    targets = {"base": 18.0, "shoulder": -6.8, "elbow": -6.8, "head": 17.0}
+    for acc, extra in ((20.0, 2), (20.0, 0), (None, 0), (35.4, 2), (35.0, 0), (300.0, 2)):
+        expected = drv.expected_frame_bytes(targets, acc)
+        assert caps.tx_expected(targets, acc) == drv.transmit_time(expected)
+        assert (
+            expected
+            == (3 + extra) * len(targets)
+            == len(drv.encode([Command(0, targets, None, acc)]))
+        )
+    drv.encode([Command(0, {"base": 0.0}, None, 9.0)])  # one channel told another
+    assert drv.expected_frame_bytes(targets, 255.0) == 3 * 4 + 2
     # the SSC-32's pulse widths of three digits and four, channels of one digit and two
     drv = get_driver("ssc32")(load_robot("al5a"), serial=object(), probe=False)
     for deg in (-89.0, -30.0, 0.0, 45.0, 89.0):

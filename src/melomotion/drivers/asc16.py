@@ -54,8 +54,13 @@ class ASC16Driver(ServoController):
         n = len([j for j in joints if j in self.driven])
         return 5 * n  # move (3) and, where it changes, acceleration (2)
 
-    def expected_frame_bytes(self, targets) -> int:
-        return 3 * len([j for j in targets if j in self.driven])  # the move alone
+    def expected_frame_bytes(self, targets, acceleration: float | None = None) -> int:
+        # the move, and the acceleration's 2 bytes where the channel was told another (encode)
+        joints = [j for j in targets if j in self.driven]
+        if acceleration is None:
+            return 3 * len(joints)
+        acc = int(round(min(max(acceleration, 1), 255)))
+        return sum(3 + 2 * (self._acc.get(self.channel(j).channel) != acc) for j in joints)
 
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = bytearray()

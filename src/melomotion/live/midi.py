@@ -220,7 +220,7 @@ def run_midi(
             pending.clear()  # the frames of the move before, not yet sent: this one takes over
             now = time.perf_counter() - t0
             targets = {k: v for k, v in cmd.targets.items() if k in driver.driven}
-            depart = now + caps.tx_expected(targets) + caps.latency
+            depart = now + caps.tx_expected(targets, cmd.acceleration) + caps.latency
             pose, velocity = dict(driver.gate.position), None
             if flight is not None and depart < flight.end:  # from where it is, as fast as it goes
                 on, velocity = flight.state(depart)

@@ -75,7 +75,7 @@ class Capabilities:
     frame_period: float = RAMP_PERIOD
     latency: float = 0.0
     tx_time: Callable[[Sequence[str]], float] | None = None
-    tx_expected_time: Callable[[Mapping[str, float]], float] | None = None
+    tx_expected_time: Callable[[Mapping[str, float], float | None], float] | None = None
     realize_speed: Callable[[str, float], float] | None = None
     realize_acceleration: Callable[[float], float] | None = None
     synchronized: bool = False  # one command's joints start and finish together (group moves)
@@ -101,10 +101,12 @@ class Capabilities:
     def tx(self, joints: Sequence[str]) -> float:
         return self.tx_time(joints) if self.tx_time is not None else 0.0
 
-    def tx_expected(self, targets: Mapping[str, float]) -> float:
-        """When a frame setting ``targets`` has most likely arrived, after it was sent (s)."""
+    def tx_expected(self, targets: Mapping[str, float], acceleration: float | None = None) -> float:
+        """When a frame setting ``targets`` has most likely arrived, after it was sent (s); with
+        ``acceleration``, where it tells the controller that (an ASC16's set-up, sent only where
+        a channel was told another: from the controller's state now)."""
         if self.tx_expected_time is not None:
-            return self.tx_expected_time(targets)
+            return self.tx_expected_time(targets, acceleration)
         return self.tx(list(targets))
 
     def speed_of(self, joint: str, dps: float) -> float:
@@ -557,14 +559,14 @@ def move_ramp(
     the RCB-1), as :func:`plan_commands` realises a cue's move there: a ramp of set-points
     along each joint's trapezoid, one frame a period, the last exactly on the targets (with
     each set-point's ``send_t``, none leaving before ``wire_free``, each timed by the bytes it
-    most likely takes, as ``play``'s scheduler sends a frame by its real bytes: where a frame
-    also carries an acceleration that changed, it takes effect 2 bytes a joint later). The
-    first takes effect at ``depart``; each joint runs at its ``speeds`` entry (deg/s, within
-    its limit; default: the limit) and accelerates at ``acceleration`` (an ASC16 value, where
-    the controller takes one, sent with each frame) or its limit. A live listener sends its
-    moves so, as ``play`` sends a show's: a single frame to the targets would be a step the
-    servo runs at whatever speed it has, not the robot file's limit, and its landing would not
-    be the one :func:`move_travel` gives.
+    most likely takes, as ``play``'s scheduler sends a frame by its real bytes: the first
+    frame's with the acceleration's set-up where the controller was told another, as an ASC16
+    then sends it, 2 bytes a joint). The first takes effect at ``depart``; each joint runs at
+    its ``speeds`` entry (deg/s, within its limit; default: the limit) and accelerates at
+    ``acceleration`` (an ASC16 value, where the controller takes one, sent with each frame) or
+    its limit. A live listener sends its moves so, as ``play`` sends a show's: a single frame
+    to the targets would be a step the servo runs at whatever speed it has, not the robot
+    file's limit, and its landing would not be the one :func:`move_travel` gives.
 
     ``velocity``: each joint's signed speed (deg/s) at ``pose`` when the move takes effect,
     where it takes over one in flight (:meth:`Ramp.state` of that move's ramp at ``depart``):
@@ -683,11 +685,17 @@ def _on_the_wire(
     ``wire_free`` on, each frame's bound). It takes effect its transmit time and the latency
     after it leaves: by the bound (``tx``; a show's scheduler then sends each frame by its real
     bytes, :func:`melomotion.show.plan_show`), or, ``expected``, by the bytes it most likely
-    takes (:meth:`Capabilities.tx_expected`: a live move's frames, sent at these times)."""
-    out = []
+    takes (:meth:`Capabilities.tx_expected`: a live move's frames, sent at these times; a
+    frame's acceleration is asked about only where it differs from the frame before's, as the
+    controller is told it once)."""
+    out, told = [], math.nan  # the acceleration the frame before told (nan: none yet)
     for sp in sorted(setpoints, key=lambda s: s.t):
         tx = caps.tx(list(sp.targets))
-        arrive = caps.tx_expected(sp.targets) if expected else tx
+        if expected:  # a change of acceleration costs its set-up once, in the first frame
+            acc = sp.acceleration if sp.acceleration != told else None
+            arrive, told = caps.tx_expected(sp.targets, acc), sp.acceleration
+        else:
+            arrive = tx
         send = max(sp.t - arrive - latency, wire_free)
         wire_free = send + tx
         out.append(replace(sp, t=send + arrive + latency, send_t=send))
