@@ -73,7 +73,7 @@ nothing.
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
         [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps |
          --after-silence S] [--block-ms MS] [--gain-db G] [--auto-gain]
-        [--room RT60 [--room-drr DB] [--room-snr DB]] [--controller ssc32|asc16|rcb1]
+        [--room RT60 [--room-drr DB] [--room-snr DB]] [--controller ssc32|asc16|rcb1|maestro]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -113,7 +113,9 @@ desk is.
 ``--controller`` sends the moves to another board's emulator: ``asc16`` (the AL5A on the
 thesis's board) or ``rcb1`` (the KHR-1's), which take no speed: there each move leaves as a ramp
 of frames (as ``play`` sends a move there), and lands when the servo model's joints arrive on its
-last frame's positions (:func:`_ramp_landings`); the speed-limit timing is the SSC-32's alone.
+last frame's positions (:func:`_ramp_landings`); ``maestro`` (the AL5A on a Pololu Maestro at
+115200 baud) takes a speed per channel, told only where it changes. The speed-limit timing
+(``model="speed"``) is the SSC-32's alone.
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
 time: imports, model load, logging and the driver included.
@@ -361,7 +363,7 @@ AUTO_GAIN = False  # --auto-gain: the live path hears every clip at one level (l
 # default: group moves with a time, T) or, taking no speed, the ASC16 (the thesis's board) and
 # the RCB-1, where each move leaves as a ramp of frames (LiveDance._out)
 CONTROLLER = "ssc32"
-ROBOT_OF = {"ssc32": "al5a", "asc16": "al5a", "rcb1": "khr1"}
+ROBOT_OF = {"ssc32": "al5a", "asc16": "al5a", "rcb1": "khr1", "maestro": "al5a"}
 BAUD_OF = {"ssc32": 115200}  # the others at their driver's default
 # --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
 # and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
@@ -554,6 +556,9 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
     own bytes: the writes between (set-up, the slow way home in a silence) move the servos too
     and are followed, but land nothing.
 
+    On a Maestro a move's speeds are what each channel was told last (the encoder tells a
+    speed only where it changes).
+
     ``model="speed"``: each joint at its speed limit from the moment its bytes take effect,
     with no acceleration (the benchmark's only model until December 2026, and how the listener
     timed its moves then; by the servo model those moves landed some 125 ms after that; the
@@ -562,12 +567,24 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
         return _at_speed(dance, robot, wire, drv)
     if not drv.capabilities().speed:
         return _ramp_landings(dance, robot, wire, drv)
-    from melomotion.drivers.emulators.protocols import SSC32Emulator
+    from melomotion.drivers.emulators.protocols import MaestroEmulator, SSC32Emulator
     from melomotion.motion.commanded import SetPoint
     from melomotion.performance import Cue
 
-    by_ch = {j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers}
-    units = {ch: j.controllers["ssc32"].to_units(j.home) for ch, j in by_ch.items()}
+    if drv.name == "maestro":
+        told: dict = {}  # a Maestro channel keeps the speed it was told last
+
+        def move(decoded, settings):
+            return MaestroEmulator.move(robot, decoded, settings, told)
+    else:
+        by_ch = {
+            j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers
+        }
+        units = {ch: j.controllers["ssc32"].to_units(j.home) for ch, j in by_ch.items()}
+
+        def move(decoded, settings):
+            return SSC32Emulator.move(robot, decoded, settings, units)
+
     lat = robot.show.latency_ms / 1000
     if getattr(dance.sent, "start", 0):  # a clip longer than the moves a listener keeps
         raise SystemExit(
@@ -577,7 +594,7 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
     c = next(moves, None)
     sps, cues = [], []
     for at, (data, decoded, settings) in zip(wire.times, wire.writes, strict=True):
-        targets, speeds = SSC32Emulator.move(robot, decoded, settings, units)
+        targets, speeds = move(decoded, settings)
         if not targets:
             continue
         t = at + drv.transmit_time(len(data)) + lat
@@ -1177,8 +1194,8 @@ def main(argv=None) -> int:
         choices=tuple(ROBOT_OF),
         default=CONTROLLER,
         help="the board the moves go to (its emulator): ssc32 (the AL5A's, default), asc16 "
-        "(the AL5A on the thesis's board) or rcb1 (the KHR-1's); the last two take no speed: "
-        "each move is a ramp of frames",
+        "(the AL5A on the thesis's board), rcb1 (the KHR-1's; these two take no speed: each "
+        "move is a ramp of frames) or maestro (the AL5A on a Pololu Maestro)",
     )
     ap.add_argument(
         "--no-warm-up",

@@ -4014,7 +4014,13 @@ def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planne
 
 @pytest.mark.parametrize(
     "robot_name, ctrl, baud",
-    [("al5a", "ssc32", 9600), ("al5a", "ssc32", 115200), ("al5a", "asc16", 9600)],
+    [
+        ("al5a", "ssc32", 9600),
+        ("al5a", "ssc32", 115200),
+        ("al5a", "asc16", 9600),
+        ("al5a", "maestro", 9600),
+        ("al5a", "maestro", 115200),
+    ],
 )
 def test_a_live_move_lands_when_the_listener_says_whatever_the_baud(
     robot_name, ctrl, baud, rag_render, tmp_path
@@ -4025,7 +4031,9 @@ def test_a_live_move_lands_when_the_listener_says_whatever_the_baud(
     for its own length (as the benchmark times them), land every move of 20 s of the rag when
     the listener says, 1-3 ms after (the servo trails a frame), at 9600 baud as at 115200. By
     the bound they took effect, and landed, 4-6 ms early at 9600 (SSC-32 group moves of four
-    joints: 33 bytes, budgeted 39; ASC16 frames 3 bytes a joint, budgeted 5)."""
+    joints: 33 bytes, budgeted 39; ASC16 frames 3 bytes a joint, budgeted 5), and on a Maestro,
+    which is told a channel's speed only where it changes (a move at the limits: its targets
+    alone, half the bound), 17 ms early at 9600 and 1.4 ms at 115200."""
     import numpy as np
     import soundfile as sf
 

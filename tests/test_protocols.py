@@ -78,10 +78,11 @@ def test_ssc32_group_move():
 
 def test_a_frames_expected_bytes_are_its_encoding_and_the_bound_is_above_them():
     """A move's timing is reckoned from the bytes its frame most likely takes (the plan's
-    ``tx_expected``), its wire budget from an upper bound: on the SSC-32, the ASC16 (no
-    acceleration change) and the RCB-1 the expected bytes are the encoder's own, here for the
-    thesis's poses and every pulse width's digits; the bound is never under them. At 9600 baud
-    the bound is 4-8 ms over an AL5A frame, and moves timed by it took effect that early."""
+    ``tx_expected``), its wire budget from an upper bound: on the SSC-32, the ASC16, the RCB-1
+    and the Maestro the expected bytes are the encoder's own, here for the thesis's poses,
+    every pulse width's digits, and the accelerations and speeds a channel is told only where
+    it was told others; the bound is never under them. At 9600 baud the bound is 4-8 ms over
+    an AL5A frame, and moves timed by it took effect that early."""
     cases = [
         ("ssc32", AL5A, {"probe": False}, {"base": 18.0, "head": -9.0}),  # 100 ms: T100
         ("ssc32", AL5A, {"probe": False}, {"base": 60.0, "shoulder": -60.0, "elbow": 0.0}),
@@ -112,6 +113,20 @@ def test_a_frames_expected_bytes_are_its_encoding_and_the_bound_is_above_them():
         )
     drv.encode([Command(0, {"base": 0.0}, None, 9.0)])  # one channel told another
     assert drv.expected_frame_bytes(targets, 255.0) == 3 * 4 + 2
+    # the Maestro tells a channel its speed only where it was told another: a listener's moves
+    # on the beat, at the limits, are half the bound, its slow way home is not
+    for opts in ({"probe": False}, {"protocol": "pololu", "crc": True, "probe": False}):
+        drv = get_driver("maestro")(AL5A, serial=object(), **opts)
+        caps = drv.capabilities()
+        limits = {n: AL5A.joint(n).max_speed_dps for n in targets}
+        slow = {n: v * 0.25 for n, v in limits.items()}
+        for speeds in (None, None, slow, slow, limits, {"base": 10.0}):
+            expected = drv.expected_frame_bytes(targets, None, speeds)
+            assert caps.tx_expected(targets, speeds=speeds) == drv.transmit_time(expected)
+            assert expected == len(drv.encode([Command(0, targets, speeds)])), (opts, speeds)
+            assert drv.frame_bytes(list(targets)) >= expected
+        packet = drv.frame_bytes(list(targets)) // (2 * len(targets))  # 4 bytes, or 7
+        assert drv.expected_frame_bytes(targets) == 5 * packet  # the base told 10 deg/s before
     # the SSC-32's pulse widths of three digits and four, channels of one digit and two
     drv = get_driver("ssc32")(load_robot("al5a"), serial=object(), probe=False)
     for deg in (-89.0, -30.0, 0.0, 45.0, 89.0):

@@ -54,7 +54,7 @@ class ASC16Driver(ServoController):
         n = len([j for j in joints if j in self.driven])
         return 5 * n  # move (3) and, where it changes, acceleration (2)
 
-    def expected_frame_bytes(self, targets, acceleration: float | None = None) -> int:
+    def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
         # the move, and the acceleration's 2 bytes where the channel was told another (encode)
         joints = [j for j in targets if j in self.driven]
         if acceleration is None:

@@ -244,8 +244,8 @@ class ServoController:
             frame_period=self.ramp_period,
             latency=self.robot.show.latency_ms / 1000,
             tx_time=lambda joints: self.transmit_time(self.frame_bytes(joints)),
-            tx_expected_time=lambda targets, acc=None: self.transmit_time(
-                self.expected_frame_bytes(targets, acc)
+            tx_expected_time=lambda targets, acc=None, speeds=None: self.transmit_time(
+                self.expected_frame_bytes(targets, acc, speeds)
             ),
             realize_speed=self.realized_speed,
             realize_acceleration=self.realized_acceleration,
@@ -258,11 +258,11 @@ class ServoController:
         a speed change). Default: 8 per joint."""
         return 8 * len([j for j in joints if j in self.driven])
 
-    def expected_frame_bytes(self, targets, acceleration: float | None = None) -> int:
-        """The bytes one command setting ``targets`` (joint -> degrees) at ``acceleration``
-        most likely takes: its own encoding, with a set-up only where the controller was told
-        another setting before (what a move's timing is reckoned from:
-        :meth:`Capabilities.tx_expected`). Default: the bound."""
+    def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
+        """The bytes one command setting ``targets`` (joint -> degrees) at ``acceleration`` and
+        ``speeds`` (joint -> deg/s; default: the limits) most likely takes: its own encoding,
+        with a set-up only where the controller was told another setting before (what a move's
+        timing is reckoned from: :meth:`Capabilities.tx_expected`). Default: the bound."""
         return self.frame_bytes(list(targets))
 
     def realized_speed(self, name: str, dps: float) -> float:

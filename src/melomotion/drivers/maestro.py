@@ -85,6 +85,18 @@ class MaestroDriver(ServoController):
         pkt = (6 if self.protocol == "pololu" else 4) + (1 if self.crc else 0)
         return 2 * pkt * n  # set target and, where it changes, set speed
 
+    def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
+        # set target, and set speed where the channel was told another speed (encode): a
+        # listener's moves on the beat, at the limits, are half the bound
+        pkt = (6 if self.protocol == "pololu" else 4) + (1 if self.crc else 0)
+        n = 0
+        for name in targets:
+            if name in self.driven:
+                want = (speeds or {}).get(name) or self.robot.joint(name).max_speed_dps
+                told = self._speed.get(self.channel(name).channel)
+                n += pkt * (2 if told != self.speed_units(name, want) else 1)
+        return n
+
     def realized_speed(self, name: str, dps: float) -> float:
         return self.speed_units(name, dps) * 100 / 4 / abs(self.channel(name).per_degree)
 

@@ -49,7 +49,7 @@ class RCB1Driver(ServoController):
         boards = {self.channel(j).board for j in joints if j in self.driven}
         return 18 * len(boards)  # a 16-byte frame per board and its 2-byte acknowledgement
 
-    def expected_frame_bytes(self, targets, acceleration: float | None = None) -> int:
+    def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
         # the frames take effect once their 16 bytes are in: the acknowledgement comes after
         return 16 * len({self.channel(j).board for j in targets if j in self.driven})
 

@@ -69,7 +69,7 @@ class SSC32Driver(ServoController):
         n = len([j for j in joints if j in self.driven])
         return 8 * n + 7  # "#31P2500" per joint, "T65535\r"
 
-    def expected_frame_bytes(self, targets, acceleration: float | None = None) -> int:
+    def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
         """``#<channel>P<pulse width>`` per joint, as :meth:`encode` writes it, and a group time
         of three digits (``T100`` to ``T999``: most moves) and the carriage return."""
         n = 0

@@ -2334,12 +2334,12 @@ class LiveDance:
             lo, hi = (mid, hi) if self._lead(part(mid)) <= time else (lo, mid)
         return part(lo), lo
 
-    def _arrive(self, targets) -> float:
-        """From a command to ``targets`` leaving until it takes effect: its bytes' expected
-        transmit time (:meth:`melomotion.motion.commanded.Capabilities.tx_expected`, the frame's
-        own encoding; ``self.tx``, the wire's budget, is an upper bound of it) and the
-        latency."""
-        return self.caps.tx_expected(targets) + self.latency
+    def _arrive(self, targets, speeds=None) -> float:
+        """From a command to ``targets`` (at ``speeds``, or the limits) leaving until it takes
+        effect: its bytes' expected transmit time
+        (:meth:`melomotion.motion.commanded.Capabilities.tx_expected`, the frame's own encoding;
+        ``self.tx``, the wire's budget, is an upper bound of it) and the latency."""
+        return self.caps.tx_expected(targets, speeds=speeds) + self.latency
 
     def _lead(self, targets) -> float:
         """How long before its beat a move to ``targets`` leaves: the servos' travel from the
@@ -2416,8 +2416,9 @@ class LiveDance:
         slow = {j.name: j.max_speed_dps * 0.25 for j in self.joints}
         travel = max(abs(self.pose[n] - v) / slow[n] for n, v in home.items())
         at = max(t, self.wire_free, self.last_land)
+        arrive = self._arrive(home, slow)  # before it is sent: the speeds it tells are new
         self._out(at, home, slow, send)
-        self.rest_until = at + self._arrive(home) + travel  # on a ramp controller too
+        self.rest_until = at + arrive + travel  # on a ramp controller too
         self.pose.update(home)
         self.breath_from = None
         self._say("rest", t, message="silence: the robot rests at home")

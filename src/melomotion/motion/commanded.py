@@ -59,12 +59,13 @@ class Capabilities:
     command start and finish together (an SSC-32 group move), ``realize_group_time`` its
     rounding. ``acceleration``: the cue's acceleration is sent (else the servo accelerates at
     its own limit). ``tx_time(joints)``: seconds to transmit one frame that moves these joints
-    (0: an ideal wire): an upper bound, the wire's budget. ``tx_expected_time(targets)``: the
-    seconds a frame setting these targets (degrees, as the controller rounds them) most likely
-    takes, by its own encoding (the set-ups a frame carries only where a setting changes left
-    out): when its bytes have arrived, what a move's timing is reckoned from (default: the bound;
-    at 9600 baud the bound is 4-8 ms over an AL5A's frame on the SSC-32 and the ASC16, and moves
-    timed by it took effect, and landed, that much early). ``realize_speed(joint, dps)``: the
+    (0: an ideal wire): an upper bound, the wire's budget. ``tx_expected_time(targets,
+    acceleration, speeds)``: the seconds a frame setting these targets (degrees, as the
+    controller rounds them) most likely takes, by its own encoding (a set-up only where the
+    frame tells the controller a setting it was not told last): when its bytes have arrived,
+    what a move's timing is reckoned from (default: the bound; at 9600 baud the bound is 4-8
+    ms over an AL5A's frame on the SSC-32 and the ASC16, and moves timed by it took effect,
+    and landed, that much early). ``realize_speed(joint, dps)``: the
     speed the controller will really run when asked for ``dps`` (unit rounding). ``latency``:
     the controller's processing delay before a move starts.
     """
@@ -75,7 +76,7 @@ class Capabilities:
     frame_period: float = RAMP_PERIOD
     latency: float = 0.0
     tx_time: Callable[[Sequence[str]], float] | None = None
-    tx_expected_time: Callable[[Mapping[str, float], float | None], float] | None = None
+    tx_expected_time: Callable[..., float] | None = None
     realize_speed: Callable[[str, float], float] | None = None
     realize_acceleration: Callable[[float], float] | None = None
     synchronized: bool = False  # one command's joints start and finish together (group moves)
@@ -101,12 +102,18 @@ class Capabilities:
     def tx(self, joints: Sequence[str]) -> float:
         return self.tx_time(joints) if self.tx_time is not None else 0.0
 
-    def tx_expected(self, targets: Mapping[str, float], acceleration: float | None = None) -> float:
+    def tx_expected(
+        self,
+        targets: Mapping[str, float],
+        acceleration: float | None = None,
+        speeds: Mapping[str, float] | None = None,
+    ) -> float:
         """When a frame setting ``targets`` has most likely arrived, after it was sent (s); with
-        ``acceleration``, where it tells the controller that (an ASC16's set-up, sent only where
-        a channel was told another: from the controller's state now)."""
+        ``acceleration`` and ``speeds`` (default: the limits), where it tells the controller
+        those (an ASC16's acceleration, a Maestro's speeds: set-ups sent only where a channel
+        was told another, from the controller's state now)."""
         if self.tx_expected_time is not None:
-            return self.tx_expected_time(targets, acceleration)
+            return self.tx_expected_time(targets, acceleration, speeds)
         return self.tx(list(targets))
 
     def speed_of(self, joint: str, dps: float) -> float:

@@ -194,6 +194,28 @@ class MaestroEmulator(Emulator):
                 out += b"\x00"
         return out
 
+    @staticmethod
+    def move(robot, received, settings, told: dict) -> tuple[dict, dict]:
+        """One write's move, as the robot's joints see it: each joint's target (degrees, by its
+        Maestro calibration) and the speed its channel runs at (deg/s; a channel keeps the
+        speed it was told last, ``told``: channel -> units, moved on here; 0, no limit: left
+        out). A set-speed unit is 0.25 us per 10 ms (Pololu, "Maestro Servo Controller User's
+        Guide", "Serial Servo Commands")."""
+        by_ch = {
+            j.controllers["maestro"].channel: j for j in robot.joints if "maestro" in j.controllers
+        }
+        for what, ch, v in settings:
+            if what == "speed":
+                told[ch] = v
+        targets, speeds = {}, {}
+        for ch, us in received:
+            j = by_ch[ch]
+            cal = j.controllers["maestro"]
+            targets[j.name] = cal.to_degrees(us)
+            if told.get(ch):
+                speeds[j.name] = told[ch] * 25.0 / abs(cal.per_degree)  # us/s over us/degree
+        return targets, speeds
+
 
 class RCB1Emulator(Emulator):
     controller = "rcb1"
