@@ -73,7 +73,8 @@ nothing.
         [--no-five-minutes] [--no-warm-up] [--paced] [--jobs N] [--clip NAME]
         [--tempo-given | --tapped | --tapped-along | --counted-in | --counted-in-taps |
          --after-silence S] [--block-ms MS] [--gain-db G] [--auto-gain]
-        [--room RT60 [--room-drr DB] [--room-snr DB]] [--controller ssc32|asc16|rcb1|maestro]
+        [--room RT60 [--room-drr DB] [--room-snr DB]]
+        [--controller ssc32|asc16|rcb1|maestro|dynamixel]
 
 ``--jobs 2`` runs the renders in two processes (about half the wall time on this machine; every
 figure but the x-real-time column is the same as with one: the tracker is deterministic and each
@@ -114,7 +115,8 @@ desk is.
 thesis's board) or ``rcb1`` (the KHR-1's), which take no speed: there each move leaves as a ramp
 of frames (as ``play`` sends a move there), and lands when the servo model's joints arrive on its
 last frame's positions (:func:`_ramp_landings`); ``maestro`` (the AL5A on a Pololu Maestro at
-115200 baud) takes a speed per channel, told only where it changes. The speed-limit timing
+115200 baud) and ``dynamixel`` (the example four-servo X-series arm, ``examples/robots/dxl_arm.yaml``,
+at 57600) take a speed per channel, told only where it changes. The speed-limit timing
 (``model="speed"``) is the SSC-32's alone.
 ``--paced`` also runs ``melomotion listen --input-file`` on the 5-minute render at real-time pace
 (5 minutes) and reports the whole command's CPU (user + system, from the kernel) over its wall
@@ -363,7 +365,13 @@ AUTO_GAIN = False  # --auto-gain: the live path hears every clip at one level (l
 # default: group moves with a time, T) or, taking no speed, the ASC16 (the thesis's board) and
 # the RCB-1, where each move leaves as a ramp of frames (LiveDance._out)
 CONTROLLER = "ssc32"
-ROBOT_OF = {"ssc32": "al5a", "asc16": "al5a", "rcb1": "khr1", "maestro": "al5a"}
+ROBOT_OF = {
+    "ssc32": "al5a",
+    "asc16": "al5a",
+    "rcb1": "khr1",
+    "maestro": "al5a",
+    "dynamixel": str(Path(__file__).resolve().parents[1] / "examples" / "robots" / "dxl_arm.yaml"),
+}
 BAUD_OF = {"ssc32": 115200}  # the others at their driver's default
 # --tapped-along: the operator keeps time as people tapping with a sequence do, by linear phase
 # and period correction (Mates, "A model of synchronization of motor acts to a stimulus sequence",
@@ -556,7 +564,7 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
     own bytes: the writes between (set-up, the slow way home in a silence) move the servos too
     and are followed, but land nothing.
 
-    On a Maestro a move's speeds are what each channel was told last (the encoder tells a
+    On a Maestro or a Dynamixel bus a move's speeds are what each channel was told last (the encoder tells a
     speed only where it changes).
 
     ``model="speed"``: each joint at its speed limit from the moment its bytes take effect,
@@ -567,15 +575,20 @@ def landings(dance, robot, wire, drv, model: str = "servo") -> list[float]:
         return _at_speed(dance, robot, wire, drv)
     if not drv.capabilities().speed:
         return _ramp_landings(dance, robot, wire, drv)
-    from melomotion.drivers.emulators.protocols import MaestroEmulator, SSC32Emulator
+    from melomotion.drivers.emulators.protocols import (
+        DynamixelEmulator,
+        MaestroEmulator,
+        SSC32Emulator,
+    )
     from melomotion.motion.commanded import SetPoint
     from melomotion.performance import Cue
 
-    if drv.name == "maestro":
-        told: dict = {}  # a Maestro channel keeps the speed it was told last
+    if drv.name in ("maestro", "dynamixel"):
+        told: dict = {}  # a channel keeps the speed it was told last
+        emulator = MaestroEmulator if drv.name == "maestro" else DynamixelEmulator
 
         def move(decoded, settings):
-            return MaestroEmulator.move(robot, decoded, settings, told)
+            return emulator.move(robot, decoded, settings, told)
     else:
         by_ch = {
             j.controllers["ssc32"].channel: j for j in robot.joints if "ssc32" in j.controllers
@@ -1195,7 +1208,8 @@ def main(argv=None) -> int:
         default=CONTROLLER,
         help="the board the moves go to (its emulator): ssc32 (the AL5A's, default), asc16 "
         "(the AL5A on the thesis's board), rcb1 (the KHR-1's; these two take no speed: each "
-        "move is a ramp of frames) or maestro (the AL5A on a Pololu Maestro)",
+        "move is a ramp of frames), maestro (the AL5A on a Pololu Maestro) or dynamixel (the "
+        "example X-series arm)",
     )
     ap.add_argument(
         "--no-warm-up",
@@ -1415,7 +1429,8 @@ def main(argv=None) -> int:
     print(
         f"\nclips within 30 ms mean and 60 ms p95 (at the level kept), with at least "
         f"{MIN_HIT:.0%} of their beats landed on: {met} of {len(rows)} (the servo model, "
-        f"{CONTROLLER}: the {ROBOT_OF[CONTROLLER].upper()}'s moves as its emulator decoded them)"
+        f"{CONTROLLER}: the {Path(ROBOT_OF[CONTROLLER]).stem.upper()}'s moves as its emulator "
+        "decoded them)"
         + (
             f"; {met_speed} with the moves timed at the speed limit alone (no acceleration: how "
             "the benchmark and the listener timed them until December 2026)"

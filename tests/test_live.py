@@ -4020,6 +4020,8 @@ def test_a_ramp_controller_following_a_faster_daw_never_steps_faster_than_planne
         ("al5a", "asc16", 9600),
         ("al5a", "maestro", 9600),
         ("al5a", "maestro", 115200),
+        ("examples/robots/dxl_arm.yaml", "dynamixel", 57600),
+        ("examples/robots/dxl_arm.yaml", "dynamixel", 1000000),
     ],
 )
 def test_a_live_move_lands_when_the_listener_says_whatever_the_baud(
@@ -4033,7 +4035,9 @@ def test_a_live_move_lands_when_the_listener_says_whatever_the_baud(
     the bound they took effect, and landed, 4-6 ms early at 9600 (SSC-32 group moves of four
     joints: 33 bytes, budgeted 39; ASC16 frames 3 bytes a joint, budgeted 5), and on a Maestro,
     which is told a channel's speed only where it changes (a move at the limits: its targets
-    alone, half the bound), 17 ms early at 9600 and 1.4 ms at 115200."""
+    alone, half the bound), 17 ms early at 9600 and 1.4 ms at 115200; on a Dynamixel bus (the
+    example X-series arm: goals alone, 34 bytes, budgeted 72) 4-6 ms early at its default
+    57600."""
     import numpy as np
     import soundfile as sf
 

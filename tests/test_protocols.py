@@ -78,8 +78,8 @@ def test_ssc32_group_move():
 
 def test_a_frames_expected_bytes_are_its_encoding_and_the_bound_is_above_them():
     """A move's timing is reckoned from the bytes its frame most likely takes (the plan's
-    ``tx_expected``), its wire budget from an upper bound: on the SSC-32, the ASC16, the RCB-1
-    and the Maestro the expected bytes are the encoder's own, here for the thesis's poses,
+    ``tx_expected``), its wire budget from an upper bound: on the SSC-32, the ASC16, the RCB-1,
+    the Maestro and a Dynamixel bus the expected bytes are the encoder's own, here for the thesis's poses,
     every pulse width's digits, and the accelerations and speeds a channel is told only where
     it was told others; the bound is never under them. At 9600 baud the bound is 4-8 ms over
     an AL5A frame, and moves timed by it took effect that early."""
@@ -127,6 +127,24 @@ def test_a_frames_expected_bytes_are_its_encoding_and_the_bound_is_above_them():
             assert drv.frame_bytes(list(targets)) >= expected
         packet = drv.frame_bytes(list(targets)) // (2 * len(targets))  # 4 bytes, or 7
         assert drv.expected_frame_bytes(targets) == 5 * packet  # the base told 10 deg/s before
+    # a Dynamixel bus: one sync write of goals, and one of profile velocities only where a
+    # servo was told another; reckoning a frame tells the servos nothing
+    drv = get_driver("dynamixel")(DXL, serial=object(), probe=False)
+    drv._velocity = {
+        drv.channel(n).channel: drv.velocity_units(DXL.joint(n).max_speed_dps)
+        for n in DXL.joint_names
+    }  # as on_open leaves it
+    caps = drv.capabilities()
+    dxl = {"waist": 30.0, "shoulder": -45.0, "elbow": 20.0, "wrist": -10.0}
+    assert drv.expected_frame_bytes(dxl) == 14 + 5 * 4  # 34 bytes: the goals alone
+    for speeds in (None, {"waist": 40.0}, {"waist": 40.0}, None, {"elbow": 90.0, "wrist": 5.0}):
+        expected = drv.expected_frame_bytes(dxl, None, speeds)
+        assert caps.tx_expected(dxl, speeds=speeds) == drv.transmit_time(expected)
+        assert drv.expected_frame_bytes(dxl, None, speeds) == expected  # nothing was told
+        assert expected == len(drv.encode([Command(0, dxl, speeds)])), speeds
+        assert drv.frame_bytes(list(dxl)) >= expected
+    assert drv.expected_frame_bytes({"waist": 0.0}) == 14 + 5  # told its limit last
+    assert drv.expected_frame_bytes({"elbow": 0.0}) == 14 + 5 + 14 + 5  # back to its limit
     # the SSC-32's pulse widths of three digits and four, channels of one digit and two
     drv = get_driver("ssc32")(load_robot("al5a"), serial=object(), probe=False)
     for deg in (-89.0, -30.0, 0.0, 45.0, 89.0):

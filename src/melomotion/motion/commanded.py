@@ -110,8 +110,8 @@ class Capabilities:
     ) -> float:
         """When a frame setting ``targets`` has most likely arrived, after it was sent (s); with
         ``acceleration`` and ``speeds`` (default: the limits), where it tells the controller
-        those (an ASC16's acceleration, a Maestro's speeds: set-ups sent only where a channel
-        was told another, from the controller's state now)."""
+        those (an ASC16's acceleration, a Maestro's speeds, a Dynamixel's profile velocities:
+        set-ups sent only where a channel was told another, from the controller's state now)."""
         if self.tx_expected_time is not None:
             return self.tx_expected_time(targets, acceleration, speeds)
         return self.tx(list(targets))

@@ -327,6 +327,31 @@ class DynamixelEmulator(Emulator):
                 self.malformed.append(f"unsupported instruction 0x{inst:02X}")
         return out
 
+    @staticmethod
+    def move(robot, received, settings, told: dict) -> tuple[dict, dict]:
+        """One write's move, as the robot's joints see it: each joint's goal (degrees, by its
+        Dynamixel calibration) and the profile velocity its servo runs at (deg/s; a servo keeps
+        the velocity it was told last, ``told``: ID -> units, moved on here; 0, no limit: left
+        out). A velocity unit is 0.229 rpm (ROBOTIS e-Manual, X series control table, Profile
+        Velocity, address 112)."""
+        from ..dynamixel import ADDR, VELOCITY_UNIT_RPM
+
+        by_id = {
+            j.controllers["dynamixel"].channel: j
+            for j in robot.joints
+            if "dynamixel" in j.controllers
+        }
+        for what, dxl_id, v in settings:
+            if what == f"register {ADDR['profile_velocity'][0]}":
+                told[dxl_id] = v
+        targets, speeds = {}, {}
+        for dxl_id, value in received:
+            j = by_id[dxl_id]
+            targets[j.name] = j.controllers["dynamixel"].to_degrees(value)
+            if told.get(dxl_id):
+                speeds[j.name] = told[dxl_id] * VELOCITY_UNIT_RPM * 6  # rpm -> deg/s
+        return targets, speeds
+
     def _store(self, dxl_id: int, addr: int, data: bytes) -> None:
         value = int.from_bytes(data, "little")
         self.registers.setdefault(dxl_id, {})[addr] = value
