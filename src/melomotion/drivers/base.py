@@ -217,6 +217,9 @@ class ServoController:
             )
         self.driven = {j.name for j in self.joints}
         self.skipped = [j.name for j in robot.joints if j.name not in self.driven]
+        # each joint's last ramp target and its units (realized_position_toward: a ramp asks
+        # for it every frame, and it costs half of planning a KHR-1's move)
+        self._toward: dict[str, tuple[float, float]] = {}
 
     def encoder_state(self) -> dict:
         """A copy of what the encoder remembers of the commands before (``ENCODER_STATE``): an
@@ -303,7 +306,10 @@ class ServoController:
             return degrees
         q = self.position_step
         u = cal.to_units(degrees) / q
-        end = self.wire_units(name, target)
+        told = self._toward.get(name)
+        if told is None or told[0] != target:
+            told = self._toward[name] = (target, self.wire_units(name, target))
+        end = told[1]
         if end > u * q:
             units = min(math.ceil(u - 1e-9) * q, end)
         else:

@@ -596,9 +596,11 @@ def move_ramp(
             mv[n] = _Move(pos[n], x1, depart, v, a, move_time(x1 - pos[n], v, a))
     travel = max((m.T for m in mv.values()), default=0.0)
     sps = _ramp(-1, Cue(depart, dict(targets)), depart, mv, travel, caps, acc_value)
-    if caps.realize_position is not None:
+    if caps.realize_position is not None:  # the frames before were rounded by _ramp already
         sps = [
             replace(sp, targets={n: caps.position_of(n, v) for n, v in sp.targets.items()})
+            if sp.final
+            else sp
             for sp in sps
         ]
     return Ramp(
