@@ -55,23 +55,33 @@ class ASC16Driver(ServoController):
         return 5 * n  # move (3) and, where it changes, acceleration (2)
 
     def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
-        # the move, and the acceleration's 2 bytes where the channel was told another (encode)
-        joints = [j for j in targets if j in self.driven]
+        """The move (3 bytes a joint), and the acceleration's 2 where the channel was told
+        another (the encoder's own rule, :meth:`_acceleration_change`)."""
+        return sum(
+            3
+            + 2 * (self._acceleration_change(self.channel(name).channel, acceleration) is not None)
+            for name in targets
+            if name in self.driven
+        )
+
+    def _acceleration_change(self, ch: int, acceleration: float | None) -> int | None:
+        """The acceleration (1..255) a command must tell channel ``ch`` before its move, or
+        ``None`` where the command names none or the channel has it already. One rule for
+        :meth:`encode` and :meth:`expected_frame_bytes`."""
         if acceleration is None:
-            return 3 * len(joints)
+            return None
         acc = int(round(min(max(acceleration, 1), 255)))
-        return sum(3 + 2 * (self._acc.get(self.channel(j).channel) != acc) for j in joints)
+        return None if self._acc.get(ch) == acc else acc
 
     def encode(self, commands: Sequence[Command]) -> bytes:
         out = bytearray()
         for cmd in commands:
             for name, deg in cmd.targets.items():
                 ch = self.channel(name).channel
-                if cmd.acceleration is not None:
-                    acc = int(round(min(max(cmd.acceleration, 1), 255)))
-                    if self._acc.get(ch) != acc:
-                        out += bytes([ASC16["set_acceleration"] + ch, acc])
-                        self._acc[ch] = acc
+                acc = self._acceleration_change(ch, cmd.acceleration)
+                if acc is not None:
+                    out += bytes([ASC16["set_acceleration"] + ch, acc])
+                    self._acc[ch] = acc
                 pos = int(self.wire_units(name, deg))
                 pos = min(max(pos, 0), MAX_POSITION)
                 out += bytes([ASC16["move_absolute"] + ch, pos >> 8, pos & 0xFF])

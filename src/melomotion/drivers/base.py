@@ -167,6 +167,17 @@ class SafetyGate:
         return Command(cmd.t, targets, speeds, acc, cmd.duration)
 
 
+def _copied(value):
+    """A copy of an encoder's state: dicts and lists copied all the way down, anything else (a
+    number, a string, a tuple) kept, as it cannot change (``copy.deepcopy`` takes five times
+    as long; :meth:`ServoController.encoded_frame_bytes` copies once a live frame)."""
+    if isinstance(value, dict):
+        return {k: _copied(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_copied(v) for v in value]
+    return value
+
+
 class ServoController:
     """Base class of every driver. Use as a context manager::
 
@@ -227,16 +238,13 @@ class ServoController:
         changed. Encoding commands ahead of sending them (a show planned a stretch at a time)
         moves it on; :meth:`restore_encoder` takes it back to the last frame sent, so the next
         frame is encoded against what the controller was really told."""
-        import copy
-
-        return {name: copy.deepcopy(getattr(self, name)) for name in self.ENCODER_STATE}
+        return {name: _copied(getattr(self, name)) for name in self.ENCODER_STATE}
 
     def restore_encoder(self, state: dict) -> None:
-        """Put back an :meth:`encoder_state`."""
-        import copy
-
+        """Put back an :meth:`encoder_state` (a copy of it: the same state can be put back
+        again)."""
         for name, value in state.items():
-            setattr(self, name, copy.deepcopy(value))
+            setattr(self, name, _copied(value))
 
     def capabilities(self) -> Capabilities:
         """What this controller can be told and what its wire costs, for the command plan."""
@@ -267,6 +275,24 @@ class ServoController:
         with a set-up only where the controller was told another setting before (what a move's
         timing is reckoned from: :meth:`Capabilities.tx_expected`). Default: the bound."""
         return self.frame_bytes(list(targets))
+
+    def encoded_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
+        """The length of :meth:`encode`'s bytes for one command setting ``targets`` at
+        ``acceleration`` and ``speeds``, encoded against a copy of what the controller was told
+        (:meth:`encoder_state`) and then put back, so nothing is told: exact by construction,
+        set-ups only where a setting changes. The drivers whose set-ups depend on what came
+        before (Maestro speeds, ASC16 accelerations, Dynamixel profile velocities) answer
+        :meth:`expected_frame_bytes` with it."""
+        moved = {n: v for n, v in targets.items() if n in self.driven}
+        if not moved:
+            return 0
+        state = self.encoder_state()
+        try:
+            cmd = Command(0.0, moved, dict(speeds) if speeds else None, acceleration)
+            return len(self.encode([cmd]))
+        finally:  # the copy is this call's own: put back as it is
+            for name, value in state.items():
+                setattr(self, name, value)
 
     def realized_speed(self, name: str, dps: float) -> float:
         """The speed the controller really runs when asked for ``dps`` (its unit rounding)."""

@@ -113,17 +113,10 @@ class DynamixelDriver(ServoController):
 
     def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
         """The sync write of goal positions, and of profile velocities only where a servo was
-        told another (:meth:`encode`, run against a copy of what it remembers, byte stuffing
-        included): a listener's moves at the limits are the goals alone, under half the bound
-        (4 servos: 34 bytes, budgeted 72; 5.9 ms of 12.5 at the default 57600 baud)."""
-        moved = {n: v for n, v in targets.items() if n in self.driven}
-        if not moved:
-            return 0
-        state = self.encoder_state()
-        try:
-            return len(self.encode([Command(0.0, moved, dict(speeds) if speeds else None)]))
-        finally:
-            self.restore_encoder(state)
+        told another (:meth:`encoded_frame_bytes`, byte stuffing included): a listener's moves
+        at the limits are the goals alone, under half the bound (4 servos: 34 bytes, budgeted
+        72; 5.9 ms of 12.5 at the default 57600 baud)."""
+        return self.encoded_frame_bytes(targets, acceleration, speeds)
 
     def realized_speed(self, name: str, dps: float) -> float:
         return self.velocity_units(dps) * VELOCITY_UNIT_RPM * 6

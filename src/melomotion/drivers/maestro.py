@@ -86,16 +86,26 @@ class MaestroDriver(ServoController):
         return 2 * pkt * n  # set target and, where it changes, set speed
 
     def expected_frame_bytes(self, targets, acceleration: float | None = None, speeds=None) -> int:
-        # set target, and set speed where the channel was told another speed (encode): a
-        # listener's moves on the beat, at the limits, are half the bound
+        """Set target, and set speed only where the channel was told another speed (the
+        encoder's own rule, :meth:`_speed_change`): a listener's moves on the beat, at the
+        limits, are half the bound. (Counted, not encoded: a live ramp asks once a frame, and
+        :meth:`encoded_frame_bytes` takes five times as long.)"""
         pkt = (6 if self.protocol == "pololu" else 4) + (1 if self.crc else 0)
-        n = 0
-        for name in targets:
-            if name in self.driven:
-                want = (speeds or {}).get(name) or self.robot.joint(name).max_speed_dps
-                told = self._speed.get(self.channel(name).channel)
-                n += pkt * (2 if told != self.speed_units(name, want) else 1)
-        return n
+        return sum(
+            pkt * (2 if self._speed_change(name, speeds) is not None else 1)
+            for name in targets
+            if name in self.driven
+        )
+
+    def _speed_change(self, name: str, speeds) -> int | None:
+        """The speed (Maestro units) a command must tell joint ``name``'s channel before its
+        target, or ``None`` where the channel runs that speed already; ``speeds`` maps joints
+        to deg/s (default: the joint's limit). One rule for :meth:`encode` and
+        :meth:`expected_frame_bytes`."""
+        sp = self.speed_units(
+            name, (speeds or {}).get(name) or self.robot.joint(name).max_speed_dps
+        )
+        return None if self._speed.get(self.channel(name).channel) == sp else sp
 
     def realized_speed(self, name: str, dps: float) -> float:
         return self.speed_units(name, dps) * 100 / 4 / abs(self.channel(name).per_degree)
@@ -139,10 +149,8 @@ class MaestroDriver(ServoController):
         for cmd in commands:
             for name, deg in cmd.targets.items():
                 cal = self.channel(name)
-                sp = self.speed_units(
-                    name, (cmd.speed or {}).get(name) or self.robot.joint(name).max_speed_dps
-                )
-                if self._speed.get(cal.channel) != sp:
+                sp = self._speed_change(name, cmd.speed)
+                if sp is not None:
                     out += self.packet(MAESTRO["set_speed"], bytes([cal.channel]) + seven_bit(sp))
                     self._speed[cal.channel] = sp
                 q = int(round(self.wire_units(name, deg) * 4))
