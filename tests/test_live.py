@@ -4291,6 +4291,69 @@ def test_follow_clock_wakes_between_clocks_to_send_on_time():
     assert abs(statistics.median(errors)) < 0.005, errors  # not up to 42 ms early, or late
 
 
+def _follow_jittered(f, arrivals, start):
+    """Feed ``f`` a start at ``start`` and a clock at each of ``arrivals``, ticking it every
+    0.1 ms between them (simulated time: what a reader woken on time would do)."""
+    f.handle(mido.Message("start"), start)
+    t, k = start, 0
+    while k < len(arrivals):
+        if t >= arrivals[k]:
+            f.handle(mido.Message("clock"), arrivals[k])
+            k += 1
+        else:
+            f.tick(t)
+        t += 0.0001
+
+
+@pytest.mark.parametrize("late_ms", [1.0, 3.0])
+def test_a_late_clock_after_start_sends_no_move_early(late_ms):
+    """The DAW's rate is measured from its clocks, and a move leaves its lead ahead of its note
+    at that rate: measured as the slope between the first two clocks after a start, a first
+    clock 1 ms late (60 bpm, a clock every 41.7 ms: a USB MIDI frame's jitter) made the DAW
+    2.5 % fast and sent the first move 4.9 ms early (14.9 ms at 3 ms late); the clock
+    follower's real-time test failed so on a loaded machine. Within what jitter explains, the
+    rate is the plan's (:func:`melomotion.live.clock_follow.measured_rate`)."""
+    from melomotion.live import ClockFollower
+
+    cues = tuple(Cue(0.25 + 0.25 * k, {"base": 10.0 if k % 2 else -10.0}) for k in range(8))
+    perf = Performance(AL5A, "dance", "thesis", cues, {"duration_s": 2.5})
+    _emu, drv = _ssc32()
+    drv.open()
+    f = ClockFollower(perf, drv, bpm=60.0)
+    first, period = 100.0, 1.0 / 24
+    arrivals = [first + k * period + (late_ms / 1000 if k == 0 else 0.0) for k in range(72)]
+    _follow_jittered(f, arrivals, first - 0.01)
+    assert len(f.sent) == len(f.dispatches) == len(cues)
+    errors = [t - (first + d.cue_t - d.lead) for (t, _i), d in zip(f.sent, f.dispatches, strict=1)]
+    assert all(-0.0005 < e < 0.0005 for e in errors), [round(e * 1000, 2) for e in errors]
+
+
+def test_the_daws_rate_is_measured_through_jitter_and_found_within_clocks_when_it_differs():
+    """:func:`measured_rate` on clocks each up to 0.5 ms off: at the plan's own tempo it stays
+    within 0.3 % of it from the second clock on (the two ends' slope, as before, was up to
+    2.2 % off at 60 bpm, 4.9 % at 132); a DAW at 1.5 times or half the plan's tempo (132 bpm)
+    is measured within 3 % by the fourth clock, and one 10 % faster within 2 % by the fifth
+    (the slope itself is no closer: 2.5 % and 1.4 %)."""
+    import random
+    from collections import deque
+
+    from melomotion.live.clock_follow import SPEED_CLOCKS, measured_rate
+
+    rng = random.Random(7)
+    for bpm, ratio, by, within in ((60, 1.0, 2, 0.003), (132, 1.0, 2, 0.003),
+                                   (132, 1.5, 4, 0.03), (132, 0.5, 4, 0.03),
+                                   (132, 1.1, 5, 0.02)):  # fmt: skip
+        song_period = 60 / bpm / 24
+        for _trial in range(20):
+            clocks = deque(maxlen=SPEED_CLOCKS + 1)
+            for k in range(48):
+                arrival = k * song_period / ratio + rng.uniform(-0.0005, 0.0005)
+                clocks.append((arrival, k * song_period))
+                rate = measured_rate(clocks, 1.0)
+                if k + 1 >= by:
+                    assert abs(rate / ratio - 1) < within, (bpm, ratio, k, rate)
+
+
 def test_listen_follow_says_the_tempo_it_follows_and_refuses_a_bad_one(cli, tmp_path):
     def save_performance(perf, path):
         path.write_text(json.dumps(perf.to_dict()))

@@ -28,7 +28,10 @@ ran 10 % fast.
 position runs on between clocks at the measured rate (:meth:`ClockFollower.position_at`), never
 more than one clock past the last (a DAW that stops sending clocks stops the song there), and
 :func:`follow_clock` wakes when the next frame is due (:meth:`ClockFollower.wait`), not only when
-a message comes. The DAW's rate is measured over the last beat's clocks (``SPEED_CLOCKS``).
+a message comes. The DAW's rate is measured over the last beat's clocks (``SPEED_CLOCKS``), a
+least-squares slope taken where it differs from the plan's rate by more than the clocks' jitter
+explains (:func:`measured_rate`): measured from the two ends of a start's first clocks, one
+clock 1 ms late sent the first move 4.9 ms early.
 
 **Play's frames.** The frames sent are the ones ``play`` sends (:func:`melomotion.show.plan_show`
 on the driver itself: the cue's own speed and acceleration, an SSC-32 group move's time, a ramp of
@@ -64,8 +67,8 @@ without a DAW.
 
 Measured (``benchmarks/clock_follow.py``: a dance of K. 545 through the SSC-32 emulator, the
 decoded bytes through the servo model, the DAW at 0.5 to 1.5 times the song's 132 bpm with 0.5 ms
-of clock jitter, in real time): at 0.5-1.1 times, 21 of 21 moves land, 1.4-1.8 ms mean, p95 under
-3.6 ms (1.3-1.8 ms late in the median); at 1.5 times 21 of 21, 28.3 / 97.5 ms (the first beat's
+of clock jitter, in real time): at 0.5-1.1 times, 21 of 21 moves land, 1.4-2.0 ms mean, p95 under
+4.5 ms (1.2-1.8 ms late in the median); at 1.5 times 21 of 21, 28.6 / 98.5 ms (the first beat's
 moves, planned for the song's tempo, and moves that cannot fit at the speed limits). Before (cues
 sent as a clock came, at the limits' speed with a lead that left out the acceleration, the first
 clock counted): 59-104 ms late in the mean, 13 of 21 landed at 1.5 times.
@@ -87,6 +90,38 @@ PLAN_AHEAD = 1.0  # s: the plan's time is the song's plus this (a pose before th
 WINDOW_S = 4.0  # song s: the cues planned at a time (ClockFollower._extend)
 OVERLAP_S = 1.0  # song s: cues planned past a stretch's end to decide where it ends
 REFILL_S = 1.0  # song s: the next stretch is planned this long before the last one's last note
+CLOCK_JITTER_S = 0.001  # a clock's arrival is this uncertain: a USB MIDI frame (1 ms)
+
+
+def measured_rate(clocks, planned: float, jitter: float = CLOCK_JITTER_S) -> float:
+    """The DAW's rate (song s per wall s) from its last ``clocks`` (``(arrival, song s)``
+    pairs): the least-squares slope of the song's time over the arrivals, where it differs
+    from the ``planned`` rate (the plan's: :attr:`ClockFollower.plan_rate`) by more than the
+    arrivals' ``jitter`` can explain, and ``planned`` where it does not. A slope over a span
+    ``T`` of ``n`` clocks is uncertain by about ``jitter * sqrt(12 / n) / T`` of itself; within
+    twice that the rate is ``planned``, past four times it is the slope, and in between it
+    moves from one to the other (a firm threshold), so a DAW at another tempo is measured
+    within a few clocks and the tempo's noise is not. Why: a move leaves its lead (a few
+    hundred ms) ahead of its note at the measured rate, so a rate 2 % off sends it 4 ms early.
+    Measured as the two ends' slope, the two clocks after a start, the first 1 ms late (60
+    bpm), made the DAW 2.5 % fast and the first move 4.9 ms early; now it is on time, and a
+    DAW at 1.5 times the song's 132 bpm is measured 1.33 after two clocks and 1.5 after
+    three."""
+    n = len(clocks)
+    if n < 2:
+        return planned
+    tm = sum(t for t, _ in clocks) / n
+    pm = sum(p for _, p in clocks) / n
+    stt = sum((t - tm) ** 2 for t, _ in clocks)
+    if stt <= 0:
+        return planned
+    slope = sum((t - tm) * (p - pm) for t, p in clocks) / stt
+    if slope <= 0:
+        return planned
+    reach = 2 * jitter * slope / math.sqrt(stt)
+    off = slope - planned
+    taken = min(max(2 * (abs(off) - reach), 0.0), abs(off))  # none, then all from 2 reaches
+    return planned + math.copysign(taken, off)
 
 
 @dataclass(frozen=True, slots=True)
@@ -401,9 +436,7 @@ class ClockFollower:
                 self.clocks += 1
             self.last_clock = now
             self.recent.append((now, self.position))
-            (t0, p0), (t1, p1) = self.recent[0], self.recent[-1]
-            if t1 - t0 > 0 and p1 > p0:
-                self.speed = (p1 - p0) / (t1 - t0)
+            self.speed = measured_rate(self.recent, self.plan_rate)
         if self.playing:
             self._dispatch(now)
 
