@@ -322,3 +322,43 @@ def test_emulated_servos_move_at_their_speed_limit():
     assert emu.position(0, t0) == 1500
     assert emu.position(0, t0 + 0.1) == pytest.approx(1500 + speed * 0.1)
     assert emu.position(0, t0 + 10) == 2000
+
+
+def test_realtime_settings_stay_while_any_thread_is_under_them():
+    """:class:`melomotion.show.runner.Realtime` sets the interpreter's switch interval and
+    freezes the objects alive out of the collector's passes, both for the whole process; a
+    show, a live MIDI loop and a clock follower can be under it at once (``listen`` with live
+    MIDI and show control), so the settings stay until the last one leaves, then are as they
+    were. A thread's scheduler is its own."""
+    import gc
+    import sys
+    import threading
+
+    from melomotion.show.runner import SWITCH_INTERVAL_S, Realtime
+
+    gc.unfreeze()  # whatever a test before froze (a command's analysis: cli._analysed)
+    before = sys.getswitchinterval()
+    inside, leave = threading.Event(), threading.Event()
+
+    def other():
+        with Realtime():
+            inside.set()
+            leave.wait(5)
+
+    th = threading.Thread(target=other)
+    with Realtime() as rt:
+        assert rt.label.startswith(("realtime", "normal"))
+        assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL_S)
+        assert gc.get_freeze_count() > 0
+        th.start()
+        assert inside.wait(5)
+    # the first to enter has left; the other thread is still under it
+    assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL_S)
+    assert gc.get_freeze_count() > 0
+    leave.set()
+    th.join(5)
+    assert sys.getswitchinterval() == pytest.approx(before)
+    assert gc.get_freeze_count() == 0
+    with Realtime(enabled=False):
+        assert sys.getswitchinterval() == pytest.approx(before)
+        assert gc.get_freeze_count() == 0

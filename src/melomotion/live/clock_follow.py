@@ -508,17 +508,20 @@ def daw_clock(score, *, after_beats: float = 1.0):
 
 def follow_clock(port, follower: ClockFollower, *, stop=None) -> None:
     """Feed a MIDI input ``port``'s real-time messages to ``follower`` until ``stop`` is set or
-    the port closes, and wake between them when a cue is due (module docstring)."""
+    the port closes, and wake between them when a cue is due (module docstring), as a show
+    dispatches (:class:`melomotion.show.runner.Realtime`)."""
+    from ..show.runner import Realtime
     from .midi import _receive
 
     try:
-        while stop is None or not stop.is_set():
-            got = _receive(port, follower.wait(time.perf_counter()))
-            if got is not None:
-                follower.handle(got[1], got[0])
-            elif getattr(port, "closed", False):
-                return
-            else:
-                follower.tick()
+        with Realtime():  # as a show dispatches (its docstring)
+            while stop is None or not stop.is_set():
+                got = _receive(port, follower.wait(time.perf_counter()))
+                if got is not None:
+                    follower.handle(got[1], got[0])
+                elif getattr(port, "closed", False):
+                    return
+                else:
+                    follower.tick()
     finally:
         follower.rewind()

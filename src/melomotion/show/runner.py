@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import statistics
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -49,7 +50,11 @@ RT_PRIORITY = 50
 SWITCH_INTERVAL_S = 0.0005  # during a show (Python's default is 5 ms)
 
 
-class _Realtime:
+_SHARED = {"users": 0, "switch": None}  # Realtime's process-wide settings, while any is on
+_SHARED_LOCK = threading.Lock()
+
+
+class Realtime:
     """While a show dispatches, its thread runs under the real-time FIFO scheduler where the OS
     allows it (Linux, root or CAP_SYS_NICE / an rtprio limit), so a busy machine cannot delay a
     command by a scheduler time slice; it sleeps between commands, so it takes no core from
@@ -57,28 +62,34 @@ class _Realtime:
     the log says so. While it dispatches, the interpreter's switch interval is 0.5 ms, so work in
     other threads of the process (the studio's server) gives the GIL back within that, and the
     objects alive at the start are frozen out of the garbage collector's passes (a full pass
-    over a server's objects holds the GIL for tens of milliseconds)."""
+    over a server's objects holds the GIL for tens of milliseconds; over the 70,000 objects of
+    a process that had read a music21 score, 80 ms on this machine, which held a live MIDI
+    note that long). The live loops that send at their moment (:func:`melomotion.live.run_midi`,
+    :func:`melomotion.live.follow_clock`) run under it as a show does. The switch interval and
+    the freeze are the process's: with several threads under it at once (``listen`` with live
+    MIDI and show control), they stay until the last one leaves."""
 
     def __init__(self, enabled: bool = True):
         self.enabled = enabled
         self.label = "normal"
         self._old = None
-        self._switch = None
+        self._on = False
 
     def __enter__(self):
+        import gc
         import os
         import sys
 
         if not self.enabled:
             return self
-        # a thread that holds the GIL hands it over within 0.5 ms when the dispatcher wakes
-        self._switch = sys.getswitchinterval()
-        sys.setswitchinterval(SWITCH_INTERVAL_S)
-        # the cyclic garbage collector holds the GIL for a whole pass over the process's objects
-        # (tens of ms in a server): the objects alive now are frozen out of its passes
-        import gc
-
-        gc.freeze()
+        with _SHARED_LOCK:
+            if not _SHARED["users"]:
+                # a thread that holds the GIL hands it over within 0.5 ms when the sender wakes
+                _SHARED["switch"] = sys.getswitchinterval()
+                sys.setswitchinterval(SWITCH_INTERVAL_S)
+                gc.freeze()  # the cyclic collector's passes skip the objects alive now
+            _SHARED["users"] += 1
+            self._on = True
         if not hasattr(os, "sched_setscheduler"):
             return self
         try:
@@ -90,14 +101,17 @@ class _Realtime:
         return self
 
     def __exit__(self, *exc):
+        import gc
         import os
         import sys
 
-        if self._switch is not None:
-            import gc
-
-            sys.setswitchinterval(self._switch)
-            gc.unfreeze()
+        if self._on:
+            self._on = False
+            with _SHARED_LOCK:
+                _SHARED["users"] -= 1
+                if not _SHARED["users"]:
+                    sys.setswitchinterval(_SHARED["switch"])
+                    gc.unfreeze()
         if self._old is not None:
             try:
                 os.sched_setscheduler(0, self._old[0], self._old[1])
@@ -122,7 +136,7 @@ def run_show(
 
     ``stop`` (a :class:`threading.Event`) ends the show early the same way Ctrl-C does: the robot
     goes home slowly and the port closes. ``realtime``: dispatch under the real-time scheduler
-    where allowed (:class:`_Realtime`); the bytes are all encoded before the show starts, so the
+    where allowed (:class:`Realtime`); the bytes are all encoded before the show starts, so the
     loop only waits and writes.
     """
     if plan is None:
@@ -140,7 +154,7 @@ def run_show(
             clock = AudioClock(player, start) if player is not None else MonotonicClock(start)
         clock.reset(start)
         started_audio = False
-        with _Realtime(realtime and not isinstance(clock, SimulatedClock)) as rt:
+        with Realtime(realtime and not isinstance(clock, SimulatedClock)) as rt:
             log.priority = rt.label
             for k, d in enumerate(plan.dispatches):
                 if player is not None and not started_audio and d.send_t >= 0:
