@@ -26,6 +26,9 @@ BENCHMARKS = [
     ("studio under load: STOP, dispatch, 5xx, memory", "studio_load.py", []),
     ("editor response: slider to pose, drag redraws", "editor_response.py", []),
     ("live listening: landings against the beats, vs offline", "live_timing.py", []),
+    ("live MIDI: note-on to the wire, every board", "midi_latency.py", []),
+    ("live MIDI: planning a ramp, vs before", "ramp_planning.py", []),
+    ("following a DAW's MIDI clock", "clock_follow.py", []),
     ("live listening: the Listen panel's status over a show", "listen_status.py", []),
     ("live listening: memory held over a long listening", "listen_memory.py", []),
     ("the sim driver's pose after a long live drive", "sim_position.py", []),
@@ -45,11 +48,19 @@ def main() -> int:
             args += ["--pieces", "3"]
         if quick and script == "listen_memory.py":
             args += ["--minutes", "10"]
+        if quick and script == "midi_latency.py":
+            args += ["--repeats", "1"]
         if quick and script == "live_timing.py":
             args += ["--set", "tuned", "--no-five-minutes"]
         print(f"\n## {title}\n", flush=True)
         # these report, the table judges
-        report = ("audio_accuracy.py", "expression_by_ear.py", "live_timing.py")
+        report = (
+            "audio_accuracy.py",
+            "expression_by_ear.py",
+            "live_timing.py",
+            "ramp_planning.py",
+            "clock_follow.py",  # its 1.5 times row misses 5 ms on purpose (its docstring)
+        )
         check = [] if script in report else ["--check"]
         r = subprocess.run([sys.executable, str(HERE / script), *check, *args])
         if r.returncode:

@@ -430,3 +430,34 @@ def test_a_ramps_frames_take_effect_when_their_own_bytes_have_arrived_accelerati
             sizes.append(len(data) // len(sp.targets))
         assert sizes == [first] + [3] * (len(ramp) - 1), (acc, sizes)
         pose = dict(ramp[-1].targets)
+
+
+@pytest.mark.parametrize("robot_name, ctrl", [("al5a", "asc16"), ("khr1", "rcb1")])
+def test_a_ramp_planned_first_frame_first_is_the_ramp_planned_whole(robot_name, ctrl):
+    """A live note's first frame leaves before the rest of its ramp is planned
+    (``move_ramp(first_only=True)``, then :meth:`Ramp.complete`): the ramp holds its first
+    set-point alone until then, and completed it is the whole ramp's, set-point for set-point,
+    over random moves between random poses, from rest and taking over a move in flight, with
+    and without an acceleration."""
+    import random
+
+    from melomotion.motion.commanded import move_ramp
+
+    robot = load_robot(robot_name)
+    rng = random.Random(3)
+
+    def pose():
+        return {j.name: rng.uniform(j.min, j.max) for j in robot.joints}
+
+    for k in range(40):
+        caps = get_driver(ctrl)(robot, serial=object()).capabilities()
+        a, b = pose(), pose()
+        velocity = {j.name: rng.uniform(-30, 30) for j in robot.joints} if k % 2 else None
+        acc = rng.choice([None, 10.0, 40.0])
+        kw = {"wire_free": 0.5, "acceleration": acc, "velocity": velocity}
+        whole = move_ramp(robot, caps, a, b, 0.52, **kw)
+        caps = get_driver(ctrl)(robot, serial=object()).capabilities()  # a fresh memo
+        lazy = move_ramp(robot, caps, a, b, 0.52, first_only=True, **kw)
+        assert list(lazy) == whole[:1] and len(whole) > 1
+        assert lazy.complete() == whole and lazy.complete() == whole  # once only
+        assert lazy.end == whole.end

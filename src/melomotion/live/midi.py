@@ -176,10 +176,15 @@ def run_midi(
     reached (48 of a chorale's notes, 70 ms apart in phrases of eight: steps of up to 56 degrees
     on the AL5A's ASC16 and 61 on the KHR-1's RCB-1, 93 and 107 joint steps cut; now at most
     6.4 and 10 degrees a frame, none cut, the first frame on the wire 1.6 and 2.2 ms p99 after
-    its note). Where the port closes the last ramp is sent to its end; STOP drops it.
+    its note). The first frame leaves before the rest of the ramp is planned
+    (``move_ramp``'s ``first_only``). Where the port closes the last ramp is sent to its end;
+    STOP drops it. The loop runs as a show dispatches (:class:`melomotion.show.runner.Realtime`:
+    the real-time scheduler where allowed, the objects alive at its start frozen out of the
+    garbage collector's passes; a full pass held a note 80 ms).
     """
     from ..drivers.base import Command
     from ..motion.commanded import move_ramp
+    from ..show.runner import Realtime
 
     rules = rules or LiveNotes(driver.robot)
     caps = driver.capabilities()
@@ -192,72 +197,76 @@ def run_midi(
         while pending and pending[0][0] <= until:
             driver.send(pending.pop(0)[1])
 
-    if ready is not None:
-        ready.set()
-    while stop is None or not stop.is_set():
-        wait = 0.05 if not pending else max(0.0, min(0.05, pending[0][0] - time.perf_counter()))
-        got = _receive(port, wait)
-        due(time.perf_counter() + 0.0005)
-        if got is None:
-            if getattr(port, "closed", False):
+    with Realtime():  # as a show dispatches: no collector pass or time slice holds a note
+        if ready is not None:
+            ready.set()
+        while stop is None or not stop.is_set():
+            wait = 0.05 if not pending else max(0.0, min(0.05, pending[0][0] - time.perf_counter()))
+            got = _receive(port, wait)
+            due(time.perf_counter() + 0.0005)
+            if got is None:
+                if getattr(port, "closed", False):
+                    break
+                continue
+            stamp, msg = got
+            if msg.type != "note_on" or msg.velocity == 0:
+                continue
+            t = stamp - t0
+            cmd = rules.note_on(t, msg.note, msg.velocity)
+            if log is not None:
+                log.write({"kind": "note", "pitch": msg.note, "velocity": msg.velocity})
+            if cmd is None:
+                continue
+            n = driver.bytes_sent
+            frames = 1
+            if caps.speed:
+                driver.send(cmd)
+                done = time.perf_counter()
+                end = {k: v for k, v in driver.gate.position.items() if k in cmd.targets}
+            else:
+                pending.clear()  # the frames of the move before, not yet sent: this one takes over
+                now = time.perf_counter() - t0
+                targets = {k: v for k, v in cmd.targets.items() if k in driver.driven}
+                depart = now + caps.tx_expected(targets, cmd.acceleration) + caps.latency
+                pose, velocity = dict(driver.gate.position), None
+                if flight is not None and depart < flight.end:  # from where it is, how fast
+                    on, velocity = flight.state(depart)
+                    pose.update(on)
+                ramp = move_ramp(
+                    driver.robot,
+                    caps,
+                    pose,
+                    targets,
+                    depart,
+                    wire_free=now,
+                    acceleration=cmd.acceleration,
+                    velocity=velocity,
+                    first_only=True,
+                )
+                sp = ramp[0]
+                driver.send(Command(sp.send_t, sp.targets, None, sp.acceleration))
+                done = time.perf_counter()  # the first frame has gone: the rest is planned now
+                flight = ramp.complete()
+                frames = len(ramp)
+                rest = [Command(sp.send_t, sp.targets, None, sp.acceleration) for sp in ramp[1:]]
+                pending.extend((t0 + c.t, c) for c in rest)
+                end = ramp[-1].targets  # where the ramp ends (the gate has seen its first frame)
+            latencies.append(done - stamp)
+            if log is not None:
+                log.write(
+                    {
+                        "kind": "command",
+                        "targets": {k: round(v, 3) for k, v in end.items()},
+                        "bytes": driver.bytes_sent - n,
+                        "latency_ms": round((done - stamp) * 1e3, 3),
+                        **({"frames": frames} if frames > 1 else {}),
+                    }
+                )
+        while pending and (stop is None or not stop.is_set()):  # the port has closed: the last
+            wait = max(0.0, pending[0][0] - time.perf_counter())  # move to its end, unless STOP
+            if stop.wait(wait) if stop is not None else time.sleep(wait):
                 break
-            continue
-        stamp, msg = got
-        if msg.type != "note_on" or msg.velocity == 0:
-            continue
-        t = stamp - t0
-        cmd = rules.note_on(t, msg.note, msg.velocity)
-        if log is not None:
-            log.write({"kind": "note", "pitch": msg.note, "velocity": msg.velocity})
-        if cmd is None:
-            continue
-        n = driver.bytes_sent
-        frames = 1
-        if caps.speed:
-            driver.send(cmd)
-            end = {k: v for k, v in driver.gate.position.items() if k in cmd.targets}
-        else:
-            pending.clear()  # the frames of the move before, not yet sent: this one takes over
-            now = time.perf_counter() - t0
-            targets = {k: v for k, v in cmd.targets.items() if k in driver.driven}
-            depart = now + caps.tx_expected(targets, cmd.acceleration) + caps.latency
-            pose, velocity = dict(driver.gate.position), None
-            if flight is not None and depart < flight.end:  # from where it is, as fast as it goes
-                on, velocity = flight.state(depart)
-                pose.update(on)
-            ramp = move_ramp(
-                driver.robot,
-                caps,
-                pose,
-                targets,
-                depart,
-                wire_free=now,
-                acceleration=cmd.acceleration,
-                velocity=velocity,
-            )
-            flight = ramp
-            frames = len(ramp)
-            first, *rest = [Command(sp.send_t, sp.targets, None, sp.acceleration) for sp in ramp]
-            driver.send(first)
-            pending.extend((t0 + c.t, c) for c in rest)
-            end = ramp[-1].targets  # where the ramp ends (the gate has seen its first frame)
-        done = time.perf_counter()
-        latencies.append(done - stamp)
-        if log is not None:
-            log.write(
-                {
-                    "kind": "command",
-                    "targets": {k: round(v, 3) for k, v in end.items()},
-                    "bytes": driver.bytes_sent - n,
-                    "latency_ms": round((done - stamp) * 1e3, 3),
-                    **({"frames": frames} if frames > 1 else {}),
-                }
-            )
-    while pending and (stop is None or not stop.is_set()):  # the port has closed: the last
-        wait = max(0.0, pending[0][0] - time.perf_counter())  # move to its end, unless STOP
-        if stop.wait(wait) if stop is not None else time.sleep(wait):
-            break
-        due(time.perf_counter() + 0.0005)
+            due(time.perf_counter() + 0.0005)
     return latencies
 
 

@@ -391,9 +391,18 @@ class Ramp(list):
     that takes this one over in flight starts from where it is and how fast it goes
     (:meth:`state`)."""
 
-    def __init__(self, setpoints, moves: dict, end: float):
+    def __init__(self, setpoints, moves: dict, end: float, more=None):
         super().__init__(setpoints)
         self.moves, self.end = moves, end
+        self._more = more  # the set-points not planned yet (move_ramp's first_only)
+
+    def complete(self) -> Ramp:
+        """Plan the set-points after the first, where :func:`move_ramp` planned only it
+        (``first_only``); the ramp is then what it would have been planned whole."""
+        if self._more is not None:
+            self.extend(self._more)
+            self._more = None
+        return self
 
     def state(self, t: float) -> tuple[dict[str, float], dict[str, float]]:
         """Each joint's position (degrees) and signed velocity (deg/s) on its profile at ``t``."""
@@ -561,6 +570,7 @@ def move_ramp(
     wire_free: float = -math.inf,
     acceleration: float | None = None,
     velocity: dict[str, float] | None = None,
+    first_only: bool = False,
 ) -> Ramp:
     """One move from ``pose`` to ``targets`` on a controller without speed commands (the ASC16,
     the RCB-1), as :func:`plan_commands` realises a cue's move there: a ramp of set-points
@@ -580,7 +590,12 @@ def move_ramp(
     the joint goes on from it (:class:`_MoveOn`), braking first where it moves away or could
     not stop on its target, instead of starting from rest at the last frame sent (where the
     servos fell behind a line of live notes a little more at each). Returned: a
-    :class:`Ramp`, the set-points and the profiles."""
+    :class:`Ramp`, the set-points and the profiles.
+
+    ``first_only``: the ramp holds its first set-point alone until :meth:`Ramp.complete`, so a
+    live note's first frame can leave before the rest is planned (on the KHR-1's 20 joints the
+    whole ramp, about 27 frames, took 1.2-2 ms of a note-on's 5 ms to the wire); the set-points
+    are the same either way."""
     joints = {j.name: j for j in robot.joints}
     pos = {**robot.home, **pose}
     acc_value = caps.acceleration_of(acceleration)
@@ -595,17 +610,19 @@ def move_ramp(
         else:
             mv[n] = _Move(pos[n], x1, depart, v, a, move_time(x1 - pos[n], v, a))
     travel = max((m.T for m in mv.values()), default=0.0)
-    sps = _ramp(-1, Cue(depart, dict(targets)), depart, mv, travel, caps, acc_value)
+    sps = _ramp_points(-1, Cue(depart, dict(targets)), depart, mv, travel, caps, acc_value)
     if caps.realize_position is not None:  # the frames before were rounded by _ramp already
-        sps = [
+        sps = (
             replace(sp, targets={n: caps.position_of(n, v) for n, v in sp.targets.items()})
             if sp.final
             else sp
             for sp in sps
-        ]
-    return Ramp(
-        _on_the_wire(sps, caps, caps.latency, wire_free, expected=True), mv, depart + travel
-    )
+        )
+    # the points come in time order: each is timed on the wire as it is planned
+    timed = _wire_times(sps, caps, caps.latency, wire_free, expected=True)
+    if first_only:
+        return Ramp([next(timed)], mv, depart + travel, more=timed)
+    return Ramp(timed, mv, depart + travel)
 
 
 def _limits(cue: Cue, joints, caps: Capabilities, acc_value, pos) -> tuple[dict, dict, float]:
@@ -651,6 +668,11 @@ def _joined(a: Cue, b: Cue) -> Cue:
 
 
 def _ramp(k, cue, depart, mv, travel, caps, acc) -> list[SetPoint]:
+    """:func:`_ramp_points` as a list."""
+    return list(_ramp_points(k, cue, depart, mv, travel, caps, acc))
+
+
+def _ramp_points(k, cue, depart, mv, travel, caps, acc):
     """Intermediate set-points along each joint's trapezoid, one frame every period, the last
     exactly on the targets.
 
@@ -667,20 +689,18 @@ def _ramp(k, cue, depart, mv, travel, caps, acc) -> list[SetPoint]:
     moving = [n for n, m in mv.items() if m.T > 0]
     period = max(caps.frame_period, caps.tx(moving or list(mv)) / WIRE_SHARE)
     n = max(1, math.ceil(travel / period - 1e-9))
-    out = []
     for i in range(n):
         t = depart + i * period
         if i == n - 1:
-            out.append(SetPoint(t, dict(cue.targets), None, acc, k, True, t))
-            break
+            yield SetPoint(t, dict(cue.targets), None, acc, k, True, t)
+            return
         ahead = t + LOOK_AHEAD * period
         tgt = {}
         for name, m in mv.items():
             if m.T > 0 and t < m.t0 + m.T:
                 tgt[name] = caps.position_toward(name, m.lead(ahead), cue.targets[name])
         if tgt:
-            out.append(SetPoint(t, tgt, None, acc, k, False, t))
-    return out
+            yield SetPoint(t, tgt, None, acc, k, False, t)
 
 
 def _on_the_wire(
@@ -697,8 +717,14 @@ def _on_the_wire(
     takes (:meth:`Capabilities.tx_expected`: a live move's frames, sent at these times; a
     frame's acceleration is asked about only where it differs from the frame before's, as the
     controller is told it once)."""
-    out, told = [], math.nan  # the acceleration the frame before told (nan: none yet)
-    for sp in sorted(setpoints, key=lambda s: s.t):
+    ordered = sorted(setpoints, key=lambda s: s.t)
+    return list(_wire_times(ordered, caps, latency, wire_free, expected))
+
+
+def _wire_times(setpoints, caps, latency, wire_free=-math.inf, expected=False):
+    """:func:`_on_the_wire` on set-points already in time order, one at a time."""
+    told = math.nan  # the acceleration the frame before told (nan: none yet)
+    for sp in setpoints:
         tx = caps.tx(list(sp.targets))
         if expected:  # a change of acceleration costs its set-up once, in the first frame
             acc = sp.acceleration if sp.acceleration != told else None
@@ -707,5 +733,4 @@ def _on_the_wire(
             arrive = tx
         send = max(sp.t - arrive - latency, wire_free)
         wire_free = send + tx
-        out.append(replace(sp, t=send + arrive + latency, send_t=send))
-    return out
+        yield replace(sp, t=send + arrive + latency, send_t=send)
