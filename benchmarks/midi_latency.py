@@ -91,33 +91,12 @@ def _driver(robot, ctrl):
     return drv
 
 
-def _one_frame(port, driver, rules, ready) -> list[float]:
-    """The baseline: each note's command sent at once as one frame (module docstring); the
-    latencies, as :func:`run_midi` measures them."""
-    from melomotion.live.midi import _receive
-
-    t0, out = time.perf_counter(), []
-    ready.set()
-    while True:
-        got = _receive(port, 0.05)
-        if got is None:
-            if port.closed:
-                return out
-            continue
-        stamp, msg = got
-        if msg.type != "note_on" or msg.velocity == 0:
-            continue
-        cmd = rules.note_on(stamp - t0, msg.note, msg.velocity)
-        if cmd is None:
-            continue
-        driver.send(cmd)
-        out.append(time.perf_counter() - stamp)
-
-
-def _whole_ramp(port, driver, rules, ready) -> list[float]:
-    """The baseline on a controller that takes no speed: ``run_midi`` as it was before
-    ``first_only`` (December 2026), each note's whole ramp planned before its first frame
-    leaves, the rest sent at their times and taken over by the next note as now."""
+def _before(port, driver, rules, ready, ramp: bool) -> list[float]:
+    """A baseline (module docstring), the latencies as :func:`run_midi` measures them: each
+    note's command sent at once as one frame, or (``ramp``, on a controller that takes no
+    speed) ``run_midi`` as it was before ``first_only`` (December 2026), each note's whole ramp
+    planned before its first frame leaves, the rest sent at their times and taken over by the
+    next note as now."""
     from melomotion.drivers.base import Command
     from melomotion.live.midi import _receive
     from melomotion.motion.commanded import move_ramp
@@ -139,6 +118,10 @@ def _whole_ramp(port, driver, rules, ready) -> list[float]:
             continue
         cmd = rules.note_on(stamp - t0, msg.note, msg.velocity)
         if cmd is None:
+            continue
+        if not ramp:
+            driver.send(cmd)
+            out.append(time.perf_counter() - stamp)
             continue
         pending.clear()
         now = time.perf_counter() - t0
@@ -175,12 +158,11 @@ def _play(robot, ctrl, schedule, baseline: str | None) -> tuple[list[float], flo
         return write(data, at)
 
     drv.write = counted
-    if baseline == "one frame":
-        run = lambda: out.setdefault("lat", _one_frame(port, drv, rules, ready))  # noqa: E731
-    elif baseline == "whole ramp":
-        run = lambda: out.setdefault("lat", _whole_ramp(port, drv, rules, ready))  # noqa: E731
-    else:
+    if baseline is None:
         run = lambda: out.setdefault("lat", run_midi(port, drv, rules=rules, ready=ready))  # noqa: E731
+    else:
+        ramp = baseline == "whole ramp"
+        run = lambda: out.setdefault("lat", _before(port, drv, rules, ready, ramp))  # noqa: E731
     th = threading.Thread(target=run)
     th.start()
     ready.wait(5)
