@@ -169,7 +169,7 @@ class SafetyGate:
 
 def _copied(value):
     """A copy of an encoder's state: dicts and lists copied all the way down, anything else (a
-    number, a string, a tuple) kept, as it cannot change (``copy.deepcopy`` takes five times
+    number, a string, a tuple) kept, as it cannot change (``copy.deepcopy`` takes two to three times
     as long; :meth:`ServoController.encoded_frame_bytes` copies once a live frame)."""
     if isinstance(value, dict):
         return {k: _copied(v) for k, v in value.items()}

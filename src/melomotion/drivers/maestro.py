@@ -89,7 +89,7 @@ class MaestroDriver(ServoController):
         """Set target, and set speed only where the channel was told another speed (the
         encoder's own rule, :meth:`_speed_change`): a listener's moves on the beat, at the
         limits, are half the bound. (Counted, not encoded: a live ramp asks once a frame, and
-        :meth:`encoded_frame_bytes` takes five times as long.)"""
+        :meth:`encoded_frame_bytes` takes three times as long.)"""
         pkt = (6 if self.protocol == "pololu" else 4) + (1 if self.crc else 0)
         return sum(
             pkt * (2 if self._speed_change(name, speeds) is not None else 1)
