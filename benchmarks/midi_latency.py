@@ -182,10 +182,14 @@ def _play(robot, ctrl, schedule, baseline: str | None) -> tuple[list[float], flo
     return lat, writes[0] / max(len(lat), 1)
 
 
+def _p99(lat: list[float]) -> float:
+    s = sorted(lat)
+    return s[int(0.99 * (len(s) - 1))]
+
+
 def _figures(lat: list[float]) -> str:
     s = sorted(lat)
-    p99 = s[int(0.99 * (len(s) - 1))]
-    return f"{statistics.median(s) * 1e3:.2f} / {p99 * 1e3:.2f} / {s[-1] * 1e3:.2f}"
+    return f"{statistics.median(s) * 1e3:.2f} / {_p99(s) * 1e3:.2f} / {s[-1] * 1e3:.2f}"
 
 
 def main(argv=None) -> int:
@@ -223,8 +227,7 @@ def main(argv=None) -> int:
                 if ramps:
                     whole += _play(robot, ctrl, schedule, "whole ramp")[0]
                 one += _play(robot, ctrl, schedule, "one frame")[0]
-            s = sorted(now)
-            if s[int(0.99 * (len(s) - 1))] > BOUND_S:
+            if _p99(now) > BOUND_S:
                 failed.append(f"{robot.name}, {ctrl}, {how}")
             print(
                 f"| {robot.name}, {ctrl} ({how}) | {len(now)} | {_figures(now)} | "

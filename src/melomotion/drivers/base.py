@@ -280,9 +280,9 @@ class ServoController:
         """The length of :meth:`encode`'s bytes for one command setting ``targets`` at
         ``acceleration`` and ``speeds``, encoded against a copy of what the controller was told
         (:meth:`encoder_state`) and then put back, so nothing is told: exact by construction,
-        set-ups only where a setting changes. The drivers whose set-ups depend on what came
-        before (Maestro speeds, ASC16 accelerations, Dynamixel profile velocities) answer
-        :meth:`expected_frame_bytes` with it."""
+        set-ups only where a setting changes, byte stuffing included (the Dynamixel's
+        :meth:`expected_frame_bytes`). It costs an encode: where a ramp asks once a frame and
+        a count is simple, a driver counts by its encoder's own rule instead (Maestro, ASC16)."""
         moved = {n: v for n, v in targets.items() if n in self.driven}
         if not moved:
             return 0
